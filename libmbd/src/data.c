@@ -36,6 +36,12 @@ mbd_data *mbd_data_create(const mbd_model *m)
         mbd__fail(MBD_ERR_NOMEM, "mbd_data_create: out of memory");
         return NULL;
     }
+    /* each body's motion subspace lives in one place for the workspace's life */
+    for (int i = 0; i < m->nbody; i++) {
+        const mbd_body *b = &m->body[i];
+        d->Sp[i] = b->nv > 1 ? d->S + 6 * b->vadr : b->S1;
+        mbd__joint_init_subspace(b, d->S + 6 * b->vadr);
+    }
     /* forward dynamics (aba.c, mass_factor.c); the tree-sparse mass matrix (n^2 / 2 entries
        for a chain) only up to 2^24 entries, beyond which mbd_mass_factor is unavailable */
     size_t nrow = m->dof_row[m->nv], row_limit = (size_t)1 << 24;

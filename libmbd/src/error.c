@@ -41,20 +41,9 @@ int mbd__fail(int status, const char *fmt, ...)
 
 int mbd__find_nonfinite(const double *x, int n)
 {
-    /* fast path: x - x is 0 for finite x and NaN otherwise; four sums so it vectorises */
-    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
-    int i = 0;
-    for (; i + 4 <= n; i += 4) {
-        s0 += x[i] - x[i];
-        s1 += x[i + 1] - x[i + 1];
-        s2 += x[i + 2] - x[i + 2];
-        s3 += x[i + 3] - x[i + 3];
-    }
-    for (; i < n; i++)
-        s0 += x[i] - x[i];
-    if (s0 + s1 + s2 + s3 == 0.0)
+    if (mbd__all_finite(x, n))
         return -1;
-    for (i = 0; i < n; i++)
+    for (int i = 0; i < n; i++)
         if (!isfinite(x[i]))
             return i;
     return -1;
@@ -62,7 +51,7 @@ int mbd__find_nonfinite(const double *x, int n)
 
 int mbd__check_result(const double *x, int n, const char *fn)
 {
-    if (mbd__find_nonfinite(x, n) < 0)
+    if (mbd__all_finite(x, n))
         return MBD_OK;
     return mbd__fail(MBD_ERR_NONFINITE, "%s: the result overflowed (inputs too large)", fn);
 }

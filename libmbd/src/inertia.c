@@ -85,12 +85,14 @@ int mbd__check_inertia(const char *body, double mass, const double I[9], int str
 
 void mbd__spatial_inertia(mbd_inertia *out, double mass, const double com[3], const double Ic[9])
 {
-    /* parallel-axis shift from the centre of mass to the body origin */
+    /* parallel-axis shift from the centre of mass to the body origin; the tensor is made
+       exactly symmetric (the check allows 1e-10) since the kernels read one triangle */
     double cc = mbd__dot3(com, com);
     out->m = mass;
     for (int i = 0; i < 3; i++) {
         out->h[i] = mass * com[i];
         for (int j = 0; j < 3; j++)
-            out->I[3 * i + j] = Ic[3 * i + j] + mass * ((i == j ? cc : 0.0) - com[i] * com[j]);
+            out->I[3 * i + j] = 0.5 * (Ic[3 * i + j] + Ic[3 * j + i])
+                              + mass * ((i == j ? cc : 0.0) - com[i] * com[j]);
     }
 }

@@ -3,6 +3,8 @@
 #ifndef MBD_INTERNAL_H
 #define MBD_INTERNAL_H
 
+#include <string.h>
+
 #include "mbd.h"
 #include "spatial.h"
 
@@ -31,6 +33,28 @@ int mbd__model_warn(mbd_model *m, const char *fmt, ...)
     ;
 /* Index of the first non-finite entry of x[0..n), or -1. */
 int mbd__find_nonfinite(const double *x, int n);
+/* 1 if x[0..n) are all finite: x - x is +0 for finite x and NaN otherwise, summed four
+ * lanes at a time (inline: state vectors are short, and every call checks them). */
+#if defined(__GNUC__)
+typedef double mbd__v4d __attribute__((vector_size(32)));
+#endif
+static inline int mbd__all_finite(const double *x, int n)
+{
+    double s = 0.0;
+    int i = 0;
+#if defined(__GNUC__)
+    mbd__v4d acc = { 0.0, 0.0, 0.0, 0.0 };
+    for (; i + 4 <= n; i += 4) {
+        mbd__v4d v;
+        memcpy(&v, x + i, sizeof v);
+        acc += v - v;
+    }
+    s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+#endif
+    for (; i < n; i++)
+        s += x[i] - x[i];
+    return s == 0.0;
+}
 
 /* Rotation matrix of a (not necessarily normalised, nonzero) quaternion (w, x, y, z). */
 void mbd__quaternion_rotation(double R[9], const double quat[4]);
@@ -44,6 +68,8 @@ typedef struct mbd_body {
     int qadr, vadr;          /* first coordinate in q, first DOF in qd */
     double axis[3], pitch;   /* unit axis in joint frame; helical pitch */
     double S1[6];            /* constant motion subspace of 1-DOF joints */
+    int axis_k;              /* revolute/prismatic along +-e_k: k in 0..2 (joint.h's fast path), else -1 */
+    double axis_sign;        /* +-1: the axis is axis_sign e_k */
     mbd_xform tree;          /* parent body frame -> joint frame (fixed placement) */
     int tree_rotates;        /* 0 when the placement has no rotation */
     mbd_inertia inertia;     /* spatial inertia about the body origin, body axes */
@@ -119,35 +145,43 @@ int mbd__check_vector(const double *x, int n, int required, const char *what, co
  * is the acceleration of the world, [0; linear] ([0; -g] for RNEA's gravity trick). */
 void mbd__forward_pass(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
                        const double *qdd, const double base_acc[6]);
-/* One step of the forward recursion for body i (its parent done): X, S, v_i, a_i. */
+/* One step of the forward recursion for body i (its parent done): X, S, v_i, a_i, which
+ * also come back in v and a. */
 static inline void mbd__body_motion(const mbd_model *m, mbd_data *d, int i, const double *q,
                                     const double *qd, const double *qdd,
-                                    const double base_acc[6])
+                                    const double base_acc[6], double v[6], double a[6])
 {
+    static const double rest[6] = { 0 };
     const mbd_body *b = &m->body[i];
     const mbd_xform *X = &d->X[i];
-    double vJ[6], aJ[6], v[6], a[6];
-    mbd__joint_calc(b, q + b->qadr, qd ? qd + b->vadr : NULL, qdd ? qdd + b->vadr : NULL,
-                    &d->X[i], d->S + 6 * b->vadr, &d->Sp[i], vJ, aJ);
-    if (b->parent < 0) {
-        /* the world does not turn: v_i = vJ, a_i = X a_world + aJ = [0; E a_world] + aJ */
-        mbd__mat3_vec(a + 3, X->E, base_acc + 3);
-        for (int k = 0; k < 3; k++) {
-            a[k] = aJ[k];
-            a[3 + k] += aJ[3 + k];
-        }
-        for (int k = 0; k < 6; k++)
-            v[k] = vJ[k];
+    int p = b->parent;
+    if (b->axis_k >= 0) {
+        mbd__aligned_motion(b, q[b->qadr], qd ? qd[b->vadr] : 0.0, qdd ? qdd[b->vadr] : 0.0,
+                            p < 0 ? rest : d->v[p], p < 0 ? base_acc : d->a[p], &d->X[i], v, a);
     } else {
-        /* v_i = X v_parent + vJ; a_i = X a_parent + aJ + v_i x vJ */
-        double t[6];
-        mbd__xform_motion(v, X, d->v[b->parent]);
-        for (int k = 0; k < 6; k++)
-            v[k] += vJ[k];
-        mbd__xform_motion(a, X, d->a[b->parent]);
-        mbd__cross_motion(t, v, vJ);
-        for (int k = 0; k < 6; k++)
-            a[k] += t[k] + aJ[k];
+        double vJ[6], aJ[6];
+        mbd__joint_calc(b, q + b->qadr, qd ? qd + b->vadr : NULL, qdd ? qdd + b->vadr : NULL,
+                        &d->X[i], d->S + 6 * b->vadr, &d->Sp[i], vJ, aJ);
+        if (p < 0) {
+            /* the world does not turn: v_i = vJ, a_i = X a_world + aJ = [0; E a_world] + aJ */
+            mbd__mat3_vec(a + 3, X->E, base_acc + 3);
+            for (int k = 0; k < 3; k++) {
+                a[k] = aJ[k];
+                a[3 + k] += aJ[3 + k];
+            }
+            for (int k = 0; k < 6; k++)
+                v[k] = vJ[k];
+        } else {
+            /* v_i = X v_parent + vJ; a_i = X a_parent + aJ + v_i x vJ */
+            double t[6];
+            mbd__xform_motion(v, X, d->v[p]);
+            for (int k = 0; k < 6; k++)
+                v[k] += vJ[k];
+            mbd__xform_motion(a, X, d->a[p]);
+            mbd__cross_motion(t, v, vJ);
+            for (int k = 0; k < 6; k++)
+                a[k] += t[k] + aJ[k];
+        }
     }
     for (int k = 0; k < 6; k++) {
         d->v[i][k] = v[k];

@@ -12,10 +12,9 @@
 static void tait_bryan_calc(const double tb[3], const double *rates, double EJ[9],
                             double Sw[9], double dSw[3])
 {
-    double ct, st, cp, sp, cf, sf;
-    mbd__sincos(tb[0], &st, &ct);
-    mbd__sincos(tb[1], &sp, &cp);
-    mbd__sincos(tb[2], &sf, &cf);
+    double sn[3], cs[3];
+    mbd__sincos3(tb, sn, cs);
+    double st = sn[0], ct = cs[0], sp = sn[1], cp = cs[1], sf = sn[2], cf = cs[2];
     /* EJ is the transpose of Rx(theta) Ry(psi) Rz(phi): eq 22's A^10 */
     EJ[0] = cp * cf;   EJ[1] = ct * sf + st * sp * cf;  EJ[2] = st * sf - ct * sp * cf;
     EJ[3] = -cp * sf;  EJ[4] = ct * cf - st * sp * sf;  EJ[5] = st * cf + ct * sp * sf;
@@ -42,11 +41,9 @@ void mbd__joint_calc_multi(const mbd_body *b, const double *q, const double *qd,
     case MBD_JOINT_SPHERICAL:
         tait_bryan_calc(q, qd, EJ, Sw, dSw);
         mbd__joint_compose(X, b, EJ, NULL);
-        for (int k = 0; k < 3; k++) {
-            double *s = Sbuf + 6 * k;
-            s[0] = Sw[3 * k]; s[1] = Sw[3 * k + 1]; s[2] = Sw[3 * k + 2];
-            s[3] = s[4] = s[5] = 0.0;
-        }
+        /* the constant entries are in place (mbd__joint_init_subspace) */
+        Sbuf[0] = Sw[0]; Sbuf[1] = Sw[1]; Sbuf[2] = Sw[2];
+        Sbuf[6] = Sw[3]; Sbuf[7] = Sw[4];
         *S = Sbuf;
         memset(vJ, 0, 6 * sizeof(double));
         memset(aJ, 0, 6 * sizeof(double));
@@ -65,14 +62,14 @@ void mbd__joint_calc_multi(const mbd_body *b, const double *q, const double *qd,
     case MBD_JOINT_FLOATING:
         tait_bryan_calc(q + 3, qd ? qd + 3 : NULL, EJ, Sw, dSw);
         mbd__joint_compose(X, b, EJ, q);
-        /* translation columns: the joint frame's axes seen in body axes (columns of EJ) */
+        /* translation columns: the joint frame's axes seen in body axes (columns of EJ);
+           the constant entries are in place (mbd__joint_init_subspace) */
         for (int k = 0; k < 3; k++) {
-            double *s = Sbuf + 6 * k, *w = Sbuf + 6 * (k + 3);
-            s[0] = s[1] = s[2] = 0.0;
+            double *s = Sbuf + 6 * k;
             s[3] = EJ[k]; s[4] = EJ[3 + k]; s[5] = EJ[6 + k];
-            w[0] = Sw[3 * k]; w[1] = Sw[3 * k + 1]; w[2] = Sw[3 * k + 2];
-            w[3] = w[4] = w[5] = 0.0;
         }
+        Sbuf[18] = Sw[0]; Sbuf[19] = Sw[1]; Sbuf[20] = Sw[2];
+        Sbuf[24] = Sw[3]; Sbuf[25] = Sw[4];
         *S = Sbuf;
         memset(vJ, 0, 6 * sizeof(double));
         memset(aJ, 0, 6 * sizeof(double));
@@ -104,11 +101,8 @@ void mbd__joint_calc_multi(const mbd_body *b, const double *q, const double *qd,
                 EJ[3 * i + j] = R[3 * j + i];
         mbd__joint_compose(X, b, EJ, q);
         for (int k = 0; k < 3; k++) {
-            double *s = Sbuf + 6 * k, *w = Sbuf + 6 * (k + 3);
-            s[0] = s[1] = s[2] = 0.0;
+            double *s = Sbuf + 6 * k;
             s[3] = EJ[k]; s[4] = EJ[3 + k]; s[5] = EJ[6 + k];
-            w[0] = w[1] = w[2] = w[3] = w[4] = w[5] = 0.0;
-            w[k] = 1.0;
         }
         *S = Sbuf;
         memset(vJ, 0, 6 * sizeof(double));
@@ -130,4 +124,18 @@ void mbd__joint_calc_multi(const mbd_body *b, const double *q, const double *qd,
     default:   /* 1-DOF and fixed joints are in joint.h */
         return;
     }
+}
+
+void mbd__joint_init_subspace(const mbd_body *b, double *Sbuf)
+{
+    /* S = [0 Sw; EJ 0] for floating and free joints, [Sw; 0] for spherical ones, column-major;
+       Sw's constant entries: column 1 has no e3 part, column 2 is e3 */
+    if (b->nv < 3)
+        return;
+    int lin = b->type == MBD_JOINT_SPHERICAL ? 0 : 3;
+    memset(Sbuf, 0, 6 * (size_t)b->nv * sizeof *Sbuf);
+    double *w = Sbuf + 6 * lin;
+    if (b->type == MBD_JOINT_FREE)
+        w[0] = w[7] = 1.0;   /* the angular columns are the body axes */
+    w[14] = 1.0;
 }

@@ -46,6 +46,9 @@ static inline void mbd__joint_compose(mbd_xform *X, const mbd_body *b, const dou
     X->r[2] = T->r[2] + d[2];
 }
 
+/* Writes the entries of a multi-DOF joint's S that never change into Sbuf (once, when the
+ * workspace is made); mbd__joint_calc_multi then writes only the others (joint.c). */
+void mbd__joint_init_subspace(const mbd_body *b, double *Sbuf);
 /* Spherical, floating and free joints (joint.c). */
 void mbd__joint_calc_multi(const mbd_body *b, const double *q, const double *qd,
                            const double *qdd, mbd_xform *X, double *Sbuf, const double **S,
@@ -88,6 +91,125 @@ static inline void mbd__joint_calc(const mbd_body *b, const double *q, const dou
     for (int i = 0; i < 6; i++) {
         vJ[i] = b->S1[i] * v;
         aJ[i] = b->S1[i] * a;
+    }
+}
+
+
+/* ---- revolute and prismatic joints along a coordinate axis +-e_k ----
+ * Most real joints are. Their X_J is a plane rotation or a shift along e_k and S = +-e_k,
+ * so the step v_i = X v_p + vJ, a_i = X a_p + aJ + v_i x vJ is done as X_J (X_T v_p) with
+ * the zeros left out, and tau = S^T f is one component. Same results as the generic path;
+ * k is a constant in each inlined copy, so the vectors stay in registers. */
+
+#if defined(__GNUC__)
+#define MBD__INLINE static inline __attribute__((always_inline))
+#else
+#define MBD__INLINE static inline
+#endif
+
+/* a motion vector [w; u] from parent axes to joint-frame axes through the fixed placement
+ * X_T: [E_T w; E_T (u - r x w)] */
+MBD__INLINE void mbd__tree_motion(const mbd_body *b, double w[3], double u[3])
+{
+    const double *r = b->tree.r;
+    double u0 = u[0] - (r[1] * w[2] - r[2] * w[1]);
+    double u1 = u[1] - (r[2] * w[0] - r[0] * w[2]);
+    double u2 = u[2] - (r[0] * w[1] - r[1] * w[0]);
+    u[0] = u0; u[1] = u1; u[2] = u2;
+    if (b->tree_rotates) {
+        mbd__mat3_vec(w, b->tree.E, w);
+        mbd__mat3_vec(u, b->tree.E, u);
+    }
+}
+
+/* the body's motion (v, a) and transform X from its parent's motion (vp, ap), joint along
+ * axis_sign e_k; x, xd, xdd are the joint's coordinate, rate and acceleration */
+MBD__INLINE void mbd__aligned_motion_k(const int k, const mbd_body *b, double x, double xd,
+                                       double xdd, const double vp[6], const double ap[6],
+                                       mbd_xform *X, double v[6], double a[6])
+{
+    const int i1 = (k + 1) % 3, i2 = (k + 2) % 3;
+    const double *T = b->tree.E;
+    double sg = b->axis_sign;
+    double w[3] = { vp[0], vp[1], vp[2] }, u[3] = { vp[3], vp[4], vp[5] };
+    double aw[3] = { ap[0], ap[1], ap[2] }, au[3] = { ap[3], ap[4], ap[5] };
+    x *= sg; xd *= sg; xdd *= sg;   /* now along +e_k */
+    mbd__tree_motion(b, w, u);
+    mbd__tree_motion(b, aw, au);
+    if (b->type == MBD_JOINT_REVOLUTE) {
+        double c, s;
+        mbd__sincos(x, &s, &c);
+        /* X_J = rotation by x about e_k: components i1, i2 turn by -x */
+#define MBD__TURN(p) do { double t1 = c * p[i1] + s * p[i2]; \
+                          p[i2] = c * p[i2] - s * p[i1]; p[i1] = t1; } while (0)
+        MBD__TURN(w); MBD__TURN(u); MBD__TURN(aw); MBD__TURN(au);
+#undef MBD__TURN
+        w[k] += xd;
+        aw[k] += xdd;
+        /* v_i x vJ with vJ = [xd e_k; 0] */
+        aw[i1] += xd * w[i2]; aw[i2] -= xd * w[i1];
+        au[i1] += xd * u[i2]; au[i2] -= xd * u[i1];
+        /* E = E_J E_T: rows i1, i2 of E_T turn, row k stays */
+        if (b->tree_rotates) {
+            for (int j = 0; j < 3; j++) {
+                X->E[3 * k + j] = T[3 * k + j];
+                X->E[3 * i1 + j] = c * T[3 * i1 + j] + s * T[3 * i2 + j];
+                X->E[3 * i2 + j] = c * T[3 * i2 + j] - s * T[3 * i1 + j];
+            }
+        } else {
+            X->E[3 * k + k] = 1.0; X->E[3 * k + i1] = 0.0; X->E[3 * k + i2] = 0.0;
+            X->E[3 * i1 + k] = 0.0; X->E[3 * i1 + i1] = c; X->E[3 * i1 + i2] = s;
+            X->E[3 * i2 + k] = 0.0; X->E[3 * i2 + i1] = -s; X->E[3 * i2 + i2] = c;
+        }
+        X->r[0] = b->tree.r[0]; X->r[1] = b->tree.r[1]; X->r[2] = b->tree.r[2];
+    } else {
+        /* X_J = shift by x e_k: u -= x e_k x w */
+        u[i1] += x * w[i2]; u[i2] -= x * w[i1];
+        au[i1] += x * aw[i2]; au[i2] -= x * aw[i1];
+        u[k] += xd;
+        au[k] += xdd;
+        /* v_i x vJ with vJ = [0; xd e_k] */
+        au[i1] += xd * w[i2]; au[i2] -= xd * w[i1];
+        /* E = E_T, r = r_T + E_T^T (x e_k) */
+        for (int j = 0; j < 9; j++)
+            X->E[j] = T[j];
+        for (int j = 0; j < 3; j++)
+            X->r[j] = b->tree.r[j] + x * (b->tree_rotates ? T[3 * k + j] : (double)(j == k));
+    }
+    v[0] = w[0]; v[1] = w[1]; v[2] = w[2]; v[3] = u[0]; v[4] = u[1]; v[5] = u[2];
+    a[0] = aw[0]; a[1] = aw[1]; a[2] = aw[2]; a[3] = au[0]; a[4] = au[1]; a[5] = au[2];
+}
+
+/* mbd__aligned_motion_k for the body's own k (b->axis_k >= 0) */
+static inline void mbd__aligned_motion(const mbd_body *b, double x, double xd, double xdd,
+                                       const double vp[6], const double ap[6], mbd_xform *X,
+                                       double v[6], double a[6])
+{
+    switch (b->axis_k) {
+    case 0: mbd__aligned_motion_k(0, b, x, xd, xdd, vp, ap, X, v, a); break;
+    case 1: mbd__aligned_motion_k(1, b, x, xd, xdd, vp, ap, X, v, a); break;
+    default: mbd__aligned_motion_k(2, b, x, xd, xdd, vp, ap, X, v, a); break;
+    }
+}
+
+/* tau = S^T f for the body's joint (S its motion subspace, nv columns) */
+static inline void mbd__joint_project(const mbd_body *b, const double *S, const double f[6],
+                                      double *tau)
+{
+    if (b->axis_k >= 0) {
+        tau[0] = b->axis_sign * f[b->type == MBD_JOINT_REVOLUTE ? b->axis_k : 3 + b->axis_k];
+        return;
+    }
+    if (b->nv == 1) {
+        tau[0] = S[0] * f[0] + S[1] * f[1] + S[2] * f[2] + S[3] * f[3] + S[4] * f[4] + S[5] * f[5];
+        return;
+    }
+    /* the columns of multi-DOF joints are purely linear (the first lin) or purely angular */
+    int lin = b->type == MBD_JOINT_SPHERICAL ? 0 : 3;
+    for (int j = 0; j < b->nv; j++) {
+        const double *s = S + 6 * j, *g = j < lin ? f + 3 : f;
+        int o = j < lin ? 3 : 0;
+        tau[j] = s[o] * g[0] + s[o + 1] * g[1] + s[o + 2] * g[2];
     }
 }
 

@@ -7,8 +7,10 @@
 void mbd__forward_pass(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
                        const double *qdd, const double base_acc[6])
 {
-    for (int i = 0; i < m->nbody; i++)
-        mbd__body_motion(m, d, i, q, qd, qdd, base_acc);
+    for (int i = 0; i < m->nbody; i++) {
+        double v[6], a[6];
+        mbd__body_motion(m, d, i, q, qd, qdd, base_acc, v, a);
+    }
     d->q_valid = 1;
     d->poses_valid = 0;
     d->kin_valid = 0;
@@ -18,6 +20,10 @@ void mbd__forward_pass(const mbd_model *m, mbd_data *d, const double *q, const d
 int mbd__check_state(const mbd_model *m, const double *q, const double *qd, const double *qdd,
                      const char *fn)
 {
+    /* the common case in one sweep; the checks below then name what is wrong */
+    if (q && mbd__all_finite(q, m->nq) && !m->quaternion_count &&
+        (!qd || mbd__all_finite(qd, m->nv)) && (!qdd || mbd__all_finite(qdd, m->nv)))
+        return MBD_OK;
     int rc = mbd__check_vector(q, m->nq, 1, "q", fn);
     if (!rc && m->quaternion_count)
         rc = mbd__check_quaternions(m, q, fn);

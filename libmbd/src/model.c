@@ -225,6 +225,13 @@ int mbd_model_add_body(mbd_model *m, const mbd_body_def *d, int *id)
                         : d->joint == MBD_JOINT_HELICAL ? b.pitch * b.axis[k] : 0.0;
         }
     }
+    b.axis_k = -1;
+    b.axis_sign = 1.0;
+    for (int k = 0; k < 3 && (d->joint == MBD_JOINT_REVOLUTE || d->joint == MBD_JOINT_PRISMATIC); k++)
+        if (b.axis[(k + 1) % 3] == 0.0 && b.axis[(k + 2) % 3] == 0.0) {
+            b.axis_k = k;
+            b.axis_sign = b.axis[k] > 0.0 ? 1.0 : -1.0;
+        }
 
     char warning[256];
     int irc = mbd__check_inertia(name, d->mass, d->inertia, m->strict, warning, sizeof warning);

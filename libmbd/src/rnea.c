@@ -14,14 +14,9 @@ static void rnea(const mbd_model *m, mbd_data *d, const double *q, const double 
 
     /* forward: motion of each body, then f_i = I a_i + v_i x* I v_i */
     for (int i = 0; i < m->nbody; i++) {
-        mbd__body_motion(m, d, i, q, qd, qdd, base_acc);
-        const mbd_inertia *I = &m->body[i].inertia;
-        double Iv[6], t[6], f[6];
-        mbd__inertia_apply(f, I, d->a[i]);
-        mbd__inertia_apply(Iv, I, d->v[i]);
-        mbd__cross_force(t, d->v[i], Iv);
-        for (int k = 0; k < 6; k++)
-            d->f[i][k] = f[k] + t[k];
+        double v[6], a[6];
+        mbd__body_motion(m, d, i, q, qd, qdd, base_acc, v, a);
+        mbd__body_wrench(d->f[i], &m->body[i].inertia, v, a);
     }
     d->q_valid = 1;
     d->poses_valid = 0;
@@ -31,12 +26,8 @@ static void rnea(const mbd_model *m, mbd_data *d, const double *q, const double 
     /* backward: tau_i = S_i^T f_i, f_parent += X^T f_i */
     for (int i = m->nbody - 1; i >= 0; i--) {
         const mbd_body *b = &m->body[i];
-        const double *S = d->Sp[i], *f = d->f[i];
-        for (int j = 0; j < b->nv; j++) {
-            const double *s = S + 6 * j;
-            tau[b->vadr + j] = s[0] * f[0] + s[1] * f[1] + s[2] * f[2]
-                             + s[3] * f[3] + s[4] * f[4] + s[5] * f[5];
-        }
+        const double *f = d->f[i];
+        mbd__joint_project(b, d->Sp[i], f, tau + b->vadr);
         if (b->parent >= 0) {
             double t[6];
             mbd__xform_force_inv(t, &d->X[i], f);

@@ -42,4 +42,48 @@ static inline void mbd__sincos(double x, double *s, double *c)
     }
 }
 
+/* sine and cosine of three angles at once, lane by lane the same kernel as mbd__sincos
+ * (the reduction's rounding to an integer is done by adding 1.5 * 2^52, exact for these
+ * magnitudes); the Tait-Bryan joints need three. */
+static inline void mbd__sincos3(const double x[3], double s[3], double c[3])
+{
+#if defined(__GNUC__)
+    typedef double v4d __attribute__((vector_size(32)));
+    typedef long long v4i __attribute__((vector_size(32)));
+    if (fabs(x[0]) < 1e5 && fabs(x[1]) < 1e5 && fabs(x[2]) < 1e5) {
+        const double shift = 6755399441055744.0;   /* 1.5 * 2^52 */
+        v4d X = { x[0], x[1], x[2], 0.0 };
+        v4d y = X * INV_PIO2 + shift;
+        v4d n = y - shift;
+        v4i quad = (v4i)y & 3;   /* n mod 4 sits in the low bits of y */
+        v4d r = ((X - n * PIO2_HI) - n * PIO2_MID) - n * PIO2_LO;
+        v4d z = r * r;
+        v4d sr = r + r * z * (-1.66666666666666324348e-01 + z * (8.33333333332248946124e-03
+               + z * (-1.98412698298579493134e-04 + z * (2.75573137070700676789e-06
+               + z * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10)))));
+        v4d q = z * z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03
+              + z * (2.48015872894767294178e-05 + z * (-2.75573143513906633035e-07
+              + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11)))));
+        v4d hz = 0.5 * z, w = 1.0 - hz;
+        v4d cr = w + (((1.0 - w) - hz) + q);
+        /* quadrants 1 and 3 swap sine and cosine; the sign bit flips the sine in 2 and 3,
+           the cosine in 1 and 2 */
+        v4i swap = (quad & 1) != 0;
+        v4i sign = (v4i)(v4d){ -0.0, -0.0, -0.0, -0.0 };
+        v4i si = ((v4i)sr & ~swap) | ((v4i)cr & swap);
+        v4i ci = ((v4i)cr & ~swap) | ((v4i)sr & swap);
+        si ^= sign & ((quad & 2) != 0);
+        ci ^= sign & (((quad + 1) & 2) != 0);
+        v4d sv = (v4d)si, cv = (v4d)ci;
+        for (int k = 0; k < 3; k++) {
+            s[k] = sv[k];
+            c[k] = cv[k];
+        }
+        return;
+    }
+#endif
+    for (int k = 0; k < 3; k++)
+        mbd__sincos(x[k], &s[k], &c[k]);
+}
+
 #endif
