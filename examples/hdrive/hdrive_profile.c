@@ -221,9 +221,10 @@ void hdrive_profile_eval(const hdrive_profile *p, double t, double q[HDRIVE_NQ],
             const double w = 2.0 * pi * p->platform_freq[i];
             const double a = p->platform_amp[i];
             const double arg = w * t + p->platform_phase[i];
-            v[0][i] = a * sin(arg);
-            v[1][i] = a * w * cos(arg);
-            v[2][i] = -a * w * w * sin(arg);
+            const double sn = sin(arg), cs = cos(arg);   /* one sincos call */
+            v[0][i] = a * sn;
+            v[1][i] = a * w * cs;
+            v[2][i] = -w * w * v[0][i];
         }
     }
     double s[3];

@@ -90,7 +90,7 @@ void mbd_data_free(mbd_data *d)
     mbd__free(d);
 }
 
-int mbd__check_call(const mbd_model *m, const mbd_data *d, const char *fn)
+int mbd__check_call_slow(const mbd_model *m, const mbd_data *d, const char *fn)
 {
     if (!m)
         return mbd__fail(MBD_ERR_NULL, "%s: model is NULL", fn);

@@ -49,9 +49,7 @@ int mbd__find_nonfinite(const double *x, int n)
     return -1;
 }
 
-int mbd__check_result(const double *x, int n, const char *fn)
+int mbd__check_result_slow(const char *fn)
 {
-    if (mbd__all_finite(x, n))
-        return MBD_OK;
     return mbd__fail(MBD_ERR_NONFINITE, "%s: the result overflowed (inputs too large)", fn);
 }

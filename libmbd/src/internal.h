@@ -22,9 +22,6 @@ int mbd__fail(int status, const char *fmt, ...)
     __attribute__((format(printf, 2, 3)))
 #endif
     ;
-/* MBD_OK if the n outputs are finite, else MBD_ERR_NONFINITE: finite but huge inputs can
- * overflow inside an algorithm. */
-int mbd__check_result(const double *x, int n, const char *fn);
 /* Appends one line to the model's warnings; returns MBD_WARNING (or MBD_ERR_NOMEM). */
 int mbd__model_warn(mbd_model *m, const char *fmt, ...)
 #if defined(__GNUC__)
@@ -33,29 +30,48 @@ int mbd__model_warn(mbd_model *m, const char *fmt, ...)
     ;
 /* Index of the first non-finite entry of x[0..n), or -1. */
 int mbd__find_nonfinite(const double *x, int n);
-/* 1 if x[0..n) are all finite: x - x is +0 for finite x and NaN otherwise, summed four
- * lanes at a time (inline: state vectors are short, and every call checks them). */
+/* Sums x - x over x[0..n) into acc: +0 for finite entries, NaN otherwise, four lanes at a
+ * time (inline: state vectors are short and every call checks them). */
 #if defined(__GNUC__)
 typedef double mbd__v4d __attribute__((vector_size(32)));
-#endif
-static inline int mbd__all_finite(const double *x, int n)
+static inline void mbd__finite_acc(mbd__v4d *acc, const double *x, int n)
 {
-    double s = 0.0;
     int i = 0;
-#if defined(__GNUC__)
-    mbd__v4d acc = { 0.0, 0.0, 0.0, 0.0 };
     for (; i + 4 <= n; i += 4) {
         mbd__v4d v;
         memcpy(&v, x + i, sizeof v);
-        acc += v - v;
+        *acc += v - v;
     }
-    s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    if (i < n) {
+        mbd__v4d t = { x[i], i + 1 < n ? x[i + 1] : 0.0, i + 2 < n ? x[i + 2] : 0.0, 0.0 };
+        *acc += t - t;
+    }
+}
+#define MBD__FINITE_SUM(acc) (((acc)[0] + (acc)[1]) + ((acc)[2] + (acc)[3]))
+#else
+typedef double mbd__v4d;
+static inline void mbd__finite_acc(mbd__v4d *acc, const double *x, int n)
+{
+    for (int i = 0; i < n; i++)
+        *acc += x[i] - x[i];
+}
+#define MBD__FINITE_SUM(acc) (acc)
 #endif
-    for (; i < n; i++)
-        s += x[i] - x[i];
-    return s == 0.0;
+/* 1 if x[0..n) are all finite */
+static inline int mbd__all_finite(const double *x, int n)
+{
+    mbd__v4d acc = { 0.0 };
+    mbd__finite_acc(&acc, x, n);
+    return MBD__FINITE_SUM(acc) == 0.0;
 }
 
+/* MBD_OK if the n outputs are finite, else MBD_ERR_NONFINITE: finite but huge inputs can
+ * overflow inside an algorithm. */
+int mbd__check_result_slow(const char *fn);
+static inline int mbd__check_result(const double *x, int n, const char *fn)
+{
+    return mbd__all_finite(x, n) ? MBD_OK : mbd__check_result_slow(fn);
+}
 /* Rotation matrix of a (not necessarily normalised, nonzero) quaternion (w, x, y, z). */
 void mbd__quaternion_rotation(double R[9], const double quat[4]);
 /* Checks that the quaternions of free joints in q are unit (to 1e-6). */
@@ -138,7 +154,13 @@ void mbd__subtract_loads(const mbd_model *m, mbd_data *d, const mbd_load *loads,
 /* Composite inertias Ic (body axes) from the transforms X, leaves to root (crba.c). */
 void mbd__composite_inertias(const mbd_model *m, mbd_data *d);
 /* Validates model and data pairing; returns MBD_OK or an error with its message. */
-int mbd__check_call(const mbd_model *m, const mbd_data *d, const char *fn);
+int mbd__check_call_slow(const mbd_model *m, const mbd_data *d, const char *fn);
+static inline int mbd__check_call(const mbd_model *m, const mbd_data *d, const char *fn)
+{
+    if (m && d && m->finalized && d->model == m)
+        return MBD_OK;
+    return mbd__check_call_slow(m, d, fn);
+}
 /* Checks a state vector: non-NULL when required, finite. */
 int mbd__check_vector(const double *x, int n, int required, const char *what, const char *fn);
 /* Forward recursion: X, S, vJ, cJ, v, a for every body (qd, qdd may be NULL); base_acc
@@ -189,9 +211,25 @@ static inline void mbd__body_motion(const mbd_model *m, mbd_data *d, int i, cons
     }
 }
 
-/* Checks q (required), qd and qdd (optional) for NULL and NaN/Inf. */
-int mbd__check_state(const mbd_model *m, const double *q, const double *qd, const double *qdd,
-                     const char *fn);
+/* Checks q (required), qd and qdd (optional) for NULL and NaN/Inf, and free joints'
+ * quaternions; the slow path names what is wrong. */
+int mbd__check_state_slow(const mbd_model *m, const double *q, const double *qd,
+                          const double *qdd, const char *fn);
+static inline int mbd__check_state(const mbd_model *m, const double *q, const double *qd,
+                                   const double *qdd, const char *fn)
+{
+    if (q && !m->quaternion_count) {
+        mbd__v4d acc = { 0.0 };
+        mbd__finite_acc(&acc, q, m->nq);
+        if (qd)
+            mbd__finite_acc(&acc, qd, m->nv);
+        if (qdd)
+            mbd__finite_acc(&acc, qdd, m->nv);
+        if (MBD__FINITE_SUM(acc) == 0.0)
+            return MBD_OK;
+    }
+    return mbd__check_state_slow(m, q, qd, qdd, fn);
+}
 /* Joint transforms for q, and zero-velocity terms; marks poses stale. */
 void mbd__update_transforms(const mbd_model *m, mbd_data *d, const double *q);
 /* World poses R0, p0 from X (if stale). */

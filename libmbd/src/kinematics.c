@@ -17,13 +17,9 @@ void mbd__forward_pass(const mbd_model *m, mbd_data *d, const double *q, const d
     d->wrench_valid = 0;
 }
 
-int mbd__check_state(const mbd_model *m, const double *q, const double *qd, const double *qdd,
-                     const char *fn)
+int mbd__check_state_slow(const mbd_model *m, const double *q, const double *qd,
+                          const double *qdd, const char *fn)
 {
-    /* the common case in one sweep; the checks below then name what is wrong */
-    if (q && mbd__all_finite(q, m->nq) && !m->quaternion_count &&
-        (!qd || mbd__all_finite(qd, m->nv)) && (!qdd || mbd__all_finite(qdd, m->nv)))
-        return MBD_OK;
     int rc = mbd__check_vector(q, m->nq, 1, "q", fn);
     if (!rc && m->quaternion_count)
         rc = mbd__check_quaternions(m, q, fn);

@@ -34,12 +34,13 @@ static inline void mbd__sincos(double x, double *s, double *c)
     /* 1 - z/2 + q, with the rounding error of 1 - z/2 put back */
     double hz = 0.5 * z, w = 1.0 - hz;
     double cr = w + (((1.0 - w) - hz) + q);
-    switch ((long)n & 3) {
-    case 0: *s = sr;  *c = cr;  break;
-    case 1: *s = cr;  *c = -sr; break;
-    case 2: *s = -sr; *c = -cr; break;
-    default: *s = -cr; *c = sr; break;
-    }
+    /* the quadrant picks and signs without a branch: joint angles are random to a branch
+       predictor */
+    static const double sign_s[4] = { 1.0, 1.0, -1.0, -1.0 }, sign_c[4] = { 1.0, -1.0, -1.0, 1.0 };
+    long quad = (long)n & 3;
+    double pick[2] = { sr, cr };
+    *s = sign_s[quad] * pick[quad & 1];
+    *c = sign_c[quad] * pick[(quad & 1) ^ 1];
 }
 
 /* sine and cosine of three angles at once, lane by lane the same kernel as mbd__sincos
