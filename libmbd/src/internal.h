@@ -167,47 +167,45 @@ int mbd__check_vector(const double *x, int n, int required, const char *what, co
  * is the acceleration of the world, [0; linear] ([0; -g] for RNEA's gravity trick). */
 void mbd__forward_pass(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
                        const double *qdd, const double base_acc[6]);
-/* One step of the forward recursion for body i (its parent done): X, S, v_i, a_i, which
- * also come back in v and a. */
+/* One step of the forward recursion for body i (its parent done): X, S, v_i, a_i. */
 static inline void mbd__body_motion(const mbd_model *m, mbd_data *d, int i, const double *q,
                                     const double *qd, const double *qdd,
-                                    const double base_acc[6], double v[6], double a[6])
+                                    const double base_acc[6])
 {
     static const double rest[6] = { 0 };
     const mbd_body *b = &m->body[i];
     const mbd_xform *X = &d->X[i];
     int p = b->parent;
+    double *v = d->v[i], *a = d->a[i];
     if (b->axis_k >= 0) {
         mbd__aligned_motion(b, q[b->qadr], qd ? qd[b->vadr] : 0.0, qdd ? qdd[b->vadr] : 0.0,
                             p < 0 ? rest : d->v[p], p < 0 ? base_acc : d->a[p], &d->X[i], v, a);
-    } else {
-        double vJ[6], aJ[6];
-        mbd__joint_calc(b, q + b->qadr, qd ? qd + b->vadr : NULL, qdd ? qdd + b->vadr : NULL,
-                        &d->X[i], d->S + 6 * b->vadr, &d->Sp[i], vJ, aJ);
-        if (p < 0) {
-            /* the world does not turn: v_i = vJ, a_i = X a_world + aJ = [0; E a_world] + aJ */
-            mbd__mat3_vec(a + 3, X->E, base_acc + 3);
-            for (int k = 0; k < 3; k++) {
-                a[k] = aJ[k];
-                a[3 + k] += aJ[3 + k];
-            }
-            for (int k = 0; k < 6; k++)
-                v[k] = vJ[k];
-        } else {
-            /* v_i = X v_parent + vJ; a_i = X a_parent + aJ + v_i x vJ */
-            double t[6];
-            mbd__xform_motion(v, X, d->v[p]);
-            for (int k = 0; k < 6; k++)
-                v[k] += vJ[k];
-            mbd__xform_motion(a, X, d->a[p]);
-            mbd__cross_motion(t, v, vJ);
-            for (int k = 0; k < 6; k++)
-                a[k] += t[k] + aJ[k];
-        }
+        return;
     }
+    double vJ[6], aJ[6], t[6];
+    mbd__joint_calc(b, q + b->qadr, qd ? qd + b->vadr : NULL, qdd ? qdd + b->vadr : NULL,
+                    &d->X[i], d->S + 6 * b->vadr, &d->Sp[i], vJ, aJ);
+    if (p < 0) {
+        /* the world does not turn: v_i = vJ, a_i = X a_world + aJ = [0; E a_world] + aJ */
+        mbd__mat3_vec(t, X->E, base_acc + 3);
+        for (int k = 0; k < 3; k++) {
+            v[k] = vJ[k];
+            v[3 + k] = vJ[3 + k];
+            a[k] = aJ[k];
+            a[3 + k] = t[k] + aJ[3 + k];
+        }
+        return;
+    }
+    /* v_i = X v_parent + vJ; a_i = X a_parent + aJ + v_i x vJ */
+    double vi[6], ai[6];
+    mbd__xform_motion(vi, X, d->v[p]);
+    for (int k = 0; k < 6; k++)
+        vi[k] += vJ[k];
+    mbd__xform_motion(ai, X, d->a[p]);
+    mbd__cross_motion(t, vi, vJ);
     for (int k = 0; k < 6; k++) {
-        d->v[i][k] = v[k];
-        d->a[i][k] = a[k];
+        v[k] = vi[k];
+        a[k] = ai[k] + t[k] + aJ[k];
     }
 }
 

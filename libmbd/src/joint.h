@@ -123,32 +123,19 @@ MBD__INLINE void mbd__tree_motion(const mbd_body *b, double w[3], double u[3])
 }
 
 /* the body's motion (v, a) and transform X from its parent's motion (vp, ap), joint along
- * axis_sign e_k; x, xd, xdd are the joint's coordinate, rate and acceleration */
+ * axis_sign e_k; x, xd, xdd are the joint's coordinate, rate and acceleration. X first,
+ * then v, then a, so that few values are live at once. */
 MBD__INLINE void mbd__aligned_motion_k(const int k, const mbd_body *b, double x, double xd,
                                        double xdd, const double vp[6], const double ap[6],
                                        mbd_xform *X, double v[6], double a[6])
 {
     const int i1 = (k + 1) % 3, i2 = (k + 2) % 3;
     const double *T = b->tree.E;
-    double sg = b->axis_sign;
-    double w[3] = { vp[0], vp[1], vp[2] }, u[3] = { vp[3], vp[4], vp[5] };
-    double aw[3] = { ap[0], ap[1], ap[2] }, au[3] = { ap[3], ap[4], ap[5] };
+    const int revolute = b->type == MBD_JOINT_REVOLUTE;
+    double sg = b->axis_sign, c = 1.0, s = 0.0;
     x *= sg; xd *= sg; xdd *= sg;   /* now along +e_k */
-    mbd__tree_motion(b, w, u);
-    mbd__tree_motion(b, aw, au);
-    if (b->type == MBD_JOINT_REVOLUTE) {
-        double c, s;
+    if (revolute) {
         mbd__sincos(x, &s, &c);
-        /* X_J = rotation by x about e_k: components i1, i2 turn by -x */
-#define MBD__TURN(p) do { double t1 = c * p[i1] + s * p[i2]; \
-                          p[i2] = c * p[i2] - s * p[i1]; p[i1] = t1; } while (0)
-        MBD__TURN(w); MBD__TURN(u); MBD__TURN(aw); MBD__TURN(au);
-#undef MBD__TURN
-        w[k] += xd;
-        aw[k] += xdd;
-        /* v_i x vJ with vJ = [xd e_k; 0] */
-        aw[i1] += xd * w[i2]; aw[i2] -= xd * w[i1];
-        au[i1] += xd * u[i2]; au[i2] -= xd * u[i1];
         /* E = E_J E_T: rows i1, i2 of E_T turn, row k stays */
         if (b->tree_rotates) {
             for (int j = 0; j < 3; j++) {
@@ -163,20 +150,44 @@ MBD__INLINE void mbd__aligned_motion_k(const int k, const mbd_body *b, double x,
         }
         X->r[0] = b->tree.r[0]; X->r[1] = b->tree.r[1]; X->r[2] = b->tree.r[2];
     } else {
-        /* X_J = shift by x e_k: u -= x e_k x w */
-        u[i1] += x * w[i2]; u[i2] -= x * w[i1];
-        au[i1] += x * aw[i2]; au[i2] -= x * aw[i1];
-        u[k] += xd;
-        au[k] += xdd;
-        /* v_i x vJ with vJ = [0; xd e_k] */
-        au[i1] += xd * w[i2]; au[i2] -= xd * w[i1];
         /* E = E_T, r = r_T + E_T^T (x e_k) */
         for (int j = 0; j < 9; j++)
             X->E[j] = T[j];
         for (int j = 0; j < 3; j++)
             X->r[j] = b->tree.r[j] + x * (b->tree_rotates ? T[3 * k + j] : (double)(j == k));
     }
+    /* X_J turns components i1, i2 by -x (revolute) or shifts the origin by x e_k, so that
+       u -= x e_k x w (prismatic) */
+#define MBD__JOINT_XFORM(w, u) do { \
+        if (revolute) { \
+            double t1 = c * w[i1] + s * w[i2]; w[i2] = c * w[i2] - s * w[i1]; w[i1] = t1; \
+            t1 = c * u[i1] + s * u[i2]; u[i2] = c * u[i2] - s * u[i1]; u[i1] = t1; \
+        } else { \
+            u[i1] += x * w[i2]; u[i2] -= x * w[i1]; \
+        } } while (0)
+    /* v = X v_p + vJ */
+    double w[3] = { vp[0], vp[1], vp[2] }, u[3] = { vp[3], vp[4], vp[5] };
+    mbd__tree_motion(b, w, u);
+    MBD__JOINT_XFORM(w, u);
+    if (revolute)
+        w[k] += xd;
+    else
+        u[k] += xd;
     v[0] = w[0]; v[1] = w[1]; v[2] = w[2]; v[3] = u[0]; v[4] = u[1]; v[5] = u[2];
+    /* a = X a_p + aJ + v x vJ, with v x vJ = xd [w x e_k; u x e_k] (revolute) or
+       xd [0; w x e_k] (prismatic) */
+    double aw[3] = { ap[0], ap[1], ap[2] }, au[3] = { ap[3], ap[4], ap[5] };
+    mbd__tree_motion(b, aw, au);
+    MBD__JOINT_XFORM(aw, au);
+#undef MBD__JOINT_XFORM
+    if (revolute) {
+        aw[k] += xdd;
+        aw[i1] += xd * w[i2]; aw[i2] -= xd * w[i1];
+        au[i1] += xd * u[i2]; au[i2] -= xd * u[i1];
+    } else {
+        au[k] += xdd;
+        au[i1] += xd * w[i2]; au[i2] -= xd * w[i1];
+    }
     a[0] = aw[0]; a[1] = aw[1]; a[2] = aw[2]; a[3] = au[0]; a[4] = au[1]; a[5] = au[2];
 }
 
@@ -190,6 +201,44 @@ static inline void mbd__aligned_motion(const mbd_body *b, double x, double xd, d
     case 1: mbd__aligned_motion_k(1, b, x, xd, xdd, vp, ap, X, v, a); break;
     default: mbd__aligned_motion_k(2, b, x, xd, xdd, vp, ap, X, v, a); break;
     }
+}
+
+/* acc += X^T f: the wrench f on the body carried to its parent, for an aligned joint with
+ * no placement rotation (E = I for prismatic, a plane rotation about e_k for revolute) */
+MBD__INLINE void mbd__aligned_force_k(const int k, const mbd_body *b, const mbd_xform *X,
+                                      const double f[6], double acc[6])
+{
+    const int i1 = (k + 1) % 3, i2 = (k + 2) % 3;
+    double n[3] = { f[0], f[1], f[2] }, g[3] = { f[3], f[4], f[5] };
+    if (b->type == MBD_JOINT_REVOLUTE) {
+        double c = X->E[3 * i1 + i1], s = X->E[3 * i1 + i2];
+#define MBD__UNTURN(p) do { double t1 = c * p[i1] - s * p[i2]; \
+                            p[i2] = s * p[i1] + c * p[i2]; p[i1] = t1; } while (0)
+        MBD__UNTURN(n); MBD__UNTURN(g);
+#undef MBD__UNTURN
+    }
+    const double *r = X->r;
+    acc[0] += n[0] + (r[1] * g[2] - r[2] * g[1]);
+    acc[1] += n[1] + (r[2] * g[0] - r[0] * g[2]);
+    acc[2] += n[2] + (r[0] * g[1] - r[1] * g[0]);
+    acc[3] += g[0]; acc[4] += g[1]; acc[5] += g[2];
+}
+
+/* acc += X^T f for body b's transform X (X^T f is f in the parent's frame) */
+static inline void mbd__joint_force_to_parent(const mbd_body *b, const mbd_xform *X,
+                                              const double f[6], double acc[6])
+{
+    if (b->axis_k >= 0 && !b->tree_rotates) {
+        switch (b->axis_k) {
+        case 0: mbd__aligned_force_k(0, b, X, f, acc); return;
+        case 1: mbd__aligned_force_k(1, b, X, f, acc); return;
+        default: mbd__aligned_force_k(2, b, X, f, acc); return;
+        }
+    }
+    double t[6];
+    mbd__xform_force_inv(t, X, f);
+    for (int k = 0; k < 6; k++)
+        acc[k] += t[k];
 }
 
 /* tau = S^T f for the body's joint (S its motion subspace, nv columns) */

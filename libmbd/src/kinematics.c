@@ -7,10 +7,8 @@
 void mbd__forward_pass(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
                        const double *qdd, const double base_acc[6])
 {
-    for (int i = 0; i < m->nbody; i++) {
-        double v[6], a[6];
-        mbd__body_motion(m, d, i, q, qd, qdd, base_acc, v, a);
-    }
+    for (int i = 0; i < m->nbody; i++)
+        mbd__body_motion(m, d, i, q, qd, qdd, base_acc);
     d->q_valid = 1;
     d->poses_valid = 0;
     d->kin_valid = 0;

@@ -14,9 +14,8 @@ static void rnea(const mbd_model *m, mbd_data *d, const double *q, const double 
 
     /* forward: motion of each body, then f_i = I a_i + v_i x* I v_i */
     for (int i = 0; i < m->nbody; i++) {
-        double v[6], a[6];
-        mbd__body_motion(m, d, i, q, qd, qdd, base_acc, v, a);
-        mbd__body_wrench(d->f[i], &m->body[i].inertia, v, a);
+        mbd__body_motion(m, d, i, q, qd, qdd, base_acc);
+        mbd__body_wrench(d->f[i], &m->body[i].inertia, d->v[i], d->a[i]);
     }
     d->q_valid = 1;
     d->poses_valid = 0;
@@ -28,12 +27,8 @@ static void rnea(const mbd_model *m, mbd_data *d, const double *q, const double 
         const mbd_body *b = &m->body[i];
         const double *f = d->f[i];
         mbd__joint_project(b, d->Sp[i], f, tau + b->vadr);
-        if (b->parent >= 0) {
-            double t[6];
-            mbd__xform_force_inv(t, &d->X[i], f);
-            for (int k = 0; k < 6; k++)
-                d->f[b->parent][k] += t[k];
-        }
+        if (b->parent >= 0)
+            mbd__joint_force_to_parent(b, &d->X[i], f, d->f[b->parent]);
     }
     d->wrench_valid = 1;
 }

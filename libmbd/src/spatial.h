@@ -146,29 +146,35 @@ static inline void mbd__inertia_apply(double out[6], const mbd_inertia *I, const
 }
 
 /* f = I a + v x* (I v), the wrench that gives a body of inertia I, moving with v, the
- * acceleration a (RBDA eq 5.9); the inertia is read once for both products */
+ * acceleration a (RBDA eq 5.9). With v = [w; u], a = [b; c], I v = [J w + h x u; m u - h x w]:
+ *   f_lin = m c - h x b + w x g,                       g = m u - h x w
+ *   f_ang = J b + w x (J w) + h x c + u x g + w x (h x u)
+ * computed in that order so that few values are live at once (no register spills). */
 static inline void mbd__body_wrench(double f[6], const mbd_inertia *I, const double v[6],
                                     const double a[6])
 {
-    const double *J = I->I;
-    double j0 = J[0], j1 = J[1], j2 = J[2], j4 = J[4], j5 = J[5], j8 = J[8];   /* symmetric */
-    double h0 = I->h[0], h1 = I->h[1], h2 = I->h[2], mass = I->m;
     double w0 = v[0], w1 = v[1], w2 = v[2], u0 = v[3], u1 = v[4], u2 = v[5];
     double b0 = a[0], b1 = a[1], b2 = a[2], c0 = a[3], c1 = a[4], c2 = a[5];
-    /* I v = [n; g] */
-    double n0 = j0 * w0 + j1 * w1 + j2 * w2 + (h1 * u2 - h2 * u1);
-    double n1 = j1 * w0 + j4 * w1 + j5 * w2 + (h2 * u0 - h0 * u2);
-    double n2 = j2 * w0 + j5 * w1 + j8 * w2 + (h0 * u1 - h1 * u0);
+    double h0 = I->h[0], h1 = I->h[1], h2 = I->h[2], mass = I->m;
     double g0 = mass * u0 - (h1 * w2 - h2 * w1);
     double g1 = mass * u1 - (h2 * w0 - h0 * w2);
     double g2 = mass * u2 - (h0 * w1 - h1 * w0);
-    /* I a + [w x n + u x g; w x g] */
-    f[0] = j0 * b0 + j1 * b1 + j2 * b2 + (h1 * c2 - h2 * c1) + (w1 * n2 - w2 * n1) + (u1 * g2 - u2 * g1);
-    f[1] = j1 * b0 + j4 * b1 + j5 * b2 + (h2 * c0 - h0 * c2) + (w2 * n0 - w0 * n2) + (u2 * g0 - u0 * g2);
-    f[2] = j2 * b0 + j5 * b1 + j8 * b2 + (h0 * c1 - h1 * c0) + (w0 * n1 - w1 * n0) + (u0 * g1 - u1 * g0);
     f[3] = mass * c0 - (h1 * b2 - h2 * b1) + (w1 * g2 - w2 * g1);
     f[4] = mass * c1 - (h2 * b0 - h0 * b2) + (w2 * g0 - w0 * g2);
     f[5] = mass * c2 - (h0 * b1 - h1 * b0) + (w0 * g1 - w1 * g0);
+    /* p = h x c + u x g + w x (h x u) */
+    double k0 = h1 * u2 - h2 * u1, k1 = h2 * u0 - h0 * u2, k2 = h0 * u1 - h1 * u0;
+    double p0 = (h1 * c2 - h2 * c1) + (u1 * g2 - u2 * g1) + (w1 * k2 - w2 * k1);
+    double p1 = (h2 * c0 - h0 * c2) + (u2 * g0 - u0 * g2) + (w2 * k0 - w0 * k2);
+    double p2 = (h0 * c1 - h1 * c0) + (u0 * g1 - u1 * g0) + (w0 * k1 - w1 * k0);
+    const double *J = I->I;   /* symmetric: one triangle */
+    double j0 = J[0], j1 = J[1], j2 = J[2], j4 = J[4], j5 = J[5], j8 = J[8];
+    double n0 = j0 * w0 + j1 * w1 + j2 * w2;
+    double n1 = j1 * w0 + j4 * w1 + j5 * w2;
+    double n2 = j2 * w0 + j5 * w1 + j8 * w2;
+    f[0] = j0 * b0 + j1 * b1 + j2 * b2 + (w1 * n2 - w2 * n1) + p0;
+    f[1] = j1 * b0 + j4 * b1 + j5 * b2 + (w2 * n0 - w0 * n2) + p1;
+    f[2] = j2 * b0 + j5 * b1 + j8 * b2 + (w0 * n1 - w1 * n0) + p2;
 }
 
 /* acc += X^T I X: the inertia I given in frame B added to acc in frame A (RBDA eq 2.66). */
