@@ -182,6 +182,12 @@ static inline void mbd__body_motion(const mbd_model *m, mbd_data *d, int i, cons
                             p < 0 ? rest : d->v[p], p < 0 ? base_acc : d->a[p], &d->X[i], v, a);
         return;
     }
+    if (b->type == MBD_JOINT_FLOATING) {
+        mbd__floating_motion(b, q + b->qadr, qd ? qd + b->vadr : NULL, qdd ? qdd + b->vadr : NULL,
+                             p < 0 ? NULL : d->v[p], p < 0 ? base_acc : d->a[p], &d->X[i],
+                             d->S + 6 * b->vadr, v, a);
+        return;
+    }
     double vJ[6], aJ[6], t[6];
     mbd__joint_calc(b, q + b->qadr, qd ? qd + b->vadr : NULL, qdd ? qdd + b->vadr : NULL,
                     &d->X[i], d->S + 6 * b->vadr, &d->Sp[i], vJ, aJ);

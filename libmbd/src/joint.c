@@ -6,89 +6,75 @@
 
 #include "internal.h"
 
-/* Tait-Bryan part shared by spherical and floating joints: EJ = R^T, the angular columns
- * of S in body axes (Sw, column-major: column k is the body-axes direction of rate k) and,
- * with rates, (dSw/dt) rates. */
-static void tait_bryan_calc(const double tb[3], const double *rates, double EJ[9],
-                            double Sw[9], double dSw[3])
+/* Tait-Bryan part shared by spherical and floating joints, angles tb with rates rd and
+ * accelerations rdd (NULL: zero): EJ = R^T (eq 22's A^10, the transpose of
+ * Rx(theta) Ry(psi) Rz(phi)); the angular columns of S in body axes, whose variable entries
+ * go to Sw (column 0 is (EJ[0], EJ[3], EJ[6]), column 1 is (sin phi, cos phi, 0), column 2
+ * is e3); w = Sw rd, the angular velocity, and dw = Sw rdd + (dSw/dt) rd. */
+MBD__INLINE void tait_bryan(const double tb[3], const double *rd, const double *rdd,
+                            double EJ[9], double Sw[5], double w[3], double dw[3])
 {
     double sn[3], cs[3];
     mbd__sincos3(tb, sn, cs);
     double st = sn[0], ct = cs[0], sp = sn[1], cp = cs[1], sf = sn[2], cf = cs[2];
-    /* EJ is the transpose of Rx(theta) Ry(psi) Rz(phi): eq 22's A^10 */
-    EJ[0] = cp * cf;   EJ[1] = ct * sf + st * sp * cf;  EJ[2] = st * sf - ct * sp * cf;
-    EJ[3] = -cp * sf;  EJ[4] = ct * cf - st * sp * sf;  EJ[5] = st * cf + ct * sp * sf;
-    EJ[6] = sp;        EJ[7] = -st * cp;                EJ[8] = ct * cp;
+    double spcf = sp * cf, spsf = sp * sf;
+    EJ[0] = cp * cf;   EJ[1] = ct * sf + st * spcf;  EJ[2] = st * sf - ct * spcf;
+    EJ[3] = -cp * sf;  EJ[4] = ct * cf - st * spsf;  EJ[5] = st * cf + ct * spsf;
+    EJ[6] = sp;        EJ[7] = -st * cp;             EJ[8] = ct * cp;
     /* omega_body = Rz(phi)^T Ry(psi)^T e1 thd + Rz(phi)^T e2 psd + e3 phd */
-    Sw[0] = cp * cf;  Sw[1] = -cp * sf;  Sw[2] = sp;
-    Sw[3] = sf;       Sw[4] = cf;        Sw[5] = 0.0;
-    Sw[6] = 0.0;      Sw[7] = 0.0;       Sw[8] = 1.0;
-    if (!rates)
-        return;
-    double thd = rates[0], psd = rates[1], phd = rates[2];
-    /* d/dt of the first two columns, contracted with (thd, psd) */
-    dSw[0] = thd * (-sp * cf * psd - cp * sf * phd) + psd * cf * phd;
-    dSw[1] = thd * (sp * sf * psd - cp * cf * phd) - psd * sf * phd;
-    dSw[2] = thd * cp * psd;
+    Sw[0] = EJ[0]; Sw[1] = EJ[3]; Sw[2] = sp; Sw[3] = sf; Sw[4] = cf;
+    w[0] = w[1] = w[2] = dw[0] = dw[1] = dw[2] = 0.0;
+    if (rd) {
+        double thd = rd[0], psd = rd[1], phd = rd[2];
+        w[0] = EJ[0] * thd + sf * psd;
+        w[1] = EJ[3] * thd + cf * psd;
+        w[2] = sp * thd + phd;
+        /* d/dt of the first two columns, contracted with (thd, psd) */
+        dw[0] = thd * (-spcf * psd - cp * sf * phd) + psd * cf * phd;
+        dw[1] = thd * (spsf * psd - cp * cf * phd) - psd * sf * phd;
+        dw[2] = thd * cp * psd;
+    }
+    if (rdd) {
+        dw[0] += EJ[0] * rdd[0] + sf * rdd[1];
+        dw[1] += EJ[3] * rdd[0] + cf * rdd[1];
+        dw[2] += sp * rdd[0] + rdd[2];
+    }
 }
 
 void mbd__joint_calc_multi(const mbd_body *b, const double *q, const double *qd,
                            const double *qdd, mbd_xform *X, double *Sbuf, const double **S,
                            double vJ[6], double aJ[6])
 {
-    double EJ[9], Sw[9], dSw[3];
+    double EJ[9], Sw[5];
+    *S = Sbuf;   /* its constant entries are in place (mbd__joint_init_subspace) */
     switch (b->type) {
     case MBD_JOINT_SPHERICAL:
-        tait_bryan_calc(q, qd, EJ, Sw, dSw);
+        tait_bryan(q, qd, qdd, EJ, Sw, vJ, aJ);
         mbd__joint_compose(X, b, EJ, NULL);
-        /* the constant entries are in place (mbd__joint_init_subspace) */
         Sbuf[0] = Sw[0]; Sbuf[1] = Sw[1]; Sbuf[2] = Sw[2];
         Sbuf[6] = Sw[3]; Sbuf[7] = Sw[4];
-        *S = Sbuf;
-        memset(vJ, 0, 6 * sizeof(double));
-        memset(aJ, 0, 6 * sizeof(double));
-        if (qd) {
-            vJ[0] = Sw[0] * qd[0] + Sw[3] * qd[1];
-            vJ[1] = Sw[1] * qd[0] + Sw[4] * qd[1];
-            vJ[2] = Sw[2] * qd[0] + qd[2];
-            aJ[0] = dSw[0]; aJ[1] = dSw[1]; aJ[2] = dSw[2];
-        }
-        if (qdd) {
-            aJ[0] += Sw[0] * qdd[0] + Sw[3] * qdd[1];
-            aJ[1] += Sw[1] * qdd[0] + Sw[4] * qdd[1];
-            aJ[2] += Sw[2] * qdd[0] + qdd[2];
-        }
+        vJ[3] = vJ[4] = vJ[5] = aJ[3] = aJ[4] = aJ[5] = 0.0;
         return;
     case MBD_JOINT_FLOATING:
-        tait_bryan_calc(q + 3, qd ? qd + 3 : NULL, EJ, Sw, dSw);
+        tait_bryan(q + 3, qd ? qd + 3 : NULL, qdd ? qdd + 3 : NULL, EJ, Sw, vJ, aJ);
         mbd__joint_compose(X, b, EJ, q);
-        /* translation columns: the joint frame's axes seen in body axes (columns of EJ);
-           the constant entries are in place (mbd__joint_init_subspace) */
+        /* translation columns: the joint frame's axes seen in body axes (columns of EJ) */
         for (int k = 0; k < 3; k++) {
             double *s = Sbuf + 6 * k;
             s[3] = EJ[k]; s[4] = EJ[3 + k]; s[5] = EJ[6 + k];
         }
         Sbuf[18] = Sw[0]; Sbuf[19] = Sw[1]; Sbuf[20] = Sw[2];
         Sbuf[24] = Sw[3]; Sbuf[25] = Sw[4];
-        *S = Sbuf;
-        memset(vJ, 0, 6 * sizeof(double));
-        memset(aJ, 0, 6 * sizeof(double));
+        /* vJ = [omega; EJ pd]; d(EJ)/dt = -omega x EJ in body axes, so the linear part of
+           cJ is -omega x (EJ pd) */
+        vJ[3] = vJ[4] = vJ[5] = aJ[3] = aJ[4] = aJ[5] = 0.0;
         if (qd) {
-            /* vJ = [Sw rates; EJ pd]; d(EJ)/dt = -omega_J x EJ in body axes, so the linear
-               part of cJ is -omega_J x (EJ pd) */
             mbd__mat3_vec(vJ + 3, EJ, qd);
-            vJ[0] = Sw[0] * qd[3] + Sw[3] * qd[4];
-            vJ[1] = Sw[1] * qd[3] + Sw[4] * qd[4];
-            vJ[2] = Sw[2] * qd[3] + qd[5];
             mbd__cross3(aJ + 3, vJ + 3, vJ);
-            aJ[0] = dSw[0]; aJ[1] = dSw[1]; aJ[2] = dSw[2];
         }
         if (qdd) {
             double t[3];
             mbd__mat3_vec(t, EJ, qdd);
-            aJ[0] += Sw[0] * qdd[3] + Sw[3] * qdd[4];
-            aJ[1] += Sw[1] * qdd[3] + Sw[4] * qdd[4];
-            aJ[2] += Sw[2] * qdd[3] + qdd[5];
             aJ[3] += t[0]; aJ[4] += t[1]; aJ[5] += t[2];
         }
         return;
@@ -104,7 +90,6 @@ void mbd__joint_calc_multi(const mbd_body *b, const double *q, const double *qd,
             double *s = Sbuf + 6 * k;
             s[3] = EJ[k]; s[4] = EJ[3 + k]; s[5] = EJ[6 + k];
         }
-        *S = Sbuf;
         memset(vJ, 0, 6 * sizeof(double));
         memset(aJ, 0, 6 * sizeof(double));
         if (qd) {
@@ -138,4 +123,82 @@ void mbd__joint_init_subspace(const mbd_body *b, double *Sbuf)
     if (b->type == MBD_JOINT_FREE)
         w[0] = w[7] = 1.0;   /* the angular columns are the body axes */
     w[14] = 1.0;
+}
+
+#if defined(__GNUC__) && !defined(__clang__)
+__attribute__((optimize("no-tree-slp-vectorize")))
+#endif
+void mbd__floating_motion(const mbd_body *b, const double *q, const double *qd,
+                          const double *qdd, const double *vp, const double ap[6],
+                          mbd_xform *X, double *Sbuf, double v[6], double a[6])
+{
+    /* scalars rather than small arrays throughout: the compiler keeps them in registers */
+    static const double zero[6] = { 0 };
+    if (!qd)
+        qd = zero;
+    if (!qdd)
+        qdd = zero;
+    double sn[3], cs[3];
+    mbd__sincos3(q + 3, sn, cs);
+    const double st = sn[0], ct = cs[0], sp = sn[1], cp = cs[1], sf = sn[2], cf = cs[2];
+    const double spcf = sp * cf, spsf = sp * sf;
+    /* EJ = (Rx(theta) Ry(psi) Rz(phi))^T, eq 22's A^10 */
+    const double e0 = cp * cf, e1 = ct * sf + st * spcf, e2 = st * sf - ct * spcf;
+    const double e3 = -cp * sf, e4 = ct * cf - st * spsf, e5 = st * cf + ct * spsf;
+    const double e6 = sp, e7 = -st * cp, e8 = ct * cp;
+    const double EJ[9] = { e0, e1, e2, e3, e4, e5, e6, e7, e8 };
+    if (b->tree_rotates) {
+        mbd__joint_compose(X, b, EJ, q);
+    } else {
+        X->E[0] = e0; X->E[1] = e1; X->E[2] = e2;
+        X->E[3] = e3; X->E[4] = e4; X->E[5] = e5;
+        X->E[6] = e6; X->E[7] = e7; X->E[8] = e8;
+        X->r[0] = b->tree.r[0] + q[0];
+        X->r[1] = b->tree.r[1] + q[1];
+        X->r[2] = b->tree.r[2] + q[2];
+    }
+    /* S's variable entries: the translation columns are EJ's columns, the first two angular
+       columns (e0, e3, sin psi) and (sin phi, cos phi, 0) */
+    Sbuf[3] = e0; Sbuf[4] = e3; Sbuf[5] = e6;
+    Sbuf[9] = e1; Sbuf[10] = e4; Sbuf[11] = e7;
+    Sbuf[15] = e2; Sbuf[16] = e5; Sbuf[17] = e8;
+    Sbuf[18] = e0; Sbuf[19] = e3; Sbuf[20] = sp;
+    Sbuf[24] = sf; Sbuf[25] = cf;
+    /* vJ = [w; EJ pd] */
+    const double thd = qd[3], psd = qd[4], phd = qd[5];
+    const double w0 = e0 * thd + sf * psd, w1 = e3 * thd + cf * psd, w2 = sp * thd + phd;
+    const double l0 = e0 * qd[0] + e1 * qd[1] + e2 * qd[2];
+    const double l1 = e3 * qd[0] + e4 * qd[1] + e5 * qd[2];
+    const double l2 = e6 * qd[0] + e7 * qd[1] + e8 * qd[2];
+    /* aJ = [Sw rdd + (dSw/dt) rd; EJ pdd - w x (EJ pd)] (d(EJ)/dt = -w x EJ in body axes) */
+    const double b0 = thd * (-spcf * psd - cp * sf * phd) + psd * cf * phd
+                    + e0 * qdd[3] + sf * qdd[4];
+    const double b1 = thd * (spsf * psd - cp * cf * phd) - psd * sf * phd
+                    + e3 * qdd[3] + cf * qdd[4];
+    const double b2 = thd * cp * psd + sp * qdd[3] + qdd[5];
+    const double c0 = e0 * qdd[0] + e1 * qdd[1] + e2 * qdd[2] + (l1 * w2 - l2 * w1);
+    const double c1 = e3 * qdd[0] + e4 * qdd[1] + e5 * qdd[2] + (l2 * w0 - l0 * w2);
+    const double c2 = e6 * qdd[0] + e7 * qdd[1] + e8 * qdd[2] + (l0 * w1 - l1 * w0);
+    if (!vp) {
+        /* a root: v = vJ, a = aJ + X a_world with a_world = [0; ap_lin] */
+        const double *E = X->E, g0 = ap[3], g1 = ap[4], g2 = ap[5];
+        v[0] = w0; v[1] = w1; v[2] = w2; v[3] = l0; v[4] = l1; v[5] = l2;
+        a[0] = b0; a[1] = b1; a[2] = b2;
+        a[3] = c0 + (E[0] * g0 + E[1] * g1 + E[2] * g2);
+        a[4] = c1 + (E[3] * g0 + E[4] * g1 + E[5] * g2);
+        a[5] = c2 + (E[6] * g0 + E[7] * g1 + E[8] * g2);
+        return;
+    }
+    const double vJ[6] = { w0, w1, w2, l0, l1, l2 };
+    double vi[6], ai[6], t[6];
+    mbd__xform_motion(vi, X, vp);
+    for (int k = 0; k < 6; k++)
+        vi[k] += vJ[k];
+    mbd__xform_motion(ai, X, ap);
+    mbd__cross_motion(t, vi, vJ);
+    ai[0] += b0; ai[1] += b1; ai[2] += b2; ai[3] += c0; ai[4] += c1; ai[5] += c2;
+    for (int k = 0; k < 6; k++) {
+        v[k] = vi[k];
+        a[k] = ai[k] + t[k];
+    }
 }

@@ -241,6 +241,12 @@ static inline void mbd__joint_force_to_parent(const mbd_body *b, const mbd_xform
         acc[k] += t[k];
 }
 
+/* The forward step of a floating joint: X, S, and the body's motion v, a from its parent's
+ * (vp NULL for a root, whose parent is the world with acceleration ap = [0; a_world]) */
+void mbd__floating_motion(const mbd_body *b, const double *q, const double *qd,
+                          const double *qdd, const double *vp, const double ap[6],
+                          mbd_xform *X, double *Sbuf, double v[6], double a[6]);
+
 /* tau = S^T f for the body's joint (S its motion subspace, nv columns) */
 static inline void mbd__joint_project(const mbd_body *b, const double *S, const double f[6],
                                       double *tau)
