@@ -222,6 +222,25 @@ int mbd__check_state_slow(const mbd_model *m, const double *q, const double *qd,
 static inline int mbd__check_state(const mbd_model *m, const double *q, const double *qd,
                                    const double *qdd, const char *fn)
 {
+#if defined(__GNUC__)
+    if (q && qd && qdd && m->nq == m->nv && !m->quaternion_count) {
+        /* the usual call: the three vectors in one sweep */
+        mbd__v4d acc = { 0.0 };
+        double sum = 0.0;
+        int i = 0, n = m->nv;
+        for (; i + 4 <= n; i += 4) {
+            mbd__v4d x, y, z;
+            memcpy(&x, q + i, sizeof x);
+            memcpy(&y, qd + i, sizeof y);
+            memcpy(&z, qdd + i, sizeof z);
+            acc += (x - x) + (y - y) + (z - z);
+        }
+        for (; i < n; i++)
+            sum += (q[i] - q[i]) + (qd[i] - qd[i]) + (qdd[i] - qdd[i]);
+        if (sum + MBD__FINITE_SUM(acc) == 0.0)
+            return MBD_OK;
+    } else
+#endif
     if (q && !m->quaternion_count) {
         mbd__v4d acc = { 0.0 };
         mbd__finite_acc(&acc, q, m->nq);

@@ -125,9 +125,6 @@ void mbd__joint_init_subspace(const mbd_body *b, double *Sbuf)
     w[14] = 1.0;
 }
 
-#if defined(__GNUC__) && !defined(__clang__)
-__attribute__((optimize("no-tree-slp-vectorize")))
-#endif
 void mbd__floating_motion(const mbd_body *b, const double *q, const double *qd,
                           const double *qdd, const double *vp, const double ap[6],
                           mbd_xform *X, double *Sbuf, double v[6], double a[6])
