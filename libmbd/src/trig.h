@@ -6,6 +6,7 @@
 #ifndef MBD_TRIG_H
 #define MBD_TRIG_H
 
+#include <float.h>
 #include <math.h>
 
 /* pi/2 split so that n * PIO2_HI and n * PIO2_MID are exact for |n| < 2^20 */
@@ -13,6 +14,7 @@
 #define PIO2_MID 6.07710050630396597660e-11
 #define PIO2_LO  2.02226624879595063154e-21
 #define INV_PIO2 6.36619772367581382433e-01
+#define MBD__ROUND_SHIFT 6755399441055744.0   /* 1.5 * 2^52 */
 
 static inline void mbd__sincos(double x, double *s, double *c)
 {
@@ -21,8 +23,13 @@ static inline void mbd__sincos(double x, double *s, double *c)
         *c = cos(x);
         return;
     }
-    /* n = nearest integer to x / (pi/2), r = x - n pi/2 in [-pi/4, pi/4] */
-    double n = nearbyint(x * INV_PIO2);
+    /* n = nearest integer to x / (pi/2), r = x - n pi/2 in [-pi/4, pi/4]; adding 1.5 * 2^52
+       rounds to an integer without a libm call (nearbyint is one without SSE4.1) */
+#if defined(FLT_EVAL_METHOD) && FLT_EVAL_METHOD == 0
+    double n = (x * INV_PIO2 + MBD__ROUND_SHIFT) - MBD__ROUND_SHIFT;
+#else
+    double n = nearbyint(x * INV_PIO2);   /* extended-precision evaluation breaks the trick */
+#endif
     double r = ((x - n * PIO2_HI) - n * PIO2_MID) - n * PIO2_LO;
     double z = r * r;
     double sr = r + r * z * (-1.66666666666666324348e-01 + z * (8.33333333332248946124e-03
@@ -43,19 +50,17 @@ static inline void mbd__sincos(double x, double *s, double *c)
     *c = sign_c[quad] * pick[(quad & 1) ^ 1];
 }
 
-/* sine and cosine of three angles at once, lane by lane the same kernel as mbd__sincos
- * (the reduction's rounding to an integer is done by adding 1.5 * 2^52, exact for these
- * magnitudes); the Tait-Bryan joints need three. */
+/* sine and cosine of three angles at once, lane by lane the same kernel as mbd__sincos;
+ * the Tait-Bryan joints need three. */
 static inline void mbd__sincos3(const double x[3], double s[3], double c[3])
 {
 #if defined(__GNUC__)
     typedef double v4d __attribute__((vector_size(32)));
     typedef long long v4i __attribute__((vector_size(32)));
     if (fabs(x[0]) < 1e5 && fabs(x[1]) < 1e5 && fabs(x[2]) < 1e5) {
-        const double shift = 6755399441055744.0;   /* 1.5 * 2^52 */
         v4d X = { x[0], x[1], x[2], 0.0 };
-        v4d y = X * INV_PIO2 + shift;
-        v4d n = y - shift;
+        v4d y = X * INV_PIO2 + MBD__ROUND_SHIFT;
+        v4d n = y - MBD__ROUND_SHIFT;
         v4i quad = (v4i)y & 3;   /* n mod 4 sits in the low bits of y */
         v4d r = ((X - n * PIO2_HI) - n * PIO2_MID) - n * PIO2_LO;
         v4d z = r * r;
