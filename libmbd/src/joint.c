@@ -143,8 +143,8 @@ void mbd__floating_motion(const mbd_body *b, const double *q, const double *qd,
     const double e0 = cp * cf, e1 = ct * sf + st * spcf, e2 = st * sf - ct * spcf;
     const double e3 = -cp * sf, e4 = ct * cf - st * spsf, e5 = st * cf + ct * spsf;
     const double e6 = sp, e7 = -st * cp, e8 = ct * cp;
-    const double EJ[9] = { e0, e1, e2, e3, e4, e5, e6, e7, e8 };
     if (b->tree_rotates) {
+        const double EJ[9] = { e0, e1, e2, e3, e4, e5, e6, e7, e8 };
         mbd__joint_compose(X, b, EJ, q);
     } else {
         X->E[0] = e0; X->E[1] = e1; X->E[2] = e2;

@@ -255,17 +255,21 @@ static inline void mbd__joint_project(const mbd_body *b, const double *S, const 
         tau[0] = b->axis_sign * f[b->type == MBD_JOINT_REVOLUTE ? b->axis_k : 3 + b->axis_k];
         return;
     }
-    if (b->nv == 1) {
-        tau[0] = S[0] * f[0] + S[1] * f[1] + S[2] * f[2] + S[3] * f[3] + S[4] * f[4] + S[5] * f[5];
+    if (b->nv <= 1) {   /* fixed joints have no DOF */
+        if (b->nv == 1)
+            tau[0] = S[0] * f[0] + S[1] * f[1] + S[2] * f[2] + S[3] * f[3] + S[4] * f[4]
+                   + S[5] * f[5];
         return;
     }
-    /* the columns of multi-DOF joints are purely linear (the first lin) or purely angular */
-    int lin = b->type == MBD_JOINT_SPHERICAL ? 0 : 3;
-    for (int j = 0; j < b->nv; j++) {
-        const double *s = S + 6 * j, *g = j < lin ? f + 3 : f;
-        int o = j < lin ? 3 : 0;
-        tau[j] = s[o] * g[0] + s[o + 1] * g[1] + s[o + 2] * g[2];
+    /* the columns of multi-DOF joints are purely angular (spherical) or three linear then
+       three angular (floating, free) */
+    if (b->type != MBD_JOINT_SPHERICAL) {
+        for (int j = 0; j < 3; j++, S += 6)
+            tau[j] = S[3] * f[3] + S[4] * f[4] + S[5] * f[5];
+        tau += 3;
     }
+    for (int j = 0; j < 3; j++, S += 6)
+        tau[j] = S[0] * f[0] + S[1] * f[1] + S[2] * f[2];
 }
 
 #endif

@@ -8,6 +8,7 @@
 
 #include <float.h>
 #include <math.h>
+#include <string.h>
 
 /* pi/2 split so that n * PIO2_HI and n * PIO2_MID are exact for |n| < 2^20 */
 #define PIO2_HI  1.57079632673412561417e+00
@@ -80,11 +81,11 @@ static inline void mbd__sincos3(const double x[3], double s[3], double c[3])
         v4i ci = ((v4i)cr & ~swap) | ((v4i)sr & swap);
         si ^= sign & ((quad & 2) != 0);
         ci ^= sign & (((quad + 1) & 2) != 0);
-        v4d sv = (v4d)si, cv = (v4d)ci;
-        for (int k = 0; k < 3; k++) {
-            s[k] = sv[k];
-            c[k] = cv[k];
-        }
+        double sv[4], cv[4];   /* whole-vector stores, then the three lanes */
+        memcpy(sv, &si, sizeof sv);
+        memcpy(cv, &ci, sizeof cv);
+        s[0] = sv[0]; s[1] = sv[1]; s[2] = sv[2];
+        c[0] = cv[0]; c[1] = cv[1]; c[2] = cv[2];
         return;
     }
 #endif
