@@ -716,6 +716,7 @@ static const struct alg_entry {
 } algs[] = {
     { "mbd_id", run_mbd_id }, { "mj_rne", run_mj_rne }, { "mj_inverse", run_mj_inverse },
     { "mbd_M", run_mbd_M }, { "mj_M", run_mj_M },
+    { "mbd_fd", run_mbd_fd }, { "mj_forward", run_mj_forward },
 };
 
 /* callgrind collects only inside this function (--toggle-collect), so model loading and

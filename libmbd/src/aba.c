@@ -167,25 +167,13 @@ static int aba(const mbd_model *m, mbd_data *d, const double *q, const double *q
 
     /* pass 1, root to leaves: velocities, velocity-product accelerations c_i (kept in a),
        rigid-body inertias and bias forces pA_i (kept in f) */
+    static const double still[6] = { 0 };
     for (int i = 0; i < n; i++) {
         const mbd_body *b = &m->body[i];
-        double vJ[6], cJ[6], v[6];
-        mbd__joint_calc(b, q + b->qadr, qd ? qd + b->vadr : NULL, NULL, &d->X[i],
-                        d->S + 6 * b->vadr, &d->Sp[i], vJ, cJ);
-        double *c = d->a[i];
-        if (b->parent < 0) {
-            memcpy(v, vJ, sizeof v);
-            memcpy(c, cJ, sizeof v);   /* v x vJ = vJ x vJ = 0 */
-        } else {
-            double t[6];
-            mbd__xform_motion(v, &d->X[i], d->v[b->parent]);
-            for (int k = 0; k < 6; k++)
-                v[k] += vJ[k];
-            mbd__cross_motion(t, v, vJ);
-            for (int k = 0; k < 6; k++)
-                c[k] = cJ[k] + t[k];
-        }
-        memcpy(d->v[i], v, sizeof v);
+        /* the forward step with qdd = 0 and the parent at rest leaves c_i in a_i */
+        int p = b->parent;
+        mbd__body_step(m, d, i, q, qd, NULL, p < 0 ? NULL : d->v[p], still);
+        const double *v = d->v[i];
         const mbd_inertia *I = &b->inertia;
         double Iv[6];
         abi_from_inertia(d->IA[i], I);

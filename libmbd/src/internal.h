@@ -167,33 +167,32 @@ int mbd__check_vector(const double *x, int n, int required, const char *what, co
  * is the acceleration of the world, [0; linear] ([0; -g] for RNEA's gravity trick). */
 void mbd__forward_pass(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
                        const double *qdd, const double base_acc[6]);
-/* One step of the forward recursion for body i (its parent done): X, S, v_i, a_i. */
-static inline void mbd__body_motion(const mbd_model *m, mbd_data *d, int i, const double *q,
-                                    const double *qd, const double *qdd,
-                                    const double base_acc[6])
+/* One step of the forward recursion for body i: X, S, and its motion v_i, a_i from the
+ * parent's, vp and ap (vp NULL for a root, with ap = [0; the world's acceleration]). */
+static inline void mbd__body_step(const mbd_model *m, mbd_data *d, int i, const double *q,
+                                  const double *qd, const double *qdd, const double *vp,
+                                  const double ap[6])
 {
     static const double rest[6] = { 0 };
     const mbd_body *b = &m->body[i];
     const mbd_xform *X = &d->X[i];
-    int p = b->parent;
     double *v = d->v[i], *a = d->a[i];
     if (b->axis_k >= 0) {
         mbd__aligned_motion(b, q[b->qadr], qd ? qd[b->vadr] : 0.0, qdd ? qdd[b->vadr] : 0.0,
-                            p < 0 ? rest : d->v[p], p < 0 ? base_acc : d->a[p], &d->X[i], v, a);
+                            vp ? vp : rest, ap, &d->X[i], v, a);
         return;
     }
     if (b->type == MBD_JOINT_FLOATING) {
         mbd__floating_motion(b, q + b->qadr, qd ? qd + b->vadr : NULL, qdd ? qdd + b->vadr : NULL,
-                             p < 0 ? NULL : d->v[p], p < 0 ? base_acc : d->a[p], &d->X[i],
-                             d->S + 6 * b->vadr, v, a);
+                             vp, ap, &d->X[i], d->S + 6 * b->vadr, v, a);
         return;
     }
     double vJ[6], aJ[6], t[6];
     mbd__joint_calc(b, q + b->qadr, qd ? qd + b->vadr : NULL, qdd ? qdd + b->vadr : NULL,
                     &d->X[i], d->S + 6 * b->vadr, &d->Sp[i], vJ, aJ);
-    if (p < 0) {
+    if (!vp) {
         /* the world does not turn: v_i = vJ, a_i = X a_world + aJ = [0; E a_world] + aJ */
-        mbd__mat3_vec(t, X->E, base_acc + 3);
+        mbd__mat3_vec(t, X->E, ap + 3);
         for (int k = 0; k < 3; k++) {
             v[k] = vJ[k];
             v[3 + k] = vJ[3 + k];
@@ -204,15 +203,25 @@ static inline void mbd__body_motion(const mbd_model *m, mbd_data *d, int i, cons
     }
     /* v_i = X v_parent + vJ; a_i = X a_parent + aJ + v_i x vJ */
     double vi[6], ai[6];
-    mbd__xform_motion(vi, X, d->v[p]);
+    mbd__xform_motion(vi, X, vp);
     for (int k = 0; k < 6; k++)
         vi[k] += vJ[k];
-    mbd__xform_motion(ai, X, d->a[p]);
+    mbd__xform_motion(ai, X, ap);
     mbd__cross_motion(t, vi, vJ);
     for (int k = 0; k < 6; k++) {
         v[k] = vi[k];
         a[k] = ai[k] + t[k] + aJ[k];
     }
+}
+
+/* The step with the parent's motion from the workspace (its parent done): the true v_i, a_i
+ * when the world accelerates with base_acc = [0; linear]. */
+static inline void mbd__body_motion(const mbd_model *m, mbd_data *d, int i, const double *q,
+                                    const double *qd, const double *qdd,
+                                    const double base_acc[6])
+{
+    int p = m->body[i].parent;
+    mbd__body_step(m, d, i, q, qd, qdd, p < 0 ? NULL : d->v[p], p < 0 ? base_acc : d->a[p]);
 }
 
 /* Checks q (required), qd and qdd (optional) for NULL and NaN/Inf, and free joints'
