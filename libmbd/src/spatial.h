@@ -7,15 +7,17 @@
 #ifndef MBD_SPATIAL_H
 #define MBD_SPATIAL_H
 
+#include <string.h>
+
 typedef struct mbd_xform {
     double E[9];   /* row-major */
     double r[3];
 } mbd_xform;
 
 typedef struct mbd_inertia {
-    double m;
-    double h[3];   /* first moment m c */
     double I[9];   /* rotational inertia about the frame origin */
+    double h[3];   /* first moment m c */
+    double m;      /* last: four-wide loads of a row of I or of h stay inside the struct */
 } mbd_inertia;
 
 static inline void mbd__cross3(double out[3], const double a[3], const double b[3])
@@ -145,6 +147,52 @@ static inline void mbd__inertia_apply(double out[6], const mbd_inertia *I, const
     out[5] = mass * u2 - (h0 * w1 - h1 * w0);
 }
 
+#if defined(__AVX2__) && defined(__FMA__) && defined(__GNUC__)
+/* The same with AVX2: each 3-vector in one register (the fourth lane zero), cross products
+ * as a x b = yzx(a yzx(b) - yzx(a) b). Four-wide loads read one double past each 3-vector,
+ * always inside the arrays: v and a are read from offsets 0 and 2, I row 2 runs into h, h
+ * into m. */
+typedef double mbd__v4 __attribute__((vector_size(32)));
+static inline mbd__v4 mbd__load4(const double *p)
+{
+    mbd__v4 x;
+    memcpy(&x, p, sizeof x);
+    return x;
+}
+#define MBD__YZX(a) __builtin_shufflevector(a, a, 1, 2, 0, 3)
+#define MBD__LANE(a, k) __builtin_shufflevector(a, a, k, k, k, k)
+static inline void mbd__body_wrench(double f[6], const mbd_inertia *I, const double v[6],
+                                    const double a[6])
+{
+    const mbd__v4 zero = { 0.0, 0.0, 0.0, 0.0 };
+    mbd__v4 w = __builtin_shufflevector(mbd__load4(v), zero, 0, 1, 2, 4);
+    mbd__v4 u = __builtin_shufflevector(mbd__load4(v + 2), zero, 1, 2, 3, 4);
+    mbd__v4 b = __builtin_shufflevector(mbd__load4(a), zero, 0, 1, 2, 4);
+    mbd__v4 c = __builtin_shufflevector(mbd__load4(a + 2), zero, 1, 2, 3, 4);
+    mbd__v4 h = __builtin_shufflevector(mbd__load4(I->h), zero, 0, 1, 2, 4);
+    mbd__v4 j0 = mbd__load4(I->I), j1 = mbd__load4(I->I + 3), j2 = mbd__load4(I->I + 6);
+    j0 = __builtin_shufflevector(j0, zero, 0, 1, 2, 4);   /* rows = columns: symmetric */
+    j1 = __builtin_shufflevector(j1, zero, 0, 1, 2, 4);
+    j2 = __builtin_shufflevector(j2, zero, 0, 1, 2, 4);
+    mbd__v4 m = { I->m, I->m, I->m, I->m };
+    mbd__v4 wy = MBD__YZX(w), uy = MBD__YZX(u), hy = MBD__YZX(h);
+    /* I v = [n; g] = [J w + h x u; m u - h x w] */
+    mbd__v4 n = j0 * MBD__LANE(w, 0) + j1 * MBD__LANE(w, 1) + j2 * MBD__LANE(w, 2)
+              + MBD__YZX(h * uy - hy * u);
+    mbd__v4 g = m * u - MBD__YZX(h * wy - hy * w);
+    mbd__v4 ny = MBD__YZX(n), gy = MBD__YZX(g);
+    /* I a + v x* (I v) = [J b + h x c + w x n + u x g; m c - h x b + w x g] */
+    mbd__v4 fa = j0 * MBD__LANE(b, 0) + j1 * MBD__LANE(b, 1) + j2 * MBD__LANE(b, 2)
+               + MBD__YZX(h * MBD__YZX(c) - hy * c) + MBD__YZX(w * ny - wy * n)
+               + MBD__YZX(u * gy - uy * g);
+    mbd__v4 fl = m * c - MBD__YZX(h * MBD__YZX(b) - hy * b) + MBD__YZX(w * gy - wy * g);
+    mbd__v4 hi = __builtin_shufflevector(fa, fl, 2, 4, 5, 6);   /* f[2..5] */
+    memcpy(f, &fa, 2 * sizeof(double));
+    memcpy(f + 2, &hi, sizeof hi);
+}
+#undef MBD__YZX
+#undef MBD__LANE
+#else
 /* f = I a + v x* (I v), the wrench that gives a body of inertia I, moving with v, the
  * acceleration a (RBDA eq 5.9). With v = [w; u], a = [b; c], I v = [J w + h x u; m u - h x w]:
  *   f_lin = m c - h x b + w x g,                       g = m u - h x w
@@ -176,6 +224,7 @@ static inline void mbd__body_wrench(double f[6], const mbd_inertia *I, const dou
     f[1] = j1 * b0 + j4 * b1 + j5 * b2 + (w2 * n0 - w0 * n2) + p1;
     f[2] = j2 * b0 + j5 * b1 + j8 * b2 + (w0 * n1 - w1 * n0) + p2;
 }
+#endif
 
 /* acc += X^T I X: the inertia I given in frame B added to acc in frame A (RBDA eq 2.66). */
 static inline void mbd__inertia_add_to_parent(mbd_inertia *acc, const mbd_xform *X,
