@@ -124,7 +124,7 @@ uninstall:
 	rm -f $(DESTDIR)$(PREFIX)/include/mbd*.h $(DESTDIR)$(PREFIX)/lib/libmbd.* \
 	  $(DESTDIR)$(PREFIX)/lib/pkgconfig/libmbd.pc $(DESTDIR)$(PREFIX)/bin/mbd
 clean:
-	rm -rf build build-san
+	rm -rf build build-san build-clang build-avx2
 
 -include $(shell find $(BUILD) -name '*.d' 2>/dev/null)
 
