@@ -78,17 +78,18 @@ void mbd__quaternion_rotation(double R[9], const double quat[4]);
 int mbd__check_quaternions(const mbd_model *m, const double *q, const char *fn);
 /* ---- one body of the tree and its joint ---- */
 typedef struct mbd_body {
+    /* what the recursions read on every call comes first, together (fewer cache lines) */
     int parent;              /* index of the parent body, MBD_WORLD for a root */
     mbd_joint_type type;
     int nq, nv;              /* coordinates and DOFs of the joint */
     int qadr, vadr;          /* first coordinate in q, first DOF in qd */
-    double axis[3], pitch;   /* unit axis in joint frame; helical pitch */
-    double S1[6];            /* constant motion subspace of 1-DOF joints */
     int axis_k;              /* revolute/prismatic along +-e_k: k in 0..2 (joint.h's fast path), else -1 */
+    int tree_rotates;        /* 0 when the placement has no rotation */
     double axis_sign;        /* +-1: the axis is axis_sign e_k */
     mbd_xform tree;          /* parent body frame -> joint frame (fixed placement) */
-    int tree_rotates;        /* 0 when the placement has no rotation */
     mbd_inertia inertia;     /* spatial inertia about the body origin, body axes */
+    double axis[3], pitch;   /* unit axis in joint frame; helical pitch */
+    double S1[6];            /* constant motion subspace of 1-DOF joints */
     char *name, *joint_name;
 } mbd_body;
 
