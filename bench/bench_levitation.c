@@ -142,6 +142,6 @@ int main(void)
         mbd_model_free(plant);
     }
     if (csv && bench_csv_close(csv, "levitation.csv") == 0)
-        printf("results written to build/bench/levitation.csv\n");
+        printf("results written to levitation.csv in the bench build folder\n");
     return rc;
 }

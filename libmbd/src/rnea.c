@@ -20,7 +20,8 @@ static void rnea(const mbd_model *m, mbd_data *d, const double *q, const double 
     d->q_valid = 1;
     d->poses_valid = 0;
     d->kin_valid = 0;
-    mbd__subtract_loads(m, d, loads, nloads, need_poses);
+    if (nloads)
+        mbd__subtract_loads(m, d, loads, nloads, need_poses);
 
     /* backward: tau_i = S_i^T f_i, f_parent += X^T f_i */
     for (int i = m->nbody - 1; i >= 0; i--) {
@@ -43,7 +44,7 @@ int mbd_inverse_dynamics(const mbd_model *m, mbd_data *d, const double *q, const
         rc = mbd__check_state(m, q, qd, qdd, fn);
     if (!rc && !tau)
         rc = mbd__fail(MBD_ERR_NULL, "%s: tau is NULL", fn);
-    if (!rc)
+    if (!rc && nloads)
         rc = mbd__check_loads(m, loads, nloads, &need_poses, fn);
     if (rc)
         return rc;
