@@ -108,7 +108,7 @@ bench:
 bench-run: lib $(BENCH_BIN)
 	@for b in $(BENCH_BIN); do echo "== $$b"; MBD_BUILD=$(BUILD) $$b || exit 1; done
 	@if command -v gnuplot >/dev/null; then gnuplot -e "dir='$(BUILD)/bench'" bench/scaling.gp 2>/dev/null && \
-	  echo "plots: $(BUILD)/bench/scaling_chain.png $(BUILD)/bench/scaling_tree.png"; fi
+	  echo "plots: $(BUILD)/bench/scaling_chain.png $(BUILD)/bench/scaling_tree.png $(BUILD)/bench/scaling_ratio.png"; fi
 
 install: lib $(CLI_BIN)
 	install -d $(DESTDIR)$(PREFIX)/include $(DESTDIR)$(PREFIX)/lib/pkgconfig $(DESTDIR)$(PREFIX)/bin
