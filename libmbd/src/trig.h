@@ -17,6 +17,19 @@
 #define INV_PIO2 6.36619772367581382433e-01
 #define MBD__ROUND_SHIFT 6755399441055744.0   /* 1.5 * 2^52 */
 
+/* The kernels on [-pi/4, pi/4] for r with z = r^2, written once for doubles and for vectors
+ * of them: sin r (SR) and cos r (CR) = 1 - z/2 + q with the rounding error of 1 - z/2 put
+ * back. */
+#define MBD__SIN_KERNEL(r, z) ((r) + (r) * (z) * (-1.66666666666666324348e-01 \
+    + (z) * (8.33333333332248946124e-03 + (z) * (-1.98412698298579493134e-04 \
+    + (z) * (2.75573137070700676789e-06 + (z) * (-2.50507602534068634195e-08 \
+    + (z) * 1.58969099521155010221e-10))))))
+#define MBD__COS_TAIL(z) ((z) * (z) * (4.16666666666666019037e-02 \
+    + (z) * (-1.38888888888741095749e-03 + (z) * (2.48015872894767294178e-05 \
+    + (z) * (-2.75573143513906633035e-07 + (z) * (2.08757232129817482790e-09 \
+    + (z) * -1.13596475577881948265e-11))))))
+#define MBD__COS_KERNEL(z, hz, w) ((w) + (((1.0 - (w)) - (hz)) + MBD__COS_TAIL(z)))
+
 static inline void mbd__sincos(double x, double *s, double *c)
 {
     if (!(fabs(x) < 1e5)) {
@@ -32,16 +45,8 @@ static inline void mbd__sincos(double x, double *s, double *c)
     double n = nearbyint(x * INV_PIO2);   /* extended-precision evaluation breaks the trick */
 #endif
     double r = ((x - n * PIO2_HI) - n * PIO2_MID) - n * PIO2_LO;
-    double z = r * r;
-    double sr = r + r * z * (-1.66666666666666324348e-01 + z * (8.33333333332248946124e-03
-              + z * (-1.98412698298579493134e-04 + z * (2.75573137070700676789e-06
-              + z * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10)))));
-    double q = z * z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03
-             + z * (2.48015872894767294178e-05 + z * (-2.75573143513906633035e-07
-             + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11)))));
-    /* 1 - z/2 + q, with the rounding error of 1 - z/2 put back */
-    double hz = 0.5 * z, w = 1.0 - hz;
-    double cr = w + (((1.0 - w) - hz) + q);
+    double z = r * r, hz = 0.5 * z, w = 1.0 - hz;
+    double sr = MBD__SIN_KERNEL(r, z), cr = MBD__COS_KERNEL(z, hz, w);
     /* the quadrant picks and signs without a branch: joint angles are random to a branch
        predictor */
     static const double sign_s[4] = { 1.0, 1.0, -1.0, -1.0 }, sign_c[4] = { 1.0, -1.0, -1.0, 1.0 };
@@ -64,15 +69,8 @@ static inline void mbd__sincos3(const double x[3], double s[3], double c[3])
         v4d n = y - MBD__ROUND_SHIFT;
         v4i quad = (v4i)y & 3;   /* n mod 4 sits in the low bits of y */
         v4d r = ((X - n * PIO2_HI) - n * PIO2_MID) - n * PIO2_LO;
-        v4d z = r * r;
-        v4d sr = r + r * z * (-1.66666666666666324348e-01 + z * (8.33333333332248946124e-03
-               + z * (-1.98412698298579493134e-04 + z * (2.75573137070700676789e-06
-               + z * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10)))));
-        v4d q = z * z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03
-              + z * (2.48015872894767294178e-05 + z * (-2.75573143513906633035e-07
-              + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11)))));
-        v4d hz = 0.5 * z, w = 1.0 - hz;
-        v4d cr = w + (((1.0 - w) - hz) + q);
+        v4d z = r * r, hz = 0.5 * z, w = 1.0 - hz;
+        v4d sr = MBD__SIN_KERNEL(r, z), cr = MBD__COS_KERNEL(z, hz, w);
         /* quadrants 1 and 3 swap sine and cosine; the sign bit flips the sine in 2 and 3,
            the cosine in 1 and 2 */
         v4i swap = (quad & 1) != 0;
