@@ -52,8 +52,9 @@ $(BUILD)/obj/%.o: %.c
 	$(CC) $(CPPFLAGS_ALL) $(CFLAGS_ALL) -MMD -MP -c $< -o $@
 
 $(EX_OBJ): CPPFLAGS_ALL += -Iexamples
-# the library's kernels are scalar by design: the SLP vectoriser packs their 3-vectors into
-# pairs, then shuffles and spills them (callgrind: 3 % more instructions on RNEA)
+# the library's scalar kernels are written to stay in registers; the SLP vectoriser packs
+# their 3-vectors into pairs, then shuffles and spills them (callgrind: 3 % more instructions
+# on RNEA). Where vectors pay, spatial.h and trig.h write them out.
 $(LIB_OBJ): CFLAGS_ALL += -fno-tree-slp-vectorize
 
 $(STATIC): $(LIB_OBJ)

@@ -59,6 +59,13 @@ static void collect(const char *family, mbd_model *m)
     unsigned seed = 12345;
     for (int k = 0; k < POOL; k++)
         models_random_state(m, &seed, e->q + k * e->nq, e->qd + k * e->nv, e->qdd + k * e->nv);
+    for (int k = 0; k < POOL; k++)   /* every state must work before any is timed */
+        if (mbd_inverse_dynamics(m, e->d, e->q + k * e->nq, e->qd + k * e->nv,
+                                 e->qdd + k * e->nv, NULL, 0, e->tau) != MBD_OK) {
+            printf("%s, %d bodies: state %d fails: %s\n", family, e->nbody, k,
+                   mbd_last_message());
+            exit(1);
+        }
     nmodels++;
 }
 

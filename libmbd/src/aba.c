@@ -1,6 +1,6 @@
 /* aba.c - forward dynamics by the articulated-body algorithm (RBDA Table 7.1), O(n).
- * Three passes over the tree, generic over joint types through S (6 x nv_i) and the
- * velocity-product term cJ of mbd__joint_calc:
+ * Three passes over the tree, generic over joint types through S (6 x nv_i); the first is
+ * the forward step of kinematics.c with the parent held at rest, which leaves c_i in a_i:
  *   1. root to leaves: v_i, c_i = cJ + v_i x vJ, IA_i = I_i, pA_i = v_i x* I_i v_i - f_ext
  *   2. leaves to root: U_i = IA_i S_i, D_i = S_i^T U_i, u_i = tau_i - S_i^T pA_i and the
  *      articulated inertia and bias force handed to the parent
@@ -174,11 +174,8 @@ static int aba(const mbd_model *m, mbd_data *d, const double *q, const double *q
         int p = b->parent;
         mbd__body_step(m, d, i, q, qd, NULL, p < 0 ? NULL : d->v[p], still);
         const double *v = d->v[i];
-        const mbd_inertia *I = &b->inertia;
-        double Iv[6];
-        abi_from_inertia(d->IA[i], I);
-        mbd__inertia_apply(Iv, I, v);
-        mbd__cross_force(d->f[i], v, Iv);
+        abi_from_inertia(d->IA[i], &b->inertia);
+        mbd__body_wrench(d->f[i], &b->inertia, v, still);   /* v x* I v */
     }
     d->q_valid = 1;
     d->poses_valid = 0;

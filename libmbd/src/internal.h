@@ -164,8 +164,9 @@ static inline int mbd__check_call(const mbd_model *m, const mbd_data *d, const c
 }
 /* Checks a state vector: non-NULL when required, finite. */
 int mbd__check_vector(const double *x, int n, int required, const char *what, const char *fn);
-/* Forward recursion: X, S, vJ, cJ, v, a for every body (qd, qdd may be NULL); base_acc
- * is the acceleration of the world, [0; linear] ([0; -g] for RNEA's gravity trick). */
+/* Forward recursion: X, S (where it depends on q), v and a for every body (qd, qdd may be
+ * NULL); base_acc is the acceleration of the world, [0; linear] ([0; -g] for RNEA's gravity
+ * trick). */
 void mbd__forward_pass(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
                        const double *qdd, const double base_acc[6]);
 /* One step of the forward recursion for body i: X, S, and its motion v_i, a_i from the
@@ -183,14 +184,9 @@ static inline void mbd__body_step(const mbd_model *m, mbd_data *d, int i, const 
                             vp ? vp : rest, ap, &d->X[i], v, a);
         return;
     }
-    if (b->type == MBD_JOINT_FLOATING) {
-        mbd__floating_motion(b, q + b->qadr, qd ? qd + b->vadr : NULL, qdd ? qdd + b->vadr : NULL,
-                             vp, ap, &d->X[i], d->S + 6 * b->vadr, v, a);
-        return;
-    }
     double vJ[6], aJ[6], t[6];
     mbd__joint_calc(b, q + b->qadr, qd ? qd + b->vadr : NULL, qdd ? qdd + b->vadr : NULL,
-                    &d->X[i], d->S + 6 * b->vadr, &d->Sp[i], vJ, aJ);
+                    &d->X[i], d->S + 6 * b->vadr, vJ, aJ);
     if (!vp) {
         /* the world does not turn: v_i = vJ, a_i = X a_world + aJ = [0; E a_world] + aJ */
         mbd__mat3_vec(t, X->E, ap + 3);
@@ -233,8 +229,9 @@ static inline int mbd__check_state(const mbd_model *m, const double *q, const do
                                    const double *qdd, const char *fn)
 {
 #if defined(__GNUC__)
-    if (q && qd && qdd && m->nq == m->nv && !m->quaternion_count) {
-        /* the usual call: the three vectors in one sweep */
+    if (q && qd && qdd && m->nq == m->nv) {
+        /* the usual call (nq == nv: no free joints, no quaternions): the three vectors in one
+           sweep, as mbd__finite_acc does for one */
         mbd__v4d acc = { 0.0 };
         double sum = 0.0;
         int i = 0, n = m->nv;

@@ -42,11 +42,10 @@ MBD__INLINE void tait_bryan(const double tb[3], const double *rd, const double *
 }
 
 void mbd__joint_calc_multi(const mbd_body *b, const double *q, const double *qd,
-                           const double *qdd, mbd_xform *X, double *Sbuf, const double **S,
-                           double vJ[6], double aJ[6])
+                           const double *qdd, mbd_xform *X, double *Sbuf, double vJ[6],
+                           double aJ[6])
 {
     double EJ[9], Sw[5];
-    *S = Sbuf;   /* its constant entries are in place (mbd__joint_init_subspace) */
     switch (b->type) {
     case MBD_JOINT_SPHERICAL:
         tait_bryan(q, qd, qdd, EJ, Sw, vJ, aJ);
@@ -59,14 +58,12 @@ void mbd__joint_calc_multi(const mbd_body *b, const double *q, const double *qd,
         tait_bryan(q + 3, qd ? qd + 3 : NULL, qdd ? qdd + 3 : NULL, EJ, Sw, vJ, aJ);
         mbd__joint_compose(X, b, EJ, q);
         /* translation columns: the joint frame's axes seen in body axes (columns of EJ) */
-        for (int k = 0; k < 3; k++) {
-            double *s = Sbuf + 6 * k;
-            s[3] = EJ[k]; s[4] = EJ[3 + k]; s[5] = EJ[6 + k];
-        }
+        Sbuf[3] = EJ[0]; Sbuf[4] = EJ[3]; Sbuf[5] = EJ[6];
+        Sbuf[9] = EJ[1]; Sbuf[10] = EJ[4]; Sbuf[11] = EJ[7];
+        Sbuf[15] = EJ[2]; Sbuf[16] = EJ[5]; Sbuf[17] = EJ[8];
         Sbuf[18] = Sw[0]; Sbuf[19] = Sw[1]; Sbuf[20] = Sw[2];
         Sbuf[24] = Sw[3]; Sbuf[25] = Sw[4];
-        /* vJ = [omega; EJ pd]; d(EJ)/dt = -omega x EJ in body axes, so the linear part of
-           cJ is -omega x (EJ pd) */
+        /* vJ = [w; EJ pd], aJ = [dw; EJ pdd - w x (EJ pd)]: d(EJ)/dt = -w x EJ in body axes */
         vJ[3] = vJ[4] = vJ[5] = aJ[3] = aJ[4] = aJ[5] = 0.0;
         if (qd) {
             mbd__mat3_vec(vJ + 3, EJ, qd);
@@ -125,77 +122,3 @@ void mbd__joint_init_subspace(const mbd_body *b, double *Sbuf)
     w[14] = 1.0;
 }
 
-void mbd__floating_motion(const mbd_body *b, const double *q, const double *qd,
-                          const double *qdd, const double *vp, const double ap[6],
-                          mbd_xform *X, double *Sbuf, double v[6], double a[6])
-{
-    /* scalars rather than small arrays throughout: the compiler keeps them in registers */
-    static const double zero[6] = { 0 };
-    if (!qd)
-        qd = zero;
-    if (!qdd)
-        qdd = zero;
-    double sn[3], cs[3];
-    mbd__sincos3(q + 3, sn, cs);
-    const double st = sn[0], ct = cs[0], sp = sn[1], cp = cs[1], sf = sn[2], cf = cs[2];
-    const double spcf = sp * cf, spsf = sp * sf;
-    /* EJ = (Rx(theta) Ry(psi) Rz(phi))^T, eq 22's A^10 */
-    const double e0 = cp * cf, e1 = ct * sf + st * spcf, e2 = st * sf - ct * spcf;
-    const double e3 = -cp * sf, e4 = ct * cf - st * spsf, e5 = st * cf + ct * spsf;
-    const double e6 = sp, e7 = -st * cp, e8 = ct * cp;
-    if (b->tree_rotates) {
-        const double EJ[9] = { e0, e1, e2, e3, e4, e5, e6, e7, e8 };
-        mbd__joint_compose(X, b, EJ, q);
-    } else {
-        X->E[0] = e0; X->E[1] = e1; X->E[2] = e2;
-        X->E[3] = e3; X->E[4] = e4; X->E[5] = e5;
-        X->E[6] = e6; X->E[7] = e7; X->E[8] = e8;
-        X->r[0] = b->tree.r[0] + q[0];
-        X->r[1] = b->tree.r[1] + q[1];
-        X->r[2] = b->tree.r[2] + q[2];
-    }
-    /* S's variable entries: the translation columns are EJ's columns, the first two angular
-       columns (e0, e3, sin psi) and (sin phi, cos phi, 0) */
-    Sbuf[3] = e0; Sbuf[4] = e3; Sbuf[5] = e6;
-    Sbuf[9] = e1; Sbuf[10] = e4; Sbuf[11] = e7;
-    Sbuf[15] = e2; Sbuf[16] = e5; Sbuf[17] = e8;
-    Sbuf[18] = e0; Sbuf[19] = e3; Sbuf[20] = sp;
-    Sbuf[24] = sf; Sbuf[25] = cf;
-    /* vJ = [w; EJ pd] */
-    const double thd = qd[3], psd = qd[4], phd = qd[5];
-    const double w0 = e0 * thd + sf * psd, w1 = e3 * thd + cf * psd, w2 = sp * thd + phd;
-    const double l0 = e0 * qd[0] + e1 * qd[1] + e2 * qd[2];
-    const double l1 = e3 * qd[0] + e4 * qd[1] + e5 * qd[2];
-    const double l2 = e6 * qd[0] + e7 * qd[1] + e8 * qd[2];
-    /* aJ = [Sw rdd + (dSw/dt) rd; EJ pdd - w x (EJ pd)] (d(EJ)/dt = -w x EJ in body axes) */
-    const double b0 = thd * (-spcf * psd - cp * sf * phd) + psd * cf * phd
-                    + e0 * qdd[3] + sf * qdd[4];
-    const double b1 = thd * (spsf * psd - cp * cf * phd) - psd * sf * phd
-                    + e3 * qdd[3] + cf * qdd[4];
-    const double b2 = thd * cp * psd + sp * qdd[3] + qdd[5];
-    const double c0 = e0 * qdd[0] + e1 * qdd[1] + e2 * qdd[2] + (l1 * w2 - l2 * w1);
-    const double c1 = e3 * qdd[0] + e4 * qdd[1] + e5 * qdd[2] + (l2 * w0 - l0 * w2);
-    const double c2 = e6 * qdd[0] + e7 * qdd[1] + e8 * qdd[2] + (l0 * w1 - l1 * w0);
-    if (!vp) {
-        /* a root: v = vJ, a = aJ + X a_world with a_world = [0; ap_lin] */
-        const double *E = X->E, g0 = ap[3], g1 = ap[4], g2 = ap[5];
-        v[0] = w0; v[1] = w1; v[2] = w2; v[3] = l0; v[4] = l1; v[5] = l2;
-        a[0] = b0; a[1] = b1; a[2] = b2;
-        a[3] = c0 + (E[0] * g0 + E[1] * g1 + E[2] * g2);
-        a[4] = c1 + (E[3] * g0 + E[4] * g1 + E[5] * g2);
-        a[5] = c2 + (E[6] * g0 + E[7] * g1 + E[8] * g2);
-        return;
-    }
-    const double vJ[6] = { w0, w1, w2, l0, l1, l2 };
-    double vi[6], ai[6], t[6];
-    mbd__xform_motion(vi, X, vp);
-    for (int k = 0; k < 6; k++)
-        vi[k] += vJ[k];
-    mbd__xform_motion(ai, X, ap);
-    mbd__cross_motion(t, vi, vJ);
-    ai[0] += b0; ai[1] += b1; ai[2] += b2; ai[3] += c0; ai[4] += c1; ai[5] += c2;
-    for (int k = 0; k < 6; k++) {
-        v[k] = vi[k];
-        a[k] = ai[k] + t[k];
-    }
-}

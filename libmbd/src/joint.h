@@ -3,8 +3,11 @@
  * body frame to the body frame, the motion subspace S in body axes (6 x nv, column-major),
  * the joint velocity vJ = S qd and the joint acceleration aJ = S qdd + cJ, with the
  * velocity-product term cJ = (dS/dt) qd, the derivative taken in body axes. The recursions
- * use only these. The 1-DOF joints are inline here because they sit in every inner loop;
- * the multi-DOF joints are in joint.c. */
+ * use these, and three operations that let a joint use its structure: the forward step of
+ * revolute and prismatic joints along a coordinate axis (mbd__aligned_motion), tau = S^T f
+ * (mbd__joint_project) and a wrench carried to the parent (mbd__joint_force_to_parent).
+ * The 1-DOF joints are inline here because they sit in every inner loop; the multi-DOF
+ * joints are in joint.c. */
 #ifndef MBD_JOINT_H
 #define MBD_JOINT_H
 
@@ -51,15 +54,16 @@ static inline void mbd__joint_compose(mbd_xform *X, const mbd_body *b, const dou
 void mbd__joint_init_subspace(const mbd_body *b, double *Sbuf);
 /* Spherical, floating and free joints (joint.c). */
 void mbd__joint_calc_multi(const mbd_body *b, const double *q, const double *qd,
-                           const double *qdd, mbd_xform *X, double *Sbuf, const double **S,
-                           double vJ[6], double aJ[6]);
+                           const double *qdd, mbd_xform *X, double *Sbuf, double vJ[6],
+                           double aJ[6]);
 
-/* Joint transform X, motion subspace *S (written to Sbuf when it depends on q, else the
- * model's constant), vJ = S qd and aJ = S qdd + (dS/dt) qd for body b at its coordinates q,
- * rates qd and accelerations qdd (NULL: zero). */
+/* Joint transform X, vJ = S qd and aJ = S qdd + (dS/dt) qd for body b at its coordinates q,
+ * rates qd and accelerations qdd (NULL: zero). A multi-DOF joint writes the entries of its S
+ * that depend on q into Sbuf, whose constant entries mbd__joint_init_subspace put there when
+ * the workspace was made; a 1-DOF joint's S is the model's constant b->S1. */
 static inline void mbd__joint_calc(const mbd_body *b, const double *q, const double *qd,
                                    const double *qdd, mbd_xform *X, double *Sbuf,
-                                   const double **S, double vJ[6], double aJ[6])
+                                   double vJ[6], double aJ[6])
 {
     double EJ[9], rJ[3];
     switch (b->type) {
@@ -82,10 +86,9 @@ static inline void mbd__joint_calc(const mbd_body *b, const double *q, const dou
         break;
     }
     default:
-        mbd__joint_calc_multi(b, q, qd, qdd, X, Sbuf, S, vJ, aJ);
+        mbd__joint_calc_multi(b, q, qd, qdd, X, Sbuf, vJ, aJ);
         return;
     }
-    *S = b->S1;
     /* constant S (1-DOF joints, or none): cJ = 0, vJ = S qd, aJ = S qdd */
     double v = b->nv == 1 && qd ? qd[0] : 0.0, a = b->nv == 1 && qdd ? qdd[0] : 0.0;
     for (int i = 0; i < 6; i++) {
@@ -98,8 +101,8 @@ static inline void mbd__joint_calc(const mbd_body *b, const double *q, const dou
 /* ---- revolute and prismatic joints along a coordinate axis +-e_k ----
  * Most real joints are. Their X_J is a plane rotation or a shift along e_k and S = +-e_k,
  * so the step v_i = X v_p + vJ, a_i = X a_p + aJ + v_i x vJ is done as X_J (X_T v_p) with
- * the zeros left out, and tau = S^T f is one component. Same results as the generic path;
- * k is a constant in each inlined copy, so the vectors stay in registers. */
+ * the zeros left out, and tau = S^T f is one component. The results are the generic path's up
+ * to rounding; k is a constant in each inlined copy, so the vectors stay in registers. */
 
 #if defined(__GNUC__)
 #define MBD__INLINE static inline __attribute__((always_inline))
@@ -240,12 +243,6 @@ static inline void mbd__joint_force_to_parent(const mbd_body *b, const mbd_xform
     for (int k = 0; k < 6; k++)
         acc[k] += t[k];
 }
-
-/* The forward step of a floating joint: X, S, and the body's motion v, a from its parent's
- * (vp NULL for a root, whose parent is the world with acceleration ap = [0; a_world]) */
-void mbd__floating_motion(const mbd_body *b, const double *q, const double *qd,
-                          const double *qdd, const double *vp, const double ap[6],
-                          mbd_xform *X, double *Sbuf, double v[6], double a[6]);
 
 /* tau = S^T f for the body's joint (S its motion subspace, nv columns) */
 static inline void mbd__joint_project(const mbd_body *b, const double *S, const double f[6],

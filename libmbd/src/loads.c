@@ -33,8 +33,6 @@ int mbd__check_loads(const mbd_model *m, const mbd_load *loads, int n, int *need
                        const char *fn)
 {
     *need_poses = 0;
-    if (n == 0)
-        return MBD_OK;
     if (n < 0)
         return mbd__fail(MBD_ERR_ARGUMENT, "%s: negative load count %d", fn, n);
     if (n > 0 && !loads)
@@ -59,8 +57,6 @@ int mbd__check_loads(const mbd_model *m, const mbd_load *loads, int n, int *need
 void mbd__subtract_loads(const mbd_model *m, mbd_data *d, const mbd_load *loads, int nloads,
                          int need_poses)
 {
-    if (nloads == 0)
-        return;
     if (need_poses)
         mbd__update_poses(m, d);
     for (int i = 0; i < nloads; i++) {

@@ -212,12 +212,17 @@ int mbd_model_add_body(mbd_model *m, const mbd_body_def *d, int *id)
     b.nq = joint_nq[d->joint];
     b.nv = joint_nv[d->joint];
     b.pitch = d->joint == MBD_JOINT_HELICAL ? d->pitch : 0.0;
-    double an = sqrt(mbd__dot3(d->axis, d->axis));
     if (b.nv == 1) {
-        if (!(an > 1e-12))
+        /* normalised through its largest component, so that no length overflows */
+        double amax = fmax(fabs(d->axis[0]), fmax(fabs(d->axis[1]), fabs(d->axis[2])));
+        double sc[3] = { 0.0, 0.0, 0.0 };
+        for (int k = 0; amax > 0.0 && k < 3; k++)
+            sc[k] = d->axis[k] / amax;
+        double sn = sqrt(mbd__dot3(sc, sc));
+        if (!(amax * sn > 1e-12))
             return mbd__fail(MBD_ERR_ARGUMENT, "body '%s': joint axis is zero", name);
         for (int k = 0; k < 3; k++)
-            b.axis[k] = d->axis[k] / an;
+            b.axis[k] = sc[k] / sn;
         int rot = d->joint != MBD_JOINT_PRISMATIC;
         for (int k = 0; k < 3; k++) {
             b.S1[k] = rot ? b.axis[k] : 0.0;

@@ -7,6 +7,7 @@
 #ifndef MBD_SPATIAL_H
 #define MBD_SPATIAL_H
 
+#include <stddef.h>
 #include <string.h>
 
 typedef struct mbd_xform {
@@ -147,11 +148,20 @@ static inline void mbd__inertia_apply(double out[6], const mbd_inertia *I, const
     out[5] = mass * u2 - (h0 * w1 - h1 * w0);
 }
 
-#if defined(__AVX2__) && defined(__FMA__) && defined(__GNUC__)
+#if defined(__has_builtin)
+#if __has_builtin(__builtin_shufflevector)
+#define MBD__HAVE_SHUFFLE 1
+#endif
+#endif
+#if defined(__AVX2__) && defined(__FMA__) && defined(MBD__HAVE_SHUFFLE)
 /* The same with AVX2: each 3-vector in one register (the fourth lane zero), cross products
- * as a x b = yzx(a yzx(b) - yzx(a) b). Four-wide loads read one double past each 3-vector,
- * always inside the arrays: v and a are read from offsets 0 and 2, I row 2 runs into h, h
- * into m. */
+ * as a x b = yzx(a yzx(b) - yzx(a) b). Four-wide loads read one double past each 3-vector
+ * and stay inside the objects: v and a are read from offsets 0 and 2 of their six; the
+ * inertia's rows and h are read as parts of the whole struct, whose layout is fixed below. */
+_Static_assert(sizeof(mbd_inertia) == 13 * sizeof(double) &&
+               offsetof(mbd_inertia, I) == 0 && offsetof(mbd_inertia, h) == 9 * sizeof(double) &&
+               offsetof(mbd_inertia, m) == 12 * sizeof(double),
+               "mbd_inertia: I, h, m packed in this order");
 typedef double mbd__v4 __attribute__((vector_size(32)));
 static inline mbd__v4 mbd__load4(const double *p)
 {
@@ -169,8 +179,13 @@ static inline void mbd__body_wrench(double f[6], const mbd_inertia *I, const dou
     mbd__v4 u = __builtin_shufflevector(mbd__load4(v + 2), zero, 1, 2, 3, 4);
     mbd__v4 b = __builtin_shufflevector(mbd__load4(a), zero, 0, 1, 2, 4);
     mbd__v4 c = __builtin_shufflevector(mbd__load4(a + 2), zero, 1, 2, 3, 4);
-    mbd__v4 h = __builtin_shufflevector(mbd__load4(I->h), zero, 0, 1, 2, 4);
-    mbd__v4 j0 = mbd__load4(I->I), j1 = mbd__load4(I->I + 3), j2 = mbd__load4(I->I + 6);
+    const unsigned char *In = (const unsigned char *)I;   /* doubles: I 0-8, h 9-11, m 12 */
+    mbd__v4 h, j0, j1, j2;
+    memcpy(&h, In + 9 * sizeof(double), sizeof h);
+    memcpy(&j0, In, sizeof j0);
+    memcpy(&j1, In + 3 * sizeof(double), sizeof j1);
+    memcpy(&j2, In + 6 * sizeof(double), sizeof j2);
+    h = __builtin_shufflevector(h, zero, 0, 1, 2, 4);
     j0 = __builtin_shufflevector(j0, zero, 0, 1, 2, 4);   /* rows = columns: symmetric */
     j1 = __builtin_shufflevector(j1, zero, 0, 1, 2, 4);
     j2 = __builtin_shufflevector(j2, zero, 0, 1, 2, 4);

@@ -10,6 +10,12 @@
 #include <math.h>
 #include <string.h>
 
+/* The reduction's rounding by 1.5 * 2^52 and the NaN tests elsewhere need IEEE arithmetic
+ * as written: -ffast-math (or -fassociative-math, which no macro announces) folds them away. */
+#if defined(__FAST_MATH__)
+#error "libmbd needs IEEE floating point: build it without -ffast-math / -Ofast"
+#endif
+
 /* pi/2 split so that n * PIO2_HI and n * PIO2_MID are exact for |n| < 2^20 */
 #define PIO2_HI  1.57079632673412561417e+00
 #define PIO2_MID 6.07710050630396597660e-11
@@ -60,7 +66,7 @@ static inline void mbd__sincos(double x, double *s, double *c)
  * the Tait-Bryan joints need three. */
 static inline void mbd__sincos3(const double x[3], double s[3], double c[3])
 {
-#if defined(__GNUC__)
+#if defined(__GNUC__) && defined(FLT_EVAL_METHOD) && FLT_EVAL_METHOD == 0
     typedef double v4d __attribute__((vector_size(32)));
     typedef long long v4i __attribute__((vector_size(32)));
     if (fabs(x[0]) < 1e5 && fabs(x[1]) < 1e5 && fabs(x[2]) < 1e5) {
