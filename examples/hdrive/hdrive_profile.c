@@ -94,11 +94,12 @@ double hdrive_profile_duration(const hdrive_profile *p)
 /* quintic s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5 and its derivatives, scaled to D and T */
 static void quintic(double D, double T, double t, double s[3])
 {
-    const double u = t / T;
+    const double iT = 1.0 / T;   /* one division: the profile is evaluated a million times */
+    const double u = t * iT;
     const double u2 = u * u;
     s[0] = D * u2 * u * (10.0 + u * (-15.0 + 6.0 * u));
-    s[1] = D / T * u2 * (30.0 + u * (-60.0 + 30.0 * u));
-    s[2] = D / (T * T) * u * (60.0 + u * (-180.0 + 120.0 * u));
+    s[1] = D * iT * u2 * (30.0 + u * (-60.0 + 30.0 * u));
+    s[2] = D * iT * iT * u * (60.0 + u * (-180.0 + 120.0 * u));
 }
 
 /* Segment times and levels of the symmetric 7-segment s-curve: accelerating time
@@ -200,7 +201,7 @@ static void axis_eval(const hdrive_profile *p, const hdrive_axis_move *m, double
     double mv[3];
     hdrive_move_eval(p->kind, p->accel_fraction, p->jerk_fraction, m->stroke, m->time,
                      tr - k * th - m->delay, mv);
-    if (fmod(k, 2.0) == 0.0) {
+    if (((long)k & 1) == 0) {   /* k is a whole number in [0, 2 reps) */
         s[0] = m->start + mv[0];
         s[1] = mv[1];
         s[2] = mv[2];
