@@ -478,6 +478,19 @@ static void add_chain(const mbd_model *m, const mbd_data *d, const mbd__cgroup *
     }
 }
 
+void mbd__cs_clear_rows(mbd_constraints *cs, const mbd__cgroup *g)
+{
+    const int nv = cs->nv;
+    for (int r = 0; r < g->nrows; r++) {
+        double *w = cs->wrow + (size_t)r * nv;
+        if (g->kind == MBD__ROW_USER || g->kind == MBD__ROW_CONST)
+            memset(w, 0, (size_t)nv * sizeof *w);
+        else
+            for (int s = 0; s < g->nsupport; s++)
+                w[g->support[s]] = 0.0;
+    }
+}
+
 int mbd__cs_eval_group(mbd_constraints *cs, mbd_data *d, const mbd__cgroup *g, double t,
                        const double *q, const double *qd, double *wrows, double *wbar,
                        double *verr, double *perr)
@@ -614,12 +627,8 @@ int mbd_constraints_evaluate(mbd_constraints *cs, mbd_data *data, double t, cons
                 velocity_error[g->row0 + r] = ve[r];
             if (!rc && position_error)
                 position_error[g->row0 + r] = pe[r];
-            if (g->kind == MBD__ROW_USER || g->kind == MBD__ROW_CONST)
-                memset(w, 0, (size_t)nv * sizeof *w);
-            else
-                for (int s = 0; s < g->nsupport; s++)
-                    w[g->support[s]] = 0.0;
         }
+        mbd__cs_clear_rows(cs, g);
         if (rc)
             return rc;
     }

@@ -88,12 +88,11 @@ int mbd__csd_schur(mbd_constraints *cs, mbd_data *data, double t, const double *
         double wb[6], ve[6], pe[6];
         rc = mbd__cs_eval_group(cs, data, g, t, q, qd, cs->wrow, wb, ve, pe);
         for (int r = 0; r < g->nrows; r++) {
-            double *w = cs->wrow + (size_t)r * nv;
-            memcpy(cs->Wt + (size_t)(g->row0 + r) * nv, w, (size_t)nv * sizeof *w);
-            memset(w, 0, (size_t)nv * sizeof *w);
-            cs->wbar[g->row0 + r] = wb[r] + 2.0 * cs->alpha * ve[r]
-                                  + cs->beta * cs->beta * pe[r];
+            memcpy(cs->Wt + (size_t)(g->row0 + r) * nv, cs->wrow + (size_t)r * nv,
+                   (size_t)nv * sizeof *cs->wrow);
+            cs->wbar[g->row0 + r] = mbd__cs_rhs(cs, wb[r], ve[r], pe[r]);
         }
+        mbd__cs_clear_rows(cs, g);
         if (rc)
             return rc;
     }

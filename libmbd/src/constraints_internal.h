@@ -57,6 +57,15 @@ struct mbd_constraints {
 };
 
 /* constraints.c */
+/* The stabilised right-hand side of one row: w_bar + 2 alpha (velocity error) + beta^2
+ * (position error), Baumgarte's terms (docs/constraints.md). */
+static inline double mbd__cs_rhs(const mbd_constraints *cs, double wbar, double verr,
+                                 double perr)
+{
+    return wbar + 2.0 * cs->alpha * verr + cs->beta * cs->beta * perr;
+}
+/* Zeroes group g's rows of cs->wrow again, only where they can be nonzero. */
+void mbd__cs_clear_rows(mbd_constraints *cs, const mbd__cgroup *g);
 int mbd__cs_eval_group(mbd_constraints *cs, mbd_data *data, const mbd__cgroup *g, double t,
                        const double *q, const double *qd, double *wrows, double *wbar,
                        double *verr, double *perr);

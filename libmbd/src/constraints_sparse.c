@@ -285,7 +285,7 @@ int mbd__css_schur(mbd_constraints *cs, mbd_data *data, double t, const double *
                 y[s] = w[g->support[s]];
                 w[g->support[s]] = 0.0;
             }
-            cs->wbar[row] = wb[r] + 2.0 * cs->alpha * ve[r] + cs->beta * cs->beta * pe[r];
+            cs->wbar[row] = mbd__cs_rhs(cs, wb[r], ve[r], pe[r]);
             if (rc)
                 continue;
             for (int s = 0; s < g->nsupport; s++)
