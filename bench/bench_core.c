@@ -3,23 +3,14 @@
  * recursive H-drive against the paper's closed form, in the same run. */
 #include <stdio.h>
 #include <stdlib.h>
-#include <string.h>
 
 #include "suite.h"
 #include "timing.h"
 #include "hdrive/hdrive.h"
 #include "models/models.h"
 
-#define POOL 64
-
-typedef struct ctx {
-    const mbd_model *m;
-    mbd_data *d;
-    int nq, nv;
-    double *q, *qd, *qdd;   /* POOL states */
-    double *out;            /* tau / h, or M */
-    hdrive_params hp;
-} ctx;
+typedef bench_states ctx;
+static hdrive_params hdrive_hp;   /* the closed form's parameters, for run_closed_form */
 
 static void run_rnea(void *c_, int k)
 {
@@ -43,37 +34,15 @@ static void run_crba(void *c_, int k)
 static void run_closed_form(void *c_, int k)
 {
     ctx *c = c_;
-    hdrive_closed_form_lambda(&c->hp, c->q + k * c->nq, c->qd + k * c->nv, c->qdd + k * c->nv,
-                              c->out);
+    hdrive_closed_form_lambda(&hdrive_hp, c->q + k * c->nq, c->qd + k * c->nv,
+                              c->qdd + k * c->nv, c->out);
 }
 
+/* the shared pool, with room for M when the matrix is timed */
 static int ctx_init(ctx *c, const mbd_model *m, int with_matrix)
 {
-    memset(c, 0, sizeof *c);
-    c->m = m;
-    c->d = mbd_data_create(m);
-    c->nq = mbd_model_nq(m);
-    c->nv = mbd_model_nv(m);
-    c->q = malloc(sizeof(double) * POOL * (size_t)c->nq);
-    c->qd = malloc(sizeof(double) * POOL * (size_t)c->nv);
-    c->qdd = malloc(sizeof(double) * POOL * (size_t)c->nv);
-    size_t nout = with_matrix ? (size_t)c->nv * (size_t)c->nv : (size_t)c->nv;
-    c->out = malloc(sizeof(double) * (nout ? nout : 1));
-    if (!c->d || !c->q || !c->qd || !c->qdd || !c->out)
-        return -1;
-    unsigned seed = 12345;
-    for (int k = 0; k < POOL; k++)
-        models_random_state(m, &seed, c->q + k * c->nq, c->qd + k * c->nv, c->qdd + k * c->nv);
-    return 0;
-}
-
-static void ctx_free(ctx *c)
-{
-    mbd_data_free(c->d);
-    free(c->q);
-    free(c->qd);
-    free(c->qdd);
-    free(c->out);
+    size_t nv = (size_t)mbd_model_nv(m);
+    return bench_states_init(c, m, with_matrix ? nv * nv : nv);
 }
 
 static FILE *csv;
@@ -81,7 +50,7 @@ static FILE *csv;
 static double report(const char *model, int nbody, const char *alg, bench_fn fn, ctx *c)
 {
     double target = nbody > 3000 ? 20.0 : 5.0;
-    bench_result r = bench_run(fn, c, POOL, target, 15);
+    bench_result r = bench_run(fn, c, BENCH_POOL, target, 15);
     printf("%-22s %6d %-12s %12.1f %10.2f %12.1f %12.1f\n", model, nbody, alg, r.median_ns,
            r.median_ns / nbody, r.min_ns, r.max_ns);
     if (csv)
@@ -106,7 +75,7 @@ static void bench_model(const char *name, mbd_model *m)
         if (with_matrix)
             report(name, n, "crba", run_crba, &c);
     }
-    ctx_free(&c);
+    bench_states_free(&c);
     mbd_model_free(m);
 }
 
@@ -125,14 +94,14 @@ int main(void)
     if (hdrive_build_model(&hp, &hm) >= 0 && hm) {
         ctx c;
         if (ctx_init(&c, hm, 1) == 0) {
-            c.hp = hp;
+            hdrive_hp = hp;
             double rec = report("hdrive", 3, "rnea", run_rnea, &c);
             double cf = report("hdrive", 3, "closed_form", run_closed_form, &c);
             report("hdrive", 3, "bias", run_bias, &c);
             report("hdrive", 3, "crba", run_crba, &c);
             printf("hdrive: closed form / recursive = %.2f (aim >= 3)\n", cf / rec);
         }
-        ctx_free(&c);
+        bench_states_free(&c);
         mbd_model_free(hm);
     }
 

@@ -6,22 +6,13 @@
  * RNEA's and flat from 10 to 10,000 bodies. CSV: build/bench/fd.csv. */
 #include <stdio.h>
 #include <stdlib.h>
-#include <string.h>
 
 #include "suite.h"
 #include "timing.h"
 #include "hdrive/hdrive.h"
 #include "models/models.h"
 
-#define POOL 64
-
-typedef struct ctx {
-    const mbd_model *m;
-    mbd_data *d;
-    int nq, nv;
-    double *q, *qd, *qdd, *tau;   /* POOL states */
-    double *out;
-} ctx;
+typedef bench_states ctx;
 
 static void run_rnea(void *c_, int k)
 {
@@ -44,45 +35,17 @@ static void run_crba(void *c_, int k)
                               c->tau + k * c->nv, NULL, 0, c->out);
 }
 
+/* the shared pool (tau from RNEA, so the forces have the size RNEA gives), and every state
+ * regular for ABA, or the timings would be of the error path */
 static int ctx_init(ctx *c, const mbd_model *m)
 {
-    memset(c, 0, sizeof *c);
-    c->m = m;
-    c->d = mbd_data_create(m);
-    c->nq = mbd_model_nq(m);
-    c->nv = mbd_model_nv(m);
-    size_t nq = (size_t)c->nq, nv = (size_t)(c->nv ? c->nv : 1);
-    c->q = malloc(sizeof(double) * POOL * nq);
-    c->qd = malloc(sizeof(double) * POOL * nv);
-    c->qdd = malloc(sizeof(double) * POOL * nv);
-    c->tau = malloc(sizeof(double) * POOL * nv);
-    c->out = malloc(sizeof(double) * nv);
-    if (!c->d || !c->q || !c->qd || !c->qdd || !c->tau || !c->out)
+    if (bench_states_init(c, m, 0) != 0)
         return -1;
-    unsigned seed = 12345;
-    for (int k = 0; k < POOL; k++) {
-        models_random_state(m, &seed, c->q + k * c->nq, c->qd + k * c->nv, c->qdd + k * c->nv);
-        /* joint forces of the size RNEA gives for these states */
-        if (mbd_inverse_dynamics(m, c->d, c->q + k * c->nq, c->qd + k * c->nv,
-                                 c->qdd + k * c->nv, NULL, 0, c->tau + k * c->nv) < 0)
-            return -1;
-    }
-    /* every state must be regular, or the timings would be of the error path */
-    for (int k = 0; k < POOL; k++)
+    for (int k = 0; k < BENCH_POOL; k++)
         if (mbd_forward_dynamics(m, c->d, c->q + k * c->nq, c->qd + k * c->nv,
                                  c->tau + k * c->nv, NULL, 0, c->out) != MBD_OK)
             return -1;
     return 0;
-}
-
-static void ctx_free(ctx *c)
-{
-    mbd_data_free(c->d);
-    free(c->q);
-    free(c->qd);
-    free(c->qdd);
-    free(c->tau);
-    free(c->out);
 }
 
 static FILE *csv;
@@ -91,7 +54,7 @@ static double report(const char *model, int nbody, const char *alg, bench_fn fn,
                      double rnea_ns)
 {
     double target = nbody > 3000 ? 20.0 : 5.0;
-    bench_result r = bench_run(fn, c, POOL, target, 15);
+    bench_result r = bench_run(fn, c, BENCH_POOL, target, 15);
     double ratio = rnea_ns > 0.0 ? r.median_ns / rnea_ns : 1.0;
     printf("%-20s %6d %-6s %12.1f %10.2f %10.2f %12.1f %12.1f\n", model, nbody, alg,
            r.median_ns, r.median_ns / nbody, ratio, r.min_ns, r.max_ns);
@@ -118,7 +81,7 @@ static void bench_model(const char *name, mbd_model *m)
     } else {
         printf("%-20s %6d set-up failed: %s\n", name, n, mbd_last_message());
     }
-    ctx_free(&c);
+    bench_states_free(&c);
     mbd_model_free(m);
 }
 

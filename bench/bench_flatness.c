@@ -11,16 +11,14 @@
 #include "suite.h"
 #include "timing.h"
 
-#define POOL 64
 #define ROUNDS 9
 #define MAX_MODELS 32
 
 typedef struct entry {
     const char *family;
-    mbd_model *m;
-    mbd_data *d;
-    int nbody, nq, nv;
-    double *q, *qd, *qdd, *tau;
+    int nbody;
+    mbd_model *model;
+    bench_states s;   /* its workspace and random states */
     double ns_per_body[ROUNDS], ratio[ROUNDS];
 } entry;
 
@@ -35,45 +33,21 @@ static void collect(const char *family, mbd_model *m)
         return;
     }
     entry *e = &models[nmodels];
-    memset(e, 0, sizeof *e);
     e->family = family;
-    e->m = m;
-    e->d = mbd_data_create(m);
+    e->model = m;
     e->nbody = mbd_model_body_count(m);
-    e->nq = mbd_model_nq(m);
-    e->nv = mbd_model_nv(m);
-    e->q = malloc(sizeof(double) * POOL * (size_t)e->nq);
-    e->qd = malloc(sizeof(double) * POOL * (size_t)e->nv);
-    e->qdd = malloc(sizeof(double) * POOL * (size_t)e->nv);
-    e->tau = malloc(sizeof(double) * (size_t)e->nv);
-    if (!e->d || !e->q || !e->qd || !e->qdd || !e->tau) {
-        printf("%s, %d bodies: out of memory\n", family, e->nbody);
-        mbd_data_free(e->d);
-        mbd_model_free(m);
-        free(e->q);
-        free(e->qd);
-        free(e->qdd);
-        free(e->tau);
-        return;
+    if (bench_states_init(&e->s, m, 0) != 0) {
+        printf("%s, %d bodies: set-up failed: %s\n", family, e->nbody, mbd_last_message());
+        exit(1);
     }
-    unsigned seed = 12345;
-    for (int k = 0; k < POOL; k++)
-        models_random_state(m, &seed, e->q + k * e->nq, e->qd + k * e->nv, e->qdd + k * e->nv);
-    for (int k = 0; k < POOL; k++)   /* every state must work before any is timed */
-        if (mbd_inverse_dynamics(m, e->d, e->q + k * e->nq, e->qd + k * e->nv,
-                                 e->qdd + k * e->nv, NULL, 0, e->tau) != MBD_OK) {
-            printf("%s, %d bodies: state %d fails: %s\n", family, e->nbody, k,
-                   mbd_last_message());
-            exit(1);
-        }
     nmodels++;
 }
 
 static void run_rnea(void *c_, int k)
 {
-    entry *e = c_;
-    mbd_inverse_dynamics(e->m, e->d, e->q + k * e->nq, e->qd + k * e->nv, e->qdd + k * e->nv,
-                         NULL, 0, e->tau);
+    bench_states *c = c_;
+    mbd_inverse_dynamics(c->m, c->d, c->q + k * c->nq, c->qd + k * c->nv, c->qdd + k * c->nv,
+                         NULL, 0, c->out);
 }
 
 static int cmp_double(const void *a, const void *b)
@@ -100,7 +74,7 @@ int main(void)
             entry *e = &models[i];
             if (strcmp(e->family, models[first].family) != 0)
                 first = i;
-            bench_result b = bench_run(run_rnea, e, POOL, e->nbody > 3000 ? 8.0 : 2.0, 3);
+            bench_result b = bench_run(run_rnea, &e->s, BENCH_POOL, e->nbody > 3000 ? 8.0 : 2.0, 3);
             e->ns_per_body[r] = b.median_ns / e->nbody;
             e->ratio[r] = e->ns_per_body[r] / models[first].ns_per_body[r];
         }
@@ -132,12 +106,8 @@ int main(void)
     if (csv && bench_csv_close(csv, "flatness.csv") == 0)
         printf("results written to flatness.csv in the bench build folder\n");
     for (int i = 0; i < nmodels; i++) {
-        mbd_data_free(models[i].d);
-        mbd_model_free(models[i].m);
-        free(models[i].q);
-        free(models[i].qd);
-        free(models[i].qdd);
-        free(models[i].tau);
+        bench_states_free(&models[i].s);
+        mbd_model_free(models[i].model);
     }
     return 0;
 }

@@ -10,4 +10,20 @@
  * model (NULL if it could not be built; mbd_last_message says why). */
 void bench_for_each_scaling_model(void (*fn)(const char *name, mbd_model *model));
 
+/* The random states the benchmarks time on, with a workspace: BENCH_POOL states of q, qd,
+ * qdd (models_random_state, fixed seed), tau = RNEA's at each (which also proves every state
+ * valid before anything is timed), and nout doubles of output. */
+#define BENCH_POOL 64
+typedef struct bench_states {
+    const mbd_model *m;
+    mbd_data *d;
+    int nq, nv;
+    double *q, *qd, *qdd, *tau;   /* state k at k * nq or k * nv */
+    double *out;
+} bench_states;
+
+/* 0, or -1 (out of memory, or a state RNEA rejects: mbd_last_message says why) */
+int bench_states_init(bench_states *s, const mbd_model *m, size_t nout);
+void bench_states_free(bench_states *s);
+
 #endif
