@@ -1,5 +1,6 @@
 /* test_trig.c - the joint transforms' sine/cosine pair against libm: within 2 ulp over
- * the angles joints take, exact at the quadrant points, libm beyond the fast range. */
+ * the angles joints take, exact at the quadrant points, libm beyond the fast range; the
+ * same for the three-angle vector version. */
 #include <math.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -63,6 +64,33 @@ static void test_quadrant_points_and_fallback(void **state)
     assert_true(isnan(s) && isnan(c));
 }
 
+/* the three-angle version (Tait-Bryan joints): each lane within 2 ulp of libm, for lanes
+ * from every range at once, including one beyond the fast range and a NaN */
+static void test_three_angles_within_2_ulp(void **state)
+{
+    (void)state;
+    uint64_t st = 2654435761ull;
+    static const double width[] = { 1e-3, 10.0, 9e4, 3e5 };
+    double worst = 0.0;
+    for (long i = 0; i < 300000; i++) {
+        double x[3], s[3], c[3];
+        for (int k = 0; k < 3; k++) {
+            double u = (double)(next(&st) >> 11) / 9007199254740992.0;
+            x[k] = (2.0 * u - 1.0) * width[next(&st) % 4];
+        }
+        mbd__sincos3(x, s, c);
+        for (int k = 0; k < 3; k++)
+            worst = fmax(worst, fmax(ulps(s[k], sin(x[k])), ulps(c[k], cos(x[k]))));
+    }
+    if (worst > 2.0)
+        print_error("worst error %.2f ulp\n", worst);
+    assert_true(worst <= 2.0);
+    double x[3] = { 0.5, NAN, -2.0 }, s[3], c[3];
+    mbd__sincos3(x, s, c);
+    assert_true(isnan(s[1]) && isnan(c[1]));
+    assert_true(ulps(s[0], sin(0.5)) <= 2.0 && ulps(c[2], cos(-2.0)) <= 2.0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -70,6 +98,7 @@ int main(void)
         cmocka_unit_test(test_joint_angles_within_2_ulp),
         cmocka_unit_test(test_large_angles_within_2_ulp),
         cmocka_unit_test(test_quadrant_points_and_fallback),
+        cmocka_unit_test(test_three_angles_within_2_ulp),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
