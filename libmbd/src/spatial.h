@@ -121,19 +121,6 @@ static inline void mbd__cross_motion(double out[6], const double v[6], const dou
     out[5] = w0 * b1 - w1 * b0 + (u0 * a1 - u1 * a0);
 }
 
-/* out = v x* f, the force cross product (out must not alias) */
-static inline void mbd__cross_force(double out[6], const double v[6], const double f[6])
-{
-    double w0 = v[0], w1 = v[1], w2 = v[2], u0 = v[3], u1 = v[4], u2 = v[5];
-    double n0 = f[0], n1 = f[1], n2 = f[2], g0 = f[3], g1 = f[4], g2 = f[5];
-    out[0] = w1 * n2 - w2 * n1 + (u1 * g2 - u2 * g1);
-    out[1] = w2 * n0 - w0 * n2 + (u2 * g0 - u0 * g2);
-    out[2] = w0 * n1 - w1 * n0 + (u0 * g1 - u1 * g0);
-    out[3] = w1 * g2 - w2 * g1;
-    out[4] = w2 * g0 - w0 * g2;
-    out[5] = w0 * g1 - w1 * g0;
-}
-
 /* out = I m: [Ibar w + h x v; m v - h x w] (out must not alias) */
 static inline void mbd__inertia_apply(double out[6], const mbd_inertia *I, const double m[6])
 {
