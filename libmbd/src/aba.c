@@ -171,7 +171,7 @@ static int aba(const mbd_model *m, mbd_data *d, const double *q, const double *q
         const mbd_body *b = &m->body[i];
         /* the forward step with qdd = 0 and the parent at rest leaves c_i in a_i */
         int p = b->parent;
-        mbd__body_step(m, d, i, q, qd, NULL, p < 0 ? NULL : d->v[p], still);
+        mbd__body_step(m, d, i, q, qd, NULL, p < 0 ? NULL : d->v[p], still, d->v[i], d->a[i]);
         const double *v = d->v[i];
         abi_from_inertia(d->IA[i], &b->inertia);
         mbd__body_wrench(d->f[i], &b->inertia, v, still);   /* v x* I v */

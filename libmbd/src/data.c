@@ -22,6 +22,7 @@ mbd_data *mbd_data_create(const mbd_model *m)
         d->v = mbd__calloc(n, sizeof *d->v);
         d->a = mbd__calloc(n, sizeof *d->a);
         d->f = mbd__calloc(n, sizeof *d->f);
+        d->va = mbd__calloc((size_t)m->nslot, sizeof *d->va);
         d->Ic = mbd__calloc(n, sizeof *d->Ic);
         d->Sw = mbd__calloc(6 * nv, sizeof *d->Sw);
         d->arm = mbd__calloc(n, sizeof *d->arm);
@@ -29,7 +30,7 @@ mbd_data *mbd_data_create(const mbd_model *m)
         d->R0 = mbd__calloc(n, sizeof *d->R0);
         d->p0 = mbd__calloc(n, sizeof *d->p0);
     }
-    if (!d || !d->X || !d->S || !d->v || !d->a || !d->f || !d->Ic ||
+    if (!d || !d->X || !d->S || !d->v || !d->a || !d->f || !d->va || !d->Ic ||
         !d->F || !d->Sw || !d->arm || !d->R0 || !d->p0) {
         mbd_data_free(d);
         mbd__fail(MBD_ERR_NOMEM, "mbd_data_create: out of memory");
@@ -67,6 +68,7 @@ void mbd_data_free(mbd_data *d)
     mbd__free(d->v);
     mbd__free(d->a);
     mbd__free(d->f);
+    mbd__free(d->va);
     mbd__free(d->Ic);
     mbd__free(d->F);
     mbd__free(d->Sw);

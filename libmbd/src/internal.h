@@ -126,6 +126,10 @@ struct mbd_model {
     /* forward dynamics (aba.c, mass_factor.c) */
     int *dof_parent;         /* nv: the DOF before each DOF on its path to the root, or -1 */
     size_t *dof_row;         /* nv + 1: start of each DOF's row of ancestors in mbd_data.Mrow */
+    /* RNEA keeps a body's v and a only until its last child has read them: in slots of
+       mbd_data.va, reused, so that they stay in cache however big the tree (model.c) */
+    int (*motion_slot)[2];   /* per body: its slot, its parent's (-1 for a root) */
+    int nslot;
 };
 
 /* ---- the per-call workspace ---- */
@@ -135,6 +139,7 @@ struct mbd_data {
     double *S;               /* motion subspaces, 6 per DOF: body i's at S + 6 vadr */
     double (*v)[6], (*a)[6]; /* body velocities and accelerations, body axes */
     double (*f)[6];          /* wrench transmitted by each joint, body axes about body origin */
+    double (*va)[12];        /* RNEA's v and a, in the model's motion slots */
     mbd_inertia *Ic;         /* composite inertias (CRBA) */
     double *F;               /* CRBA scratch: 6 x max_joint_nv */
     double *Sw;              /* CRBA: motion subspaces in world axes, 6 per DOF */
@@ -182,16 +187,15 @@ int mbd__check_vector(const double *x, int n, int required, const char *what, co
  * trick). */
 void mbd__forward_pass(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
                        const double *qdd, const double base_acc[6]);
-/* One step of the forward recursion for body i: X, S, and its motion v_i, a_i from the
+/* One step of the forward recursion for body i: X, S, and its motion v, a from the
  * parent's, vp and ap (vp NULL for a root, with ap = [0; the world's acceleration]). */
 MBD__INLINE void mbd__body_step(const mbd_model *m, mbd_data *d, int i, const double *q,
                                 const double *qd, const double *qdd, const double *vp,
-                                const double ap[6])
+                                const double ap[6], double v[6], double a[6])
 {
     static const double rest[6] = { 0 };
     const mbd_body *b = &m->body[i];
     const mbd_xform *X = &d->X[i];
-    double *v = d->v[i], *a = d->a[i];
     if (b->axis_k >= 0) {
         mbd__aligned_motion(b, q[b->qadr], qd ? qd[b->vadr] : 0.0, qdd ? qdd[b->vadr] : 0.0,
                             vp ? vp : rest, ap, &d->X[i], v, a);
@@ -231,7 +235,8 @@ MBD__INLINE void mbd__body_motion(const mbd_model *m, mbd_data *d, int i, const 
                                     const double base_acc[6])
 {
     int p = m->body[i].parent;
-    mbd__body_step(m, d, i, q, qd, qdd, p < 0 ? NULL : d->v[p], p < 0 ? base_acc : d->a[p]);
+    mbd__body_step(m, d, i, q, qd, qdd, p < 0 ? NULL : d->v[p], p < 0 ? base_acc : d->a[p],
+                   d->v[i], d->a[i]);
 }
 
 /* Checks q (required), qd and qdd (optional) for NULL and NaN/Inf, and free joints'

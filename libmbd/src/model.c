@@ -75,6 +75,7 @@ void mbd_model_free(mbd_model *m)
     /* forward dynamics (aba.c, mass_factor.c) */
     mbd__free(m->dof_parent);
     mbd__free(m->dof_row);
+    mbd__free(m->motion_slot);
     mbd__free(m);
 }
 
@@ -335,6 +336,41 @@ static char *dof_name(const char *joint, const char *suffix)
     return s;
 }
 
+/* A body's v and a are live from its own step to its last child's; slots are handed out in
+ * body order and taken back when the last reader is done (a chain needs two). The body's
+ * slot is taken before its parent's is given back: the step reads one and writes the other. */
+static int assign_motion_slots(mbd_model *m)
+{
+    int n = m->nbody, *last = mbd__calloc((size_t)n, sizeof *last),
+        *free_slots = mbd__calloc((size_t)n, sizeof *free_slots);
+    mbd__free(m->motion_slot);
+    m->motion_slot = mbd__calloc((size_t)n, sizeof *m->motion_slot);
+    if (!last || !free_slots || !m->motion_slot) {
+        mbd__free(last);
+        mbd__free(free_slots);
+        return MBD_ERR_NOMEM;
+    }
+    for (int i = 0; i < n; i++) {
+        last[i] = i;
+        if (m->body[i].parent >= 0)
+            last[m->body[i].parent] = i;   /* bodies are in topological order */
+    }
+    int nfree = 0, nslot = 0;
+    for (int i = 0; i < n; i++) {
+        int p = m->body[i].parent, s = nfree ? free_slots[--nfree] : nslot++;
+        m->motion_slot[i][0] = s;
+        m->motion_slot[i][1] = p >= 0 ? m->motion_slot[p][0] : -1;
+        if (p >= 0 && last[p] == i)
+            free_slots[nfree++] = m->motion_slot[p][0];
+        if (last[i] == i)
+            free_slots[nfree++] = s;
+    }
+    m->nslot = nslot;
+    mbd__free(last);
+    mbd__free(free_slots);
+    return MBD_OK;
+}
+
 int mbd_model_finalize(mbd_model *m)
 {
     int rc = check_building(m, "mbd_model_finalize");
@@ -376,6 +412,8 @@ int mbd_model_finalize(mbd_model *m)
         int p = m->dof_parent[k];
         m->dof_row[k + 1] = m->dof_row[k] + (p < 0 ? 0 : m->dof_row[p + 1] - m->dof_row[p] + 1);
     }
+    if (assign_motion_slots(m) != MBD_OK)
+        return mbd__fail(MBD_ERR_NOMEM, "mbd_model_finalize: out of memory");
     static const char *sph[] = { "theta", "psi", "phi" };
     static const char *flt[] = { "x", "y", "z", "theta", "psi", "phi" };
     static const char *fre[] = { "vx", "vy", "vz", "wx", "wy", "wz" };

@@ -12,10 +12,14 @@ static void rnea(const mbd_model *m, mbd_data *d, const double *q, const double 
 {
     const double base_acc[6] = { 0, 0, 0, -m->gravity[0], -m->gravity[1], -m->gravity[2] };
 
-    /* forward: motion of each body, then f_i = I a_i + v_i x* I v_i */
+    /* forward: motion of each body, then f_i = I a_i + v_i x* I v_i; v and a in the model's
+       motion slots, where they stay in cache (mbd_data.v and .a are left alone) */
     for (int i = 0; i < m->nbody; i++) {
-        mbd__body_motion(m, d, i, q, qd, qdd, base_acc);
-        mbd__body_wrench(d->f[i], &m->body[i].inertia, d->v[i], d->a[i]);
+        const int *slot = m->motion_slot[i];
+        double *va = d->va[slot[0]];
+        const double *pva = slot[1] >= 0 ? d->va[slot[1]] : NULL;
+        mbd__body_step(m, d, i, q, qd, qdd, pva, pva ? pva + 6 : base_acc, va, va + 6);
+        mbd__body_wrench(d->f[i], &m->body[i].inertia, va, va + 6);
     }
     d->q_valid = 1;
     d->poses_valid = 0;
