@@ -102,7 +102,11 @@ typedef struct mbd_body {
     unsigned char nq, nv;       /* coordinates and DOFs of the joint */
     signed char axis_k;         /* revolute/prismatic along +-e_k: k in 0..2 (joint.h's fast path), else -1 */
     unsigned char tree_rotates; /* the placement's rotation: MBD__TURN_NONE (0), _X/_Y/_Z, _GENERAL */
-    mbd_xform tree;             /* parent body frame -> joint frame (fixed placement) */
+    /* the fixed placement, parent body frame -> joint frame: its rotation (row-major, in the
+       model's tree_E, read only when tree_rotates: most placements have none, and the
+       recursions stream over this array) and its origin in the parent frame */
+    const double *tree_E;
+    double tree_r[3];
     mbd_inertia inertia;        /* spatial inertia about the body origin, body axes */
     double axis[3], pitch;      /* unit axis in joint frame (+-e_k on the fast path); helical pitch */
 } mbd_body;
@@ -129,6 +133,7 @@ struct mbd_model {
     /* RNEA keeps a body's v and a only until its last child has read them: in slots of
        mbd_data.va, reused, so that they stay in cache however big the tree (model.c) */
     int (*motion_slot)[2];   /* per body: its slot, its parent's (-1 for a root) */
+    double (*tree_E)[9];     /* per body: the placement's rotation (mbd_body.tree_E) */
     int nslot;
 };
 

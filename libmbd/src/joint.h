@@ -32,21 +32,21 @@ static inline void mbd__axis_rotation(double E[9], const double a[3], double q)
  * joint-frame coordinates (NULL: none) */
 static inline void mbd__joint_compose(mbd_xform *X, const mbd_body *b, const double *EJ, const double *rJ)
 {
-    const mbd_xform *T = &b->tree;
+    const double *TE = b->tree_E;
     if (!EJ)
-        memcpy(X->E, T->E, sizeof X->E);
+        memcpy(X->E, TE, sizeof X->E);
     else if (b->tree_rotates)
-        mbd__mat3_mul(X->E, EJ, T->E);
+        mbd__mat3_mul(X->E, EJ, TE);
     else
         memcpy(X->E, EJ, sizeof X->E);
     double d[3] = { 0.0, 0.0, 0.0 };
     if (rJ && b->tree_rotates)
-        mbd__mat3t_vec(d, T->E, rJ);
+        mbd__mat3t_vec(d, TE, rJ);
     else if (rJ)
         memcpy(d, rJ, sizeof d);
-    X->r[0] = T->r[0] + d[0];
-    X->r[1] = T->r[1] + d[1];
-    X->r[2] = T->r[2] + d[2];
+    X->r[0] = b->tree_r[0] + d[0];
+    X->r[1] = b->tree_r[1] + d[1];
+    X->r[2] = b->tree_r[2] + d[2];
 }
 
 /* Writes the entries of the joint's S that never change into Sbuf (once, when the workspace
@@ -126,7 +126,7 @@ MBD__INLINE void mbd__plane_turn(const int j, const double E[9], double w[3], do
  * X_T: [E_T w; E_T (u - r x w)] */
 MBD__INLINE void mbd__tree_motion(const mbd_body *b, double w[3], double u[3])
 {
-    const double *r = b->tree.r, *E = b->tree.E;
+    const double *r = b->tree_r, *E = b->tree_E;
     double u0 = u[0] - (r[1] * w[2] - r[2] * w[1]);
     double u1 = u[1] - (r[2] * w[0] - r[0] * w[2]);
     double u2 = u[2] - (r[0] * w[1] - r[1] * w[0]);
@@ -153,7 +153,6 @@ MBD__INLINE void mbd__aligned_motion_k(const int k, const mbd_body *b, double x,
                                        mbd_xform *X, double v[6], double a[6])
 {
     const int i1 = (k + 1) % 3, i2 = (k + 2) % 3;
-    const double *T = b->tree.E;
     const int revolute = b->type == MBD_JOINT_REVOLUTE;
     double sg = b->axis[k], c = 1.0, s = 0.0;
     x *= sg; xd *= sg; xdd *= sg;   /* now along +e_k */
@@ -161,6 +160,7 @@ MBD__INLINE void mbd__aligned_motion_k(const int k, const mbd_body *b, double x,
         mbd__sincos(x, &s, &c);
         /* E = E_J E_T: rows i1, i2 of E_T turn, row k stays */
         if (b->tree_rotates) {
+            const double *T = b->tree_E;
             for (int j = 0; j < 3; j++) {
                 X->E[3 * k + j] = T[3 * k + j];
                 X->E[3 * i1 + j] = c * T[3 * i1 + j] + s * T[3 * i2 + j];
@@ -171,13 +171,14 @@ MBD__INLINE void mbd__aligned_motion_k(const int k, const mbd_body *b, double x,
             X->E[3 * i1 + k] = 0.0; X->E[3 * i1 + i1] = c; X->E[3 * i1 + i2] = s;
             X->E[3 * i2 + k] = 0.0; X->E[3 * i2 + i1] = -s; X->E[3 * i2 + i2] = c;
         }
-        X->r[0] = b->tree.r[0]; X->r[1] = b->tree.r[1]; X->r[2] = b->tree.r[2];
+        X->r[0] = b->tree_r[0]; X->r[1] = b->tree_r[1]; X->r[2] = b->tree_r[2];
     } else {
         /* E = E_T, r = r_T + E_T^T (x e_k) */
+        const double *T = b->tree_E;
         for (int j = 0; j < 9; j++)
             X->E[j] = T[j];
         for (int j = 0; j < 3; j++)
-            X->r[j] = b->tree.r[j] + x * (b->tree_rotates ? T[3 * k + j] : (double)(j == k));
+            X->r[j] = b->tree_r[j] + x * (b->tree_rotates ? T[3 * k + j] : (double)(j == k));
     }
     /* X_J turns components i1, i2 by -x (revolute) or shifts the origin by x e_k, so that
        u -= x e_k x w (prismatic) */

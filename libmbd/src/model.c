@@ -76,6 +76,7 @@ void mbd_model_free(mbd_model *m)
     mbd__free(m->dof_parent);
     mbd__free(m->dof_row);
     mbd__free(m->motion_slot);
+    mbd__free(m->tree_E);
     mbd__free(m);
 }
 
@@ -170,6 +171,16 @@ static int name_reserve(mbd_model *m, int n)
     m->name_slot = slot;
     m->name_cap = cap;
     return MBD_OK;
+}
+
+/* E_T of the placement: the transpose of the rotation by the definition's Tait-Bryan angles */
+static void placement_rotation(const mbd_body_def *d, double E[9])
+{
+    double R[9];
+    mbd_rotation_from_tait_bryan(R, d->tait_bryan);
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            E[3 * i + j] = R[3 * j + i];
 }
 
 /* How the rotation E turns (MBD__TURN_*), read off its entries: about e_j alone when row and
@@ -274,14 +285,12 @@ int mbd_model_add_body(mbd_model *m, const mbd_body_def *d, int *id)
         return irc;
     mbd__spatial_inertia(&b.inertia, d->mass, d->com, d->inertia);
 
-    /* the placement, as a transform parent -> joint frame */
-    double R[9];
-    mbd_rotation_from_tait_bryan(R, d->tait_bryan);
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++)
-            b.tree.E[3 * i + j] = R[3 * j + i];
-    memcpy(b.tree.r, d->pos, sizeof b.tree.r);
-    b.tree_rotates = placement_turn(b.tree.E);
+    /* the placement, as a transform parent -> joint frame (its rotation is stored when the
+       model is finalised, placement_rotation) */
+    double E[9];
+    placement_rotation(d, E);
+    memcpy(b.tree_r, d->pos, sizeof b.tree_r);
+    b.tree_rotates = placement_turn(E);
 
     if (name_reserve(m, m->nbody + 1) != MBD_OK)
         return mbd__fail(MBD_ERR_NOMEM, "body '%s': out of memory", name);
@@ -371,6 +380,20 @@ static int assign_motion_slots(mbd_model *m)
     return MBD_OK;
 }
 
+/* The placements' rotations in one array apart from the bodies, which point into it */
+static int store_placement_rotations(mbd_model *m)
+{
+    mbd__free(m->tree_E);
+    m->tree_E = mbd__calloc((size_t)m->nbody, sizeof *m->tree_E);
+    if (!m->tree_E)
+        return MBD_ERR_NOMEM;
+    for (int i = 0; i < m->nbody; i++) {
+        placement_rotation(&m->def[i], m->tree_E[i]);
+        m->body[i].tree_E = m->tree_E[i];
+    }
+    return MBD_OK;
+}
+
 int mbd_model_finalize(mbd_model *m)
 {
     int rc = check_building(m, "mbd_model_finalize");
@@ -412,7 +435,7 @@ int mbd_model_finalize(mbd_model *m)
         int p = m->dof_parent[k];
         m->dof_row[k + 1] = m->dof_row[k] + (p < 0 ? 0 : m->dof_row[p + 1] - m->dof_row[p] + 1);
     }
-    if (assign_motion_slots(m) != MBD_OK)
+    if (assign_motion_slots(m) != MBD_OK || store_placement_rotations(m) != MBD_OK)
         return mbd__fail(MBD_ERR_NOMEM, "mbd_model_finalize: out of memory");
     static const char *sph[] = { "theta", "psi", "phi" };
     static const char *flt[] = { "x", "y", "z", "theta", "psi", "phi" };
