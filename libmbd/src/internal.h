@@ -93,7 +93,7 @@ int mbd__check_quaternions(const mbd_model *m, const double *q, const char *fn);
 /* How a placement rotates: not at all, about one coordinate axis only (one Tait-Bryan angle,
  * as DH tables and most URDF origins have; the rotation then turns one plane) or otherwise. */
 enum { MBD__TURN_NONE, MBD__TURN_X, MBD__TURN_Y, MBD__TURN_Z, MBD__TURN_GENERAL };
-/* Only what the recursions read: 256 bytes on x86-64, so that 10,000 bodies stream through
+/* Only what the recursions read: 192 bytes on x86-64, so that 10,000 bodies stream through
  * the caches in as few lines as they can; the names live in the model's def. */
 typedef struct mbd_body {
     int parent;                 /* index of the parent body, MBD_WORLD for a root */
@@ -102,13 +102,15 @@ typedef struct mbd_body {
     unsigned char nq, nv;       /* coordinates and DOFs of the joint */
     signed char axis_k;         /* revolute/prismatic along +-e_k: k in 0..2 (joint.h's fast path), else -1 */
     unsigned char tree_rotates; /* the placement's rotation: MBD__TURN_NONE (0), _X/_Y/_Z, _GENERAL */
+    unsigned char turns;        /* 1-DOF joints: S = [turns a; lead a], turns = 1 for revolute */
     /* the fixed placement, parent body frame -> joint frame: its rotation (row-major, in the
        model's tree_E, read only when tree_rotates: most placements have none, and the
        recursions stream over this array) and its origin in the parent frame */
     const double *tree_E;
     double tree_r[3];
     mbd_inertia inertia;        /* spatial inertia about the body origin, body axes */
-    double axis[3], pitch;      /* unit axis in joint frame (+-e_k on the fast path); helical pitch */
+    double axis[3];             /* unit axis a in joint frame (+-e_k on the fast path) */
+    double lead;                /* advance along a per radian (helical: the pitch), 1 prismatic, 0 revolute */
 } mbd_body;
 
 struct mbd_model {

@@ -113,9 +113,8 @@ void mbd__joint_init_subspace(const mbd_body *b, double *Sbuf)
     if (b->nv == 1) {
         /* all of it: [a; 0] (revolute), [0; a] (prismatic), [a; pitch a] (helical) */
         for (int k = 0; k < 3; k++) {
-            Sbuf[k] = b->type != MBD_JOINT_PRISMATIC ? b->axis[k] : 0.0;
-            Sbuf[3 + k] = b->type == MBD_JOINT_PRISMATIC ? b->axis[k]
-                        : b->type == MBD_JOINT_HELICAL ? b->pitch * b->axis[k] : 0.0;
+            Sbuf[k] = b->turns * b->axis[k];
+            Sbuf[3 + k] = b->lead * b->axis[k];
         }
         return;
     }

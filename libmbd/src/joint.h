@@ -61,7 +61,7 @@ void mbd__joint_calc_multi(const mbd_body *b, const double *q, const double *qd,
 /* Joint transform X, vJ = S qd and aJ = S qdd + (dS/dt) qd for body b at its coordinates q,
  * rates qd and accelerations qdd (NULL: zero). A multi-DOF joint writes the entries of its S
  * that depend on q into Sbuf, whose constant entries mbd__joint_init_subspace put there when
- * the workspace was made; a 1-DOF joint's S is all constant and read from Sbuf. */
+ * the workspace was made; a 1-DOF joint's S is all constant and taken from the body. */
 static inline void mbd__joint_calc(const mbd_body *b, const double *q, const double *qd,
                                    const double *qdd, mbd_xform *X, double *Sbuf,
                                    double vJ[6], double aJ[6])
@@ -80,7 +80,7 @@ static inline void mbd__joint_calc(const mbd_body *b, const double *q, const dou
         mbd__joint_compose(X, b, NULL, rJ);
         break;
     case MBD_JOINT_HELICAL: {
-        double d = b->pitch * q[0];   /* the axis is fixed by the rotation about it */
+        double d = b->lead * q[0];   /* the axis is fixed by the rotation about it */
         mbd__axis_rotation(EJ, b->axis, q[0]);
         rJ[0] = b->axis[0] * d; rJ[1] = b->axis[1] * d; rJ[2] = b->axis[2] * d;
         mbd__joint_compose(X, b, EJ, rJ);
@@ -90,13 +90,16 @@ static inline void mbd__joint_calc(const mbd_body *b, const double *q, const dou
         mbd__joint_calc_multi(b, q, qd, qdd, X, Sbuf, vJ, aJ);
         return;
     }
-    /* constant S (1-DOF joints, written into Sbuf once by mbd__joint_init_subspace; fixed
-       joints have none): cJ = 0, vJ = S qd, aJ = S qdd */
+    /* constant S = [turns a; lead a] (1-DOF joints; a fixed joint's axis is zero): cJ = 0,
+       vJ = S qd, aJ = S qdd, from the body rather than the workspace's copy of S, which
+       the recursions would have to stream in */
     double v = b->nv == 1 && qd ? qd[0] : 0.0, a = b->nv == 1 && qdd ? qdd[0] : 0.0;
-    for (int i = 0; i < 6; i++) {
-        double s = b->nv == 1 ? Sbuf[i] : 0.0;
-        vJ[i] = s * v;
-        aJ[i] = s * a;
+    double wa = b->turns, wl = b->lead;
+    for (int k = 0; k < 3; k++) {
+        vJ[k] = wa * b->axis[k] * v;
+        aJ[k] = wa * b->axis[k] * a;
+        vJ[3 + k] = wl * b->axis[k] * v;
+        aJ[3 + k] = wl * b->axis[k] * a;
     }
 }
 
@@ -274,9 +277,11 @@ static inline void mbd__joint_project(const mbd_body *b, const double *S, const 
         return;
     }
     if (b->nv <= 1) {   /* fixed joints have no DOF */
-        if (b->nv == 1)
-            tau[0] = S[0] * f[0] + S[1] * f[1] + S[2] * f[2] + S[3] * f[3] + S[4] * f[4]
-                   + S[5] * f[5];
+        if (b->nv == 1) {   /* S = [turns a; lead a], from the body (see mbd__joint_calc) */
+            const double *x = b->axis;
+            tau[0] = b->turns * (x[0] * f[0] + x[1] * f[1] + x[2] * f[2])
+                   + b->lead * (x[0] * f[3] + x[1] * f[4] + x[2] * f[5]);
+        }
         return;
     }
     /* the columns of multi-DOF joints are purely angular (spherical) or three linear then

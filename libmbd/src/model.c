@@ -261,7 +261,8 @@ int mbd_model_add_body(mbd_model *m, const mbd_body_def *d, int *id)
     b.type = (unsigned char)d->joint;
     b.nq = (unsigned char)joint_nq[d->joint];
     b.nv = (unsigned char)joint_nv[d->joint];
-    b.pitch = d->joint == MBD_JOINT_HELICAL ? d->pitch : 0.0;
+    b.lead = d->joint == MBD_JOINT_HELICAL ? d->pitch : d->joint == MBD_JOINT_PRISMATIC ? 1.0 : 0.0;
+    b.turns = d->joint == MBD_JOINT_REVOLUTE || d->joint == MBD_JOINT_HELICAL;
     if (b.nv == 1) {
         /* normalised through its largest component, so that no length overflows */
         double amax = fmax(fabs(d->axis[0]), fmax(fabs(d->axis[1]), fabs(d->axis[2])));
