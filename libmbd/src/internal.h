@@ -102,10 +102,11 @@ typedef struct mbd_body {
     unsigned char nq, nv;       /* coordinates and DOFs of the joint */
     signed char axis_k;         /* revolute/prismatic along +-e_k: k in 0..2 (joint.h's fast path), else -1 */
     unsigned char tree_rotates; /* the placement's rotation: MBD__TURN_NONE (0), _X/_Y/_Z, _GENERAL */
-    unsigned char turns;        /* 1-DOF joints: S = [turns a; lead a], turns = 1 for revolute */
+    unsigned char turns;        /* 1-DOF joints: S = [turns a; lead a]; 1 revolute and helical */
     /* the fixed placement, parent body frame -> joint frame: its rotation (row-major, in the
-       model's tree_E, read only when tree_rotates: most placements have none, and the
-       recursions stream over this array) and its origin in the parent frame */
+       model's tree_E, set at finalize; the rotating steps read it, and the ones that copy it
+       whole, but the revolute ones need nothing of it when it does not turn: most
+       placements, and the bodies stream through the caches without it) and its origin */
     const double *tree_E;
     double tree_r[3];
     mbd_inertia inertia;        /* spatial inertia about the body origin, body axes */
@@ -144,7 +145,7 @@ struct mbd_data {
     const mbd_model *model;
     mbd_xform *X;            /* parent body frame -> body frame, from the last q */
     double *S;               /* motion subspaces, 6 per DOF: body i's at S + 6 vadr */
-    double (*v)[6], (*a)[6]; /* body velocities and accelerations, body axes */
+    double (*v)[6], (*a)[6]; /* body velocities and accelerations, body axes (RNEA uses va) */
     double (*f)[6];          /* wrench transmitted by each joint, body axes about body origin */
     double (*va)[12];        /* RNEA's v and a, in the model's motion slots */
     mbd_inertia *Ic;         /* composite inertias (CRBA) */
