@@ -141,7 +141,7 @@ static inline void mbd__inertia_apply(double out[6], const mbd_inertia *I, const
 #endif
 #endif
 #if defined(__AVX2__) && defined(__FMA__) && defined(MBD__HAVE_SHUFFLE)
-/* The same with AVX2: each 3-vector in one register (the fourth lane zero), cross products
+/* The same with AVX2: each 3-vector in the first three lanes of one register, cross products
  * as a x b = yzx(a yzx(b) - yzx(a) b). Four-wide loads read one double past each 3-vector
  * and stay inside the objects: v and a are read from offsets 0 and 2 of their six; the
  * inertia's rows and h are read as parts of the whole struct, whose layout is fixed below. */
@@ -161,21 +161,18 @@ static inline mbd__v4 mbd__load4(const double *p)
 static inline void mbd__body_wrench(double f[6], const mbd_inertia *I, const double v[6],
                                     const double a[6])
 {
-    const mbd__v4 zero = { 0.0, 0.0, 0.0, 0.0 };
-    mbd__v4 w = __builtin_shufflevector(mbd__load4(v), zero, 0, 1, 2, 4);
-    mbd__v4 u = __builtin_shufflevector(mbd__load4(v + 2), zero, 1, 2, 3, 4);
-    mbd__v4 b = __builtin_shufflevector(mbd__load4(a), zero, 0, 1, 2, 4);
-    mbd__v4 c = __builtin_shufflevector(mbd__load4(a + 2), zero, 1, 2, 3, 4);
+    /* 3-vectors in the first three lanes; the fourth holds whatever follows (u[0], the next
+       field of the inertia: finite numbers of the same kinds), which never reaches lanes 0-2
+       (MBD__YZX keeps lane 3 in place, MBD__LANE reads 0-2) and is not stored */
+    mbd__v4 w = mbd__load4(v), b = mbd__load4(a), u = mbd__load4(v + 2), c = mbd__load4(a + 2);
+    u = __builtin_shufflevector(u, u, 1, 2, 3, 3);
+    c = __builtin_shufflevector(c, c, 1, 2, 3, 3);
     const unsigned char *In = (const unsigned char *)I;   /* doubles: I 0-8, h 9-11, m 12 */
     mbd__v4 h, j0, j1, j2;
     memcpy(&h, In + 9 * sizeof(double), sizeof h);
     memcpy(&j0, In, sizeof j0);
     memcpy(&j1, In + 3 * sizeof(double), sizeof j1);
     memcpy(&j2, In + 6 * sizeof(double), sizeof j2);
-    h = __builtin_shufflevector(h, zero, 0, 1, 2, 4);
-    j0 = __builtin_shufflevector(j0, zero, 0, 1, 2, 4);   /* rows = columns: symmetric */
-    j1 = __builtin_shufflevector(j1, zero, 0, 1, 2, 4);
-    j2 = __builtin_shufflevector(j2, zero, 0, 1, 2, 4);
     mbd__v4 m = { I->m, I->m, I->m, I->m };
     mbd__v4 wy = MBD__YZX(w), uy = MBD__YZX(u), hy = MBD__YZX(h);
     /* I v = [n; g] = [J w + h x u; m u - h x w] */
