@@ -96,8 +96,10 @@ test: deps-test lib $(EX_BIN) $(TEST_BIN) $(CLI_BIN)
 	  if [ $$fail = 0 ]; then echo "all tests passed"; else echo "SOME TESTS FAILED:$$failed"; exit 1; fi
 check: test
 
+# SAN_ARCH=-march=x86-64-v3 checks the AVX2 kernels too (in build-san-x86-64-v3)
 sanitize:
-	$(MAKE) test BUILD=build-san OPT="-O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=all" \
+	$(MAKE) test BUILD=build-san$(patsubst -march=%,-%,$(SAN_ARCH)) \
+	  OPT="-O1 -g $(SAN_ARCH) -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=all" \
 	  LIBS="-fsanitize=address,undefined -lexpat -lcholmod -lm"
 
 # benchmarks build in their own folder with the flags a user tuning for speed would pick
@@ -125,7 +127,7 @@ uninstall:
 	rm -f $(DESTDIR)$(PREFIX)/include/mbd*.h $(DESTDIR)$(PREFIX)/lib/libmbd.* \
 	  $(DESTDIR)$(PREFIX)/lib/pkgconfig/libmbd.pc $(DESTDIR)$(PREFIX)/bin/mbd
 clean:
-	rm -rf build build-san build-clang build-avx2
+	rm -rf build build-san build-san-x86-64-v3 build-clang build-avx2
 
 -include $(shell find $(BUILD) -name '*.d' 2>/dev/null)
 

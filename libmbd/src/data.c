@@ -19,10 +19,10 @@ mbd_data *mbd_data_create(const mbd_model *m)
         d->model = m;
         d->X = mbd__calloc(n, sizeof *d->X);
         d->S = mbd__calloc(6 * nv, sizeof *d->S);
-        d->v = mbd__calloc(n, sizeof *d->v);
+        d->v = mbd__calloc(n + 1, sizeof *d->v);   /* + 1: mbd__body_wrench reads v[6] */
         d->a = mbd__calloc(n, sizeof *d->a);
         d->f = mbd__calloc(n, sizeof *d->f);
-        d->va = mbd__calloc((size_t)m->nslot, sizeof *d->va);
+        d->va = mbd__calloc((size_t)m->nslot + 1, sizeof *d->va);   /* + 1: as for v */
         d->Ic = mbd__calloc(n, sizeof *d->Ic);
         d->Sw = mbd__calloc(6 * nv, sizeof *d->Sw);
         d->arm = mbd__calloc(n, sizeof *d->arm);

@@ -142,9 +142,10 @@ static inline void mbd__inertia_apply(double out[6], const mbd_inertia *I, const
 #endif
 #if defined(__AVX2__) && defined(__FMA__) && defined(MBD__HAVE_SHUFFLE)
 /* The same with AVX2: each 3-vector in the first three lanes of one register, cross products
- * as a x b = yzx(a yzx(b) - yzx(a) b). Four-wide loads read one double past each 3-vector
- * and stay inside the objects: v and a are read from offsets 0 and 2 of their six; the
- * inertia's rows and h are read as parts of the whole struct, whose layout is fixed below. */
+ * as a x b = yzx(a yzx(b) - yzx(a) b). Four-wide loads read one double past each 3-vector:
+ * v and a are read from offsets 0 and 3 of their six, so the caller keeps one readable
+ * double after each (mbd_data's v rows and RNEA's slots have one spare row); the inertia's
+ * rows and h are read as parts of the whole struct, whose layout is fixed below. */
 _Static_assert(sizeof(mbd_inertia) == 13 * sizeof(double) &&
                offsetof(mbd_inertia, I) == 0 && offsetof(mbd_inertia, h) == 9 * sizeof(double) &&
                offsetof(mbd_inertia, m) == 12 * sizeof(double),
@@ -164,9 +165,7 @@ static inline void mbd__body_wrench(double f[6], const mbd_inertia *I, const dou
     /* 3-vectors in the first three lanes; the fourth holds whatever follows (u[0], the next
        field of the inertia: finite numbers of the same kinds), which never reaches lanes 0-2
        (MBD__YZX keeps lane 3 in place, MBD__LANE reads 0-2) and is not stored */
-    mbd__v4 w = mbd__load4(v), b = mbd__load4(a), u = mbd__load4(v + 2), c = mbd__load4(a + 2);
-    u = __builtin_shufflevector(u, u, 1, 2, 3, 3);
-    c = __builtin_shufflevector(c, c, 1, 2, 3, 3);
+    mbd__v4 w = mbd__load4(v), b = mbd__load4(a), u = mbd__load4(v + 3), c = mbd__load4(a + 3);
     const unsigned char *In = (const unsigned char *)I;   /* doubles: I 0-8, h 9-11, m 12 */
     mbd__v4 h, j0, j1, j2;
     memcpy(&h, In + 9 * sizeof(double), sizeof h);
