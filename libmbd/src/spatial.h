@@ -162,9 +162,10 @@ static inline mbd__v4 mbd__load4(const double *p)
 static inline void mbd__body_wrench(double f[6], const mbd_inertia *I, const double v[6],
                                     const double a[6])
 {
-    /* 3-vectors in the first three lanes; the fourth holds whatever follows (u[0], the next
-       field of the inertia: finite numbers of the same kinds), which never reaches lanes 0-2
-       (MBD__YZX keeps lane 3 in place, MBD__LANE reads 0-2) and is not stored */
+    /* 3-vectors in the first three lanes; the fourth holds the next double in memory (u[0]
+       after w, the next row or the spare one after u, the next field of the inertia: finite
+       numbers of the same kinds), which never reaches lanes 0-2 (MBD__YZX keeps lane 3 in
+       place, MBD__LANE reads 0-2) and is not stored */
     mbd__v4 w = mbd__load4(v), b = mbd__load4(a), u = mbd__load4(v + 3), c = mbd__load4(a + 3);
     const unsigned char *In = (const unsigned char *)I;   /* doubles: I 0-8, h 9-11, m 12 */
     mbd__v4 h, j0, j1, j2;
