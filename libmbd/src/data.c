@@ -36,9 +36,11 @@ mbd_data *mbd_data_create(const mbd_model *m)
         mbd__fail(MBD_ERR_NOMEM, "mbd_data_create: out of memory");
         return NULL;
     }
-    /* the entries of S that never change, once for the workspace's life */
-    for (int i = 0; i < m->nbody; i++)
+    /* the entries of S and X that never change, once for the workspace's life */
+    for (int i = 0; i < m->nbody; i++) {
         mbd__joint_init_subspace(&m->body[i], d->S + 6 * m->body[i].vadr);
+        mbd__joint_init_transform(&m->body[i], &d->X[i]);
+    }
     /* forward dynamics (aba.c, mass_factor.c); the tree-sparse mass matrix (n^2 / 2 entries
        for a chain) only up to 2^24 entries, beyond which mbd_mass_factor is unavailable */
     size_t nrow = m->dof_row[m->nv], row_limit = (size_t)1 << 24;

@@ -130,3 +130,11 @@ void mbd__joint_init_subspace(const mbd_body *b, double *Sbuf)
     w[14] = 1.0;
 }
 
+
+void mbd__joint_init_transform(const mbd_body *b, mbd_xform *X)
+{
+    static const double zero[1] = { 0.0 };
+    double vJ[6], aJ[6];
+    if (b->axis_k >= 0)
+        mbd__joint_calc(b, zero, NULL, NULL, X, NULL, vJ, aJ);
+}

@@ -53,6 +53,10 @@ static inline void mbd__joint_compose(mbd_xform *X, const mbd_body *b, const dou
  * is made): all of a 1-DOF joint's; mbd__joint_calc_multi then writes only the others
  * (joint.c). */
 void mbd__joint_init_subspace(const mbd_body *b, double *Sbuf);
+/* Writes the transform of an aligned joint (axis_k >= 0) at q = 0 into X (once, when the
+ * workspace is made): the entries that do not depend on q stay, and mbd__aligned_motion_k
+ * writes only the others. */
+void mbd__joint_init_transform(const mbd_body *b, mbd_xform *X);
 /* Spherical, floating and free joints (joint.c). */
 void mbd__joint_calc_multi(const mbd_body *b, const double *q, const double *qd,
                            const double *qdd, mbd_xform *X, double *Sbuf, double vJ[6],
@@ -160,29 +164,29 @@ MBD__INLINE void mbd__aligned_motion_k(const int k, const mbd_body *b, double x,
     const int revolute = b->type == MBD_JOINT_REVOLUTE;
     double sg = b->axis[k], c = 1.0, s = 0.0;
     x *= sg; xd *= sg; xdd *= sg;   /* now along +e_k */
+    /* only the entries of X that depend on x: the others were written when the workspace
+       was made (mbd__joint_init_transform; the generic joint path writes them too, the same
+       up to rounding) */
     if (revolute) {
         mbd__sincos(x, &s, &c);
-        /* E = E_J E_T: rows i1, i2 of E_T turn, row k stays */
+        /* E = E_J E_T: rows i1, i2 of E_T turn, row k stays; r = r_T */
         if (b->tree_rotates) {
             const double *T = b->tree_E;
             for (int j = 0; j < 3; j++) {
-                X->E[3 * k + j] = T[3 * k + j];
                 X->E[3 * i1 + j] = c * T[3 * i1 + j] + s * T[3 * i2 + j];
                 X->E[3 * i2 + j] = c * T[3 * i2 + j] - s * T[3 * i1 + j];
             }
         } else {
-            X->E[3 * k + k] = 1.0; X->E[3 * k + i1] = 0.0; X->E[3 * k + i2] = 0.0;
-            X->E[3 * i1 + k] = 0.0; X->E[3 * i1 + i1] = c; X->E[3 * i1 + i2] = s;
-            X->E[3 * i2 + k] = 0.0; X->E[3 * i2 + i1] = -s; X->E[3 * i2 + i2] = c;
+            X->E[3 * i1 + i1] = c; X->E[3 * i1 + i2] = s;
+            X->E[3 * i2 + i1] = -s; X->E[3 * i2 + i2] = c;
         }
-        X->r[0] = b->tree_r[0]; X->r[1] = b->tree_r[1]; X->r[2] = b->tree_r[2];
-    } else {
+    } else if (b->tree_rotates) {
         /* E = E_T, r = r_T + E_T^T (x e_k) */
         const double *T = b->tree_E;
-        for (int j = 0; j < 9; j++)
-            X->E[j] = T[j];
         for (int j = 0; j < 3; j++)
-            X->r[j] = b->tree_r[j] + x * (b->tree_rotates ? T[3 * k + j] : (double)(j == k));
+            X->r[j] = b->tree_r[j] + x * T[3 * k + j];
+    } else {
+        X->r[k] = b->tree_r[k] + x;
     }
     /* X_J turns components i1, i2 by -x (revolute) or shifts the origin by x e_k, so that
        u -= x e_k x w (prismatic) */
