@@ -23,6 +23,7 @@ mbd_data *mbd_data_create(const mbd_model *m)
         d->a = mbd__calloc(n, sizeof *d->a);
         d->f = mbd__calloc(n, sizeof *d->f);
         d->va = mbd__calloc((size_t)m->nslot + 1, sizeof *d->va);   /* + 1: as for v */
+        d->zero_rates = mbd__calloc(nv, sizeof *d->zero_rates);
         d->Ic = mbd__calloc(n, sizeof *d->Ic);
         d->Sw = mbd__calloc(6 * nv, sizeof *d->Sw);
         d->arm = mbd__calloc(n, sizeof *d->arm);
@@ -30,7 +31,7 @@ mbd_data *mbd_data_create(const mbd_model *m)
         d->R0 = mbd__calloc(n, sizeof *d->R0);
         d->p0 = mbd__calloc(n, sizeof *d->p0);
     }
-    if (!d || !d->X || !d->S || !d->v || !d->a || !d->f || !d->va || !d->Ic ||
+    if (!d || !d->X || !d->S || !d->v || !d->a || !d->f || !d->va || !d->zero_rates || !d->Ic ||
         !d->F || !d->Sw || !d->arm || !d->R0 || !d->p0) {
         mbd_data_free(d);
         mbd__fail(MBD_ERR_NOMEM, "mbd_data_create: out of memory");
@@ -86,6 +87,7 @@ void mbd_data_free(mbd_data *d)
     mbd__free(d->Mdiag);
     mbd__free(d->Mdiag0);
     mbd__free(d->fd_h);
+    mbd__free(d->zero_rates);
     mbd__free(d);
 }
 

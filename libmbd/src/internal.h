@@ -148,6 +148,7 @@ struct mbd_data {
     double (*v)[6], (*a)[6]; /* body velocities and accelerations, body axes (RNEA uses va) */
     double (*f)[6];          /* wrench transmitted by each joint, body axes about body origin */
     double (*va)[12];        /* RNEA's v and a, in the model's motion slots */
+    double *zero_rates;      /* nv zeros: RNEA's qd or qdd when the caller gives none */
     mbd_inertia *Ic;         /* composite inertias (CRBA) */
     double *F;               /* CRBA scratch: 6 x max_joint_nv */
     double *Sw;              /* CRBA: motion subspaces in world axes, 6 per DOF */

@@ -116,8 +116,10 @@ static inline void mbd__joint_calc(const mbd_body *b, const double *q, const dou
 
 #if defined(__GNUC__)
 #define MBD__INLINE static inline __attribute__((always_inline))
+#define MBD__ASSUME(c) do { if (!(c)) __builtin_unreachable(); } while (0)
 #else
 #define MBD__INLINE static inline
+#define MBD__ASSUME(c) ((void)0)
 #endif
 
 /* w = E w and u = E u for a rotation E about e_j alone: only the plane (j1, j2) turns */

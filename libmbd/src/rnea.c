@@ -11,6 +11,12 @@ static void rnea(const mbd_model *m, mbd_data *d, const double *q, const double 
                  double *tau)
 {
     const double base_acc[6] = { 0, 0, 0, -m->gravity[0], -m->gravity[1], -m->gravity[2] };
+    /* rates that are not given are zeros, so that the inlined steps need no test for NULL */
+    if (!qd)
+        qd = d->zero_rates;
+    if (!qdd)
+        qdd = d->zero_rates;
+    MBD__ASSUME(qd && qdd);
 
     /* forward: motion of each body, then f_i = I a_i + v_i x* I v_i; v and a in the model's
        motion slots, where they stay in cache (mbd_data.v and .a are left alone) */
