@@ -93,6 +93,13 @@ int mbd__check_quaternions(const mbd_model *m, const double *q, const char *fn);
 /* How a placement rotates: not at all, about one coordinate axis only (one Tait-Bryan angle,
  * as DH tables and most URDF origins have; the rotation then turns one plane) or otherwise. */
 enum { MBD__TURN_NONE, MBD__TURN_X, MBD__TURN_Y, MBD__TURN_Z, MBD__TURN_GENERAL };
+/* A placement turned about e_j alone (MBD__TURN_X + j) as the AVX2 step applies it to a
+ * 3-vector x in four lanes: P x + Q swap(x), swap exchanging lanes j1, j2 (joint.h) */
+typedef struct mbd__plane4 {
+    double P[4], Q[4];
+    int swap[8];                /* the float lanes of the swap, for vpermps */
+} mbd__plane4;
+
 /* Only what the recursions read: 192 bytes on x86-64, so that 10,000 bodies stream through
  * the caches in as few lines as they can; the names live in the model's def. */
 typedef struct mbd_body {
@@ -137,6 +144,7 @@ struct mbd_model {
        mbd_data.va, reused, so that they stay in cache however big the tree (model.c) */
     int (*motion_slot)[2];   /* per body: its slot, its parent's (-1 for a root) */
     double (*tree_E)[9];     /* per body: the placement's rotation (mbd_body.tree_E) */
+    mbd__plane4 *tree_plane; /* per body: the same, when it turns about one axis */
     int nslot;
 };
 
@@ -147,7 +155,8 @@ struct mbd_data {
     double *S;               /* motion subspaces, 6 per DOF: body i's at S + 6 vadr */
     double (*v)[6], (*a)[6]; /* body velocities and accelerations, body axes (RNEA uses va) */
     double (*f)[6];          /* wrench transmitted by each joint, body axes about body origin */
-    double (*va)[12];        /* RNEA's v and a, in the model's motion slots */
+    double (*va)[16];        /* RNEA's v and a (0-5, 6-11), in the model's motion slots;
+                                the AVX2 step's four-wide stores reach 12 */
     double *zero_rates;      /* nv zeros: RNEA's qd or qdd when the caller gives none */
     mbd_inertia *Ic;         /* composite inertias (CRBA) */
     double *F;               /* CRBA scratch: 6 x max_joint_nv */

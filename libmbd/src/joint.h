@@ -155,21 +155,17 @@ MBD__INLINE void mbd__tree_motion(const mbd_body *b, double w[3], double u[3])
     }
 }
 
-/* the body's motion (v, a) and transform X from its parent's motion (vp, ap), joint along
- * axis[k] e_k (axis[k] = +-1); x, xd, xdd are the joint's coordinate, rate and acceleration. X first,
- * then v, then a, so that few values are live at once. */
-MBD__INLINE void mbd__aligned_motion_k(const int k, const mbd_body *b, double x, double xd,
-                                       double xdd, const double vp[6], const double ap[6],
-                                       mbd_xform *X, double v[6], double a[6])
+/* The transform X of a joint along +e_k at coordinate x (the axis's sign taken out), and for
+ * a revolute joint c = cos x, s = sin x (1, 0 for a prismatic one). Only the entries of X
+ * that depend on x: the others were written when the workspace was made
+ * (mbd__joint_init_transform; the generic joint path writes them too, the same up to
+ * rounding). */
+MBD__INLINE void mbd__aligned_transform_k(const int k, const mbd_body *b, double x,
+                                          mbd_xform *X, double *cp, double *sp)
 {
     const int i1 = (k + 1) % 3, i2 = (k + 2) % 3;
-    const int revolute = b->type == MBD_JOINT_REVOLUTE;
-    double sg = b->axis[k], c = 1.0, s = 0.0;
-    x *= sg; xd *= sg; xdd *= sg;   /* now along +e_k */
-    /* only the entries of X that depend on x: the others were written when the workspace
-       was made (mbd__joint_init_transform; the generic joint path writes them too, the same
-       up to rounding) */
-    if (revolute) {
+    double c = 1.0, s = 0.0;
+    if (b->type == MBD_JOINT_REVOLUTE) {
         mbd__sincos(x, &s, &c);
         /* E = E_J E_T: rows i1, i2 of E_T turn, row k stays; r = r_T */
         if (b->tree_rotates) {
@@ -190,6 +186,22 @@ MBD__INLINE void mbd__aligned_motion_k(const int k, const mbd_body *b, double x,
     } else {
         X->r[k] = b->tree_r[k] + x;
     }
+    *cp = c;
+    *sp = s;
+}
+
+/* the body's motion (v, a) and transform X from its parent's motion (vp, ap), joint along
+ * axis[k] e_k (axis[k] = +-1); x, xd, xdd are the joint's coordinate, rate and acceleration. X first,
+ * then v, then a, so that few values are live at once. */
+MBD__INLINE void mbd__aligned_motion_k(const int k, const mbd_body *b, double x, double xd,
+                                       double xdd, const double vp[6], const double ap[6],
+                                       mbd_xform *X, double v[6], double a[6])
+{
+    const int i1 = (k + 1) % 3, i2 = (k + 2) % 3;
+    const int revolute = b->type == MBD_JOINT_REVOLUTE;
+    double sg = b->axis[k], c, s;
+    x *= sg; xd *= sg; xdd *= sg;   /* now along +e_k */
+    mbd__aligned_transform_k(k, b, x, X, &c, &s);
     /* X_J turns components i1, i2 by -x (revolute) or shifts the origin by x e_k, so that
        u -= x e_k x w (prismatic) */
 #define MBD__JOINT_XFORM(w, u) do { \
@@ -236,6 +248,93 @@ MBD__INLINE void mbd__aligned_motion(const mbd_body *b, double x, double xd, dou
     default: mbd__aligned_motion_k(2, b, x, xd, xdd, vp, ap, X, v, a); break;
     }
 }
+
+#if defined(MBD__VECTOR_KERNELS)
+#include <immintrin.h>
+
+/* ---- the same step in AVX2 registers ----
+ * Each 3-vector in lanes 0-2 of a register (lane 3 carries finite numbers that never reach
+ * the others). A rotation that turns only the plane (j1, j2) is x' = P x + Q swap(x), swap
+ * exchanging lanes j1 and j2: the placement's (mbd__plane4, from the model) and the joint's,
+ * P = (c at j1, j2; 1 at j), Q = (s at j1, -s at j2; 0 at j). The arithmetic is the scalar
+ * step's up to the order of operations. */
+
+/* swap lanes i1, i2 of a vector, k the third */
+MBD__INLINE mbd__v4 mbd__swap_k(const int k, mbd__v4 x)
+{
+    return k == 0 ? __builtin_shufflevector(x, x, 0, 2, 1, 3)
+         : k == 1 ? __builtin_shufflevector(x, x, 2, 1, 0, 3)
+                  : __builtin_shufflevector(x, x, 1, 0, 2, 3);
+}
+
+MBD__INLINE mbd__v4 mbd__plane4_apply(const mbd__plane4 *T, __m256i swap, mbd__v4 x)
+{
+    mbd__v4 sx = (mbd__v4)_mm256_permutevar8x32_ps((__m256)x, swap);
+    return mbd__load4(T->P) * x + mbd__load4(T->Q) * sx;
+}
+
+/* v = [w; u] and a = [b; c] of the body from its parent's (vp, ap: six doubles each, read
+ * three at a time, mbd__load3) and X, for an aligned joint whose placement turns about one
+ * axis at most (T: its coefficients, when it does) */
+MBD__INLINE void mbd__aligned_motion4_k(const int k, const mbd_body *b, const mbd__plane4 *T,
+                                        double x, double xd, double xdd, const double vp[6],
+                                        const double ap[6], mbd_xform *X, mbd__v4 out[4])
+{
+    const int i1 = (k + 1) % 3, i2 = (k + 2) % 3;
+    const mbd__v4 ek = { k == 0, k == 1, k == 2, 0.0 };
+    const mbd__v4 pm = { i1 == 0 ? 1.0 : i2 == 0 ? -1.0 : 0.0, i1 == 1 ? 1.0 : i2 == 1 ? -1.0 : 0.0,
+                         i1 == 2 ? 1.0 : i2 == 2 ? -1.0 : 0.0, 0.0 };   /* +1 at i1, -1 at i2 */
+    double sg = b->axis[k], c, s;
+    x *= sg; xd *= sg; xdd *= sg;   /* now along +e_k */
+    mbd__aligned_transform_k(k, b, x, X, &c, &s);
+    /* X_T: u - r x w = u + w x r, then the placement's turn */
+    mbd__v4 w = mbd__load3(vp), u = mbd__load3(vp + 3), al = mbd__load3(ap), li = mbd__load3(ap + 3);
+    mbd__v4 r = mbd__load3(b->tree_r), ry = MBD__YZX(r);
+    u += MBD__YZX(w * ry - MBD__YZX(w) * r);
+    li += MBD__YZX(al * ry - MBD__YZX(al) * r);
+    if (b->tree_rotates) {
+        __m256i swap;
+        memcpy(&swap, T->swap, sizeof swap);
+        w = mbd__plane4_apply(T, swap, w);
+        u = mbd__plane4_apply(T, swap, u);
+        al = mbd__plane4_apply(T, swap, al);
+        li = mbd__plane4_apply(T, swap, li);
+    }
+    mbd__v4 xdpm = mbd__bcast(xd) * pm;
+    if (b->type == MBD_JOINT_REVOLUTE) {
+        /* X_J turns the plane (i1, i2) by -x; v += xd e_k; a += xdd e_k + v x (xd e_k) */
+        mbd__v4 P = mbd__bcast(c) * (1.0 - ek) + ek, Q = mbd__bcast(s) * pm;
+        w = P * w + Q * mbd__swap_k(k, w);
+        u = P * u + Q * mbd__swap_k(k, u);
+        al = P * al + Q * mbd__swap_k(k, al);
+        li = P * li + Q * mbd__swap_k(k, li);
+        w += mbd__bcast(xd) * ek;
+        al += mbd__bcast(xdd) * ek + xdpm * mbd__swap_k(k, w);
+        li += xdpm * mbd__swap_k(k, u);
+    } else {
+        /* X_J shifts the origin by x e_k: u -= x e_k x w; v += [0; xd e_k]; a += [0; xdd e_k]
+           + v x [0; xd e_k] */
+        mbd__v4 xpm = mbd__bcast(x) * pm;
+        u += xpm * mbd__swap_k(k, w);
+        li += xpm * mbd__swap_k(k, al);
+        u += mbd__bcast(xd) * ek;
+        li += mbd__bcast(xdd) * ek + xdpm * mbd__swap_k(k, w);
+    }
+    out[0] = w; out[1] = u; out[2] = al; out[3] = li;
+}
+
+/* mbd__aligned_motion4_k for the body's own k */
+MBD__INLINE void mbd__aligned_motion4(const mbd_body *b, const mbd__plane4 *T, double x,
+                                      double xd, double xdd, const double vp[6],
+                                      const double ap[6], mbd_xform *X, mbd__v4 out[4])
+{
+    switch (b->axis_k) {
+    case 0: mbd__aligned_motion4_k(0, b, T, x, xd, xdd, vp, ap, X, out); break;
+    case 1: mbd__aligned_motion4_k(1, b, T, x, xd, xdd, vp, ap, X, out); break;
+    default: mbd__aligned_motion4_k(2, b, T, x, xd, xdd, vp, ap, X, out); break;
+    }
+}
+#endif
 
 /* acc += X^T f: the wrench f on the body carried to its parent, for an aligned joint with
  * no placement rotation (E = I for prismatic, a plane rotation about e_k for revolute) */

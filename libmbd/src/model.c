@@ -77,6 +77,7 @@ void mbd_model_free(mbd_model *m)
     mbd__free(m->dof_row);
     mbd__free(m->motion_slot);
     mbd__free(m->tree_E);
+    mbd__free(m->tree_plane);
     mbd__free(m);
 }
 
@@ -382,15 +383,35 @@ static int assign_motion_slots(mbd_model *m)
 }
 
 /* The placements' rotations in one array apart from the bodies, which point into it */
+/* x' = P x + Q swap(x) for the rotation E about e_j alone: lanes j1, j2 turn, j stays */
+static void plane_coefficients(const double E[9], int j, mbd__plane4 *T)
+{
+    int j1 = (j + 1) % 3, j2 = (j + 2) % 3;
+    memset(T, 0, sizeof *T);
+    T->P[j] = 1.0;
+    T->P[j1] = E[3 * j1 + j1]; T->Q[j1] = E[3 * j1 + j2];
+    T->P[j2] = E[3 * j2 + j2]; T->Q[j2] = E[3 * j2 + j1];
+    for (int lane = 0; lane < 4; lane++) {
+        int from = lane == j1 ? j2 : lane == j2 ? j1 : lane;
+        T->swap[2 * lane] = 2 * from;
+        T->swap[2 * lane + 1] = 2 * from + 1;
+    }
+}
+
 static int store_placement_rotations(mbd_model *m)
 {
     mbd__free(m->tree_E);
+    mbd__free(m->tree_plane);
     m->tree_E = mbd__calloc((size_t)m->nbody, sizeof *m->tree_E);
-    if (!m->tree_E)
+    m->tree_plane = mbd__calloc((size_t)m->nbody, sizeof *m->tree_plane);
+    if (!m->tree_E || !m->tree_plane)
         return MBD_ERR_NOMEM;
     for (int i = 0; i < m->nbody; i++) {
+        mbd_body *b = &m->body[i];
         placement_rotation(&m->def[i], m->tree_E[i]);
-        m->body[i].tree_E = m->tree_E[i];
+        b->tree_E = m->tree_E[i];
+        if (b->tree_rotates >= MBD__TURN_X && b->tree_rotates <= MBD__TURN_Z)
+            plane_coefficients(b->tree_E, b->tree_rotates - MBD__TURN_X, &m->tree_plane[i]);
     }
     return MBD_OK;
 }

@@ -24,6 +24,25 @@ static void rnea(const mbd_model *m, mbd_data *d, const double *q, const double 
         const int *slot = m->motion_slot[i];
         double *va = d->va[slot[0]];
         const double *pva = slot[1] >= 0 ? d->va[slot[1]] : NULL;
+#if defined(MBD__VECTOR_KERNELS)
+        /* aligned joints whose placement turns about one axis at most: the step in AVX2
+           registers, which the body wrench takes as they are */
+        const mbd_body *b = &m->body[i];
+        if (b->axis_k >= 0 && b->tree_rotates != MBD__TURN_GENERAL) {
+            static const double rest[6] = { 0 };
+            mbd__v4 mo[4];
+            mbd__aligned_motion4(b, &m->tree_plane[i], q[b->qadr], qd[b->vadr], qdd[b->vadr],
+                                 pva ? pva : rest, pva ? pva + 6 : base_acc, &d->X[i], mo);
+            /* in this order, so that each store's fourth lane is overwritten by the next
+               3-vector's first (the last one's goes to the slot's spare doubles) */
+            mbd__store4(va, mo[0]);
+            mbd__store4(va + 3, mo[1]);
+            mbd__store4(va + 6, mo[2]);
+            mbd__store4(va + 9, mo[3]);
+            mbd__body_wrench4(d->f[i], &b->inertia, mo[0], mo[1], mo[2], mo[3]);
+            continue;
+        }
+#endif
         mbd__body_step(m, d, i, q, qd, qdd, pva, pva ? pva + 6 : base_acc, va, va + 6);
         mbd__body_wrench(d->f[i], &m->body[i].inertia, va, va + 6);
     }

@@ -150,6 +150,7 @@ _Static_assert(sizeof(mbd_inertia) == 13 * sizeof(double) &&
                offsetof(mbd_inertia, I) == 0 && offsetof(mbd_inertia, h) == 9 * sizeof(double) &&
                offsetof(mbd_inertia, m) == 12 * sizeof(double),
                "mbd_inertia: I, h, m packed in this order");
+#define MBD__VECTOR_KERNELS 1
 typedef double mbd__v4 __attribute__((vector_size(32)));
 static inline mbd__v4 mbd__load4(const double *p)
 {
@@ -157,16 +158,29 @@ static inline mbd__v4 mbd__load4(const double *p)
     memcpy(&x, p, sizeof x);
     return x;
 }
+static inline void mbd__store4(double *p, mbd__v4 x)
+{
+    memcpy(p, &x, sizeof x);
+}
+/* p[0..2] into lanes 0-2 (lane 3 zero) as one 16-byte and one 8-byte load, each inside the
+ * store that wrote it, whether the writer stored doubles or four-wide vectors */
+static inline mbd__v4 mbd__load3(const double *p)
+{
+    typedef double v2 __attribute__((vector_size(16)));
+    v2 lo, hi = { p[2], 0.0 };
+    memcpy(&lo, p, sizeof lo);
+    return __builtin_shufflevector(lo, hi, 0, 1, 2, 3);
+}
+static inline mbd__v4 mbd__bcast(double x)
+{
+    return (mbd__v4){ x, x, x, x };
+}
 #define MBD__YZX(a) __builtin_shufflevector(a, a, 1, 2, 0, 3)
 #define MBD__LANE(a, k) __builtin_shufflevector(a, a, k, k, k, k)
-static inline void mbd__body_wrench(double f[6], const mbd_inertia *I, const double v[6],
-                                    const double a[6])
+/* the body wrench from v = [w; u] and a = [b; c] in registers */
+static inline void mbd__body_wrench4(double f[6], const mbd_inertia *I, mbd__v4 w, mbd__v4 u,
+                                     mbd__v4 b, mbd__v4 c)
 {
-    /* 3-vectors in the first three lanes; the fourth holds the next double in memory (u[0]
-       after w, the next row or the spare one after u, the next field of the inertia: finite
-       numbers of the same kinds), which never reaches lanes 0-2 (MBD__YZX keeps lane 3 in
-       place, MBD__LANE reads 0-2) and is not stored */
-    mbd__v4 w = mbd__load4(v), b = mbd__load4(a), u = mbd__load4(v + 3), c = mbd__load4(a + 3);
     const unsigned char *In = (const unsigned char *)I;   /* doubles: I 0-8, h 9-11, m 12 */
     mbd__v4 h, j0, j1, j2;
     memcpy(&h, In + 9 * sizeof(double), sizeof h);
@@ -189,8 +203,15 @@ static inline void mbd__body_wrench(double f[6], const mbd_inertia *I, const dou
     memcpy(f, &fa, 2 * sizeof(double));
     memcpy(f + 2, &hi, sizeof hi);
 }
-#undef MBD__YZX
-#undef MBD__LANE
+static inline void mbd__body_wrench(double f[6], const mbd_inertia *I, const double v[6],
+                                    const double a[6])
+{
+    /* 3-vectors in the first three lanes; the fourth holds the next double in memory (u[0]
+       after w, the next row or the spare one after u: finite numbers of the same kinds; the
+       next field of the inertia), which never reaches lanes 0-2 (MBD__YZX keeps lane 3 in
+       place, MBD__LANE reads 0-2) and is not stored */
+    mbd__body_wrench4(f, I, mbd__load4(v), mbd__load4(v + 3), mbd__load4(a), mbd__load4(a + 3));
+}
 #else
 /* f = I a + v x* (I v), the wrench that gives a body of inertia I, moving with v, the
  * acceleration a (RBDA eq 5.9). With v = [w; u], a = [b; c], I v = [J w + h x u; m u - h x w]:
