@@ -6,41 +6,6 @@
 
 #include "internal.h"
 
-/* Tait-Bryan part shared by spherical and floating joints, angles tb with rates rd and
- * accelerations rdd (NULL: zero): EJ = R^T (eq 22's A^10, the transpose of
- * Rx(theta) Ry(psi) Rz(phi)); the angular columns of S in body axes, whose variable entries
- * go to Sw (column 0 is (EJ[0], EJ[3], EJ[6]), column 1 is (sin phi, cos phi, 0), column 2
- * is e3); w = Sw rd, the angular velocity, and dw = Sw rdd + (dSw/dt) rd. */
-MBD__INLINE void tait_bryan(const double tb[3], const double *rd, const double *rdd,
-                            double EJ[9], double Sw[5], double w[3], double dw[3])
-{
-    double sn[3], cs[3];
-    mbd__sincos3(tb, sn, cs);
-    double st = sn[0], ct = cs[0], sp = sn[1], cp = cs[1], sf = sn[2], cf = cs[2];
-    double spcf = sp * cf, spsf = sp * sf;
-    EJ[0] = cp * cf;   EJ[1] = ct * sf + st * spcf;  EJ[2] = st * sf - ct * spcf;
-    EJ[3] = -cp * sf;  EJ[4] = ct * cf - st * spsf;  EJ[5] = st * cf + ct * spsf;
-    EJ[6] = sp;        EJ[7] = -st * cp;             EJ[8] = ct * cp;
-    /* omega_body = Rz(phi)^T Ry(psi)^T e1 thd + Rz(phi)^T e2 psd + e3 phd */
-    Sw[0] = EJ[0]; Sw[1] = EJ[3]; Sw[2] = sp; Sw[3] = sf; Sw[4] = cf;
-    w[0] = w[1] = w[2] = dw[0] = dw[1] = dw[2] = 0.0;
-    if (rd) {
-        double thd = rd[0], psd = rd[1], phd = rd[2];
-        w[0] = EJ[0] * thd + sf * psd;
-        w[1] = EJ[3] * thd + cf * psd;
-        w[2] = sp * thd + phd;
-        /* d/dt of the first two columns, contracted with (thd, psd) */
-        dw[0] = thd * (-spcf * psd - cp * sf * phd) + psd * cf * phd;
-        dw[1] = thd * (spsf * psd - cp * cf * phd) - psd * sf * phd;
-        dw[2] = thd * cp * psd;
-    }
-    if (rdd) {
-        dw[0] += EJ[0] * rdd[0] + sf * rdd[1];
-        dw[1] += EJ[3] * rdd[0] + cf * rdd[1];
-        dw[2] += sp * rdd[0] + rdd[2];
-    }
-}
-
 void mbd__joint_calc_multi(const mbd_body *b, const double *q, const double *qd,
                            const double *qdd, mbd_xform *X, double *Sbuf, double vJ[6],
                            double aJ[6])
@@ -48,14 +13,14 @@ void mbd__joint_calc_multi(const mbd_body *b, const double *q, const double *qd,
     double EJ[9], Sw[5];
     switch (b->type) {
     case MBD_JOINT_SPHERICAL:
-        tait_bryan(q, qd, qdd, EJ, Sw, vJ, aJ);
+        mbd__tait_bryan(q, qd, qdd, EJ, Sw, vJ, aJ);
         mbd__joint_compose(X, b, EJ, NULL);
         Sbuf[0] = Sw[0]; Sbuf[1] = Sw[1]; Sbuf[2] = Sw[2];
         Sbuf[6] = Sw[3]; Sbuf[7] = Sw[4];
         vJ[3] = vJ[4] = vJ[5] = aJ[3] = aJ[4] = aJ[5] = 0.0;
         return;
     case MBD_JOINT_FLOATING:
-        tait_bryan(q + 3, qd ? qd + 3 : NULL, qdd ? qdd + 3 : NULL, EJ, Sw, vJ, aJ);
+        mbd__tait_bryan(q + 3, qd ? qd + 3 : NULL, qdd ? qdd + 3 : NULL, EJ, Sw, vJ, aJ);
         mbd__joint_compose(X, b, EJ, q);
         /* translation columns: the joint frame's axes seen in body axes (columns of EJ) */
         Sbuf[3] = EJ[0]; Sbuf[4] = EJ[3]; Sbuf[5] = EJ[6];

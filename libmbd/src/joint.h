@@ -249,6 +249,43 @@ MBD__INLINE void mbd__aligned_motion(const mbd_body *b, double x, double xd, dou
     }
 }
 
+/* ---- Tait-Bryan joints (spherical, floating) ---- */
+
+/* Tait-Bryan part shared by spherical and floating joints, angles tb with rates rd and
+ * accelerations rdd (NULL: zero): EJ = R^T (eq 22's A^10, the transpose of
+ * Rx(theta) Ry(psi) Rz(phi)); the angular columns of S in body axes, whose variable entries
+ * go to Sw (column 0 is (EJ[0], EJ[3], EJ[6]), column 1 is (sin phi, cos phi, 0), column 2
+ * is e3); w = Sw rd, the angular velocity, and dw = Sw rdd + (dSw/dt) rd. */
+MBD__INLINE void mbd__tait_bryan(const double tb[3], const double *rd, const double *rdd,
+                                 double EJ[9], double Sw[5], double w[3], double dw[3])
+{
+    double sn[3], cs[3];
+    mbd__sincos3(tb, sn, cs);
+    double st = sn[0], ct = cs[0], sp = sn[1], cp = cs[1], sf = sn[2], cf = cs[2];
+    double spcf = sp * cf, spsf = sp * sf;
+    EJ[0] = cp * cf;   EJ[1] = ct * sf + st * spcf;  EJ[2] = st * sf - ct * spcf;
+    EJ[3] = -cp * sf;  EJ[4] = ct * cf - st * spsf;  EJ[5] = st * cf + ct * spsf;
+    EJ[6] = sp;        EJ[7] = -st * cp;             EJ[8] = ct * cp;
+    /* omega_body = Rz(phi)^T Ry(psi)^T e1 thd + Rz(phi)^T e2 psd + e3 phd */
+    Sw[0] = EJ[0]; Sw[1] = EJ[3]; Sw[2] = sp; Sw[3] = sf; Sw[4] = cf;
+    w[0] = w[1] = w[2] = dw[0] = dw[1] = dw[2] = 0.0;
+    if (rd) {
+        double thd = rd[0], psd = rd[1], phd = rd[2];
+        w[0] = EJ[0] * thd + sf * psd;
+        w[1] = EJ[3] * thd + cf * psd;
+        w[2] = sp * thd + phd;
+        /* d/dt of the first two columns, contracted with (thd, psd) */
+        dw[0] = thd * (-spcf * psd - cp * sf * phd) + psd * cf * phd;
+        dw[1] = thd * (spsf * psd - cp * cf * phd) - psd * sf * phd;
+        dw[2] = thd * cp * psd;
+    }
+    if (rdd) {
+        dw[0] += EJ[0] * rdd[0] + sf * rdd[1];
+        dw[1] += EJ[3] * rdd[0] + cf * rdd[1];
+        dw[2] += sp * rdd[0] + rdd[2];
+    }
+}
+
 #if defined(MBD__VECTOR_KERNELS)
 #include <immintrin.h>
 
@@ -321,6 +358,37 @@ MBD__INLINE void mbd__aligned_motion4_k(const int k, const mbd_body *b, const mb
         li += mbd__bcast(xdd) * ek + xdpm * mbd__swap_k(k, w);
     }
     out[0] = w; out[1] = u; out[2] = al; out[3] = li;
+}
+
+/* v = [w; u], a = [b; c] of a root on a floating joint whose placement does not turn, and
+ * its X and the variable entries of its S (as mbd__joint_calc_multi writes them), with the
+ * world accelerating by [0; acc]: v = vJ, a = aJ + [0; E acc], so the linear part of a is
+ * EJ (pdd + acc) + u x w, one product with EJ for both */
+MBD__INLINE void mbd__floating_root4(const mbd_body *b, const double q[6], const double qd[6],
+                                     const double qdd[6], const double acc[3], mbd_xform *X,
+                                     double *Sbuf, mbd__v4 out[4])
+{
+    double E[9], Sw[5], w[3], dw[3];
+    mbd__tait_bryan(q + 3, qd + 3, qdd + 3, E, Sw, w, dw);
+    memcpy(X->E, E, sizeof X->E);
+    for (int k = 0; k < 3; k++)
+        X->r[k] = b->tree_r[k] + q[k];
+    /* the columns of EJ, which are S's translation columns; each store's fourth lane is a
+       constant zero of S, or is overwritten by the next store (the zero comes from a mask:
+       a vector built with a zero lane becomes a vmovq that valgrind 3.19 cannot decode) */
+    mbd__v4 c0 = mbd__lanes3(E[0], E[3], E[6]), c1 = mbd__lanes3(E[1], E[4], E[7]),
+            c2 = mbd__lanes3(E[2], E[5], E[8]);
+    mbd__store4(Sbuf + 3, c0);
+    mbd__store4(Sbuf + 9, c1);
+    mbd__store4(Sbuf + 15, c2);
+    mbd__store4(Sbuf + 18, mbd__lanes3(Sw[0], Sw[1], Sw[2]));
+    Sbuf[24] = Sw[3]; Sbuf[25] = Sw[4];
+    mbd__v4 wv = mbd__lanes3(w[0], w[1], w[2]), dwv = mbd__lanes3(dw[0], dw[1], dw[2]);
+    mbd__v4 u = c0 * mbd__bcast(qd[0]) + c1 * mbd__bcast(qd[1]) + c2 * mbd__bcast(qd[2]);
+    mbd__v4 li = c0 * mbd__bcast(qdd[0] + acc[0]) + c1 * mbd__bcast(qdd[1] + acc[1])
+               + c2 * mbd__bcast(qdd[2] + acc[2])
+               + MBD__YZX(u * MBD__YZX(wv) - MBD__YZX(u) * wv);
+    out[0] = wv; out[1] = u; out[2] = dwv; out[3] = li;
 }
 
 /* mbd__aligned_motion4_k for the body's own k */

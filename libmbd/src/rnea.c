@@ -42,6 +42,17 @@ static void rnea(const mbd_model *m, mbd_data *d, const double *q, const double 
             mbd__body_wrench4(d->f[i], &b->inertia, mo[0], mo[1], mo[2], mo[3]);
             continue;
         }
+        if (__builtin_expect(b->type == MBD_JOINT_FLOATING && !pva && !b->tree_rotates, 0)) {
+            mbd__v4 mo[4];
+            mbd__floating_root4(b, q + b->qadr, qd + b->vadr, qdd + b->vadr, base_acc + 3,
+                                &d->X[i], d->S + 6 * b->vadr, mo);
+            mbd__store4(va, mo[0]);
+            mbd__store4(va + 3, mo[1]);
+            mbd__store4(va + 6, mo[2]);
+            mbd__store4(va + 9, mo[3]);
+            mbd__body_wrench4(d->f[i], &b->inertia, mo[0], mo[1], mo[2], mo[3]);
+            continue;
+        }
 #endif
         mbd__body_step(m, d, i, q, qd, qdd, pva, pva ? pva + 6 : base_acc, va, va + 6);
         mbd__body_wrench(d->f[i], &m->body[i].inertia, va, va + 6);

@@ -175,6 +175,12 @@ static inline mbd__v4 mbd__bcast(double x)
 {
     return (mbd__v4){ x, x, x, x };
 }
+/* (x, y, z, 0) */
+static inline mbd__v4 mbd__lanes3(double x, double y, double z)
+{
+    typedef long long v4i __attribute__((vector_size(32)));
+    return (mbd__v4)((v4i)(mbd__v4){ x, y, z, z } & (v4i){ -1, -1, -1, 0 });
+}
 #define MBD__YZX(a) __builtin_shufflevector(a, a, 1, 2, 0, 3)
 #define MBD__LANE(a, k) __builtin_shufflevector(a, a, k, k, k, k)
 /* the body wrench from v = [w; u] and a = [b; c] in registers */
