@@ -465,8 +465,15 @@ static inline void mbd__joint_project(const mbd_body *b, const double *S, const 
             tau[j] = S[3] * f[3] + S[4] * f[4] + S[5] * f[5];
         tau += 3;
     }
-    for (int j = 0; j < 3; j++, S += 6)
-        tau[j] = S[0] * f[0] + S[1] * f[1] + S[2] * f[2];
+    if (b->type == MBD_JOINT_FREE) {   /* the angular columns are the body axes */
+        tau[0] = f[0]; tau[1] = f[1]; tau[2] = f[2];
+        return;
+    }
+    /* Tait-Bryan: the angular columns are (EJ[0], EJ[3], sin psi), (sin phi, cos phi, 0), e3
+       (mbd__tait_bryan) */
+    tau[0] = S[0] * f[0] + S[1] * f[1] + S[2] * f[2];
+    tau[1] = S[6] * f[0] + S[7] * f[1];
+    tau[2] = f[2];
 }
 
 #endif

@@ -5,6 +5,20 @@
 
 #include "internal.h"
 
+#if defined(MBD__VECTOR_KERNELS)
+/* a body's motion from the AVX2 steps into its slot, and its body wrench */
+MBD__INLINE void keep_motion4(double *va, double f[6], const mbd_inertia *I, const mbd__v4 mo[4])
+{
+    /* in this order, so that each store's fourth lane is overwritten by the next 3-vector's
+       first (the last one's goes to the slot's spare doubles) */
+    mbd__store4(va, mo[0]);
+    mbd__store4(va + 3, mo[1]);
+    mbd__store4(va + 6, mo[2]);
+    mbd__store4(va + 9, mo[3]);
+    mbd__body_wrench4(f, I, mo[0], mo[1], mo[2], mo[3]);
+}
+#endif
+
 /* the core: forward pass with gravity, body wrenches, backward pass */
 static void rnea(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
                  const double *qdd, const mbd_load *loads, int nloads, int need_poses,
@@ -33,24 +47,14 @@ static void rnea(const mbd_model *m, mbd_data *d, const double *q, const double 
             mbd__v4 mo[4];
             mbd__aligned_motion4(b, &m->tree_plane[i], q[b->qadr], qd[b->vadr], qdd[b->vadr],
                                  pva ? pva : rest, pva ? pva + 6 : base_acc, &d->X[i], mo);
-            /* in this order, so that each store's fourth lane is overwritten by the next
-               3-vector's first (the last one's goes to the slot's spare doubles) */
-            mbd__store4(va, mo[0]);
-            mbd__store4(va + 3, mo[1]);
-            mbd__store4(va + 6, mo[2]);
-            mbd__store4(va + 9, mo[3]);
-            mbd__body_wrench4(d->f[i], &b->inertia, mo[0], mo[1], mo[2], mo[3]);
+            keep_motion4(va, d->f[i], &b->inertia, mo);
             continue;
         }
         if (__builtin_expect(b->type == MBD_JOINT_FLOATING && !pva && !b->tree_rotates, 0)) {
             mbd__v4 mo[4];
             mbd__floating_root4(b, q + b->qadr, qd + b->vadr, qdd + b->vadr, base_acc + 3,
                                 &d->X[i], d->S + 6 * b->vadr, mo);
-            mbd__store4(va, mo[0]);
-            mbd__store4(va + 3, mo[1]);
-            mbd__store4(va + 6, mo[2]);
-            mbd__store4(va + 9, mo[3]);
-            mbd__body_wrench4(d->f[i], &b->inertia, mo[0], mo[1], mo[2], mo[3]);
+            keep_motion4(va, d->f[i], &b->inertia, mo);
             continue;
         }
 #endif

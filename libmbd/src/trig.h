@@ -71,7 +71,10 @@ static inline void mbd__sincos3(const double x[3], double s[3], double c[3])
 #if defined(__GNUC__) && defined(FLT_EVAL_METHOD) && FLT_EVAL_METHOD == 0
     typedef double v4d __attribute__((vector_size(32)));
     typedef long long v4i __attribute__((vector_size(32)));
-    if (fabs(x[0]) < 1e5 && fabs(x[1]) < 1e5 && fabs(x[2]) < 1e5) {
+    double a0 = fabs(x[0]), a1 = fabs(x[1]), a2 = fabs(x[2]);
+    double amax = a0 > a1 ? a0 : a1;   /* one test for the three (the state is finite) */
+    amax = amax > a2 ? amax : a2;
+    if (amax < 1e5) {
         v4d X = { x[0], x[1], x[2], 0.0 };
         v4d y = X * INV_PIO2 + MBD__ROUND_SHIFT;
         v4d n = y - MBD__ROUND_SHIFT;
@@ -87,9 +90,7 @@ static inline void mbd__sincos3(const double x[3], double s[3], double c[3])
         v4i ci = ((v4i)cr & ~swap) | ((v4i)sr & swap);
         si ^= sign & ((quad & 2) != 0);
         ci ^= sign & (((quad + 1) & 2) != 0);
-        double sv[4], cv[4];   /* whole-vector stores, then the three lanes */
-        memcpy(sv, &si, sizeof sv);
-        memcpy(cv, &ci, sizeof cv);
+        v4d sv = (v4d)si, cv = (v4d)ci;
         s[0] = sv[0]; s[1] = sv[1]; s[2] = sv[2];
         c[0] = cv[0]; c[1] = cv[1]; c[2] = cv[2];
         return;
