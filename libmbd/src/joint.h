@@ -368,9 +368,8 @@ MBD__INLINE void mbd__floating_root4(const mbd_body *b, const double q[6], const
                                      const double qdd[6], const double acc[3], mbd_xform *X,
                                      double *Sbuf, mbd__v4 out[4])
 {
-    double E[9], Sw[5], w[3], dw[3];
+    double *E = X->E, Sw[5], w[3], dw[3];   /* EJ straight into X (the placement does not turn) */
     mbd__tait_bryan(q + 3, qd + 3, qdd + 3, E, Sw, w, dw);
-    memcpy(X->E, E, sizeof X->E);
     for (int k = 0; k < 3; k++)
         X->r[k] = b->tree_r[k] + q[k];
     /* the columns of EJ, which are S's translation columns; each store's fourth lane is a
