@@ -10,7 +10,9 @@
  * ~1e-30. Every algorithm that runs the forward step must then agree between the two: inverse
  * dynamics, bias forces, joint wrenches, kinematics, energy, and forward dynamics by ABA and
  * by CRBA. The trees mix both signs, plain placements, placements turned about one axis and
- * turned generally, floating and spherical joints anywhere, several roots.
+ * turned generally, floating and spherical joints anywhere, several roots. A second test
+ * checks that a workspace's history (other algorithms at other states) does not change what
+ * inverse dynamics and the poses after it give.
  */
 #include <stdarg.h>
 #include <stddef.h>
@@ -137,10 +139,61 @@ static void test_aligned_equals_generic(void **state)
     tu_print_margins();
 }
 
+/* inverse dynamics and the world poses it leaves, from a fresh workspace and from one that
+ * ran every other algorithm first at other states (the aligned joints write only part of
+ * X; the generic code that CRBA, ABA and kinematics share writes all of it) */
+static void id_and_poses(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
+                         const double *qdd, double *out)
+{
+    int n = mbd_model_body_count(m), nv = mbd_model_nv(m);
+    assert_int_equal(mbd_inverse_dynamics(m, d, q, qd, qdd, NULL, 0, out), MBD_OK);
+    for (int i = 0; i < n; i++) {
+        double *o = out + nv + 18 * i;
+        assert_int_equal(mbd_joint_wrench(m, d, i, MBD_AXES_WORLD, NULL, o), MBD_OK);
+        assert_int_equal(mbd_body_pose(m, d, i, o + 6, o + 15), MBD_OK);
+    }
+}
+
+static void test_workspace_history_does_not_matter(void **state)
+{
+    (void)state;
+    unsigned s = 77;
+    for (int t = 0; t < TREES; t++) {
+        mbd_body_def def[NB];
+        int n = 2 + tu_uniform_int(&s, NB - 1);
+        double g[3] = { 0.0, 0.0, -9.81 };
+        random_tree(&s, n, def);
+        mbd_model *m = build(def, n, g, 0);
+        int nq = mbd_model_nq(m), nv = mbd_model_nv(m);
+        double q[7 * NB], qd[6 * NB], qdd[6 * NB], q2[7 * NB], out[6 * NB];
+        static double M[36 * NB * NB], fresh[6 * NB + 18 * NB], used[6 * NB + 18 * NB];
+        tu_uniform_vec(&s, q, nq, -3.0, 3.0);
+        tu_uniform_vec(&s, q2, nq, -3.0, 3.0);
+        tu_uniform_vec(&s, qd, nv, -2.0, 2.0);
+        tu_uniform_vec(&s, qdd, nv, -2.0, 2.0);
+        mbd_data *d1 = mbd_data_create(m), *d2 = mbd_data_create(m);
+        assert_non_null(d1);
+        assert_non_null(d2);
+        id_and_poses(m, d1, q, qd, qdd, fresh);
+        assert_int_equal(mbd_mass_matrix(m, d2, q2, M), MBD_OK);
+        assert_int_equal(mbd_forward_dynamics(m, d2, q2, qd, qdd, NULL, 0, out), MBD_OK);
+        assert_int_equal(mbd_kinematics(m, d2, q2, qd, qdd), MBD_OK);
+        assert_int_equal(mbd_mass_matrix(m, d2, q, M), MBD_OK);
+        id_and_poses(m, d2, q, qd, qdd, used);
+        assert_true(tu_close("fresh vs used workspace: ID, wrenches, poses", fresh, used,
+                             nv + 18 * n, EXACT, 1.0));
+        mbd_data_free(d1);
+        mbd_data_free(d2);
+        mbd_model_free(m);
+    }
+    tu_print_margins();
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_aligned_equals_generic),
+        cmocka_unit_test(test_workspace_history_does_not_matter),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
