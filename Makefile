@@ -79,6 +79,14 @@ $(BUILD)/tests/%: tests/%.c $(TEST_COMMON) $(EXLIB) $(STATIC)
 $(BUILD)/bench/%: bench/%.c $(BENCH_COMMON) $(EXLIB) $(STATIC)
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS_ALL) -Iexamples -Ibench $(CFLAGS_ALL) $< $(BENCH_COMMON) $(EXLIB) $(STATIC) $(LIBS) -o $@
+# bench_mujoco builds as a stub where MuJoCo's header is missing: a stamp that changes when
+# the header comes or goes rebuilds it (the package's files keep their old dates)
+MUJOCO_H := $(wildcard /usr/include/mujoco/mujoco.h)
+$(BUILD)/bench/mujoco-header.stamp: FORCE
+	@mkdir -p $(dir $@)
+	@echo '$(MUJOCO_H)' | cmp -s - $@ || echo '$(MUJOCO_H)' > $@
+$(BUILD)/bench/bench_mujoco: $(BUILD)/bench/mujoco-header.stamp
+FORCE:
 
 # regenerate the H-drive's closed form from the paper's equations (needs SymPy, ~30 s)
 closed-form:
