@@ -10,9 +10,10 @@
  * ~1e-30. Every algorithm that runs the forward step must then agree between the two: inverse
  * dynamics, bias forces, joint wrenches, kinematics, energy, and forward dynamics by ABA and
  * by CRBA. The trees mix both signs, plain placements, placements turned about one axis and
- * turned generally, floating and spherical joints anywhere, several roots. A second test
- * checks that a workspace's history (other algorithms at other states) does not change what
- * inverse dynamics and the poses after it give.
+ * turned generally, floating and spherical joints anywhere, several roots; floating joints
+ * with an unturned placement get one turned by 1e-30 (their own fast path is the AVX2 step
+ * of rnea.c). A second test checks that a workspace's history (other algorithms at other
+ * states) does not change, to the bit, what inverse dynamics and the poses after it give.
  */
 #include <stdarg.h>
 #include <stddef.h>
@@ -66,6 +67,11 @@ static mbd_model *build(const mbd_body_def *def, int n, const double g[3], int t
             int k = b.axis[0] != 0.0 ? 0 : b.axis[1] != 0.0 ? 1 : 2;
             b.axis[(k + 1) % 3] = 1e-30;
         }
+        /* a floating joint with an unturned placement takes its own vector step in AVX2
+           builds: a placement turned by 1e-30 sends it down the generic path */
+        if (tilt && b.joint == MBD_JOINT_FLOATING && b.tait_bryan[0] == 0.0 &&
+            b.tait_bryan[1] == 0.0 && b.tait_bryan[2] == 0.0)
+            b.tait_bryan[0] = 1e-30;
         /* a placement turned about one axis becomes a general one */
         int turned = 0;
         for (int k = 0; k < 3; k++)
@@ -180,8 +186,8 @@ static void test_workspace_history_does_not_matter(void **state)
         assert_int_equal(mbd_kinematics(m, d2, q2, qd, qdd), MBD_OK);
         assert_int_equal(mbd_mass_matrix(m, d2, q, M), MBD_OK);
         id_and_poses(m, d2, q, qd, qdd, used);
-        assert_true(tu_close("fresh vs used workspace: ID, wrenches, poses", fresh, used,
-                             nv + 18 * n, EXACT, 1.0));
+        /* the same to the bit */
+        assert_memory_equal(fresh, used, (size_t)(nv + 18 * n) * sizeof(double));
         mbd_data_free(d1);
         mbd_data_free(d2);
         mbd_model_free(m);

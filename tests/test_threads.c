@@ -165,9 +165,10 @@ static void run_shared(const mbd_model *m, unsigned seed)
         double *qdd = alloc_doubles((size_t)NSTATES * (size_t)nv);
         for (int s = 0; s < NSTATES; s++) {
             double *qs = q + (size_t)s * (size_t)nq, *vs = qd + (size_t)s * (size_t)nv;
-            /* a valid configuration (unit quaternions too): neutral moved along a velocity */
+            /* a valid configuration (unit quaternions too): neutral moved along a velocity;
+               angles beyond pi/2 too, where cos < 0 and rounding differs most */
             for (int k = 0; k < nv; k++)
-                vs[k] = models_uniform(&seed, -1.0, 1.0);
+                vs[k] = models_uniform(&seed, -3.0, 3.0);
             assert_int_equal(mbd_neutral_configuration(m, qs), MBD_OK);
             assert_int_equal(mbd_integrate_configuration(m, qs, vs, 1.0, qs), MBD_OK);
             models_random_state(m, &seed, NULL, NULL, qdd + (size_t)s * (size_t)nv);

@@ -89,6 +89,22 @@ static void test_three_angles_within_2_ulp(void **state)
     mbd__sincos3(x, s, c);
     assert_true(isnan(s[1]) && isnan(c[1]));
     assert_true(ulps(s[0], sin(0.5)) <= 2.0 && ulps(c[2], cos(-2.0)) <= 2.0);
+    /* a huge angle in any lane, alone or next to a NaN, sends all three to libm: the fast
+       reduction would give inf there */
+    static const double lanes[][3] = { { 1e300, 0.5, -2.0 }, { 0.5, 1e300, -2.0 },
+        { 0.5, -2.0, 1e300 }, { 1e300, NAN, 0.5 }, { NAN, 0.5, -1e300 }, { 0.5, 1e300, NAN } };
+    for (int t = 0; t < 6; t++) {
+        mbd__sincos3(lanes[t], s, c);
+        for (int k = 0; k < 3; k++) {
+            double y = lanes[t][k];
+            if (isnan(y))
+                assert_true(isnan(s[k]) && isnan(c[k]));
+            else
+                assert_true(s[k] == sin(y) || ulps(s[k], sin(y)) <= 2.0);
+            if (!isnan(y))
+                assert_true(c[k] == cos(y) || ulps(c[k], cos(y)) <= 2.0);
+        }
+    }
 }
 
 int main(void)

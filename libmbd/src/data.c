@@ -22,7 +22,7 @@ mbd_data *mbd_data_create(const mbd_model *m)
         d->v = mbd__calloc(n + 1, sizeof *d->v);   /* + 1: mbd__body_wrench reads v[6] */
         d->a = mbd__calloc(n, sizeof *d->a);
         d->f = mbd__calloc(n, sizeof *d->f);
-        d->va = mbd__calloc((size_t)m->nslot + 1, sizeof *d->va);   /* + 1: as for v */
+        d->va = mbd__calloc((size_t)m->nslot, sizeof *d->va);   /* 16 wide: reads reach 12 */
         d->zero_rates = mbd__calloc(nv, sizeof *d->zero_rates);
         d->Ic = mbd__calloc(n, sizeof *d->Ic);
         d->Sw = mbd__calloc(6 * nv, sizeof *d->Sw);

@@ -98,8 +98,8 @@ void mbd__joint_init_subspace(const mbd_body *b, double *Sbuf)
 
 void mbd__joint_init_transform(const mbd_body *b, mbd_xform *X)
 {
-    static const double zero[1] = { 0.0 };
-    double vJ[6], aJ[6];
-    if (b->axis_k >= 0)
-        mbd__joint_calc(b, zero, NULL, NULL, X, NULL, vJ, aJ);
+    if (b->axis_k >= 0) {   /* at q = 0 the joint adds nothing to its placement */
+        memcpy(X->E, b->tree_E, sizeof X->E);
+        memcpy(X->r, b->tree_r, sizeof X->r);
+    }
 }

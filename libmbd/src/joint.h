@@ -4,10 +4,11 @@
  * the joint velocity vJ = S qd and the joint acceleration aJ = S qdd + cJ, with the
  * velocity-product term cJ = (dS/dt) qd, the derivative taken in body axes. The recursions
  * use these, and three operations that let a joint use its structure: the forward step of
- * revolute and prismatic joints along a coordinate axis (mbd__aligned_motion), tau = S^T f
+ * revolute and prismatic joints along a coordinate axis (mbd__aligned_motion, and in AVX2
+ * builds RNEA's mbd__aligned_motion4 and mbd__floating_root4), tau = S^T f
  * (mbd__joint_project) and a wrench carried to the parent (mbd__joint_force_to_parent).
- * The 1-DOF joints are inline here because they sit in every inner loop; the multi-DOF
- * joints are in joint.c. */
+ * What sits in every inner loop is inline here: the 1-DOF joints, the Tait-Bryan part of
+ * the multi-DOF ones and the AVX2 steps; the rest of the multi-DOF joints is in joint.c. */
 #ifndef MBD_JOINT_H
 #define MBD_JOINT_H
 
@@ -53,60 +54,14 @@ static inline void mbd__joint_compose(mbd_xform *X, const mbd_body *b, const dou
  * is made): all of a 1-DOF joint's; mbd__joint_calc_multi then writes only the others
  * (joint.c). */
 void mbd__joint_init_subspace(const mbd_body *b, double *Sbuf);
-/* Writes the transform of an aligned joint (axis_k >= 0) at q = 0 into X (once, when the
- * workspace is made): the entries that do not depend on q stay, and mbd__aligned_motion_k
- * writes only the others. */
+/* Writes the transform of an aligned joint (axis_k >= 0) at q = 0, X_T itself, into X (once,
+ * when the workspace is made): the entries that do not depend on q stay, and
+ * mbd__aligned_transform_k writes only the others. */
 void mbd__joint_init_transform(const mbd_body *b, mbd_xform *X);
 /* Spherical, floating and free joints (joint.c). */
 void mbd__joint_calc_multi(const mbd_body *b, const double *q, const double *qd,
                            const double *qdd, mbd_xform *X, double *Sbuf, double vJ[6],
                            double aJ[6]);
-
-/* Joint transform X, vJ = S qd and aJ = S qdd + (dS/dt) qd for body b at its coordinates q,
- * rates qd and accelerations qdd (NULL: zero). A multi-DOF joint writes the entries of its S
- * that depend on q into Sbuf, whose constant entries mbd__joint_init_subspace put there when
- * the workspace was made; a 1-DOF joint's S is all constant and taken from the body. */
-static inline void mbd__joint_calc(const mbd_body *b, const double *q, const double *qd,
-                                   const double *qdd, mbd_xform *X, double *Sbuf,
-                                   double vJ[6], double aJ[6])
-{
-    double EJ[9], rJ[3];
-    switch (b->type) {
-    case MBD_JOINT_FIXED:
-        mbd__joint_compose(X, b, NULL, NULL);
-        break;
-    case MBD_JOINT_REVOLUTE:
-        mbd__axis_rotation(EJ, b->axis, q[0]);
-        mbd__joint_compose(X, b, EJ, NULL);
-        break;
-    case MBD_JOINT_PRISMATIC:
-        rJ[0] = b->axis[0] * q[0]; rJ[1] = b->axis[1] * q[0]; rJ[2] = b->axis[2] * q[0];
-        mbd__joint_compose(X, b, NULL, rJ);
-        break;
-    case MBD_JOINT_HELICAL: {
-        double d = b->lead * q[0];   /* the axis is fixed by the rotation about it */
-        mbd__axis_rotation(EJ, b->axis, q[0]);
-        rJ[0] = b->axis[0] * d; rJ[1] = b->axis[1] * d; rJ[2] = b->axis[2] * d;
-        mbd__joint_compose(X, b, EJ, rJ);
-        break;
-    }
-    default:
-        mbd__joint_calc_multi(b, q, qd, qdd, X, Sbuf, vJ, aJ);
-        return;
-    }
-    /* constant S = [turns a; lead a] (1-DOF joints; a fixed joint's axis is zero): cJ = 0,
-       vJ = S qd, aJ = S qdd, from the body rather than the workspace's copy of S, which
-       the recursions would have to stream in */
-    double v = b->nv == 1 && qd ? qd[0] : 0.0, a = b->nv == 1 && qdd ? qdd[0] : 0.0;
-    double wa = b->turns, wl = b->lead;
-    for (int k = 0; k < 3; k++) {
-        vJ[k] = wa * b->axis[k] * v;
-        aJ[k] = wa * b->axis[k] * a;
-        vJ[3 + k] = wl * b->axis[k] * v;
-        aJ[3 + k] = wl * b->axis[k] * a;
-    }
-}
-
 
 /* ---- revolute and prismatic joints along a coordinate axis +-e_k ----
  * Most real joints are. Their X_J is a plane rotation or a shift along e_k and S = +-e_k,
@@ -158,8 +113,8 @@ MBD__INLINE void mbd__tree_motion(const mbd_body *b, double w[3], double u[3])
 /* The transform X of a joint along +e_k at coordinate x (the axis's sign taken out), and for
  * a revolute joint c = cos x, s = sin x (1, 0 for a prismatic one). Only the entries of X
  * that depend on x: the others were written when the workspace was made
- * (mbd__joint_init_transform; the generic joint path writes them too, the same up to
- * rounding). */
+ * (mbd__joint_init_transform). Every step of an aligned joint, the generic mbd__joint_calc's
+ * too, writes X through here, so X does not depend on which algorithm ran before. */
 MBD__INLINE void mbd__aligned_transform_k(const int k, const mbd_body *b, double x,
                                           mbd_xform *X, double *cp, double *sp)
 {
@@ -189,6 +144,71 @@ MBD__INLINE void mbd__aligned_transform_k(const int k, const mbd_body *b, double
     *cp = c;
     *sp = s;
 }
+
+/* mbd__aligned_transform_k for the body's own k, at its coordinate q */
+MBD__INLINE void mbd__aligned_transform(const mbd_body *b, double q, mbd_xform *X)
+{
+    double c, s, x = b->axis[b->axis_k] * q;
+    switch (b->axis_k) {
+    case 0: mbd__aligned_transform_k(0, b, x, X, &c, &s); break;
+    case 1: mbd__aligned_transform_k(1, b, x, X, &c, &s); break;
+    default: mbd__aligned_transform_k(2, b, x, X, &c, &s); break;
+    }
+}
+
+/* Joint transform X, vJ = S qd and aJ = S qdd + (dS/dt) qd for body b at its coordinates q,
+ * rates qd and accelerations qdd (NULL: zero). A multi-DOF joint writes the entries of its S
+ * that depend on q into Sbuf, whose constant entries mbd__joint_init_subspace put there when
+ * the workspace was made; a 1-DOF joint's S is all constant and taken from the body. */
+static inline void mbd__joint_calc(const mbd_body *b, const double *q, const double *qd,
+                                   const double *qdd, mbd_xform *X, double *Sbuf,
+                                   double vJ[6], double aJ[6])
+{
+    double EJ[9], rJ[3];
+    switch (b->type) {
+    case MBD_JOINT_FIXED:
+        mbd__joint_compose(X, b, NULL, NULL);
+        break;
+    case MBD_JOINT_REVOLUTE:
+        if (b->axis_k >= 0) {   /* the aligned steps' transform, to the bit */
+            mbd__aligned_transform(b, q[0], X);
+            break;
+        }
+        mbd__axis_rotation(EJ, b->axis, q[0]);
+        mbd__joint_compose(X, b, EJ, NULL);
+        break;
+    case MBD_JOINT_PRISMATIC:
+        if (b->axis_k >= 0) {
+            mbd__aligned_transform(b, q[0], X);
+            break;
+        }
+        rJ[0] = b->axis[0] * q[0]; rJ[1] = b->axis[1] * q[0]; rJ[2] = b->axis[2] * q[0];
+        mbd__joint_compose(X, b, NULL, rJ);
+        break;
+    case MBD_JOINT_HELICAL: {
+        double d = b->lead * q[0];   /* the axis is fixed by the rotation about it */
+        mbd__axis_rotation(EJ, b->axis, q[0]);
+        rJ[0] = b->axis[0] * d; rJ[1] = b->axis[1] * d; rJ[2] = b->axis[2] * d;
+        mbd__joint_compose(X, b, EJ, rJ);
+        break;
+    }
+    default:
+        mbd__joint_calc_multi(b, q, qd, qdd, X, Sbuf, vJ, aJ);
+        return;
+    }
+    /* constant S = [turns a; lead a] (1-DOF joints; a fixed joint's axis is zero): cJ = 0,
+       vJ = S qd, aJ = S qdd, from the body rather than the workspace's copy of S, which
+       the recursions would have to stream in */
+    double v = b->nv == 1 && qd ? qd[0] : 0.0, a = b->nv == 1 && qdd ? qdd[0] : 0.0;
+    double wa = b->turns, wl = b->lead;
+    for (int k = 0; k < 3; k++) {
+        vJ[k] = wa * b->axis[k] * v;
+        aJ[k] = wa * b->axis[k] * a;
+        vJ[3 + k] = wl * b->axis[k] * v;
+        aJ[3 + k] = wl * b->axis[k] * a;
+    }
+}
+
 
 /* the body's motion (v, a) and transform X from its parent's motion (vp, ap), joint along
  * axis[k] e_k (axis[k] = +-1); x, xd, xdd are the joint's coordinate, rate and acceleration. X first,

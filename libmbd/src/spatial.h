@@ -144,8 +144,9 @@ static inline void mbd__inertia_apply(double out[6], const mbd_inertia *I, const
 /* The same with AVX2: each 3-vector in the first three lanes of one register, cross products
  * as a x b = yzx(a yzx(b) - yzx(a) b). Four-wide loads read one double past each 3-vector:
  * v and a are read from offsets 0 and 3 of their six, so the caller keeps one readable
- * double after each (mbd_data's v rows and RNEA's slots have one spare row); the inertia's
- * rows and h are read as parts of the whole struct, whose layout is fixed below. */
+ * double after each (mbd_data's v rows have one spare row, RNEA's slots are 16 doubles wide
+ * for 12); the inertia's rows and h are read as parts of the whole struct, whose layout is
+ * fixed below. */
 _Static_assert(sizeof(mbd_inertia) == 13 * sizeof(double) &&
                offsetof(mbd_inertia, I) == 0 && offsetof(mbd_inertia, h) == 9 * sizeof(double) &&
                offsetof(mbd_inertia, m) == 12 * sizeof(double),
@@ -163,7 +164,8 @@ static inline void mbd__store4(double *p, mbd__v4 x)
     memcpy(p, &x, sizeof x);
 }
 /* p[0..2] into lanes 0-2 (lane 3 zero) as one 16-byte and one 8-byte load, each inside the
- * store that wrote it, whether the writer stored doubles or four-wide vectors */
+ * four-wide store of an AVX2 step that wrote it, so that the processor forwards it (after a
+ * scalar step's 8-byte stores the 16-byte load waits for them to reach the cache instead) */
 static inline mbd__v4 mbd__load3(const double *p)
 {
     typedef double v2 __attribute__((vector_size(16)));
@@ -213,9 +215,9 @@ static inline void mbd__body_wrench(double f[6], const mbd_inertia *I, const dou
                                     const double a[6])
 {
     /* 3-vectors in the first three lanes; the fourth holds the next double in memory (u[0]
-       after w, the next row or the spare one after u: finite numbers of the same kinds; the
-       next field of the inertia), which never reaches lanes 0-2 (MBD__YZX keeps lane 3 in
-       place, MBD__LANE reads 0-2) and is not stored */
+       after w; after u the next row, the spare row or the slot's own doubles 12-15: finite
+       numbers of the same kinds; the next field of the inertia), which never reaches lanes
+       0-2 (MBD__YZX keeps lane 3 in place, MBD__LANE reads 0-2) and is not stored */
     mbd__body_wrench4(f, I, mbd__load4(v), mbd__load4(v + 3), mbd__load4(a), mbd__load4(a + 3));
 }
 #else

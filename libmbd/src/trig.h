@@ -71,10 +71,8 @@ static inline void mbd__sincos3(const double x[3], double s[3], double c[3])
 #if defined(__GNUC__) && defined(FLT_EVAL_METHOD) && FLT_EVAL_METHOD == 0
     typedef double v4d __attribute__((vector_size(32)));
     typedef long long v4i __attribute__((vector_size(32)));
-    double a0 = fabs(x[0]), a1 = fabs(x[1]), a2 = fabs(x[2]);
-    double amax = a0 > a1 ? a0 : a1;   /* one test for the three (the state is finite) */
-    amax = amax > a2 ? amax : a2;
-    if (amax < 1e5) {
+    /* one branch for the three; a NaN fails its test, so it goes to libm with the others */
+    if ((fabs(x[0]) < 1e5) & (fabs(x[1]) < 1e5) & (fabs(x[2]) < 1e5)) {
         v4d X = { x[0], x[1], x[2], 0.0 };
         v4d y = X * INV_PIO2 + MBD__ROUND_SHIFT;
         v4d n = y - MBD__ROUND_SHIFT;
