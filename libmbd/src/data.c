@@ -119,7 +119,10 @@ void mbd__update_transforms(const mbd_model *m, mbd_data *d, const double *q)
     for (int i = 0; i < m->nbody; i++) {
         const mbd_body *b = &m->body[i];
         double vJ[6], aJ[6];
-        mbd__joint_calc(b, q + b->qadr, NULL, NULL, &d->X[i], d->S + 6 * b->vadr, vJ, aJ);
+        if (b->axis_k >= 0)   /* as the aligned steps write it, to the bit (joint.h) */
+            mbd__aligned_transform(b, q[b->qadr], &d->X[i]);
+        else
+            mbd__joint_calc(b, q + b->qadr, NULL, NULL, &d->X[i], d->S + 6 * b->vadr, vJ, aJ);
     }
     d->q_valid = 1;
     d->poses_valid = 0;

@@ -113,8 +113,9 @@ MBD__INLINE void mbd__tree_motion(const mbd_body *b, double w[3], double u[3])
 /* The transform X of a joint along +e_k at coordinate x (the axis's sign taken out), and for
  * a revolute joint c = cos x, s = sin x (1, 0 for a prismatic one). Only the entries of X
  * that depend on x: the others were written when the workspace was made
- * (mbd__joint_init_transform). Every step of an aligned joint, the generic mbd__joint_calc's
- * too, writes X through here, so X does not depend on which algorithm ran before. */
+ * (mbd__joint_init_transform). Every writer of an aligned joint's X goes through here (its
+ * steps, and mbd__update_transforms for CRBA and the energies; mbd__joint_calc never gets
+ * an aligned joint), so X does not depend on which algorithm ran before. */
 MBD__INLINE void mbd__aligned_transform_k(const int k, const mbd_body *b, double x,
                                           mbd_xform *X, double *cp, double *sp)
 {
@@ -170,18 +171,10 @@ static inline void mbd__joint_calc(const mbd_body *b, const double *q, const dou
         mbd__joint_compose(X, b, NULL, NULL);
         break;
     case MBD_JOINT_REVOLUTE:
-        if (b->axis_k >= 0) {   /* the aligned steps' transform, to the bit */
-            mbd__aligned_transform(b, q[0], X);
-            break;
-        }
         mbd__axis_rotation(EJ, b->axis, q[0]);
         mbd__joint_compose(X, b, EJ, NULL);
         break;
     case MBD_JOINT_PRISMATIC:
-        if (b->axis_k >= 0) {
-            mbd__aligned_transform(b, q[0], X);
-            break;
-        }
         rJ[0] = b->axis[0] * q[0]; rJ[1] = b->axis[1] * q[0]; rJ[2] = b->axis[2] * q[0];
         mbd__joint_compose(X, b, NULL, rJ);
         break;
