@@ -146,8 +146,8 @@ static void test_aligned_equals_generic(void **state)
 }
 
 /* inverse dynamics and the world poses it leaves, from a fresh workspace and from one that
- * ran every other algorithm first at other states (the aligned joints write only part of
- * X; the generic code that CRBA, ABA and kinematics share writes all of it) */
+ * ran the other algorithms first at other states (the aligned joints' steps write only the
+ * entries of X that depend on q, so every other writer must leave the rest as they were) */
 static void id_and_poses(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
                          const double *qdd, double *out)
 {
@@ -192,7 +192,6 @@ static void test_workspace_history_does_not_matter(void **state)
         mbd_data_free(d2);
         mbd_model_free(m);
     }
-    tu_print_margins();
 }
 
 int main(void)

@@ -97,12 +97,12 @@ static void test_three_angles_within_2_ulp(void **state)
         mbd__sincos3(lanes[t], s, c);
         for (int k = 0; k < 3; k++) {
             double y = lanes[t][k];
-            if (isnan(y))
+            if (isnan(y)) {
                 assert_true(isnan(s[k]) && isnan(c[k]));
-            else
-                assert_true(s[k] == sin(y) || ulps(s[k], sin(y)) <= 2.0);
-            if (!isnan(y))
-                assert_true(c[k] == cos(y) || ulps(c[k], cos(y)) <= 2.0);
+                continue;
+            }
+            assert_true(s[k] == sin(y) || ulps(s[k], sin(y)) <= 2.0);
+            assert_true(c[k] == cos(y) || ulps(c[k], cos(y)) <= 2.0);
         }
     }
 }

@@ -95,7 +95,6 @@ void mbd__joint_init_subspace(const mbd_body *b, double *Sbuf)
     w[14] = 1.0;
 }
 
-
 void mbd__joint_init_transform(const mbd_body *b, mbd_xform *X)
 {
     if (b->axis_k >= 0) {   /* at q = 0 the joint adds nothing to its placement */

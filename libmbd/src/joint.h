@@ -202,7 +202,6 @@ static inline void mbd__joint_calc(const mbd_body *b, const double *q, const dou
     }
 }
 
-
 /* the body's motion (v, a) and transform X from its parent's motion (vp, ap), joint along
  * axis[k] e_k (axis[k] = +-1); x, xd, xdd are the joint's coordinate, rate and acceleration. X first,
  * then v, then a, so that few values are live at once. */

@@ -382,7 +382,6 @@ static int assign_motion_slots(mbd_model *m)
     return MBD_OK;
 }
 
-/* The placements' rotations in one array apart from the bodies, which point into it */
 /* x' = P x + Q swap(x) for the rotation E about e_j alone: lanes j1, j2 turn, j stays */
 static void plane_coefficients(const double E[9], int j, mbd__plane4 *T)
 {
@@ -398,6 +397,8 @@ static void plane_coefficients(const double E[9], int j, mbd__plane4 *T)
     }
 }
 
+/* The placements' rotations in one array apart from the bodies, which point into it, and
+ * the single-axis ones' coefficients for the AVX2 step */
 static int store_placement_rotations(mbd_model *m)
 {
     mbd__free(m->tree_E);
