@@ -1,6 +1,6 @@
 /* test_trig.c - the joint transforms' sine/cosine pair against libm: within 2 ulp over
  * the angles joints take, exact at the quadrant points, libm beyond the fast range; the
- * same for the three-angle vector version. */
+ * same for the four-angle vector version. */
 #include <math.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -64,38 +64,41 @@ static void test_quadrant_points_and_fallback(void **state)
     assert_true(isnan(s) && isnan(c));
 }
 
-/* the three-angle version (Tait-Bryan joints): each lane within 2 ulp of libm, for lanes
- * from every range at once, including one beyond the fast range and a NaN */
-static void test_three_angles_within_2_ulp(void **state)
+/* the four-angle version (every joint angle goes through it, four at a time): each lane
+ * within 2 ulp of libm, for lanes from every range at once, including one beyond the fast
+ * range and a NaN */
+static void test_four_angles_within_2_ulp(void **state)
 {
     (void)state;
     uint64_t st = 2654435761ull;
     static const double width[] = { 1e-3, 10.0, 9e4, 3e5 };
     double worst = 0.0;
     for (long i = 0; i < 300000; i++) {
-        double x[3], s[3], c[3];
-        for (int k = 0; k < 3; k++) {
+        double x[4], s[4], c[4];
+        for (int k = 0; k < 4; k++) {
             double u = (double)(next(&st) >> 11) / 9007199254740992.0;
             x[k] = (2.0 * u - 1.0) * width[next(&st) % 4];
         }
-        mbd__sincos3(x, s, c);
-        for (int k = 0; k < 3; k++)
+        mbd__sincos4(x, s, c);
+        for (int k = 0; k < 4; k++)
             worst = fmax(worst, fmax(ulps(s[k], sin(x[k])), ulps(c[k], cos(x[k]))));
     }
     if (worst > 2.0)
         print_error("worst error %.2f ulp\n", worst);
     assert_true(worst <= 2.0);
-    double x[3] = { 0.5, NAN, -2.0 }, s[3], c[3];
-    mbd__sincos3(x, s, c);
+    double x[4] = { 0.5, NAN, -2.0, 3.0 }, s[4], c[4];
+    mbd__sincos4(x, s, c);
     assert_true(isnan(s[1]) && isnan(c[1]));
     assert_true(ulps(s[0], sin(0.5)) <= 2.0 && ulps(c[2], cos(-2.0)) <= 2.0);
-    /* a huge angle in any lane, alone or next to a NaN, sends all three to libm: the fast
+    assert_true(ulps(s[3], sin(3.0)) <= 2.0);
+    /* a huge angle in any lane, alone or next to a NaN, sends all four to libm: the fast
        reduction would give inf there */
-    static const double lanes[][3] = { { 1e300, 0.5, -2.0 }, { 0.5, 1e300, -2.0 },
-        { 0.5, -2.0, 1e300 }, { 1e300, NAN, 0.5 }, { NAN, 0.5, -1e300 }, { 0.5, 1e300, NAN } };
-    for (int t = 0; t < 6; t++) {
-        mbd__sincos3(lanes[t], s, c);
-        for (int k = 0; k < 3; k++) {
+    static const double lanes[][4] = { { 1e300, 0.5, -2.0, 1.0 }, { 0.5, 1e300, -2.0, 1.0 },
+        { 0.5, -2.0, 1e300, 1.0 }, { 0.5, -2.0, 1.0, -1e300 }, { 1e300, NAN, 0.5, 1.0 },
+        { NAN, 0.5, 1.0, -1e300 }, { 0.5, 1e300, NAN, 1.0 } };
+    for (int t = 0; t < 7; t++) {
+        mbd__sincos4(lanes[t], s, c);
+        for (int k = 0; k < 4; k++) {
             double y = lanes[t][k];
             if (isnan(y)) {
                 assert_true(isnan(s[k]) && isnan(c[k]));
@@ -114,7 +117,7 @@ int main(void)
         cmocka_unit_test(test_joint_angles_within_2_ulp),
         cmocka_unit_test(test_large_angles_within_2_ulp),
         cmocka_unit_test(test_quadrant_points_and_fallback),
-        cmocka_unit_test(test_three_angles_within_2_ulp),
+        cmocka_unit_test(test_four_angles_within_2_ulp),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

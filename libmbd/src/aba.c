@@ -167,6 +167,7 @@ static int aba(const mbd_model *m, mbd_data *d, const double *q, const double *q
     /* pass 1, root to leaves: velocities, velocity-product accelerations c_i (kept in a),
        rigid-body inertias and bias forces pA_i (kept in f) */
     static const double still[7] = { 0 };   /* 7: mbd__body_wrench reads a[6] */
+    mbd__joint_angles(m, d, q);
     for (int i = 0; i < n; i++) {
         const mbd_body *b = &m->body[i];
         /* the forward step with qdd = 0 and the parent at rest leaves c_i in a_i */

@@ -24,6 +24,7 @@ mbd_data *mbd_data_create(const mbd_model *m)
         d->f = mbd__calloc(n, sizeof *d->f);
         d->va = mbd__calloc((size_t)m->nslot, sizeof *d->va);   /* 16 wide: reads reach 12 */
         d->zero_rates = mbd__calloc(nv, sizeof *d->zero_rates);
+        d->trig = mbd__calloc(2 * (size_t)(m->nangle ? m->nangle : 1), sizeof *d->trig);
         d->Ic = mbd__calloc(n, sizeof *d->Ic);
         d->Sw = mbd__calloc(6 * nv, sizeof *d->Sw);
         d->arm = mbd__calloc(n, sizeof *d->arm);
@@ -31,8 +32,8 @@ mbd_data *mbd_data_create(const mbd_model *m)
         d->R0 = mbd__calloc(n, sizeof *d->R0);
         d->p0 = mbd__calloc(n, sizeof *d->p0);
     }
-    if (!d || !d->X || !d->S || !d->v || !d->a || !d->f || !d->va || !d->zero_rates || !d->Ic ||
-        !d->F || !d->Sw || !d->arm || !d->R0 || !d->p0) {
+    if (!d || !d->X || !d->S || !d->v || !d->a || !d->f || !d->va || !d->zero_rates ||
+        !d->trig || !d->Ic || !d->F || !d->Sw || !d->arm || !d->R0 || !d->p0) {
         mbd_data_free(d);
         mbd__fail(MBD_ERR_NOMEM, "mbd_data_create: out of memory");
         return NULL;
@@ -88,6 +89,7 @@ void mbd_data_free(mbd_data *d)
     mbd__free(d->Mdiag0);
     mbd__free(d->fd_h);
     mbd__free(d->zero_rates);
+    mbd__free(d->trig);
     mbd__free(d);
 }
 
@@ -116,13 +118,16 @@ int mbd__check_vector(const double *x, int n, int required, const char *what, co
 
 void mbd__update_transforms(const mbd_model *m, mbd_data *d, const double *q)
 {
+    mbd__joint_angles(m, d, q);
     for (int i = 0; i < m->nbody; i++) {
         const mbd_body *b = &m->body[i];
+        const double *sc = d->trig + 2 * b->angle;
         double vJ[6], aJ[6];
         if (b->axis_k >= 0)   /* as the aligned steps write it, to the bit (joint.h) */
-            mbd__aligned_transform(b, q[b->qadr], &d->X[i]);
+            mbd__aligned_transform(b, q[b->qadr], sc, &d->X[i]);
         else
-            mbd__joint_calc(b, q + b->qadr, NULL, NULL, &d->X[i], d->S + 6 * b->vadr, vJ, aJ);
+            mbd__joint_calc(b, q + b->qadr, sc, NULL, NULL, &d->X[i], d->S + 6 * b->vadr, vJ,
+                            aJ);
     }
     d->q_valid = 1;
     d->poses_valid = 0;

@@ -110,6 +110,7 @@ typedef struct mbd_body {
     signed char axis_k;         /* revolute/prismatic along +-e_k: k in 0..2 (joint.h's fast path), else -1 */
     unsigned char tree_rotates; /* the placement's rotation: MBD__TURN_NONE (0), _X/_Y/_Z, _GENERAL */
     unsigned char turns;        /* 1-DOF joints: S = [turns a; lead a]; 1 revolute and helical */
+    int angle;                  /* its first joint angle's number in mbd__joint_angles' list */
     /* the fixed placement, parent body frame -> joint frame: its rotation (row-major, in the
        model's tree_E, set at finalize; the rotating steps read it, and the ones that copy it
        whole, but the revolute ones need nothing of it when it does not turn: most
@@ -146,6 +147,11 @@ struct mbd_model {
     double (*tree_E)[9];     /* per body: the placement's rotation (mbd_body.tree_E) */
     mbd__plane4 *tree_plane; /* per body: the same, when it turns about one axis */
     int nslot;
+    /* the coordinates that are joint angles, whose sines and cosines are taken four at a
+       time before each recursion (mbd__joint_angles); nangle is a multiple of 4, the list
+       padded with repeats of its last */
+    int *angle_q;
+    int nangle;
 };
 
 /* ---- the per-call workspace ---- */
@@ -158,6 +164,9 @@ struct mbd_data {
     double (*va)[16];        /* RNEA's v and a (0-5, 6-11), in the model's motion slots;
                                 the AVX2 step's four-wide stores reach 12 */
     double *zero_rates;      /* nv zeros: RNEA's qd or qdd when the caller gives none */
+    double *trig;            /* the last q's joint angles: angle j's sine at 2 j, its cosine
+                                at 2 j + 1 (mbd__joint_angles), where the joint steps read
+                                them from 2 mbd_body.angle */
     mbd_inertia *Ic;         /* composite inertias (CRBA) */
     double *F;               /* CRBA scratch: 6 x max_joint_nv */
     double *Sw;              /* CRBA: motion subspaces in world axes, 6 per DOF */
@@ -205,8 +214,38 @@ int mbd__check_vector(const double *x, int n, int required, const char *what, co
  * trick). */
 void mbd__forward_pass(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
                        const double *qdd, const double base_acc[6]);
+/* The sines and cosines of the joint angles in q into d->trig, four at a time, so that no
+ * recursion takes one angle's alone; the joint steps read them there (from 2 angle). Every
+ * caller of a joint step or transform calls this first for the same q. */
+MBD__INLINE void mbd__joint_angles(const mbd_model *m, mbd_data *d, const double *q)
+{
+    const int *idx = m->angle_q;
+    double *t = d->trig;
+    for (int j = 0; j < m->nangle; j += 4, idx += 4, t += 8) {
+        double x[4] = { q[idx[0]], q[idx[1]], q[idx[2]], q[idx[3]] }, s[4], c[4];
+        mbd__sincos4(x, s, c);
+#if defined(__GNUC__)
+        mbd__v4d sv, cv;
+        memcpy(&sv, s, sizeof sv);
+        memcpy(&cv, c, sizeof cv);
+        mbd__v4d ev = __builtin_shufflevector(sv, cv, 0, 4, 2, 6);   /* s0 c0 s2 c2 */
+        mbd__v4d od = __builtin_shufflevector(sv, cv, 1, 5, 3, 7);
+        mbd__v4d lo = __builtin_shufflevector(ev, od, 0, 1, 4, 5);   /* s0 c0 s1 c1 */
+        mbd__v4d hi = __builtin_shufflevector(ev, od, 2, 3, 6, 7);
+        memcpy(t, &lo, sizeof lo);
+        memcpy(t + 4, &hi, sizeof hi);
+#else
+        for (int k = 0; k < 4; k++) {
+            t[2 * k] = s[k];
+            t[2 * k + 1] = c[k];
+        }
+#endif
+    }
+}
+
 /* One step of the forward recursion for body i: X, S, and its motion v, a from the
- * parent's, vp and ap (vp NULL for a root, with ap = [0; the world's acceleration]). */
+ * parent's, vp and ap (vp NULL for a root, with ap = [0; the world's acceleration]); d->trig
+ * holds q's angles (mbd__joint_angles). */
 MBD__INLINE void mbd__body_step(const mbd_model *m, mbd_data *d, int i, const double *q,
                                 const double *qd, const double *qdd, const double *vp,
                                 const double ap[6], double v[6], double a[6])
@@ -214,13 +253,14 @@ MBD__INLINE void mbd__body_step(const mbd_model *m, mbd_data *d, int i, const do
     static const double rest[6] = { 0 };
     const mbd_body *b = &m->body[i];
     const mbd_xform *X = &d->X[i];
+    const double *sc = d->trig + 2 * b->angle;
     if (b->axis_k >= 0) {
-        mbd__aligned_motion(b, q[b->qadr], qd ? qd[b->vadr] : 0.0, qdd ? qdd[b->vadr] : 0.0,
-                            vp ? vp : rest, ap, &d->X[i], v, a);
+        mbd__aligned_motion(b, q[b->qadr], sc, qd ? qd[b->vadr] : 0.0,
+                            qdd ? qdd[b->vadr] : 0.0, vp ? vp : rest, ap, &d->X[i], v, a);
         return;
     }
     double vJ[6], aJ[6], t[6];
-    mbd__joint_calc(b, q + b->qadr, qd ? qd + b->vadr : NULL, qdd ? qdd + b->vadr : NULL,
+    mbd__joint_calc(b, q + b->qadr, sc, qd ? qd + b->vadr : NULL, qdd ? qdd + b->vadr : NULL,
                     &d->X[i], d->S + 6 * b->vadr, vJ, aJ);
     if (!vp) {
         /* the world does not turn: v_i = vJ, a_i = X a_world + aJ = [0; E a_world] + aJ */

@@ -6,21 +6,21 @@
 
 #include "internal.h"
 
-void mbd__joint_calc_multi(const mbd_body *b, const double *q, const double *qd,
-                           const double *qdd, mbd_xform *X, double *Sbuf, double vJ[6],
-                           double aJ[6])
+void mbd__joint_calc_multi(const mbd_body *b, const double *q, const double *sc,
+                           const double *qd, const double *qdd, mbd_xform *X, double *Sbuf,
+                           double vJ[6], double aJ[6])
 {
     double EJ[9], Sw[5];
     switch (b->type) {
     case MBD_JOINT_SPHERICAL:
-        mbd__tait_bryan(q, qd, qdd, EJ, Sw, vJ, aJ);
+        mbd__tait_bryan(sc, qd, qdd, EJ, Sw, vJ, aJ);
         mbd__joint_compose(X, b, EJ, NULL);
         Sbuf[0] = Sw[0]; Sbuf[1] = Sw[1]; Sbuf[2] = Sw[2];
         Sbuf[6] = Sw[3]; Sbuf[7] = Sw[4];
         vJ[3] = vJ[4] = vJ[5] = aJ[3] = aJ[4] = aJ[5] = 0.0;
         return;
     case MBD_JOINT_FLOATING:
-        mbd__tait_bryan(q + 3, qd ? qd + 3 : NULL, qdd ? qdd + 3 : NULL, EJ, Sw, vJ, aJ);
+        mbd__tait_bryan(sc, qd ? qd + 3 : NULL, qdd ? qdd + 3 : NULL, EJ, Sw, vJ, aJ);
         mbd__joint_compose(X, b, EJ, q);
         /* translation columns: the joint frame's axes seen in body axes (columns of EJ) */
         Sbuf[3] = EJ[0]; Sbuf[4] = EJ[3]; Sbuf[5] = EJ[6];

@@ -16,11 +16,11 @@
 
 #include "trig.h"
 
-/* E_J = R^T for the rotation by angle q about the unit axis a (Rodrigues) */
-static inline void mbd__axis_rotation(double E[9], const double a[3], double q)
+/* E_J = R^T for the rotation by angle q about the unit axis a (Rodrigues), with
+ * sc = (sin q, cos q) */
+static inline void mbd__axis_rotation(double E[9], const double a[3], const double sc[2])
 {
-    double c, s;
-    mbd__sincos(q, &s, &c);
+    double s = sc[0], c = sc[1];
     double t = 1.0 - c;
     double tx = t * a[0], ty = t * a[1], tz = t * a[2];
     double sx = s * a[0], sy = s * a[1], sz = s * a[2];
@@ -59,9 +59,9 @@ void mbd__joint_init_subspace(const mbd_body *b, double *Sbuf);
  * mbd__aligned_transform_k writes only the others. */
 void mbd__joint_init_transform(const mbd_body *b, mbd_xform *X);
 /* Spherical, floating and free joints (joint.c). */
-void mbd__joint_calc_multi(const mbd_body *b, const double *q, const double *qd,
-                           const double *qdd, mbd_xform *X, double *Sbuf, double vJ[6],
-                           double aJ[6]);
+void mbd__joint_calc_multi(const mbd_body *b, const double *q, const double *sc,
+                           const double *qd, const double *qdd, mbd_xform *X, double *Sbuf,
+                           double vJ[6], double aJ[6]);
 
 /* ---- revolute and prismatic joints along a coordinate axis +-e_k ----
  * Most real joints are. Their X_J is a plane rotation or a shift along e_k and S = +-e_k,
@@ -111,18 +111,21 @@ MBD__INLINE void mbd__tree_motion(const mbd_body *b, double w[3], double u[3])
 }
 
 /* The transform X of a joint along +e_k at coordinate x (the axis's sign taken out), and for
- * a revolute joint c = cos x, s = sin x (1, 0 for a prismatic one). Only the entries of X
+ * a revolute joint c = cos x, s = sin x (1, 0 for a prismatic one), from sc = (sin q, cos q)
+ * of its coordinate q = +-x (mbd__joint_angles). Only the entries of X
  * that depend on x: the others were written when the workspace was made
  * (mbd__joint_init_transform). Every writer of an aligned joint's X goes through here (its
  * steps, and mbd__update_transforms for CRBA and the energies; mbd__joint_calc never gets
  * an aligned joint), so X does not depend on which algorithm ran before. */
 MBD__INLINE void mbd__aligned_transform_k(const int k, const mbd_body *b, double x,
-                                          mbd_xform *X, double *cp, double *sp)
+                                          const double sc[2], mbd_xform *X, double *cp,
+                                          double *sp)
 {
     const int i1 = (k + 1) % 3, i2 = (k + 2) % 3;
     double c = 1.0, s = 0.0;
     if (b->type == MBD_JOINT_REVOLUTE) {
-        mbd__sincos(x, &s, &c);
+        s = b->axis[k] * sc[0];   /* sin is odd: exactly sin x */
+        c = sc[1];
         /* E = E_J E_T: rows i1, i2 of E_T turn, row k stays; r = r_T */
         if (b->tree_rotates) {
             const double *T = b->tree_E;
@@ -147,23 +150,25 @@ MBD__INLINE void mbd__aligned_transform_k(const int k, const mbd_body *b, double
 }
 
 /* mbd__aligned_transform_k for the body's own k, at its coordinate q */
-MBD__INLINE void mbd__aligned_transform(const mbd_body *b, double q, mbd_xform *X)
+MBD__INLINE void mbd__aligned_transform(const mbd_body *b, double q, const double sc[2],
+                                        mbd_xform *X)
 {
     double c, s, x = b->axis[b->axis_k] * q;
     switch (b->axis_k) {
-    case 0: mbd__aligned_transform_k(0, b, x, X, &c, &s); break;
-    case 1: mbd__aligned_transform_k(1, b, x, X, &c, &s); break;
-    default: mbd__aligned_transform_k(2, b, x, X, &c, &s); break;
+    case 0: mbd__aligned_transform_k(0, b, x, sc, X, &c, &s); break;
+    case 1: mbd__aligned_transform_k(1, b, x, sc, X, &c, &s); break;
+    default: mbd__aligned_transform_k(2, b, x, sc, X, &c, &s); break;
     }
 }
 
 /* Joint transform X, vJ = S qd and aJ = S qdd + (dS/dt) qd for body b at its coordinates q,
- * rates qd and accelerations qdd (NULL: zero). A multi-DOF joint writes the entries of its S
+ * rates qd and accelerations qdd (NULL: zero), and sc the (sin, cos) pairs of its joint
+ * angles (mbd__joint_angles). A multi-DOF joint writes the entries of its S
  * that depend on q into Sbuf, whose constant entries mbd__joint_init_subspace put there when
  * the workspace was made; a 1-DOF joint's S is all constant and taken from the body. */
-static inline void mbd__joint_calc(const mbd_body *b, const double *q, const double *qd,
-                                   const double *qdd, mbd_xform *X, double *Sbuf,
-                                   double vJ[6], double aJ[6])
+static inline void mbd__joint_calc(const mbd_body *b, const double *q, const double *sc,
+                                   const double *qd, const double *qdd, mbd_xform *X,
+                                   double *Sbuf, double vJ[6], double aJ[6])
 {
     double EJ[9], rJ[3];
     switch (b->type) {
@@ -171,7 +176,7 @@ static inline void mbd__joint_calc(const mbd_body *b, const double *q, const dou
         mbd__joint_compose(X, b, NULL, NULL);
         break;
     case MBD_JOINT_REVOLUTE:
-        mbd__axis_rotation(EJ, b->axis, q[0]);
+        mbd__axis_rotation(EJ, b->axis, sc);
         mbd__joint_compose(X, b, EJ, NULL);
         break;
     case MBD_JOINT_PRISMATIC:
@@ -180,13 +185,13 @@ static inline void mbd__joint_calc(const mbd_body *b, const double *q, const dou
         break;
     case MBD_JOINT_HELICAL: {
         double d = b->lead * q[0];   /* the axis is fixed by the rotation about it */
-        mbd__axis_rotation(EJ, b->axis, q[0]);
+        mbd__axis_rotation(EJ, b->axis, sc);
         rJ[0] = b->axis[0] * d; rJ[1] = b->axis[1] * d; rJ[2] = b->axis[2] * d;
         mbd__joint_compose(X, b, EJ, rJ);
         break;
     }
     default:
-        mbd__joint_calc_multi(b, q, qd, qdd, X, Sbuf, vJ, aJ);
+        mbd__joint_calc_multi(b, q, sc, qd, qdd, X, Sbuf, vJ, aJ);
         return;
     }
     /* constant S = [turns a; lead a] (1-DOF joints; a fixed joint's axis is zero): cJ = 0,
@@ -203,17 +208,18 @@ static inline void mbd__joint_calc(const mbd_body *b, const double *q, const dou
 }
 
 /* the body's motion (v, a) and transform X from its parent's motion (vp, ap), joint along
- * axis[k] e_k (axis[k] = +-1); x, xd, xdd are the joint's coordinate, rate and acceleration. X first,
- * then v, then a, so that few values are live at once. */
-MBD__INLINE void mbd__aligned_motion_k(const int k, const mbd_body *b, double x, double xd,
-                                       double xdd, const double vp[6], const double ap[6],
-                                       mbd_xform *X, double v[6], double a[6])
+ * axis[k] e_k (axis[k] = +-1); x, xd, xdd are the joint's coordinate, rate and acceleration,
+ * sc = (sin x, cos x). X first, then v, then a, so that few values are live at once. */
+MBD__INLINE void mbd__aligned_motion_k(const int k, const mbd_body *b, double x,
+                                       const double sc[2], double xd, double xdd,
+                                       const double vp[6], const double ap[6], mbd_xform *X,
+                                       double v[6], double a[6])
 {
     const int i1 = (k + 1) % 3, i2 = (k + 2) % 3;
     const int revolute = b->type == MBD_JOINT_REVOLUTE;
     double sg = b->axis[k], c, s;
     x *= sg; xd *= sg; xdd *= sg;   /* now along +e_k */
-    mbd__aligned_transform_k(k, b, x, X, &c, &s);
+    mbd__aligned_transform_k(k, b, x, sc, X, &c, &s);
     /* X_J turns components i1, i2 by -x (revolute) or shifts the origin by x e_k, so that
        u -= x e_k x w (prismatic) */
 #define MBD__JOINT_XFORM(w, u) do { \
@@ -250,30 +256,28 @@ MBD__INLINE void mbd__aligned_motion_k(const int k, const mbd_body *b, double x,
 }
 
 /* mbd__aligned_motion_k for the body's own k (b->axis_k >= 0) */
-MBD__INLINE void mbd__aligned_motion(const mbd_body *b, double x, double xd, double xdd,
-                                       const double vp[6], const double ap[6], mbd_xform *X,
-                                       double v[6], double a[6])
+MBD__INLINE void mbd__aligned_motion(const mbd_body *b, double x, const double sc[2],
+                                     double xd, double xdd, const double vp[6],
+                                     const double ap[6], mbd_xform *X, double v[6], double a[6])
 {
     switch (b->axis_k) {
-    case 0: mbd__aligned_motion_k(0, b, x, xd, xdd, vp, ap, X, v, a); break;
-    case 1: mbd__aligned_motion_k(1, b, x, xd, xdd, vp, ap, X, v, a); break;
-    default: mbd__aligned_motion_k(2, b, x, xd, xdd, vp, ap, X, v, a); break;
+    case 0: mbd__aligned_motion_k(0, b, x, sc, xd, xdd, vp, ap, X, v, a); break;
+    case 1: mbd__aligned_motion_k(1, b, x, sc, xd, xdd, vp, ap, X, v, a); break;
+    default: mbd__aligned_motion_k(2, b, x, sc, xd, xdd, vp, ap, X, v, a); break;
     }
 }
 
 /* ---- Tait-Bryan joints (spherical, floating) ---- */
 
-/* Tait-Bryan part shared by spherical and floating joints, angles tb with rates rd and
- * accelerations rdd (NULL: zero): EJ = R^T (eq 22's A^10, the transpose of
+/* Tait-Bryan part shared by spherical and floating joints, the angles' (sin, cos) pairs in
+ * sc (mbd__joint_angles), their rates rd and accelerations rdd (NULL: zero): EJ = R^T (eq 22's A^10, the transpose of
  * Rx(theta) Ry(psi) Rz(phi)); the angular columns of S in body axes, whose variable entries
  * go to Sw (column 0 is (EJ[0], EJ[3], EJ[6]), column 1 is (sin phi, cos phi, 0), column 2
  * is e3); w = Sw rd, the angular velocity, and dw = Sw rdd + (dSw/dt) rd. */
-MBD__INLINE void mbd__tait_bryan(const double tb[3], const double *rd, const double *rdd,
+MBD__INLINE void mbd__tait_bryan(const double sc[6], const double *rd, const double *rdd,
                                  double EJ[9], double Sw[5], double w[3], double dw[3])
 {
-    double sn[3], cs[3];
-    mbd__sincos3(tb, sn, cs);
-    double st = sn[0], ct = cs[0], sp = sn[1], cp = cs[1], sf = sn[2], cf = cs[2];
+    double st = sc[0], ct = sc[1], sp = sc[2], cp = sc[3], sf = sc[4], cf = sc[5];
     double spcf = sp * cf, spsf = sp * sf;
     EJ[0] = cp * cf;   EJ[1] = ct * sf + st * spcf;  EJ[2] = st * sf - ct * spcf;
     EJ[3] = -cp * sf;  EJ[4] = ct * cf - st * spsf;  EJ[5] = st * cf + ct * spsf;
@@ -326,8 +330,9 @@ MBD__INLINE mbd__v4 mbd__plane4_apply(const mbd__plane4 *T, __m256i swap, mbd__v
  * three at a time, mbd__load3) and X, for an aligned joint whose placement turns about one
  * axis at most (T: its coefficients, when it does) */
 MBD__INLINE void mbd__aligned_motion4_k(const int k, const mbd_body *b, const mbd__plane4 *T,
-                                        double x, double xd, double xdd, const double vp[6],
-                                        const double ap[6], mbd_xform *X, mbd__v4 out[4])
+                                        double x, const double sc[2], double xd, double xdd,
+                                        const double vp[6], const double ap[6], mbd_xform *X,
+                                        mbd__v4 out[4])
 {
     const int i1 = (k + 1) % 3, i2 = (k + 2) % 3;
     const mbd__v4 ek = { k == 0, k == 1, k == 2, 0.0 };
@@ -335,7 +340,7 @@ MBD__INLINE void mbd__aligned_motion4_k(const int k, const mbd_body *b, const mb
                          i1 == 2 ? 1.0 : i2 == 2 ? -1.0 : 0.0, 0.0 };   /* +1 at i1, -1 at i2 */
     double sg = b->axis[k], c, s;
     x *= sg; xd *= sg; xdd *= sg;   /* now along +e_k */
-    mbd__aligned_transform_k(k, b, x, X, &c, &s);
+    mbd__aligned_transform_k(k, b, x, sc, X, &c, &s);
     /* X_T: u - r x w = u + w x r, then the placement's turn */
     mbd__v4 w = mbd__load3(vp), u = mbd__load3(vp + 3), al = mbd__load3(ap), li = mbd__load3(ap + 3);
     mbd__v4 r = mbd__load3(b->tree_r), ry = MBD__YZX(r);
@@ -373,15 +378,17 @@ MBD__INLINE void mbd__aligned_motion4_k(const int k, const mbd_body *b, const mb
 }
 
 /* v = [w; u], a = [b; c] of a root on a floating joint whose placement does not turn, and
- * its X and the variable entries of its S (as mbd__joint_calc_multi writes them), with the
+ * its X and the variable entries of its S (as mbd__joint_calc_multi writes them; sc as
+ * there), with the
  * world accelerating by [0; acc]: v = vJ, a = aJ + [0; E acc], so the linear part of a is
  * EJ (pdd + acc) + u x w, one product with EJ for both */
-MBD__INLINE void mbd__floating_root4(const mbd_body *b, const double q[6], const double qd[6],
-                                     const double qdd[6], const double acc[3], mbd_xform *X,
-                                     double *Sbuf, mbd__v4 out[4])
+MBD__INLINE void mbd__floating_root4(const mbd_body *b, const double q[6], const double sc[6],
+                                     const double qd[6], const double qdd[6],
+                                     const double acc[3], mbd_xform *X, double *Sbuf,
+                                     mbd__v4 out[4])
 {
     double *E = X->E, Sw[5], w[3], dw[3];   /* EJ straight into X (the placement does not turn) */
-    mbd__tait_bryan(q + 3, qd + 3, qdd + 3, E, Sw, w, dw);
+    mbd__tait_bryan(sc, qd + 3, qdd + 3, E, Sw, w, dw);
     for (int k = 0; k < 3; k++)
         X->r[k] = b->tree_r[k] + q[k];
     /* the columns of EJ, which are S's translation columns; each store's fourth lane is a
@@ -404,13 +411,14 @@ MBD__INLINE void mbd__floating_root4(const mbd_body *b, const double q[6], const
 
 /* mbd__aligned_motion4_k for the body's own k */
 MBD__INLINE void mbd__aligned_motion4(const mbd_body *b, const mbd__plane4 *T, double x,
-                                      double xd, double xdd, const double vp[6],
-                                      const double ap[6], mbd_xform *X, mbd__v4 out[4])
+                                      const double sc[2], double xd, double xdd,
+                                      const double vp[6], const double ap[6], mbd_xform *X,
+                                      mbd__v4 out[4])
 {
     switch (b->axis_k) {
-    case 0: mbd__aligned_motion4_k(0, b, T, x, xd, xdd, vp, ap, X, out); break;
-    case 1: mbd__aligned_motion4_k(1, b, T, x, xd, xdd, vp, ap, X, out); break;
-    default: mbd__aligned_motion4_k(2, b, T, x, xd, xdd, vp, ap, X, out); break;
+    case 0: mbd__aligned_motion4_k(0, b, T, x, sc, xd, xdd, vp, ap, X, out); break;
+    case 1: mbd__aligned_motion4_k(1, b, T, x, sc, xd, xdd, vp, ap, X, out); break;
+    default: mbd__aligned_motion4_k(2, b, T, x, sc, xd, xdd, vp, ap, X, out); break;
     }
 }
 #endif

@@ -7,6 +7,7 @@
 void mbd__forward_pass(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
                        const double *qdd, const double base_acc[6])
 {
+    mbd__joint_angles(m, d, q);
     for (int i = 0; i < m->nbody; i++)
         mbd__body_motion(m, d, i, q, qd, qdd, base_acc);
     d->q_valid = 1;

@@ -78,6 +78,7 @@ void mbd_model_free(mbd_model *m)
     mbd__free(m->motion_slot);
     mbd__free(m->tree_E);
     mbd__free(m->tree_plane);
+    mbd__free(m->angle_q);
     mbd__free(m);
 }
 
@@ -417,6 +418,30 @@ static int store_placement_rotations(mbd_model *m)
     return MBD_OK;
 }
 
+/* The coordinates that are joint angles (revolute and helical joints, and the Tait-Bryan
+ * angles of spherical and floating ones), in order, padded to a multiple of four */
+static int list_joint_angles(mbd_model *m, int nq)
+{
+    int n = 0;
+    mbd__free(m->angle_q);
+    m->angle_q = mbd__calloc((size_t)nq + 4, sizeof *m->angle_q);
+    if (!m->angle_q)
+        return MBD_ERR_NOMEM;
+    for (int i = 0; i < m->nbody; i++) {
+        mbd_body *b = &m->body[i];
+        int first = b->type == MBD_JOINT_FLOATING ? 3 : 0;
+        int count = b->type == MBD_JOINT_REVOLUTE || b->type == MBD_JOINT_HELICAL ? 1
+                  : b->type == MBD_JOINT_SPHERICAL || b->type == MBD_JOINT_FLOATING ? 3 : 0;
+        b->angle = n;
+        for (int k = 0; k < count; k++)
+            m->angle_q[n++] = b->qadr + first + k;
+    }
+    m->nangle = n;
+    while (m->nangle % 4)
+        m->angle_q[m->nangle++] = m->angle_q[n - 1];
+    return MBD_OK;
+}
+
 int mbd_model_finalize(mbd_model *m)
 {
     int rc = check_building(m, "mbd_model_finalize");
@@ -458,7 +483,8 @@ int mbd_model_finalize(mbd_model *m)
         int p = m->dof_parent[k];
         m->dof_row[k + 1] = m->dof_row[k] + (p < 0 ? 0 : m->dof_row[p + 1] - m->dof_row[p] + 1);
     }
-    if (assign_motion_slots(m) != MBD_OK || store_placement_rotations(m) != MBD_OK)
+    if (assign_motion_slots(m) != MBD_OK || store_placement_rotations(m) != MBD_OK ||
+        list_joint_angles(m, nq) != MBD_OK)
         return mbd__fail(MBD_ERR_NOMEM, "mbd_model_finalize: out of memory");
     static const char *sph[] = { "theta", "psi", "phi" };
     static const char *flt[] = { "x", "y", "z", "theta", "psi", "phi" };

@@ -31,6 +31,7 @@ static void rnea(const mbd_model *m, mbd_data *d, const double *q, const double 
     if (!qdd)
         qdd = d->zero_rates;
     MBD__ASSUME(qd && qdd);
+    mbd__joint_angles(m, d, q);
 
     /* forward: motion of each body, then f_i = I a_i + v_i x* I v_i; v and a in the model's
        motion slots, where they stay in cache (mbd_data.v and .a are left alone) */
@@ -45,15 +46,16 @@ static void rnea(const mbd_model *m, mbd_data *d, const double *q, const double 
         if (b->axis_k >= 0 && b->tree_rotates != MBD__TURN_GENERAL) {
             static const double rest[6] = { 0 };
             mbd__v4 mo[4];
-            mbd__aligned_motion4(b, &m->tree_plane[i], q[b->qadr], qd[b->vadr], qdd[b->vadr],
-                                 pva ? pva : rest, pva ? pva + 6 : base_acc, &d->X[i], mo);
+            mbd__aligned_motion4(b, &m->tree_plane[i], q[b->qadr], d->trig + 2 * b->angle,
+                                 qd[b->vadr], qdd[b->vadr], pva ? pva : rest,
+                                 pva ? pva + 6 : base_acc, &d->X[i], mo);
             keep_motion4(va, d->f[i], &b->inertia, mo);
             continue;
         }
         if (__builtin_expect(b->type == MBD_JOINT_FLOATING && !pva && !b->tree_rotates, 0)) {
             mbd__v4 mo[4];
-            mbd__floating_root4(b, q + b->qadr, qd + b->vadr, qdd + b->vadr, base_acc + 3,
-                                &d->X[i], d->S + 6 * b->vadr, mo);
+            mbd__floating_root4(b, q + b->qadr, d->trig + 2 * b->angle, qd + b->vadr,
+                                qdd + b->vadr, base_acc + 3, &d->X[i], d->S + 6 * b->vadr, mo);
             keep_motion4(va, d->f[i], &b->inertia, mo);
             continue;
         }

@@ -1,14 +1,17 @@
-/* trig.h - sine and cosine of one angle together, for the joint transforms.
- * libm's sin and cos cost about 110 instructions each here; joint angles are moderate, so
- * a Cody-Waite reduction by pi/2 and the classic minimax kernels on [-pi/4, pi/4]
- * (coefficients from Sun's fdlibm, accurate to about 1 ulp) do the pair in about 50.
- * Angles beyond 1e5 rad fall back to libm. */
+/* trig.h - sine and cosine of an angle together, for the joint transforms, and of four at
+ * once. libm's sin and cos cost about 110 instructions each here; joint angles are
+ * moderate, so a Cody-Waite reduction by pi/2 and the classic minimax kernels on
+ * [-pi/4, pi/4] (coefficients from Sun's fdlibm, accurate to about 1 ulp) do the pair in
+ * about 50, and four pairs in vectors in about 80. Angles beyond 1e5 rad fall back to libm. */
 #ifndef MBD_TRIG_H
 #define MBD_TRIG_H
 
 #include <float.h>
 #include <math.h>
 #include <string.h>
+#if defined(__AVX__)
+#include <immintrin.h>
+#endif
 
 /* The reduction's rounding by 1.5 * 2^52 and the NaN tests elsewhere need IEEE arithmetic
  * as written: -ffast-math and -ffinite-math-only fold them away, and say so by a macro;
@@ -27,16 +30,19 @@
 
 /* The kernels on [-pi/4, pi/4] for r with z = r^2, written once for doubles and for vectors
  * of them: sin r (SR) and cos r (CR) = 1 - z/2 + q with the rounding error of 1 - z/2 put
- * back. */
-#define MBD__SIN_KERNEL(r, z) ((r) + (r) * (z) * (-1.66666666666666324348e-01 \
-    + (z) * (8.33333333332248946124e-03 + (z) * (-1.98412698298579493134e-04 \
-    + (z) * (2.75573137070700676789e-06 + (z) * (-2.50507602534068634195e-08 \
-    + (z) * 1.58969099521155010221e-10))))))
-#define MBD__COS_TAIL(z) ((z) * (z) * (4.16666666666666019037e-02 \
-    + (z) * (-1.38888888888741095749e-03 + (z) * (2.48015872894767294178e-05 \
-    + (z) * (-2.75573143513906633035e-07 + (z) * (2.08757232129817482790e-09 \
-    + (z) * -1.13596475577881948265e-11))))))
-#define MBD__COS_KERNEL(z, hz, w) ((w) + (((1.0 - (w)) - (hz)) + MBD__COS_TAIL(z)))
+ * back. K(i) is coefficient i: a literal for doubles, a four-lane memory operand for vectors. */
+#define MBD__SIN_COEFFS -1.66666666666666324348e-01, 8.33333333332248946124e-03, \
+    -1.98412698298579493134e-04, 2.75573137070700676789e-06, -2.50507602534068634195e-08, \
+    1.58969099521155010221e-10
+#define MBD__COS_COEFFS 4.16666666666666019037e-02, -1.38888888888741095749e-03, \
+    2.48015872894767294178e-05, -2.75573143513906633035e-07, 2.08757232129817482790e-09, \
+    -1.13596475577881948265e-11
+#define MBD__SIN_POLY(K, r, z) ((r) + (r) * (z) * (K(0) + (z) * (K(1) + (z) * (K(2) \
+    + (z) * (K(3) + (z) * (K(4) + (z) * K(5)))))))
+#define MBD__COS_POLY(K, z, hz, w) ((w) + (((1.0 - (w)) - (hz)) + (z) * (z) * (K(6) \
+    + (z) * (K(7) + (z) * (K(8) + (z) * (K(9) + (z) * (K(10) + (z) * K(11))))))))
+static const double mbd__trig_coeff[12] = { MBD__SIN_COEFFS, MBD__COS_COEFFS };
+#define MBD__TRIG_K(i) mbd__trig_coeff[i]
 
 static inline void mbd__sincos(double x, double *s, double *c)
 {
@@ -54,7 +60,7 @@ static inline void mbd__sincos(double x, double *s, double *c)
 #endif
     double r = ((x - n * PIO2_HI) - n * PIO2_MID) - n * PIO2_LO;
     double z = r * r, hz = 0.5 * z, w = 1.0 - hz;
-    double sr = MBD__SIN_KERNEL(r, z), cr = MBD__COS_KERNEL(z, hz, w);
+    double sr = MBD__SIN_POLY(MBD__TRIG_K, r, z), cr = MBD__COS_POLY(MBD__TRIG_K, z, hz, w);
     /* the quadrant picks and signs without a branch: joint angles are random to a branch
        predictor */
     static const double sign_s[4] = { 1.0, 1.0, -1.0, -1.0 }, sign_c[4] = { 1.0, -1.0, -1.0, 1.0 };
@@ -64,37 +70,62 @@ static inline void mbd__sincos(double x, double *s, double *c)
     *c = sign_c[quad] * pick[(quad & 1) ^ 1];
 }
 
-/* sine and cosine of three angles at once, lane by lane the same kernel as mbd__sincos;
- * the Tait-Bryan joints need three. */
-static inline void mbd__sincos3(const double x[3], double s[3], double c[3])
-{
 #if defined(__GNUC__) && defined(FLT_EVAL_METHOD) && FLT_EVAL_METHOD == 0
-    typedef double v4d __attribute__((vector_size(32)));
+#define MBD__TRIG_VECTORS 1
+typedef double mbd__v4t __attribute__((vector_size(32)));
+#define MBD__FOUR(c) { c, c, c, c }
+#define MBD__FOUR6(a, b, c, d, e, f) MBD__FOUR(a), MBD__FOUR(b), MBD__FOUR(c), MBD__FOUR(d), \
+    MBD__FOUR(e), MBD__FOUR(f)
+#define MBD__EXPAND(m, list) m(list)
+/* the kernels' coefficients (K(0) to K(11)), then the reduction's constants */
+static const mbd__v4t mbd__trig_coeff4[17] = { MBD__EXPAND(MBD__FOUR6, MBD__SIN_COEFFS),
+    MBD__EXPAND(MBD__FOUR6, MBD__COS_COEFFS), MBD__FOUR(INV_PIO2), MBD__FOUR(MBD__ROUND_SHIFT),
+    MBD__FOUR(PIO2_HI), MBD__FOUR(PIO2_MID), MBD__FOUR(PIO2_LO) };
+#endif
+
+/* sine and cosine of four angles at once, lane by lane the same kernel as mbd__sincos: the
+ * joint angles of a model go through it four at a time (internal.h: mbd__joint_angles) */
+static inline void mbd__sincos4(const double x[4], double s[4], double c[4])
+{
+#if defined(MBD__TRIG_VECTORS)
     typedef long long v4i __attribute__((vector_size(32)));
-    /* one branch for the three; a NaN fails its test, so it goes to libm with the others */
-    if ((fabs(x[0]) < 1e5) & (fabs(x[1]) < 1e5) & (fabs(x[2]) < 1e5)) {
-        v4d X = { x[0], x[1], x[2], 0.0 };
-        v4d y = X * INV_PIO2 + MBD__ROUND_SHIFT;
-        v4d n = y - MBD__ROUND_SHIFT;
+    typedef unsigned long long v4u __attribute__((vector_size(32)));
+    mbd__v4t X = { x[0], x[1], x[2], x[3] };
+    /* the coefficients through a pointer the compiler cannot see into: each stays a memory
+       operand of its multiply-add, where as constants they became broadcasts into registers,
+       or in a loop were hoisted and spilled (twelve instructions more for every four angles) */
+    const mbd__v4t *K4 = mbd__trig_coeff4;
+    __asm__("" : "+r"(K4));
+#define MBD__TRIG_K4(i) K4[i]
+    /* one branch for the four: a NaN fails its lane's test, so it goes to libm with the
+       others */
+    v4i in = (mbd__v4t)((v4i)X & 0x7fffffffffffffffll) < 1e5;
+#if defined(__AVX__)
+    if (_mm256_movemask_pd((__m256d)in) == 15) {
+#else
+    if ((in[0] & in[1]) & (in[2] & in[3])) {
+#endif
+        mbd__v4t y = X * K4[12] + K4[13];
+        mbd__v4t n = y - K4[13];
         v4i quad = (v4i)y & 3;   /* n mod 4 sits in the low bits of y */
-        v4d r = ((X - n * PIO2_HI) - n * PIO2_MID) - n * PIO2_LO;
-        v4d z = r * r, hz = 0.5 * z, w = 1.0 - hz;
-        v4d sr = MBD__SIN_KERNEL(r, z), cr = MBD__COS_KERNEL(z, hz, w);
+        mbd__v4t r = ((X - n * K4[14]) - n * K4[15]) - n * K4[16];
+        mbd__v4t z = r * r, hz = 0.5 * z, w = 1.0 - hz;
+        mbd__v4t sr = MBD__SIN_POLY(MBD__TRIG_K4, r, z), cr = MBD__COS_POLY(MBD__TRIG_K4, z, hz, w);
         /* quadrants 1 and 3 swap sine and cosine; the sign bit flips the sine in 2 and 3,
-           the cosine in 1 and 2 */
-        v4i swap = (quad & 1) != 0;
-        v4i sign = (v4i)(v4d){ -0.0, -0.0, -0.0, -0.0 };
+           the cosine in 1 and 2 (bit 1 of the quadrant shifted to the sign bit) */
+        v4i swap = -(quad & 1);
         v4i si = ((v4i)sr & ~swap) | ((v4i)cr & swap);
         v4i ci = ((v4i)cr & ~swap) | ((v4i)sr & swap);
-        si ^= sign & ((quad & 2) != 0);
-        ci ^= sign & (((quad + 1) & 2) != 0);
-        v4d sv = (v4d)si, cv = (v4d)ci;
-        s[0] = sv[0]; s[1] = sv[1]; s[2] = sv[2];
-        c[0] = cv[0]; c[1] = cv[1]; c[2] = cv[2];
+        si ^= (v4i)(((v4u)quad & 2) << 62);
+        ci ^= (v4i)((((v4u)quad + 1) & 2) << 62);
+        mbd__v4t sv = (mbd__v4t)si, cv = (mbd__v4t)ci;
+        memcpy(s, &sv, sizeof sv);
+        memcpy(c, &cv, sizeof cv);
         return;
     }
+#undef MBD__TRIG_K4
 #endif
-    for (int k = 0; k < 3; k++)
+    for (int k = 0; k < 4; k++)
         mbd__sincos(x[k], &s[k], &c[k]);
 }
 
