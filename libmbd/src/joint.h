@@ -424,35 +424,41 @@ MBD__INLINE void mbd__aligned_motion4(const mbd_body *b, const mbd__plane4 *T, d
 #endif
 
 /* acc += X^T f: the wrench f on the body carried to its parent, for an aligned joint with
- * no placement rotation (E = I for prismatic, a plane rotation about e_k for revolute) */
-MBD__INLINE void mbd__aligned_force_k(const int k, const mbd_body *b, const mbd_xform *X,
-                                      const double f[6], double acc[6])
+ * no placement rotation (E = I for prismatic, a plane rotation about e_k for revolute). X is
+ * rebuilt from the joint's (sin, cos) sc and coordinate q as mbd__aligned_transform_k made
+ * it, to the bit, so that the backward pass need not stream X in again. */
+MBD__INLINE void mbd__aligned_force_k(const int k, const mbd_body *b, const double sc[2],
+                                      double q, const double f[6], double acc[6])
 {
     const int i1 = (k + 1) % 3, i2 = (k + 2) % 3;
     double n[3] = { f[0], f[1], f[2] }, g[3] = { f[3], f[4], f[5] };
+    double r[3] = { b->tree_r[0], b->tree_r[1], b->tree_r[2] };
     if (b->type == MBD_JOINT_REVOLUTE) {
-        double c = X->E[3 * i1 + i1], s = X->E[3 * i1 + i2];
+        double c = sc[1], s = b->axis[k] * sc[0];
 #define MBD__UNTURN(p) do { double t1 = c * p[i1] - s * p[i2]; \
                             p[i2] = s * p[i1] + c * p[i2]; p[i1] = t1; } while (0)
         MBD__UNTURN(n); MBD__UNTURN(g);
 #undef MBD__UNTURN
+    } else {
+        r[k] += b->axis[k] * q;
     }
-    const double *r = X->r;
     acc[0] += n[0] + (r[1] * g[2] - r[2] * g[1]);
     acc[1] += n[1] + (r[2] * g[0] - r[0] * g[2]);
     acc[2] += n[2] + (r[0] * g[1] - r[1] * g[0]);
     acc[3] += g[0]; acc[4] += g[1]; acc[5] += g[2];
 }
 
-/* acc += X^T f for body b's transform X (X^T f is f in the parent's frame) */
+/* acc += X^T f for body b's transform X (X^T f is f in the parent's frame); sc and q are
+ * the joint's (sin, cos) pairs and coordinates, as for mbd__joint_calc */
 static inline void mbd__joint_force_to_parent(const mbd_body *b, const mbd_xform *X,
+                                              const double *sc, const double *q,
                                               const double f[6], double acc[6])
 {
     if (b->axis_k >= 0 && !b->tree_rotates) {
         switch (b->axis_k) {
-        case 0: mbd__aligned_force_k(0, b, X, f, acc); return;
-        case 1: mbd__aligned_force_k(1, b, X, f, acc); return;
-        default: mbd__aligned_force_k(2, b, X, f, acc); return;
+        case 0: mbd__aligned_force_k(0, b, sc, q[0], f, acc); return;
+        case 1: mbd__aligned_force_k(1, b, sc, q[0], f, acc); return;
+        default: mbd__aligned_force_k(2, b, sc, q[0], f, acc); return;
         }
     }
     double t[6];

@@ -75,7 +75,8 @@ static void rnea(const mbd_model *m, mbd_data *d, const double *q, const double 
         const double *f = d->f[i];
         mbd__joint_project(b, d->S + 6 * b->vadr, f, tau + b->vadr);
         if (b->parent >= 0)
-            mbd__joint_force_to_parent(b, &d->X[i], f, d->f[b->parent]);
+            mbd__joint_force_to_parent(b, &d->X[i], d->trig + 2 * b->angle, q + b->qadr, f,
+                                       d->f[b->parent]);
     }
     d->wrench_valid = 1;
 }
