@@ -91,6 +91,16 @@ static void test_four_angles_within_2_ulp(void **state)
     assert_true(isnan(s[1]) && isnan(c[1]));
     assert_true(ulps(s[0], sin(0.5)) <= 2.0 && ulps(c[2], cos(-2.0)) <= 2.0);
     assert_true(ulps(s[3], sin(3.0)) <= 2.0);
+    /* beyond the fast range (1e5) libm decides, to the bit: at each of these angles the
+       fast kernel would differ from it by an ulp (seen in the AVX2 build) */
+    const double far[4] = { 137000.13700000002, -905825.21215774002, 257135.5571353001,
+                            4371668.6795360437 };
+    mbd__sincos4(far, s, c);
+    for (int k = 0; k < 4; k++) {
+        if (fabs(far[k]) >= 1e5)
+            assert_true(s[k] == sin(far[k]) && c[k] == cos(far[k]));
+        assert_true(ulps(s[k], sin(far[k])) <= 2.0 && ulps(c[k], cos(far[k])) <= 2.0);
+    }
     /* a huge angle in any lane, alone or next to a NaN, sends all four to libm: the fast
        reduction would give inf there */
     static const double lanes[][4] = { { 1e300, 0.5, -2.0, 1.0 }, { 0.5, 1e300, -2.0, 1.0 },

@@ -224,7 +224,7 @@ MBD__INLINE void mbd__joint_angles(const mbd_model *m, mbd_data *d, const double
     for (int j = 0; j < m->nangle; j += 4, idx += 4, t += 8) {
         double x[4] = { q[idx[0]], q[idx[1]], q[idx[2]], q[idx[3]] }, s[4], c[4];
         mbd__sincos4(x, s, c);
-#if defined(__GNUC__)
+#if defined(__GNUC__) && defined(MBD__HAVE_SHUFFLE)
         mbd__v4d sv, cv;
         memcpy(&sv, s, sizeof sv);
         memcpy(&cv, c, sizeof cv);

@@ -270,9 +270,9 @@ MBD__INLINE void mbd__aligned_motion(const mbd_body *b, double x, const double s
 /* ---- Tait-Bryan joints (spherical, floating) ---- */
 
 /* Tait-Bryan part shared by spherical and floating joints, the angles' (sin, cos) pairs in
- * sc (mbd__joint_angles), their rates rd and accelerations rdd (NULL: zero): EJ = R^T (eq 22's A^10, the transpose of
- * Rx(theta) Ry(psi) Rz(phi)); the angular columns of S in body axes, whose variable entries
- * go to Sw (column 0 is (EJ[0], EJ[3], EJ[6]), column 1 is (sin phi, cos phi, 0), column 2
+ * sc (mbd__joint_angles), their rates rd and accelerations rdd (NULL: zero): EJ = R^T (eq
+ * 22's A^10, the transpose of Rx(theta) Ry(psi) Rz(phi)); the angular columns of S in body
+ * axes, whose variable entries go to Sw (column 0 is (EJ[0], EJ[3], EJ[6]), column 1 is (sin phi, cos phi, 0), column 2
  * is e3); w = Sw rd, the angular velocity, and dw = Sw rdd + (dSw/dt) rd. */
 MBD__INLINE void mbd__tait_bryan(const double sc[6], const double *rd, const double *rdd,
                                  double EJ[9], double Sw[5], double w[3], double dw[3])
