@@ -73,6 +73,38 @@ static double report(const char *model, int nbody, const char *alg, bench_fn fn,
     return r.median_ns;
 }
 
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* closed form / recursive from interleaved rounds: this VM's clock wanders within a run, and
+   two medians taken one after the other can fall on either side of a change of phase */
+#define RATIO_ROUNDS 31
+static void closed_form_ratio(ctx *c)
+{
+    double ratio[RATIO_ROUNDS];
+    for (int r = 0; r < RATIO_ROUNDS; r++) {
+        bench_result rec, cf;
+        if (r % 2) {   /* either one first, in turn */
+            cf = bench_run(run_closed_form, c, BENCH_POOL, 2.0, 3);
+            rec = bench_run(run_rnea, c, BENCH_POOL, 2.0, 3);
+        } else {
+            rec = bench_run(run_rnea, c, BENCH_POOL, 2.0, 3);
+            cf = bench_run(run_closed_form, c, BENCH_POOL, 2.0, 3);
+        }
+        ratio[r] = cf.median_ns / rec.median_ns;
+    }
+    qsort(ratio, RATIO_ROUNDS, sizeof ratio[0], cmp_double);
+    printf("hdrive: closed form / recursive = %.2f (quartiles %.2f-%.2f over %d interleaved "
+           "rounds; aim >= 3)\n", ratio[RATIO_ROUNDS / 2], ratio[RATIO_ROUNDS / 4],
+           ratio[3 * RATIO_ROUNDS / 4], RATIO_ROUNDS);
+    if (csv)
+        fprintf(csv, "hdrive,3,closed_form_over_rnea,%.4f,,%.4f,%.4f\n", ratio[RATIO_ROUNDS / 2],
+                ratio[RATIO_ROUNDS / 4], ratio[3 * RATIO_ROUNDS / 4]);
+}
+
 static void bench_model(const char *name, mbd_model *m)
 {
     if (!m) {
@@ -182,11 +214,11 @@ int main(int argc, char **argv)
         ctx c;
         if (ctx_init(&c, hm, 1) == 0) {
             hdrive_hp = hp;
-            double rec = report("hdrive", 3, "rnea", run_rnea, &c);
-            double cf = report("hdrive", 3, "closed_form", run_closed_form, &c);
+            report("hdrive", 3, "rnea", run_rnea, &c);
+            report("hdrive", 3, "closed_form", run_closed_form, &c);
             report("hdrive", 3, "bias", run_bias, &c);
             report("hdrive", 3, "crba", run_crba, &c);
-            printf("hdrive: closed form / recursive = %.2f (aim >= 3)\n", cf / rec);
+            closed_form_ratio(&c);
         }
         bench_states_free(&c);
         mbd_model_free(hm);
