@@ -110,13 +110,13 @@ MBD__INLINE void mbd__tree_motion(const mbd_body *b, double w[3], double u[3])
     }
 }
 
-/* The transform X of a joint along +e_k at coordinate x (the axis's sign taken out), and for
- * a revolute joint c = cos x, s = sin x (1, 0 for a prismatic one), from sc = (sin q, cos q)
- * of its coordinate q = +-x (mbd__joint_angles). Only the entries of X
- * that depend on x: the others were written when the workspace was made
- * (mbd__joint_init_transform). Every writer of an aligned joint's X goes through here (its
- * steps, and mbd__update_transforms for CRBA and the energies; mbd__joint_calc never gets
- * an aligned joint), so X does not depend on which algorithm ran before. */
+/* The transform X of a joint along +e_k at coordinate x (the axis's sign taken out), and for a
+ * revolute joint c = cos x, s = sin x (1, 0 for a prismatic one), from sc = (sin q, cos q) of
+ * its coordinate q = +-x (mbd__joint_angles). Only the entries of X that depend on x: the
+ * others were written when the workspace was made (mbd__joint_init_transform). Every writer of
+ * an aligned joint's X goes through here (its steps, and mbd__update_transforms for CRBA and
+ * the energies; mbd__joint_calc never gets an aligned joint), so X does not depend on which
+ * algorithm ran before. */
 MBD__INLINE void mbd__aligned_transform_k(const int k, const mbd_body *b, double x,
                                           const double sc[2], mbd_xform *X, double *cp,
                                           double *sp)
@@ -209,7 +209,8 @@ static inline void mbd__joint_calc(const mbd_body *b, const double *q, const dou
 
 /* the body's motion (v, a) and transform X from its parent's motion (vp, ap), joint along
  * axis[k] e_k (axis[k] = +-1); x, xd, xdd are the joint's coordinate, rate and acceleration,
- * sc = (sin x, cos x). X first, then v, then a, so that few values are live at once. */
+ * and sc = (sin x, cos x) of that coordinate (mbd__joint_angles). X first, then v, then a, so
+ * that few values are live at once. */
 MBD__INLINE void mbd__aligned_motion_k(const int k, const mbd_body *b, double x,
                                        const double sc[2], double xd, double xdd,
                                        const double vp[6], const double ap[6], mbd_xform *X,
@@ -269,11 +270,12 @@ MBD__INLINE void mbd__aligned_motion(const mbd_body *b, double x, const double s
 
 /* ---- Tait-Bryan joints (spherical, floating) ---- */
 
-/* Tait-Bryan part shared by spherical and floating joints, the angles' (sin, cos) pairs in
- * sc (mbd__joint_angles), their rates rd and accelerations rdd (NULL: zero): EJ = R^T (eq
- * 22's A^10, the transpose of Rx(theta) Ry(psi) Rz(phi)); the angular columns of S in body
- * axes, whose variable entries go to Sw (column 0 is (EJ[0], EJ[3], EJ[6]), column 1 is (sin phi, cos phi, 0), column 2
- * is e3); w = Sw rd, the angular velocity, and dw = Sw rdd + (dSw/dt) rd. */
+/* Tait-Bryan part shared by spherical and floating joints, the angles' (sin, cos) pairs in sc
+ * (mbd__joint_angles), their rates rd and accelerations rdd (NULL: zero): EJ = R^T (eq 22's
+ * A^10, the transpose of Rx(theta) Ry(psi) Rz(phi)); the angular columns of S in body axes,
+ * whose variable entries go to Sw (column 0 is (EJ[0], EJ[3], EJ[6]), column 1 is
+ * (sin phi, cos phi, 0), column 2 is e3); w = Sw rd, the angular velocity, and
+ * dw = Sw rdd + (dSw/dt) rd. */
 MBD__INLINE void mbd__tait_bryan(const double sc[6], const double *rd, const double *rdd,
                                  double EJ[9], double Sw[5], double w[3], double dw[3])
 {
@@ -377,10 +379,9 @@ MBD__INLINE void mbd__aligned_motion4_k(const int k, const mbd_body *b, const mb
     out[0] = w; out[1] = u; out[2] = al; out[3] = li;
 }
 
-/* v = [w; u], a = [b; c] of a root on a floating joint whose placement does not turn, and
- * its X and the variable entries of its S (as mbd__joint_calc_multi writes them; sc as
- * there), with the
- * world accelerating by [0; acc]: v = vJ, a = aJ + [0; E acc], so the linear part of a is
+/* v = [w; u], a = [b; c] of a root on a floating joint whose placement does not turn, and its X
+ * and the variable entries of its S (as mbd__joint_calc_multi writes them; sc as there), with
+ * the world accelerating by [0; acc]: v = vJ, a = aJ + [0; E acc], so the linear part of a is
  * EJ (pdd + acc) + u x w, one product with EJ for both */
 MBD__INLINE void mbd__floating_root4(const mbd_body *b, const double q[6], const double sc[6],
                                      const double qd[6], const double qdd[6],

@@ -78,6 +78,7 @@ typedef double mbd__v4t __attribute__((vector_size(32)));
     MBD__FOUR(e), MBD__FOUR(f)
 #define MBD__EXPAND(m, list) m(list)
 /* the kernels' coefficients (K(0) to K(11)), then the reduction's constants */
+enum { MBD__K_INV_PIO2 = 12, MBD__K_SHIFT, MBD__K_PIO2_HI, MBD__K_PIO2_MID, MBD__K_PIO2_LO };
 static const mbd__v4t mbd__trig_coeff4[17] = { MBD__EXPAND(MBD__FOUR6, MBD__SIN_COEFFS),
     MBD__EXPAND(MBD__FOUR6, MBD__COS_COEFFS), MBD__FOUR(INV_PIO2), MBD__FOUR(MBD__ROUND_SHIFT),
     MBD__FOUR(PIO2_HI), MBD__FOUR(PIO2_MID), MBD__FOUR(PIO2_LO) };
@@ -105,10 +106,11 @@ static inline void mbd__sincos4(const double x[4], double s[4], double c[4])
 #else
     if ((in[0] & in[1]) & (in[2] & in[3])) {
 #endif
-        mbd__v4t y = X * K4[12] + K4[13];
-        mbd__v4t n = y - K4[13];
+        mbd__v4t y = X * K4[MBD__K_INV_PIO2] + K4[MBD__K_SHIFT];
+        mbd__v4t n = y - K4[MBD__K_SHIFT];
         v4i quad = (v4i)y & 3;   /* n mod 4 sits in the low bits of y */
-        mbd__v4t r = ((X - n * K4[14]) - n * K4[15]) - n * K4[16];
+        mbd__v4t r = ((X - n * K4[MBD__K_PIO2_HI]) - n * K4[MBD__K_PIO2_MID])
+                   - n * K4[MBD__K_PIO2_LO];
         mbd__v4t z = r * r, hz = 0.5 * z, w = 1.0 - hz;
         mbd__v4t sr = MBD__SIN_POLY(MBD__TRIG_K4, r, z), cr = MBD__COS_POLY(MBD__TRIG_K4, z, hz, w);
         /* quadrants 1 and 3 swap sine and cosine; the sign bit flips the sine in 2 and 3,
