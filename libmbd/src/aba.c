@@ -174,8 +174,8 @@ static int aba(const mbd_model *m, mbd_data *d, const double *q, const double *q
         int p = b->parent;
         mbd__body_step(m, d, i, q, qd, NULL, p < 0 ? NULL : d->v[p], still, d->v[i], d->a[i]);
         const double *v = d->v[i];
-        abi_from_inertia(d->IA[i], &b->inertia);
-        mbd__body_wrench(d->f[i], &b->inertia, v, still);   /* v x* I v */
+        abi_from_inertia(d->IA[i], &m->inertia[i]);
+        mbd__body_wrench(d->f[i], &m->inertia[i], v, still);   /* v x* I v */
     }
     d->q_valid = 1;
     d->poses_valid = 0;

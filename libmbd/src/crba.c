@@ -25,7 +25,7 @@ void mbd__composite_inertias(const mbd_model *m, mbd_data *d)
 {
     /* backward pass over bodies, accumulate composite inertias */
     for (int i = 0; i < m->nbody; i++)
-        d->Ic[i] = m->body[i].inertia;
+        d->Ic[i] = m->inertia[i];
     for (int i = m->nbody - 1; i >= 0; i--) {
         int p = m->body[i].parent;
         if (p >= 0)

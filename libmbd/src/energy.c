@@ -17,7 +17,7 @@ int mbd_energy(const mbd_model *m, mbd_data *d, const double *q, const double *q
     mbd__update_poses(m, d);
     double T = 0.0, V = 0.0;
     for (int i = 0; i < m->nbody; i++) {
-        const mbd_inertia *I = &m->body[i].inertia;
+        const mbd_inertia *I = &m->inertia[i];
         double Iv[6], c[3];
         mbd__inertia_apply(Iv, I, d->v[i]);
         for (int k = 0; k < 6; k++)
@@ -50,7 +50,7 @@ int mbd_center_of_mass(const mbd_model *m, mbd_data *d, const double *q, double 
     mbd__update_poses(m, d);
     double mc[3] = { 0 }, mt = 0.0;
     for (int i = 0; i < m->nbody; i++) {
-        const mbd_inertia *I = &m->body[i].inertia;
+        const mbd_inertia *I = &m->inertia[i];
         double c[3];
         mbd__mat3_vec(c, d->R0[i], I->h);
         for (int k = 0; k < 3; k++)
@@ -88,7 +88,7 @@ int mbd_momentum(const mbd_model *m, mbd_data *d, const double *q, const double 
     memset(h, 0, 6 * sizeof(double));
     for (int i = 0; i < m->nbody; i++) {
         double hb[6], L[3], p[3], t[3];
-        mbd__inertia_apply(hb, &m->body[i].inertia, d->v[i]);
+        mbd__inertia_apply(hb, &m->inertia[i], d->v[i]);
         mbd__mat3_vec(L, d->R0[i], hb);
         mbd__mat3_vec(p, d->R0[i], hb + 3);
         double arm[3] = { d->p0[i][0] - P[0], d->p0[i][1] - P[1], d->p0[i][2] - P[2] };

@@ -117,7 +117,6 @@ typedef struct mbd_body {
        placements, and the bodies stream through the caches without it) and its origin */
     const double *tree_E;
     double tree_r[3];
-    mbd_inertia inertia;        /* spatial inertia about the body origin, body axes */
     double axis[3];             /* unit axis a in joint frame (+-e_k on the fast path) */
     double lead;                /* advance along a per radian (helical: the pitch), 1 prismatic, 0 revolute */
 } mbd_body;
@@ -145,6 +144,9 @@ struct mbd_model {
        mbd_data.va, reused, so that they stay in cache however big the tree (model.c) */
     int (*motion_slot)[2];   /* per body: its slot, its parent's (-1 for a root) */
     double (*tree_E)[9];     /* per body: the placement's rotation (mbd_body.tree_E) */
+    mbd_inertia *inertia;    /* per body: spatial inertia about the body origin, body axes
+                                (apart from mbd_body: only the body wrenches read it, and
+                                RNEA's backward pass streams the bodies without it) */
     mbd__plane4 *tree_plane; /* per body: the same, when it turns about one axis */
     int nslot;
     /* the coordinates that are joint angles, whose sines and cosines are taken four at a

@@ -78,6 +78,7 @@ void mbd_model_free(mbd_model *m)
     mbd__free(m->motion_slot);
     mbd__free(m->tree_E);
     mbd__free(m->tree_plane);
+    mbd__free(m->inertia);
     mbd__free(m->angle_q);
     mbd__free(m);
 }
@@ -286,7 +287,6 @@ int mbd_model_add_body(mbd_model *m, const mbd_body_def *d, int *id)
     int irc = mbd__check_inertia(name, d->mass, d->inertia, m->strict, warning, sizeof warning);
     if (irc < 0)
         return irc;
-    mbd__spatial_inertia(&b.inertia, d->mass, d->com, d->inertia);
 
     /* the placement, as a transform parent -> joint frame (its rotation is stored when the
        model is finalised, placement_rotation) */
@@ -398,18 +398,22 @@ static void plane_coefficients(const double E[9], int j, mbd__plane4 *T)
     }
 }
 
-/* The placements' rotations in one array apart from the bodies, which point into it, and
- * the single-axis ones' coefficients for the AVX2 step */
-static int store_placement_rotations(mbd_model *m)
+/* The placements' rotations and the spatial inertias in arrays apart from the bodies (which
+ * point into the first), and the single-axis placements' coefficients for the AVX2 step */
+static int store_placements_and_inertias(mbd_model *m)
 {
     mbd__free(m->tree_E);
     mbd__free(m->tree_plane);
+    mbd__free(m->inertia);
     m->tree_E = mbd__calloc((size_t)m->nbody, sizeof *m->tree_E);
     m->tree_plane = mbd__calloc((size_t)m->nbody, sizeof *m->tree_plane);
-    if (!m->tree_E || !m->tree_plane)
+    m->inertia = mbd__calloc((size_t)m->nbody, sizeof *m->inertia);
+    if (!m->tree_E || !m->tree_plane || !m->inertia)
         return MBD_ERR_NOMEM;
     for (int i = 0; i < m->nbody; i++) {
         mbd_body *b = &m->body[i];
+        const mbd_body_def *d = &m->def[i];
+        mbd__spatial_inertia(&m->inertia[i], d->mass, d->com, d->inertia);
         placement_rotation(&m->def[i], m->tree_E[i]);
         b->tree_E = m->tree_E[i];
         if (b->tree_rotates >= MBD__TURN_X && b->tree_rotates <= MBD__TURN_Z)
@@ -458,7 +462,7 @@ int mbd_model_finalize(mbd_model *m)
         nq += b->nq;
         nv += b->nv;
         maxnv = b->nv > maxnv ? b->nv : maxnv;
-        mass += b->inertia.m;
+        mass += m->def[i].mass;
     }
     /* forward dynamics (aba.c, mass_factor.c): each DOF's parent DOF, skipping fixed joints,
        and where its row of ancestors starts in the tree-sparse mass matrix */
@@ -483,7 +487,7 @@ int mbd_model_finalize(mbd_model *m)
         int p = m->dof_parent[k];
         m->dof_row[k + 1] = m->dof_row[k] + (p < 0 ? 0 : m->dof_row[p + 1] - m->dof_row[p] + 1);
     }
-    if (assign_motion_slots(m) != MBD_OK || store_placement_rotations(m) != MBD_OK ||
+    if (assign_motion_slots(m) != MBD_OK || store_placements_and_inertias(m) != MBD_OK ||
         list_joint_angles(m, nq) != MBD_OK)
         return mbd__fail(MBD_ERR_NOMEM, "mbd_model_finalize: out of memory");
     static const char *sph[] = { "theta", "psi", "phi" };
@@ -545,7 +549,7 @@ double mbd_model_total_mass(const mbd_model *m)
     double mass = 0.0;
     if (m)
         for (int i = 0; i < m->nbody; i++)
-            mass += m->body[i].inertia.m;
+            mass += m->def[i].mass;
     return mass;
 }
 

@@ -49,19 +49,19 @@ static void rnea(const mbd_model *m, mbd_data *d, const double *q, const double 
             mbd__aligned_motion4(b, &m->tree_plane[i], q[b->qadr], d->trig + 2 * b->angle,
                                  qd[b->vadr], qdd[b->vadr], pva ? pva : rest,
                                  pva ? pva + 6 : base_acc, &d->X[i], mo);
-            keep_motion4(va, d->f[i], &b->inertia, mo);
+            keep_motion4(va, d->f[i], &m->inertia[i], mo);
             continue;
         }
         if (__builtin_expect(b->type == MBD_JOINT_FLOATING && !pva && !b->tree_rotates, 0)) {
             mbd__v4 mo[4];
             mbd__floating_root4(b, q + b->qadr, d->trig + 2 * b->angle, qd + b->vadr,
                                 qdd + b->vadr, base_acc + 3, &d->X[i], d->S + 6 * b->vadr, mo);
-            keep_motion4(va, d->f[i], &b->inertia, mo);
+            keep_motion4(va, d->f[i], &m->inertia[i], mo);
             continue;
         }
 #endif
         mbd__body_step(m, d, i, q, qd, qdd, pva, pva ? pva + 6 : base_acc, va, va + 6);
-        mbd__body_wrench(d->f[i], &m->body[i].inertia, va, va + 6);
+        mbd__body_wrench(d->f[i], &m->inertia[i], va, va + 6);
     }
     d->q_valid = 1;
     d->poses_valid = 0;
