@@ -34,7 +34,7 @@
 #include "testutil.h"
 
 #define RTOL 1e-12
-#define MAXB 32
+#define MAXB 1200
 #define MAXQ (7 * MAXB)
 #define MAXLOADS 4
 #define PI 3.14159265358979323846
@@ -295,7 +295,7 @@ static void ref_rnea(const rtree *t, const double *q, const double *qd, const do
                      const mbd_load *loads, int nloads, double *tau, double f[][6],
                      double X0[][36])
 {
-    double Xup[MAXB][36], S[MAXB][36], v[MAXB][6], a[MAXB][6];
+    static double Xup[MAXB][36], S[MAXB][36], v[MAXB][6], a[MAXB][6];
     const double a0[6] = {0, 0, 0, -t->gravity[0], -t->gravity[1], -t->gravity[2]};
     static const double zero[6];
     int i, k, c, nv[MAXB];
@@ -562,8 +562,8 @@ static int compare(const mbd_model *m, mbd_data *d, const rtree *t, const char *
  * wrenches at qdd = 0 */
 static int check_tree(const rtree *t, unsigned *s, int nstates, int nloads, const char *name)
 {
-    double f[MAXB][6], X0[MAXB][36], q[MAXQ], qd[MAXQ], qdd[MAXQ], tau[MAXQ], ref[MAXQ];
-    double zero[MAXQ] = {0};
+    static double f[MAXB][6], X0[MAXB][36], q[MAXQ], qd[MAXQ], qdd[MAXQ], tau[MAXQ], ref[MAXQ];
+    static const double zero[MAXQ];
     mbd_load loads[MAXLOADS];
     mbd_model *m;
     mbd_data *d;
@@ -591,14 +591,14 @@ static int check_tree(const rtree *t, unsigned *s, int nstates, int nloads, cons
 
 /* ---- the tests ------------------------------------------------------------------------ */
 
-/* ntrees random trees of 2..25 bodies, nstates states each, with loads or without */
-static int run_random_trees(unsigned s, int ntrees, int nstates, int loaded)
+/* ntrees random trees of nmin..nmax bodies, nstates states each, with loads or without */
+static int run_random_trees(unsigned s, int ntrees, int nmin, int nmax, int nstates, int loaded)
 {
     static rtree t;
-    char name[40];
+    char name[48];
     int k, fails = 0;
     for (k = 0; k < ntrees; k++) {
-        random_tree(&s, 2 + tu_uniform_int(&s, 24), &t);
+        random_tree(&s, nmin + tu_uniform_int(&s, nmax - nmin + 1), &t);
         snprintf(name, sizeof name, "%stree %d, %d bodies", loaded ? "loaded " : "", k, t.n);
         fails += check_tree(&t, &s, nstates, loaded ? 1 + tu_uniform_int(&s, MAXLOADS) : 0, name);
     }
@@ -608,13 +608,21 @@ static int run_random_trees(unsigned s, int ntrees, int nstates, int loaded)
 static void test_random_trees(void **st)
 {
     (void)st;
-    assert_int_equal(run_random_trees(0x5eed2024u, 48, 4, 0), 0);
+    assert_int_equal(run_random_trees(0x5eed2024u, 48, 2, 25, 4, 0), 0);
 }
 
 static void test_random_trees_with_loads(void **st)
 {
     (void)st;
-    assert_int_equal(run_random_trees(0x10adu, 16, 3, 1), 0);
+    assert_int_equal(run_random_trees(0x10adu, 16, 2, 25, 3, 1), 0);
+}
+
+/* Trees big enough that RNEA fetches parents' data ahead (rnea.c: from 512 bodies) */
+static void test_big_random_trees(void **st)
+{
+    (void)st;
+    assert_int_equal(run_random_trees(0xb16u, 3, 512, MAXB, 2, 0), 0);
+    assert_int_equal(run_random_trees(0xb17u, 1, 512, MAXB, 2, 1), 0);
 }
 
 /* One fixed tree per aligned kind: the kind at the root, a floating body below it, the kind
@@ -667,6 +675,7 @@ int main(void)
         cmocka_unit_test(test_each_aligned_kind),
         cmocka_unit_test(test_random_trees),
         cmocka_unit_test(test_random_trees_with_loads),
+        cmocka_unit_test(test_big_random_trees),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     tu_print_margins();

@@ -19,26 +19,33 @@ MBD__INLINE void keep_motion4(double *va, double f[6], const mbd_inertia *I, con
 }
 #endif
 
-/* the core: forward pass with gravity, body wrenches, backward pass */
-static void rnea(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
-                 const double *qdd, const mbd_load *loads, int nloads, int need_poses,
-                 double *tau)
-{
-    const double base_acc[6] = { 0, 0, 0, -m->gravity[0], -m->gravity[1], -m->gravity[2] };
-    /* rates that are not given are zeros, so that the inlined steps need no test for NULL */
-    if (!qd)
-        qd = d->zero_rates;
-    if (!qdd)
-        qdd = d->zero_rates;
-    MBD__ASSUME(qd && qdd);
-    mbd__joint_angles(m, d, q);
+/* In a big tree a body's parent may be anywhere earlier in the arrays, and its motion slot
+ * and wrench have left L2 by the time the body reads them (a chain's parent is the body
+ * just done). So the passes over trees of this size fetch them for the body PREFETCH_AHEAD
+ * steps on; in smaller ones everything stays in cache, and each pass is compiled a second
+ * time without the fetches, which would be work for nothing. */
+#define PREFETCH_MIN_BODIES 512
+#define PREFETCH_AHEAD 6
+#if defined(__GNUC__)
+#define PREFETCH(p, for_write) __builtin_prefetch(p, for_write)
+#else
+#define PREFETCH(p, for_write) ((void)(p))
+#endif
 
-    /* forward: motion of each body, then f_i = I a_i + v_i x* I v_i; v and a in the model's
-       motion slots, where they stay in cache (mbd_data.v and .a are left alone) */
+/* forward: motion of each body, then f_i = I a_i + v_i x* I v_i; v and a in the model's
+   motion slots, where they stay in cache (mbd_data.v and .a are left alone) */
+MBD__INLINE void forward_pass(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
+                              const double *qdd, const double base_acc[6], const int prefetch)
+{
     for (int i = 0; i < m->nbody; i++) {
         const int *slot = m->motion_slot[i];
         double *va = d->va[slot[0]];
         const double *pva = slot[1] >= 0 ? d->va[slot[1]] : NULL;
+        if (prefetch && i + PREFETCH_AHEAD < m->nbody && slot[2 * PREFETCH_AHEAD + 1] >= 0) {
+            const double *ahead = d->va[slot[2 * PREFETCH_AHEAD + 1]];
+            PREFETCH(ahead, 0);   /* v and a: 12 doubles, two lines */
+            PREFETCH(ahead + 11, 0);
+        }
 #if defined(MBD__VECTOR_KERNELS)
         /* aligned joints whose placement turns about one axis at most: the step in AVX2
            registers, which the body wrench takes as they are */
@@ -63,21 +70,54 @@ static void rnea(const mbd_model *m, mbd_data *d, const double *q, const double 
         mbd__body_step(m, d, i, q, qd, qdd, pva, pva ? pva + 6 : base_acc, va, va + 6);
         mbd__body_wrench(d->f[i], &m->inertia[i], va, va + 6);
     }
-    d->q_valid = 1;
-    d->poses_valid = 0;
-    d->kin_valid = 0;
-    if (nloads)
-        mbd__subtract_loads(m, d, loads, nloads, need_poses);
+}
 
-    /* backward: tau_i = S_i^T f_i, f_parent += X^T f_i */
+/* backward: tau_i = S_i^T f_i, f_parent += X^T f_i */
+MBD__INLINE void backward_pass(const mbd_model *m, mbd_data *d, const double *q, double *tau,
+                               const int prefetch)
+{
     for (int i = m->nbody - 1; i >= 0; i--) {
         const mbd_body *b = &m->body[i];
         const double *f = d->f[i];
+        if (prefetch && i >= PREFETCH_AHEAD && b[-PREFETCH_AHEAD].parent >= 0) {
+            const double *ahead = d->f[b[-PREFETCH_AHEAD].parent];
+            PREFETCH(ahead, 1);   /* 6 doubles: one line or two */
+            PREFETCH(ahead + 5, 1);
+        }
         mbd__joint_project(b, d->S + 6 * b->vadr, f, tau + b->vadr);
         if (b->parent >= 0)
             mbd__joint_force_to_parent(b, &d->X[i], d->trig + 2 * b->angle, q + b->qadr, f,
                                        d->f[b->parent]);
     }
+}
+
+/* the core: forward pass with gravity, body wrenches, backward pass */
+static void rnea(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
+                 const double *qdd, const mbd_load *loads, int nloads, int need_poses,
+                 double *tau)
+{
+    const double base_acc[6] = { 0, 0, 0, -m->gravity[0], -m->gravity[1], -m->gravity[2] };
+    const int big = m->nbody >= PREFETCH_MIN_BODIES;
+    /* rates that are not given are zeros, so that the inlined steps need no test for NULL */
+    if (!qd)
+        qd = d->zero_rates;
+    if (!qdd)
+        qdd = d->zero_rates;
+    MBD__ASSUME(qd && qdd);
+    mbd__joint_angles(m, d, q);
+    if (big)
+        forward_pass(m, d, q, qd, qdd, base_acc, 1);
+    else
+        forward_pass(m, d, q, qd, qdd, base_acc, 0);
+    d->q_valid = 1;
+    d->poses_valid = 0;
+    d->kin_valid = 0;
+    if (nloads)
+        mbd__subtract_loads(m, d, loads, nloads, need_poses);
+    if (big)
+        backward_pass(m, d, q, tau, 1);
+    else
+        backward_pass(m, d, q, tau, 0);
     d->wrench_valid = 1;
 }
 
