@@ -166,7 +166,7 @@ MBD__INLINE void mbd__aligned_transform(const mbd_body *b, double q, const doubl
  * angles (mbd__joint_angles). A multi-DOF joint writes the entries of its S
  * that depend on q into Sbuf, whose constant entries mbd__joint_init_subspace put there when
  * the workspace was made; a 1-DOF joint's S is all constant and taken from the body. */
-MBD__INLINE void mbd__joint_calc(const mbd_body *b, const double *q, const double *sc,
+static inline void mbd__joint_calc(const mbd_body *b, const double *q, const double *sc,
                                    const double *qd, const double *qdd, mbd_xform *X,
                                    double *Sbuf, double vJ[6], double aJ[6])
 {
@@ -451,7 +451,7 @@ MBD__INLINE void mbd__aligned_force_k(const int k, const mbd_body *b, const doub
 
 /* acc += X^T f for body b's transform X (X^T f is f in the parent's frame); sc and q are
  * the joint's (sin, cos) pairs and coordinates, as for mbd__joint_calc */
-MBD__INLINE void mbd__joint_force_to_parent(const mbd_body *b, const mbd_xform *X,
+static inline void mbd__joint_force_to_parent(const mbd_body *b, const mbd_xform *X,
                                               const double *sc, const double *q,
                                               const double f[6], double acc[6])
 {
