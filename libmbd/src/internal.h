@@ -100,8 +100,9 @@ typedef struct mbd__plane4 {
     int swap[8];                /* the float lanes of the swap, for vpermps */
 } mbd__plane4;
 
-/* Only what the recursions read: 192 bytes on x86-64, so that 10,000 bodies stream through
- * the caches in as few lines as they can; the names live in the model's def. */
+/* Only what the recursions read: 88 bytes on x86-64, so that 10,000 bodies stream through
+ * the caches in as few lines as they can; the names live in the model's def, the inertias
+ * in mbd_model.inertia. */
 typedef struct mbd_body {
     int parent;                 /* index of the parent body, MBD_WORLD for a root */
     int qadr, vadr;             /* first coordinate in q, first DOF in qd */
@@ -126,7 +127,6 @@ struct mbd_model {
     int nbody, capacity;
     int nq, nv, max_joint_nv;
     double gravity[3];
-    double total_mass;
     mbd_body *body;
     mbd_body_def *def;       /* each body as the user defined it; owns the names */
     int *name_slot;          /* hash table of body indices by name, -1 empty */
@@ -144,10 +144,10 @@ struct mbd_model {
        mbd_data.va, reused, so that they stay in cache however big the tree (model.c) */
     int (*motion_slot)[2];   /* per body: its slot, its parent's (-1 for a root) */
     double (*tree_E)[9];     /* per body: the placement's rotation (mbd_body.tree_E) */
-    mbd_inertia *inertia;    /* per body: spatial inertia about the body origin, body axes
-                                (apart from mbd_body: only the body wrenches read it, and
-                                RNEA's backward pass streams the bodies without it) */
     mbd__plane4 *tree_plane; /* per body: the same, when it turns about one axis */
+    mbd_inertia *inertia;    /* per body: spatial inertia about the body origin, body axes;
+                                apart from mbd_body, so that RNEA's backward pass, which
+                                never reads it, streams the bodies without it */
     int nslot;
     /* the coordinates that are joint angles, whose sines and cosines are taken four at a
        time before each recursion (mbd__joint_angles); nangle is a multiple of 4, the list

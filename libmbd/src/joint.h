@@ -345,7 +345,7 @@ MBD__INLINE void mbd__aligned_motion4_k(const int k, const mbd_body *b, const mb
     mbd__aligned_transform_k(k, b, x, sc, X, &c, &s);
     /* X_T: u - r x w = u + w x r, then the placement's turn */
     mbd__v4 w = mbd__load3(vp), u = mbd__load3(vp + 3), al = mbd__load3(ap), li = mbd__load3(ap + 3);
-    mbd__v4 r = mbd__load4(b->tree_r), ry = MBD__YZX(r);   /* lane 3: the inertia's first */
+    mbd__v4 r = mbd__load4(b->tree_r), ry = MBD__YZX(r);   /* lane 3: the axis' first */
     u += MBD__YZX(w * ry - MBD__YZX(w) * r);
     li += MBD__YZX(al * ry - MBD__YZX(al) * r);
     if (b->tree_rotates) {

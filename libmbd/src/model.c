@@ -454,7 +454,6 @@ int mbd_model_finalize(mbd_model *m)
     if (m->nbody == 0)
         return mbd__fail(MBD_ERR_ARGUMENT, "mbd_model_finalize: the model has no bodies");
     int nq = 0, nv = 0, maxnv = 0;
-    double mass = 0.0;
     for (int i = 0; i < m->nbody; i++) {
         mbd_body *b = &m->body[i];
         b->qadr = nq;
@@ -462,7 +461,6 @@ int mbd_model_finalize(mbd_model *m)
         nq += b->nq;
         nv += b->nv;
         maxnv = b->nv > maxnv ? b->nv : maxnv;
-        mass += m->def[i].mass;
     }
     /* forward dynamics (aba.c, mass_factor.c): each DOF's parent DOF, skipping fixed joints,
        and where its row of ancestors starts in the tree-sparse mass matrix */
@@ -521,7 +519,6 @@ int mbd_model_finalize(mbd_model *m)
     m->nq = nq;
     m->nv = nv;
     m->max_joint_nv = maxnv;
-    m->total_mass = mass;
     for (int i = 0; i < m->nbody; i++)
         m->quaternion_count += m->body[i].type == MBD_JOINT_FREE;
     m->finalized = 1;
