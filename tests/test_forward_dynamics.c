@@ -356,6 +356,23 @@ static void test_round_trips(void **state)
     run_all(check_round_trips);
 }
 
+/* a tree big enough that ABA fetches parents' rows ahead (internal.h: from 512 bodies) */
+static void test_big_random_tree_round_trips(void **state)
+{
+    (void)state;
+    /* 1-DOF joints, so that the round trips' dense conditioning estimate stays quick */
+    const int joints = (1 << MBD_JOINT_REVOLUTE) | (1 << MBD_JOINT_PRISMATIC) |
+                       (1 << MBD_JOINT_HELICAL) | (1 << MBD_JOINT_FIXED);
+    mbd_model *m = NULL;
+    TU_OK(models_random_tree(600, 2026u, joints, 1, &m));
+    mbd_data *d = mbd_data_create(m);
+    assert_non_null(d);
+    unsigned seed = 99u;
+    assert_int_equal(check_round_trips(m, d, &seed, "[random tree, 600 bodies]"), 0);
+    mbd_data_free(d);
+    mbd_model_free(m);
+}
+
 static void test_mass_solve_against_dense_matrix(void **state)
 {
     (void)state;
@@ -922,6 +939,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_round_trips),
+        cmocka_unit_test(test_big_random_tree_round_trips),
         cmocka_unit_test(test_mass_solve_against_dense_matrix),
         cmocka_unit_test(test_loads),
         cmocka_unit_test(test_hdrive_closed_form),

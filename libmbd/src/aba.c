@@ -163,6 +163,8 @@ static int aba(const mbd_model *m, mbd_data *d, const double *q, const double *q
                double *qdd)
 {
     const int n = m->nbody;
+    /* a big tree's parents' rows fetched ahead, in each pass (internal.h) */
+    const int far = n >= MBD__PREFETCH_MIN_BODIES;
 
     /* pass 1, root to leaves: velocities, velocity-product accelerations c_i (kept in a),
        rigid-body inertias and bias forces pA_i (kept in f) */
@@ -172,6 +174,8 @@ static int aba(const mbd_model *m, mbd_data *d, const double *q, const double *q
         const mbd_body *b = &m->body[i];
         /* the forward step with qdd = 0 and the parent at rest leaves c_i in a_i */
         int p = b->parent;
+        if (far)
+            MBD__PREFETCH_PARENT_ROW(m, i + MBD__PREFETCH_AHEAD, d->v, 0);
         mbd__body_step(m, d, i, q, qd, NULL, p < 0 ? NULL : d->v[p], still, d->v[i], d->a[i]);
         const double *v = d->v[i];
         abi_from_inertia(d->IA[i], &m->inertia[i]);
@@ -191,6 +195,10 @@ static int aba(const mbd_model *m, mbd_data *d, const double *q, const double *q
         const double *S = d->S + 6 * va;
         double *IA = d->IA[i], *pA = d->f[i];
         double *U = d->U + 6 * va, *Dinv = d->Dinv + 6 * va, *u = d->u + va;
+        if (far) {
+            MBD__PREFETCH_PARENT_ROW(m, i - MBD__PREFETCH_AHEAD, d->IA, 1);
+            MBD__PREFETCH_PARENT_ROW(m, i - MBD__PREFETCH_AHEAD, d->f, 1);
+        }
         if (k > 0) {
             double D[36], scale[6], sq[6];
             /* scale_j = (sum_l |S_lj| sqrt(IA_ll))^2 >= sum |S| |IA| |S|: the size of the
@@ -256,6 +264,8 @@ static int aba(const mbd_model *m, mbd_data *d, const double *q, const double *q
         const mbd_body *b = &m->body[i];
         const int k = b->nv, va = b->vadr;
         double a[6];
+        if (far)
+            MBD__PREFETCH_PARENT_ROW(m, i + MBD__PREFETCH_AHEAD, d->a, 0);
         if (b->parent < 0) {
             a[0] = a[1] = a[2] = 0.0;
             mbd__mat3_vec(a + 3, d->X[i].E, g);

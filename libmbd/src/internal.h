@@ -190,6 +190,36 @@ struct mbd_data {
 /* ---- shared steps of the algorithms ---- */
 #include "joint.h"
 
+/* In a big tree a body's parent may be anywhere earlier in the arrays, and its rows have
+ * left L2 by the time the body needs them (a chain's parent is the body just done). So the
+ * passes over trees of MBD__PREFETCH_MIN_BODIES or more ask for the parent's rows
+ * MBD__PREFETCH_AHEAD bodies ahead; in smaller ones everything stays in cache. */
+#define MBD__PREFETCH_MIN_BODIES 512
+#define MBD__PREFETCH_AHEAD 6
+#if defined(__GNUC__)
+#define MBD__PREFETCH(p, for_write) __builtin_prefetch(p, for_write)
+#else
+#define MBD__PREFETCH(p, for_write) ((void)(p))
+#endif
+/* every cache line of the row of row_bytes at p (points 64 bytes apart from its first byte,
+ * and its last byte); for_write must be a constant, hence macros */
+#define MBD__PREFETCH_ROW(p, row_bytes, for_write)                                              \
+    do {                                                                                        \
+        const char *row_ = (const char *)(p);                                                   \
+        for (size_t k_ = 0; k_ < (row_bytes); k_ += 64)                                         \
+            MBD__PREFETCH(row_ + k_, for_write);                                                \
+        MBD__PREFETCH(row_ + (row_bytes) - 1, for_write);                                       \
+    } while (0)
+/* body j's parent's row of the per-body array rows, if j is a body whose parent is not the
+ * body before it (that one is still in cache) */
+#define MBD__PREFETCH_PARENT_ROW(m, j, rows, for_write)                                         \
+    do {                                                                                        \
+        const int j_ = (j);                                                                     \
+        if (j_ >= 0 && j_ < (m)->nbody && (m)->body[j_].parent >= 0 &&                          \
+            (m)->body[j_].parent != j_ - 1)                                                     \
+            MBD__PREFETCH_ROW((rows)[(m)->body[j_].parent], sizeof (rows)[0], for_write);       \
+    } while (0)
+
 /* Checks loads (count, bodies, axes flags, finiteness); *need_poses is set when any load
  * is given in world axes. */
 int mbd__check_loads(const mbd_model *m, const mbd_load *loads, int n, int *need_poses,

@@ -4,15 +4,11 @@
 
 #include "rnea_passes.h"
 
-/* From this size on RNEA fetches parents' rows ahead (rnea_passes.h, rnea_prefetch.c);
- * below it everything stays in cache and the fetches would be work for nothing. */
-#define PREFETCH_MIN_BODIES 512
-
 static void rnea(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
                  const double *qdd, const mbd_load *loads, int nloads, int need_poses,
                  double *tau)
 {
-    if (m->nbody >= PREFETCH_MIN_BODIES)
+    if (m->nbody >= MBD__PREFETCH_MIN_BODIES)   /* its parents' rows fetched ahead */
         mbd__rnea_prefetching(m, d, q, qd, qdd, loads, nloads, need_poses, tau);
     else
         rnea_passes(m, d, q, qd, qdd, loads, nloads, need_poses, tau, 0);

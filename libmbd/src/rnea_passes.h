@@ -29,28 +29,6 @@ MBD__INLINE void keep_motion4(double *va, double f[6], const mbd_inertia *I, con
 }
 #endif
 
-/* In a big tree a body's parent may be anywhere earlier in the arrays, and its motion slot
- * and wrench have left L2 by the time the body needs them (a chain's parent is the body
- * just done). So with prefetch set the passes ask for the parent's rows PREFETCH_AHEAD
- * bodies ahead. (ABA, with its larger rows, gained nothing from the same: it is bound by
- * the streams, not by the parents.) */
-#define PREFETCH_AHEAD 6
-#if defined(__GNUC__)
-#define PREFETCH(p, for_write) __builtin_prefetch(p, for_write)
-#else
-#define PREFETCH(p, for_write) ((void)(p))
-#endif
-
-/* every cache line of the row of row_bytes at p (points 64 bytes apart from its first byte,
- * and its last byte); for_write must be a constant, hence a macro */
-#define PREFETCH_ROW(p, row_bytes, for_write)                                                   \
-    do {                                                                                        \
-        const char *row_ = (const char *)(p);                                                   \
-        for (size_t k_ = 0; k_ < (row_bytes); k_ += 64)                                         \
-            PREFETCH(row_ + k_, for_write);                                                     \
-        PREFETCH(row_ + (row_bytes) - 1, for_write);                                            \
-    } while (0)
-
 /* forward: motion of each body, then f_i = I a_i + v_i x* I v_i; v and a in the model's
    motion slots, where they stay in cache (mbd_data.v and .a are left alone) */
 MBD__INLINE void forward_pass(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
@@ -60,9 +38,9 @@ MBD__INLINE void forward_pass(const mbd_model *m, mbd_data *d, const double *q, 
         const int *slot = m->motion_slot[i];
         double *va = d->va[slot[0]];
         const double *pva = slot[1] >= 0 ? d->va[slot[1]] : NULL;
-        const int ahead = i + PREFETCH_AHEAD;   /* its parent's v and a */
+        const int ahead = i + MBD__PREFETCH_AHEAD;   /* its parent's v and a */
         if (prefetch && ahead < m->nbody && m->motion_slot[ahead][1] >= 0)
-            PREFETCH_ROW(d->va[m->motion_slot[ahead][1]], 12 * sizeof(double), 0);
+            MBD__PREFETCH_ROW(d->va[m->motion_slot[ahead][1]], 12 * sizeof(double), 0);
 #if defined(MBD__VECTOR_KERNELS)
         /* aligned joints whose placement turns about one axis at most: the step in AVX2
            registers, which the body wrench takes as they are */
@@ -96,9 +74,9 @@ MBD__INLINE void backward_pass(const mbd_model *m, mbd_data *d, const double *q,
     for (int i = m->nbody - 1; i >= 0; i--) {
         const mbd_body *b = &m->body[i];
         const double *f = d->f[i];
-        const int ahead = i - PREFETCH_AHEAD;   /* its parent's wrench */
+        const int ahead = i - MBD__PREFETCH_AHEAD;   /* its parent's wrench */
         if (prefetch && ahead >= 0 && m->body[ahead].parent >= 0)
-            PREFETCH_ROW(d->f[m->body[ahead].parent], sizeof d->f[0], 1);
+            MBD__PREFETCH_ROW(d->f[m->body[ahead].parent], sizeof d->f[0], 1);
         mbd__joint_project(b, d->S + 6 * b->vadr, f, tau + b->vadr);
         if (b->parent >= 0)
             mbd__joint_force_to_parent(b, &d->X[i], d->trig + 2 * b->angle, q + b->qadr, f,
