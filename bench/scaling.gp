@@ -29,12 +29,15 @@ plot sel('tree_rev_prism', 'rnea') u 1:2 w lp lw 2 t 'RNEA, revolute/prismatic t
 
 # bench_flatness: ns/body over the smallest model's, in interleaved rounds (clock drift cancels)
 flat = dir.'/flatness.csv'
-self2(m) = sprintf('< awk -F, ''$1=="%s" {print $2","$4}'' %s 2>/dev/null', m, flat)
+self2(m, a) = sprintf('< awk -F, ''$1=="%s" && $3=="%s" {print $2","$5}'' %s 2>/dev/null', m, a, flat)
 set output dir.'/scaling_ratio.png'
-set title 'RNEA cost per body relative to the 10-body model (median of interleaved rounds)'
+set title 'cost per body relative to the 10-body model (median of interleaved rounds)'
 set ylabel 'ns per body / ns per body at 10 bodies'
 set yrange [0.6:1.8]
-plot self2('chain_revolute') u 1:2 w lp lw 2 t 'revolute chain', \
-     self2('tree_rev_prism') u 1:2 w lp lw 2 t 'revolute/prismatic tree', \
-     self2('tree_all_floating') u 1:2 w lp lw 2 t 'all joint types, floating base', \
+plot self2('chain_revolute', 'rnea') u 1:2 w lp lw 2 lc 1 t 'RNEA, revolute chain', \
+     self2('tree_rev_prism', 'rnea') u 1:2 w lp lw 2 lc 2 t 'RNEA, revolute/prismatic tree', \
+     self2('tree_all_floating', 'rnea') u 1:2 w lp lw 2 lc 3 t 'RNEA, all joint types, floating base', \
+     self2('chain_revolute', 'aba') u 1:2 w lp lw 1 dt 3 lc 1 t 'ABA, revolute chain', \
+     self2('tree_rev_prism', 'aba') u 1:2 w lp lw 1 dt 3 lc 2 t 'ABA, revolute/prismatic tree', \
+     self2('tree_all_floating', 'aba') u 1:2 w lp lw 1 dt 3 lc 3 t 'ABA, all joint types', \
      1.25 w l dt 2 lc rgb 'gray' t 'aim: +25 %'
