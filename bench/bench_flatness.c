@@ -1,9 +1,9 @@
-/* bench_flatness.c - is the cost per body of RNEA (and of ABA) flat from 10 to 10,000 bodies?
- * On this VM the
- * clock wanders by 30 % or more within a minute, so the sizes are not timed one after the
- * other: every round times every size of a family back to back, each size's ns/body is
- * divided by the 10-body figure of the same round, and the table gives the median over the
- * rounds of both. Same models and random-state pool as bench_core (bench/suite.c). */
+/* bench_flatness.c - is the cost per body of RNEA (and of ABA) flat from 10 to 10,000
+ * bodies? On this VM the clock wanders by 30 % or more within a minute, so the sizes are not
+ * timed one after the other: every round times every size of a family back to back, each
+ * size's ns/body is divided by the 10-body figure of the same round, and the table gives the
+ * median over the rounds of both. Same models and random-state pool as bench_core
+ * (bench/suite.c). */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
