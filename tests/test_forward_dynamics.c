@@ -298,6 +298,16 @@ static int check_mass_solve(const mbd_model *m, mbd_data *d, unsigned *seed, con
 
 typedef int (*model_check)(const mbd_model *m, mbd_data *d, unsigned *seed, const char *label);
 
+/* check_round_trips on a model of its own, which it frees */
+static void assert_round_trips(mbd_model *m, unsigned seed, const char *label)
+{
+    mbd_data *d = mbd_data_create(m);
+    assert_non_null(d);
+    assert_int_equal(check_round_trips(m, d, &seed, label), 0);
+    mbd_data_free(d);
+    mbd_model_free(m);
+}
+
 /* a check over the standard random trees, chains of every type, the arm and free trees */
 static void run_all(model_check check)
 {
@@ -365,12 +375,7 @@ static void test_big_random_tree_round_trips(void **state)
                        (1 << MBD_JOINT_HELICAL) | (1 << MBD_JOINT_FIXED);
     mbd_model *m = NULL;
     TU_OK(models_random_tree(600, 2026u, joints, 1, &m));
-    mbd_data *d = mbd_data_create(m);
-    assert_non_null(d);
-    unsigned seed = 99u;
-    assert_int_equal(check_round_trips(m, d, &seed, "[random tree, 600 bodies]"), 0);
-    mbd_data_free(d);
-    mbd_model_free(m);
+    assert_round_trips(m, 99u, "[random tree, 600 bodies]");
 }
 
 static void test_mass_solve_against_dense_matrix(void **state)
@@ -668,12 +673,7 @@ static void test_massless_but_regular(void **state)
     b.joint = MBD_JOINT_FIXED;
     assert_true(mbd_model_add_body(m, &b, NULL) >= 0);
     TU_OK(mbd_model_finalize(m));
-    mbd_data *d = mbd_data_create(m);
-    assert_non_null(d);
-    unsigned seed = 5u;
-    assert_int_equal(check_round_trips(m, d, &seed, "[massless link]"), 0);
-    mbd_data_free(d);
-    mbd_model_free(m);
+    assert_round_trips(m, 5u, "[massless link]");
 }
 
 /* Tait-Bryan joints at gimbal lock (psi = +-pi/2: the first and last angular columns of S
