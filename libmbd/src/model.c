@@ -414,7 +414,7 @@ static int store_placements_and_inertias(mbd_model *m)
         mbd_body *b = &m->body[i];
         const mbd_body_def *d = &m->def[i];
         mbd__spatial_inertia(&m->inertia[i], d->mass, d->com, d->inertia);
-        placement_rotation(&m->def[i], m->tree_E[i]);
+        placement_rotation(d, m->tree_E[i]);
         b->tree_E = m->tree_E[i];
         if (b->tree_rotates >= MBD__TURN_X && b->tree_rotates <= MBD__TURN_Z)
             plane_coefficients(b->tree_E, b->tree_rotates - MBD__TURN_X, &m->tree_plane[i]);

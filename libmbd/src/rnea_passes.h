@@ -4,7 +4,8 @@
  * files that include this compiles one copy: rnea.c for models that stay in cache,
  * rnea_prefetch.c for big trees, which fetch their parents' rows ahead. Two files, not two
  * copies in one, because GCC's inlining budget is per file: with both copies in one file it
- * stopped inlining the joint steps into either (+2 to +4 % instructions). */
+ * stopped inlining the joint steps and the body wrench into either (at -O2, +3 %
+ * instructions on the H-drive and a 30-body chain). */
 #ifndef MBD_RNEA_PASSES_H
 #define MBD_RNEA_PASSES_H
 
@@ -74,9 +75,8 @@ MBD__INLINE void backward_pass(const mbd_model *m, mbd_data *d, const double *q,
     for (int i = m->nbody - 1; i >= 0; i--) {
         const mbd_body *b = &m->body[i];
         const double *f = d->f[i];
-        const int ahead = i - MBD__PREFETCH_AHEAD;   /* its parent's wrench */
-        if (prefetch && ahead >= 0 && m->body[ahead].parent >= 0)
-            MBD__PREFETCH_ROW(d->f[m->body[ahead].parent], sizeof d->f[0], 1);
+        if (prefetch)
+            MBD__PREFETCH_PARENT_ROW(m, i - MBD__PREFETCH_AHEAD, d->f, 1);
         mbd__joint_project(b, d->S + 6 * b->vadr, f, tau + b->vadr);
         if (b->parent >= 0)
             mbd__joint_force_to_parent(b, &d->X[i], d->trig + 2 * b->angle, q + b->qadr, f,
