@@ -21,6 +21,13 @@
 
 #include <stddef.h>
 
+/* MBD_API marks the functions libmbd.so exports; everything else in the library is hidden. */
+#if defined(__GNUC__) && !defined(MBD_STATIC_ONLY)
+#define MBD_API __attribute__((visibility("default")))
+#else
+#define MBD_API
+#endif
+
 #ifdef __cplusplus
 extern "C" {
 #endif
