@@ -97,10 +97,12 @@ demo: lib $(EX_BIN)
 	@$(DEPS) demo
 	$(BUILD)/examples/hdrive
 
-# every test binary runs; the target fails if any failed
+# every test binary runs, with the kernels this CPU picks and again with the portable ones
+# (the same where the CPU has no AVX2); the target fails if any failed
 test: deps-test lib $(EX_BIN) $(TEST_BIN) $(CLI_BIN)
-	@fail=0; for t in $(TEST_BIN); do \
-	  echo "== $$t"; MBD_BUILD=$(BUILD) $$t || { fail=1; failed="$$failed $$t"; }; done; \
+	@fail=0; for k in auto portable; do for t in $(TEST_BIN); do \
+	  echo "== $$t (kernels: $$k)"; MBD_KERNELS=$$k MBD_BUILD=$(BUILD) $$t || \
+	  { fail=1; failed="$$failed $$t($$k)"; }; done; done; \
 	  if [ $$fail = 0 ]; then echo "all tests passed"; else echo "SOME TESTS FAILED:$$failed"; exit 1; fi
 check: test
 

@@ -369,7 +369,7 @@ static int check_joint_wrench(const mbd_model *m, mbd_data *d, unsigned *seed,
         mbd_body_def def;
         int va = mbd_body_dof_address(m, b), qa = mbd_body_q_address(m, b);
         TU_OK(mbd_body_pose(m, d, b, R, o));
-        TU_OK(mbd_joint_wrench(m, d, b, MBD_AXES_WORLD, NULL, w0));
+        TU_OK(mbd_joint_wrench(m, d, b, MBD_AXES_WORLD, o, w0));   /* about the body origin */
         sc = tu_max_abs(w0, 6);
 
         /* about a world point P: n_P = n_o + (o - P) x F */
@@ -476,7 +476,9 @@ static void test_floating_root_tau_is_world_wrench(void **st)
         state_new(&s, m, &seed);
         nl = random_loads(m, &seed, loads);
         TU_OK(mbd_inverse_dynamics(m, d, s.q, s.qd, s.qdd, loads, nl, s.tau));
-        TU_OK(mbd_joint_wrench(m, d, 0, MBD_AXES_WORLD, NULL, w));
+        double R0[9], o0[3];
+        TU_OK(mbd_body_pose(m, d, 0, R0, o0));
+        TU_OK(mbd_joint_wrench(m, d, 0, MBD_AXES_WORLD, o0, w));
         /* lambda = [F_world; E^T n_world], n about the root's origin */
         memcpy(ref, w + 3, 3 * sizeof(double));
         tu_rate_matrix(E, s.q[3], s.q[4]);

@@ -297,11 +297,17 @@ static void test_platform_wrench(void **state)
         }
         expect_close(4, "platform tau vs [F ; E^T n] of the joint wrench", tau, mine, 6,
                      1e-10, 1e-12);
-        /* NULL point: the body origin, the same point here */
+        /* NULL point in world axes: the world origin, as for mbd_base_wrench */
+        static const double world_origin[3] = { 0 };
+        double wb[6];
         assert_true(mbd_joint_wrench(f->model, f->data, HDRIVE_PLATFORM, MBD_AXES_WORLD, NULL,
                                      w0) >= 0);
-        expect_close(5, "joint wrench about NULL vs about the platform origin", w, w0, 6,
+        assert_true(mbd_joint_wrench(f->model, f->data, HDRIVE_PLATFORM, MBD_AXES_WORLD,
+                                     world_origin, w) >= 0);
+        expect_close(5, "joint wrench about NULL vs about the world origin", w, w0, 6,
                      1e-12, 1e-12);
+        assert_true(mbd_base_wrench(f->model, f->data, NULL, wb) >= 0);
+        expect_close(5, "joint wrench about NULL vs the base wrench", wb, w0, 6, 1e-12, 1e-12);
     }
 }
 

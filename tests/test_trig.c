@@ -8,7 +8,7 @@
 #include <setjmp.h>
 #include <cmocka.h>
 
-#include "../libmbd/src/trig.h"
+#include "../libmbd/src/kernels_trig.h"
 
 static double ulps(double got, double want)
 {

@@ -298,7 +298,8 @@ int mbd_point_acceleration(const mbd_model *model, mbd_data *data, int body,
  * root body) applies to the body and its subtree, after mbd_inverse_dynamics (or
  * mbd_bias_forces, which gives the wrenches at qdd = 0). Written in
  * `axes` about `point`, which is given in the same axes (body coordinates or world
- * coordinates); point NULL is the body origin. A force-torque sensor in the joint reads
+ * coordinates); point NULL is the origin of those axes: the body origin in body axes, the
+ * world origin in world axes, as for mbd_base_wrench. A force-torque sensor in the joint reads
  * the negative. Any other algorithm call on the same workspace invalidates the wrenches
  * (MBD_ERR_MISUSE until the next mbd_inverse_dynamics or mbd_bias_forces). */
 int mbd_joint_wrench(const mbd_model *model, mbd_data *data, int body, mbd_axes axes,

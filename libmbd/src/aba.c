@@ -158,17 +158,15 @@ static int singular(const mbd_model *m, int i, int j)
                      "joint at gimbal lock)", m->def[i].name, m->dof_name[m->body[i].vadr + j]);
 }
 
-static int aba(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
-               const double *tau, const mbd_load *loads, int nloads, int need_poses,
-               double *qdd)
+MBD__INLINE int aba_passes(const int ks, const int far, const mbd_model *m, mbd_data *d,
+                           const double *q, const double *qd, const double *tau,
+                           const mbd_load *loads, int nloads, int need_poses, double *qdd)
 {
     const int n = m->nbody;
-    /* a big tree's parents' rows fetched ahead, in each pass (internal.h) */
-    const int far = n >= MBD__PREFETCH_MIN_BODIES;
 
     /* pass 1, root to leaves: velocities, velocity-product accelerations c_i (kept in a),
        rigid-body inertias and bias forces pA_i (kept in f) */
-    static const double still[7] = { 0 };   /* 7: mbd__body_wrench reads a[6] */
+    static const double still[6] = { 0 };
     mbd__joint_angles(m, d, q);
     for (int i = 0; i < n; i++) {
         const mbd_body *b = &m->body[i];
@@ -176,10 +174,10 @@ static int aba(const mbd_model *m, mbd_data *d, const double *q, const double *q
         int p = b->parent;
         if (far)
             MBD__PREFETCH_PARENT_ROW(m, i + MBD__PREFETCH_AHEAD, d->v, 0);
-        mbd__body_step(m, d, i, q, qd, NULL, p < 0 ? NULL : d->v[p], still, d->v[i], d->a[i]);
-        const double *v = d->v[i];
+        mbd__body_step(ks, m, d, i, q, qd, d->zero_rates, p < 0 ? NULL : d->v[p], still, d->v[i],
+                       d->a[i], NULL, NULL);
         abi_from_inertia(d->IA[i], &m->inertia[i]);
-        mbd__body_wrench(d->f[i], &m->inertia[i], v, still);   /* v x* I v */
+        mbd__body_wrench_of(ks, m, i, d->v[i], still, d->f[i]);   /* v x* I v */
     }
     d->q_valid = 1;
     d->poses_valid = 0;
@@ -295,6 +293,41 @@ static int aba(const mbd_model *m, mbd_data *d, const double *q, const double *q
         memcpy(d->a[i], a, sizeof a);
     }
     return MBD_OK;
+}
+
+/* ---- the kernel sets: each a copy of the passes, and one for big trees (kernels.h) ---- */
+
+#define ABA_PARAMS const mbd_model *m, mbd_data *d, const double *q, const double *qd, \
+    const double *tau, const mbd_load *loads, int nloads, int need_poses, double *qdd
+#define ABA_ARGS m, d, q, qd, tau, loads, nloads, need_poses, qdd
+static int aba_portable(ABA_PARAMS)
+{
+    return aba_passes(MBD__KERNELS_PORTABLE, 0, ABA_ARGS);
+}
+static int aba_portable_far(ABA_PARAMS)
+{
+    return aba_passes(MBD__KERNELS_PORTABLE, 1, ABA_ARGS);
+}
+#if defined(MBD__HAVE_AVX2_SET)
+MBD__TARGET_AVX2 static int aba_avx2(ABA_PARAMS)
+{
+    return aba_passes(MBD__KERNELS_AVX2, 0, ABA_ARGS);
+}
+MBD__TARGET_AVX2 static int aba_avx2_far(ABA_PARAMS)
+{
+    return aba_passes(MBD__KERNELS_AVX2, 1, ABA_ARGS);
+}
+#endif
+
+static int aba(ABA_PARAMS)
+{
+    const int far = m->nbody >= MBD__PREFETCH_MIN_BODIES;
+    qd = qd ? qd : d->zero_rates;
+#if defined(MBD__HAVE_AVX2_SET)
+    if (m->kernels == MBD__KERNELS_AVX2)
+        return (far ? aba_avx2_far : aba_avx2)(ABA_ARGS);
+#endif
+    return (far ? aba_portable_far : aba_portable)(ABA_ARGS);
 }
 
 int mbd_forward_dynamics(const mbd_model *m, mbd_data *d, const double *q, const double *qd,

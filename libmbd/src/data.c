@@ -19,10 +19,10 @@ mbd_data *mbd_data_create(const mbd_model *m)
         d->model = m;
         d->X = mbd__calloc(n, sizeof *d->X);
         d->S = mbd__calloc(6 * nv, sizeof *d->S);
-        d->v = mbd__calloc(n + 1, sizeof *d->v);   /* + 1: mbd__body_wrench reads v[6] */
+        d->v = mbd__calloc(n, sizeof *d->v);
         d->a = mbd__calloc(n, sizeof *d->a);
         d->f = mbd__calloc(n, sizeof *d->f);
-        d->va = mbd__calloc((size_t)m->nslot, sizeof *d->va);   /* 16 wide: reads reach 12 */
+        d->va = mbd__calloc((size_t)m->nslot, sizeof *d->va);
         d->zero_rates = mbd__calloc(nv, sizeof *d->zero_rates);
         d->trig = mbd__calloc(2 * (size_t)(m->nangle ? m->nangle : 1), sizeof *d->trig);
         d->Ic = mbd__calloc(n, sizeof *d->Ic);

@@ -1,24 +1,26 @@
-/* joint.h - the joint model (RBDA's jcalc), the one place that knows joint types together
- * with joint.c. For a body's joint at (q, qd, qdd) it gives the transform from the parent
- * body frame to the body frame, the motion subspace S in body axes (6 x nv, column-major),
- * the joint velocity vJ = S qd and the joint acceleration aJ = S qdd + cJ, with the
- * velocity-product term cJ = (dS/dt) qd, the derivative taken in body axes. The recursions
- * use these, and three operations that let a joint use its structure: the forward step of
- * revolute and prismatic joints along a coordinate axis (mbd__aligned_motion, and in AVX2
- * builds RNEA's mbd__aligned_motion4 and mbd__floating_root4), tau = S^T f
- * (mbd__joint_project) and a wrench carried to the parent (mbd__joint_force_to_parent).
- * What sits in every inner loop is inline here: the 1-DOF joints, the Tait-Bryan part of
- * the multi-DOF ones and the AVX2 steps; the rest of the multi-DOF joints is in joint.c. */
+/* joint.h - the joint model (RBDA's jcalc), the one place that knows joint types, with
+ * joint.c for the multi-DOF joints. For a body's joint at (q, qd, qdd) it gives the
+ * transform X from the parent body frame to the body frame, the motion subspace S in body
+ * axes (6 x nv, column-major), the joint velocity vJ = S qd and the joint acceleration
+ * aJ = S qdd + cJ, with cJ = (dS/dt) qd taken in body axes. The algorithms call it through
+ * four operations:
+ *   mbd__joint_angles      the sines and cosines of q's joint angles, before a recursion
+ *   mbd__body_step         X_i, v_i = X_i v_p + vJ, a_i = X_i a_p + aJ + v_i x vJ
+ *   mbd__joint_project     tau_i = S_i^T f_i
+ *   mbd__joint_to_parent   f_p += X_i^T f_i
+ * Revolute and prismatic joints along a coordinate axis (most real joints) take shorter
+ * forms of the same arithmetic: X_J is then a plane rotation or a shift, S = +-e_k. */
 #ifndef MBD_JOINT_H
 #define MBD_JOINT_H
 
 #include <string.h>
 
-#include "trig.h"
+#include "kernels.h"
+#include "layout.h"
 
 /* E_J = R^T for the rotation by angle q about the unit axis a (Rodrigues), with
  * sc = (sin q, cos q) */
-static inline void mbd__axis_rotation(double E[9], const double a[3], const double sc[2])
+MBD__INLINE void mbd__axis_rotation(double E[9], const double a[3], const double sc[2])
 {
     double s = sc[0], c = sc[1];
     double t = 1.0 - c;
@@ -31,7 +33,7 @@ static inline void mbd__axis_rotation(double E[9], const double a[3], const doub
 
 /* X = X_J X_tree, with the joint's rotation EJ (NULL: none) and its displacement rJ in
  * joint-frame coordinates (NULL: none) */
-static inline void mbd__joint_compose(mbd_xform *X, const mbd_body *b, const double *EJ, const double *rJ)
+MBD__INLINE void mbd__joint_compose(mbd_xform *X, const mbd_body *b, const double *EJ, const double *rJ)
 {
     const double *TE = b->tree_E;
     if (!EJ)
@@ -68,14 +70,6 @@ void mbd__joint_calc_multi(const mbd_body *b, const double *q, const double *sc,
  * so the step v_i = X v_p + vJ, a_i = X a_p + aJ + v_i x vJ is done as X_J (X_T v_p) with
  * the zeros left out, and tau = S^T f is one component. The results are the generic path's up
  * to rounding; k is a constant in each inlined copy, so the vectors stay in registers. */
-
-#if defined(__GNUC__)
-#define MBD__INLINE static inline __attribute__((always_inline))
-#define MBD__ASSUME(c) do { if (!(c)) __builtin_unreachable(); } while (0)
-#else
-#define MBD__INLINE static inline
-#define MBD__ASSUME(c) ((void)0)
-#endif
 
 /* w = E w and u = E u for a rotation E about e_j alone: only the plane (j1, j2) turns */
 MBD__INLINE void mbd__plane_turn(const int j, const double E[9], double w[3], double u[3])
@@ -166,7 +160,7 @@ MBD__INLINE void mbd__aligned_transform(const mbd_body *b, double q, const doubl
  * angles (mbd__joint_angles). A multi-DOF joint writes the entries of its S
  * that depend on q into Sbuf, whose constant entries mbd__joint_init_subspace put there when
  * the workspace was made; a 1-DOF joint's S is all constant and taken from the body. */
-static inline void mbd__joint_calc(const mbd_body *b, const double *q, const double *sc,
+MBD__INLINE void mbd__joint_calc(const mbd_body *b, const double *q, const double *sc,
                                    const double *qd, const double *qdd, mbd_xform *X,
                                    double *Sbuf, double vJ[6], double aJ[6])
 {
@@ -304,126 +298,6 @@ MBD__INLINE void mbd__tait_bryan(const double sc[6], const double *rd, const dou
     }
 }
 
-#if defined(MBD__VECTOR_KERNELS)
-#include <immintrin.h>
-
-/* ---- the same step in AVX2 registers ----
- * Each 3-vector in lanes 0-2 of a register (lane 3 carries finite numbers that never reach
- * the others). A rotation that turns only the plane (j1, j2) is x' = P x + Q swap(x), swap
- * exchanging lanes j1 and j2: the placement's (mbd__plane4, from the model) and the joint's,
- * P = (c at j1, j2; 1 at j), Q = (s at j1, -s at j2; 0 at j). The arithmetic is the scalar
- * step's up to the order of operations. */
-
-/* swap lanes i1, i2 of a vector, k the third */
-MBD__INLINE mbd__v4 mbd__swap_k(const int k, mbd__v4 x)
-{
-    return k == 0 ? __builtin_shufflevector(x, x, 0, 2, 1, 3)
-         : k == 1 ? __builtin_shufflevector(x, x, 2, 1, 0, 3)
-                  : __builtin_shufflevector(x, x, 1, 0, 2, 3);
-}
-
-MBD__INLINE mbd__v4 mbd__plane4_apply(const mbd__plane4 *T, __m256i swap, mbd__v4 x)
-{
-    mbd__v4 sx = (mbd__v4)_mm256_permutevar8x32_ps((__m256)x, swap);
-    return mbd__load4(T->P) * x + mbd__load4(T->Q) * sx;
-}
-
-/* v = [w; u] and a = [b; c] of the body from its parent's (vp, ap: six doubles each, read
- * three at a time, mbd__load3) and X, for an aligned joint whose placement turns about one
- * axis at most (T: its coefficients, when it does) */
-MBD__INLINE void mbd__aligned_motion4_k(const int k, const mbd_body *b, const mbd__plane4 *T,
-                                        double x, const double sc[2], double xd, double xdd,
-                                        const double vp[6], const double ap[6], mbd_xform *X,
-                                        mbd__v4 out[4])
-{
-    const int i1 = (k + 1) % 3, i2 = (k + 2) % 3;
-    const mbd__v4 ek = { k == 0, k == 1, k == 2, 0.0 };
-    const mbd__v4 pm = { i1 == 0 ? 1.0 : i2 == 0 ? -1.0 : 0.0, i1 == 1 ? 1.0 : i2 == 1 ? -1.0 : 0.0,
-                         i1 == 2 ? 1.0 : i2 == 2 ? -1.0 : 0.0, 0.0 };   /* +1 at i1, -1 at i2 */
-    double sg = b->axis[k], c, s;
-    x *= sg; xd *= sg; xdd *= sg;   /* now along +e_k */
-    mbd__aligned_transform_k(k, b, x, sc, X, &c, &s);
-    /* X_T: u - r x w = u + w x r, then the placement's turn */
-    mbd__v4 w = mbd__load3(vp), u = mbd__load3(vp + 3), al = mbd__load3(ap), li = mbd__load3(ap + 3);
-    mbd__v4 r = mbd__load4(b->tree_r), ry = MBD__YZX(r);   /* lane 3: the axis' first */
-    u += MBD__YZX(w * ry - MBD__YZX(w) * r);
-    li += MBD__YZX(al * ry - MBD__YZX(al) * r);
-    if (b->tree_rotates) {
-        __m256i swap;
-        memcpy(&swap, T->swap, sizeof swap);
-        w = mbd__plane4_apply(T, swap, w);
-        u = mbd__plane4_apply(T, swap, u);
-        al = mbd__plane4_apply(T, swap, al);
-        li = mbd__plane4_apply(T, swap, li);
-    }
-    mbd__v4 xdpm = mbd__bcast(xd) * pm;
-    if (b->type == MBD_JOINT_REVOLUTE) {
-        /* X_J turns the plane (i1, i2) by -x; v += xd e_k; a += xdd e_k + v x (xd e_k) */
-        mbd__v4 P = mbd__bcast(c) * (1.0 - ek) + ek, Q = mbd__bcast(s) * pm;
-        w = P * w + Q * mbd__swap_k(k, w);
-        u = P * u + Q * mbd__swap_k(k, u);
-        al = P * al + Q * mbd__swap_k(k, al);
-        li = P * li + Q * mbd__swap_k(k, li);
-        w += mbd__bcast(xd) * ek;
-        al += mbd__bcast(xdd) * ek + xdpm * mbd__swap_k(k, w);
-        li += xdpm * mbd__swap_k(k, u);
-    } else {
-        /* X_J shifts the origin by x e_k: u -= x e_k x w; v += [0; xd e_k]; a += [0; xdd e_k]
-           + v x [0; xd e_k] */
-        mbd__v4 xpm = mbd__bcast(x) * pm;
-        u += xpm * mbd__swap_k(k, w);
-        li += xpm * mbd__swap_k(k, al);
-        u += mbd__bcast(xd) * ek;
-        li += mbd__bcast(xdd) * ek + xdpm * mbd__swap_k(k, w);
-    }
-    out[0] = w; out[1] = u; out[2] = al; out[3] = li;
-}
-
-/* v = [w; u], a = [b; c] of a root on a floating joint whose placement does not turn, and its X
- * and the variable entries of its S (as mbd__joint_calc_multi writes them; sc as there), with
- * the world accelerating by [0; acc]: v = vJ, a = aJ + [0; E acc], so the linear part of a is
- * EJ (pdd + acc) + u x w, one product with EJ for both */
-MBD__INLINE void mbd__floating_root4(const mbd_body *b, const double q[6], const double sc[6],
-                                     const double qd[6], const double qdd[6],
-                                     const double acc[3], mbd_xform *X, double *Sbuf,
-                                     mbd__v4 out[4])
-{
-    double *E = X->E, Sw[5], w[3], dw[3];   /* EJ straight into X (the placement does not turn) */
-    mbd__tait_bryan(sc, qd + 3, qdd + 3, E, Sw, w, dw);
-    for (int k = 0; k < 3; k++)
-        X->r[k] = b->tree_r[k] + q[k];
-    /* the columns of EJ, which are S's translation columns; each store's fourth lane is a
-       constant zero of S, or is overwritten by the next store (the zero comes from a mask:
-       a vector built with a zero lane becomes a vmovq that valgrind 3.19 cannot decode) */
-    mbd__v4 c0 = mbd__lanes3(E[0], E[3], E[6]), c1 = mbd__lanes3(E[1], E[4], E[7]),
-            c2 = mbd__lanes3(E[2], E[5], E[8]);
-    mbd__store4(Sbuf + 3, c0);
-    mbd__store4(Sbuf + 9, c1);
-    mbd__store4(Sbuf + 15, c2);
-    mbd__store4(Sbuf + 18, mbd__lanes3(Sw[0], Sw[1], Sw[2]));
-    Sbuf[24] = Sw[3]; Sbuf[25] = Sw[4];
-    mbd__v4 wv = mbd__lanes3(w[0], w[1], w[2]), dwv = mbd__lanes3(dw[0], dw[1], dw[2]);
-    mbd__v4 u = c0 * mbd__bcast(qd[0]) + c1 * mbd__bcast(qd[1]) + c2 * mbd__bcast(qd[2]);
-    mbd__v4 li = c0 * mbd__bcast(qdd[0] + acc[0]) + c1 * mbd__bcast(qdd[1] + acc[1])
-               + c2 * mbd__bcast(qdd[2] + acc[2])
-               + MBD__YZX(u * MBD__YZX(wv) - MBD__YZX(u) * wv);
-    out[0] = wv; out[1] = u; out[2] = dwv; out[3] = li;
-}
-
-/* mbd__aligned_motion4_k for the body's own k */
-MBD__INLINE void mbd__aligned_motion4(const mbd_body *b, const mbd__plane4 *T, double x,
-                                      const double sc[2], double xd, double xdd,
-                                      const double vp[6], const double ap[6], mbd_xform *X,
-                                      mbd__v4 out[4])
-{
-    switch (b->axis_k) {
-    case 0: mbd__aligned_motion4_k(0, b, T, x, sc, xd, xdd, vp, ap, X, out); break;
-    case 1: mbd__aligned_motion4_k(1, b, T, x, sc, xd, xdd, vp, ap, X, out); break;
-    default: mbd__aligned_motion4_k(2, b, T, x, sc, xd, xdd, vp, ap, X, out); break;
-    }
-}
-#endif
-
 /* acc += X^T f: the wrench f on the body carried to its parent, for an aligned joint with
  * no placement rotation (E = I for prismatic, a plane rotation about e_k for revolute). X is
  * rebuilt from the joint's (sin, cos) sc and coordinate q as mbd__aligned_transform_k made
@@ -451,9 +325,9 @@ MBD__INLINE void mbd__aligned_force_k(const int k, const mbd_body *b, const doub
 
 /* acc += X^T f for body b's transform X (X^T f is f in the parent's frame); sc and q are
  * the joint's (sin, cos) pairs and coordinates, as for mbd__joint_calc */
-static inline void mbd__joint_force_to_parent(const mbd_body *b, const mbd_xform *X,
-                                              const double *sc, const double *q,
-                                              const double f[6], double acc[6])
+MBD__INLINE void mbd__joint_to_parent(const mbd_body *b, const mbd_xform *X,
+                                      const double *sc, const double *q, const double f[6],
+                                      double acc[6])
 {
     if (b->axis_k >= 0 && !b->tree_rotates) {
         switch (b->axis_k) {
@@ -469,8 +343,8 @@ static inline void mbd__joint_force_to_parent(const mbd_body *b, const mbd_xform
 }
 
 /* tau = S^T f for the body's joint (S its motion subspace, nv columns) */
-static inline void mbd__joint_project(const mbd_body *b, const double *S, const double f[6],
-                                      double *tau)
+MBD__INLINE void mbd__joint_project(const mbd_body *b, const double *S, const double f[6],
+                                    double *tau)
 {
     if (b->axis_k >= 0) {
         tau[0] = b->axis[b->axis_k] * f[b->type == MBD_JOINT_REVOLUTE ? b->axis_k : 3 + b->axis_k];
@@ -500,6 +374,163 @@ static inline void mbd__joint_project(const mbd_body *b, const double *S, const 
     tau[0] = S[0] * f[0] + S[1] * f[1] + S[2] * f[2];
     tau[1] = S[6] * f[0] + S[7] * f[1];
     tau[2] = f[2];
+}
+
+
+/* ---- the four operations the algorithms call ---- */
+
+/* The sines and cosines of the joint angles in q into d->trig, four at a time, so that no
+ * recursion takes one angle's alone; the joint steps read them there (from 2 angle). Every
+ * caller of a joint step or transform calls this first for the same q. */
+MBD__INLINE void mbd__joint_angles(const mbd_model *m, mbd_data *d, const double *q)
+{
+    const int *idx = m->angle_q;
+    double *t = d->trig;
+    for (int j = 0; j < m->nangle; j += 4, idx += 4, t += 8) {
+        double x[4] = { q[idx[0]], q[idx[1]], q[idx[2]], q[idx[3]] }, s[4], c[4];
+        mbd__sincos4(x, s, c);
+#if defined(MBD__HAVE_VECTORS)
+        mbd__interleave4(s, c, t);
+#else
+        for (int k = 0; k < 4; k++) {
+            t[2 * k] = s[k];
+            t[2 * k + 1] = c[k];
+        }
+#endif
+    }
+}
+
+/* f = I a + v x* I v for body i (ks: the kernel set) */
+MBD__INLINE void mbd__body_wrench_of(const int ks, const mbd_model *m, int i, const double v[6],
+                                     const double a[6], double f[6])
+{
+#if defined(MBD__HAVE_AVX2_SET)
+    if (ks == MBD__KERNELS_AVX2) {
+        mbd__body_wrench4(f, &m->inertia4[i], mbd__load3(v), mbd__load3(v + 3),
+                          mbd__load3(a), mbd__load3(a + 3));
+        return;
+    }
+#endif
+    (void)ks;
+    mbd__body_wrench(f, &m->inertia[i], v, a);
+}
+
+#if defined(MBD__HAVE_AVX2_SET)
+/* The forward step in vector registers, for the joints that have one (an aligned joint, or
+ * a floating root whose placement does not turn); 0 for the others. slot non-NULL: v and a
+ * are its two halves (0-5, 6-11), and it takes four-wide stores. */
+MBD__INLINE int mbd__body_step4(const mbd_model *m, mbd_data *d, int i, const double *q,
+                                const double *qd, const double *qdd, const double *vp,
+                                const double ap[6], double v[6], double a[6], double *f,
+                                double *slot)
+{
+    static const double rest[6] = { 0 };
+    const mbd_body *b = &m->body[i];
+    const double *sc = d->trig + 2 * b->angle;
+    mbd_xform *X = &d->X[i];
+    mbd__v4 mo[4];
+    if (b->axis_k >= 0) {
+        const int k = b->axis_k, revolute = b->type == MBD_JOINT_REVOLUTE;
+        const int turn = b->tree_rotates - 1;   /* -1 none, 0-2 about e_0..e_2, 3 general */
+        const mbd__rot4 *T = m->tree_rot4 + i;
+        double sg = b->axis[k], x = sg * q[b->qadr], c, s;
+        double xd = sg * qd[b->vadr], xdd = sg * qdd[b->vadr];
+        const double *pv = vp ? vp : rest;
+        switch (k) {
+        case 0:
+            mbd__aligned_transform_k(0, b, x, sc, X, &c, &s);
+            mbd__aligned_motion4_k(0, revolute, x, c, s, xd, xdd, turn, T, b->tree_r, pv, ap, mo);
+            break;
+        case 1:
+            mbd__aligned_transform_k(1, b, x, sc, X, &c, &s);
+            mbd__aligned_motion4_k(1, revolute, x, c, s, xd, xdd, turn, T, b->tree_r, pv, ap, mo);
+            break;
+        default:
+            mbd__aligned_transform_k(2, b, x, sc, X, &c, &s);
+            mbd__aligned_motion4_k(2, revolute, x, c, s, xd, xdd, turn, T, b->tree_r, pv, ap, mo);
+            break;
+        }
+    } else if (b->type == MBD_JOINT_FLOATING && !vp && !b->tree_rotates) {
+        const double *qi = q + b->qadr, *qdi = qd + b->vadr, *qddi = qdd + b->vadr;
+        double Sw[5], w[3], dw[3], *S = d->S + 6 * b->vadr;
+        mbd__tait_bryan(sc, qdi + 3, qddi + 3, X->E, Sw, w, dw);   /* E = EJ: no turn */
+        for (int k = 0; k < 3; k++)
+            X->r[k] = b->tree_r[k] + qi[k];
+        mbd__floating_root4(X->E, w, dw, qdi, qddi, ap + 3, S, mo);
+        S[18] = Sw[0]; S[19] = Sw[1]; S[20] = Sw[2]; S[24] = Sw[3]; S[25] = Sw[4];
+    } else {
+        return 0;
+    }
+    if (slot) {
+        /* in this order, each store's fourth lane overwritten by the next one's first, the
+           last one's in the slot's spare doubles */
+        mbd__store4(slot, mo[0]);
+        mbd__store4(slot + 3, mo[1]);
+        mbd__store4(slot + 6, mo[2]);
+        mbd__store4(slot + 9, mo[3]);
+    } else {
+        mbd__store3(v, mo[0]);
+        mbd__store3(v + 3, mo[1]);
+        mbd__store3(a, mo[2]);
+        mbd__store3(a + 3, mo[3]);
+    }
+    if (f)
+        mbd__body_wrench4(f, &m->inertia4[i], mo[0], mo[1], mo[2], mo[3]);
+    return 1;
+}
+#endif
+
+/* The forward step of body i (RBDA Table 5.1): X_i, v_i = X_i v_p + vJ and
+ * a_i = X_i a_p + aJ + v_i x vJ from the parent's vp, ap (vp NULL for a root, with ap =
+ * [0; the world's acceleration]); with f non-NULL also the body wrench
+ * f_i = I_i a_i + v_i x* I_i v_i. qd and qdd are never NULL (d->zero_rates stands for
+ * rates not given); d->trig holds q's angles (mbd__joint_angles). ks is the kernel set;
+ * slot as for mbd__body_step4. */
+MBD__INLINE void mbd__body_step(const int ks, const mbd_model *m, mbd_data *d, int i,
+                                const double *q, const double *qd, const double *qdd,
+                                const double *vp, const double ap[6], double v[6],
+                                double a[6], double *f, double slot[16])
+{
+    static const double rest[6] = { 0 };
+    const mbd_body *b = &m->body[i];
+    const double *sc = d->trig + 2 * b->angle;
+    mbd_xform *X = &d->X[i];
+#if defined(MBD__HAVE_AVX2_SET)
+    if (ks == MBD__KERNELS_AVX2 && mbd__body_step4(m, d, i, q, qd, qdd, vp, ap, v, a, f, slot))
+        return;
+#endif
+    (void)slot;
+    if (b->axis_k >= 0) {
+        mbd__aligned_motion(b, q[b->qadr], sc, qd[b->vadr], qdd[b->vadr], vp ? vp : rest, ap,
+                            X, v, a);
+    } else {
+        double vJ[6], aJ[6], t[6];
+        mbd__joint_calc(b, q + b->qadr, sc, qd + b->vadr, qdd + b->vadr, X,
+                        d->S + 6 * b->vadr, vJ, aJ);
+        if (!vp) {
+            /* the world does not turn: v_i = vJ, a_i = X a_world + aJ = [0; E a_world] + aJ */
+            mbd__mat3_vec(t, X->E, ap + 3);
+            for (int k = 0; k < 3; k++) {
+                v[k] = vJ[k];
+                v[3 + k] = vJ[3 + k];
+                a[k] = aJ[k];
+                a[3 + k] = t[k] + aJ[3 + k];
+            }
+        } else {
+            double vi[6], ai[6];
+            mbd__xform_motion(vi, X, vp);
+            mbd__xform_motion(ai, X, ap);
+            for (int k = 0; k < 6; k++)
+                vi[k] += vJ[k];
+            mbd__cross_motion(t, vi, vJ);
+            for (int k = 0; k < 6; k++) {
+                v[k] = vi[k];
+                a[k] = ai[k] + t[k] + aJ[k];
+            }
+        }
+    }
+    if (f)
+        mbd__body_wrench_of(ks, m, i, v, a, f);
 }
 
 #endif

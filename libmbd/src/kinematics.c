@@ -4,12 +4,19 @@
 
 #include "internal.h"
 
+/* v_i = X_i v_p + vJ, a_i = X_i a_p + aJ + v_i x vJ, root to leaves (the portable kernels:
+ * kinematics is not on a hot path) */
 void mbd__forward_pass(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
                        const double *qdd, const double base_acc[6])
 {
+    qd = qd ? qd : d->zero_rates;
+    qdd = qdd ? qdd : d->zero_rates;
     mbd__joint_angles(m, d, q);
-    for (int i = 0; i < m->nbody; i++)
-        mbd__body_motion(m, d, i, q, qd, qdd, base_acc);
+    for (int i = 0; i < m->nbody; i++) {
+        int p = m->body[i].parent;
+        mbd__body_step(MBD__KERNELS_PORTABLE, m, d, i, q, qd, qdd, p < 0 ? NULL : d->v[p],
+                       p < 0 ? base_acc : d->a[p], d->v[i], d->a[i], NULL, NULL);
+    }
     d->q_valid = 1;
     d->poses_valid = 0;
     d->kin_valid = 0;

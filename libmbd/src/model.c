@@ -77,7 +77,8 @@ void mbd_model_free(mbd_model *m)
     mbd__free(m->dof_row);
     mbd__free(m->motion_slot);
     mbd__free(m->tree_E);
-    mbd__free(m->tree_plane);
+    mbd__free(m->tree_rot4);
+    mbd__free(m->inertia4);
     mbd__free(m->inertia);
     mbd__free(m->angle_q);
     mbd__free(m);
@@ -292,7 +293,7 @@ int mbd_model_add_body(mbd_model *m, const mbd_body_def *d, int *id)
        model is finalised, placement_rotation) */
     double E[9];
     placement_rotation(d, E);
-    memcpy(b.tree_r, d->pos, sizeof b.tree_r);
+    memcpy(b.tree_r, d->pos, sizeof d->pos);   /* lane 3 stays zero */
     b.tree_rotates = placement_turn(E);
 
     if (name_reserve(m, m->nbody + 1) != MBD_OK)
@@ -383,32 +384,19 @@ static int assign_motion_slots(mbd_model *m)
     return MBD_OK;
 }
 
-/* x' = P x + Q swap(x) for the rotation E about e_j alone: lanes j1, j2 turn, j stays */
-static void plane_coefficients(const double E[9], int j, mbd__plane4 *T)
-{
-    int j1 = (j + 1) % 3, j2 = (j + 2) % 3;
-    memset(T, 0, sizeof *T);
-    T->P[j] = 1.0;
-    T->P[j1] = E[3 * j1 + j1]; T->Q[j1] = E[3 * j1 + j2];
-    T->P[j2] = E[3 * j2 + j2]; T->Q[j2] = E[3 * j2 + j1];
-    for (int lane = 0; lane < 4; lane++) {
-        int from = lane == j1 ? j2 : lane == j2 ? j1 : lane;
-        T->swap[2 * lane] = 2 * from;
-        T->swap[2 * lane + 1] = 2 * from + 1;
-    }
-}
-
 /* The placements' rotations and the spatial inertias in arrays apart from the bodies (which
- * point into the first), and the single-axis placements' coefficients for the AVX2 step */
+ * point into the first), and both again in the vector kernels' layouts */
 static int store_placements_and_inertias(mbd_model *m)
 {
     mbd__free(m->tree_E);
-    mbd__free(m->tree_plane);
+    mbd__free(m->tree_rot4);
     mbd__free(m->inertia);
+    mbd__free(m->inertia4);
     m->tree_E = mbd__calloc((size_t)m->nbody, sizeof *m->tree_E);
-    m->tree_plane = mbd__calloc((size_t)m->nbody, sizeof *m->tree_plane);
+    m->tree_rot4 = mbd__calloc((size_t)m->nbody, sizeof *m->tree_rot4);
     m->inertia = mbd__calloc((size_t)m->nbody, sizeof *m->inertia);
-    if (!m->tree_E || !m->tree_plane || !m->inertia)
+    m->inertia4 = mbd__calloc((size_t)m->nbody, sizeof *m->inertia4);
+    if (!m->tree_E || !m->tree_rot4 || !m->inertia || !m->inertia4)
         return MBD_ERR_NOMEM;
     for (int i = 0; i < m->nbody; i++) {
         mbd_body *b = &m->body[i];
@@ -416,8 +404,8 @@ static int store_placements_and_inertias(mbd_model *m)
         mbd__spatial_inertia(&m->inertia[i], d->mass, d->com, d->inertia);
         placement_rotation(d, m->tree_E[i]);
         b->tree_E = m->tree_E[i];
-        if (b->tree_rotates >= MBD__TURN_X && b->tree_rotates <= MBD__TURN_Z)
-            plane_coefficients(b->tree_E, b->tree_rotates - MBD__TURN_X, &m->tree_plane[i]);
+        mbd__rot4_set(&m->tree_rot4[i], b->tree_E);
+        mbd__inertia4_set(&m->inertia4[i], &m->inertia[i]);
     }
     return MBD_OK;
 }
@@ -488,6 +476,7 @@ int mbd_model_finalize(mbd_model *m)
     if (assign_motion_slots(m) != MBD_OK || store_placements_and_inertias(m) != MBD_OK ||
         list_joint_angles(m, nq) != MBD_OK)
         return mbd__fail(MBD_ERR_NOMEM, "mbd_model_finalize: out of memory");
+    m->kernels = mbd__kernels_default();
     static const char *sph[] = { "theta", "psi", "phi" };
     static const char *flt[] = { "x", "y", "z", "theta", "psi", "phi" };
     static const char *fre[] = { "vx", "vy", "vz", "wx", "wy", "wz" };

@@ -1,54 +1,130 @@
-/* rnea.c - inverse dynamics and the bias forces by recursive Newton-Euler (the passes are
- * in rnea_passes.h), and the wrenches the joints transmit. */
+/* rnea.c - inverse dynamics and the bias forces by recursive Newton-Euler (RBDA Table 5.1),
+ * and the wrenches the joints transmit. Gravity enters as an upward acceleration of the
+ * world, so each f_i comes out as the true wrench across joint i. */
 #include <string.h>
 
-#include "rnea_passes.h"
+#include "internal.h"
 
-static void rnea(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
-                 const double *qdd, const mbd_load *loads, int nloads, int need_poses,
-                 double *tau)
+/* big trees: body j's parent's motion, fetched ahead (kernels.h) */
+MBD__INLINE void prefetch_parent_motion(const mbd_model *m, const mbd_data *d, int j)
 {
-    if (m->nbody >= MBD__PREFETCH_MIN_BODIES)   /* its parents' rows fetched ahead */
-        mbd__rnea_prefetching(m, d, q, qd, qdd, loads, nloads, need_poses, tau);
-    else
-        rnea_passes(m, d, q, qd, qdd, loads, nloads, need_poses, tau, 0);
+    if (j < m->nbody && m->motion_slot[j][1] >= 0)
+        MBD__PREFETCH_ROW(d->va[m->motion_slot[j][1]], 12 * sizeof(double), 0);
 }
 
-int mbd_inverse_dynamics(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
-                         const double *qdd, const mbd_load *loads, int nloads, double *tau)
+/* forward: v_i = X_i v_p + vJ, a_i = X_i a_p + aJ + v_i x vJ, f_i = I_i a_i + v_i x* I_i v_i.
+   v and a live in the model's motion slots, where they stay in cache however big the tree
+   (mbd_data.v and .a are left alone) */
+MBD__INLINE void forward_pass(const int ks, const int far, const mbd_model *m, mbd_data *d,
+                              const double *q, const double *qd, const double *qdd,
+                              const double base_acc[6])
 {
-    static const char *fn = "mbd_inverse_dynamics";
+    for (int i = 0; i < m->nbody; i++) {
+        const int *slot = m->motion_slot[i];
+        double *va = d->va[slot[0]];
+        const double *pva = slot[1] >= 0 ? d->va[slot[1]] : NULL;
+        if (far)
+            prefetch_parent_motion(m, d, i + MBD__PREFETCH_AHEAD);
+        MBD__ASSUME(va && d->f[i]);
+        mbd__body_step(ks, m, d, i, q, qd, qdd, pva, pva ? pva + 6 : base_acc, va, va + 6,
+                       d->f[i], va);
+    }
+}
+
+/* backward: tau_i = S_i^T f_i, f_parent += X_i^T f_i */
+MBD__INLINE void backward_pass(const int far, const mbd_model *m, mbd_data *d,
+                               const double *q, double *tau)
+{
+    for (int i = m->nbody - 1; i >= 0; i--) {
+        const mbd_body *b = &m->body[i];
+        const double *f = d->f[i];
+        if (far)
+            MBD__PREFETCH_PARENT_ROW(m, i - MBD__PREFETCH_AHEAD, d->f, 1);
+        mbd__joint_project(b, d->S + 6 * b->vadr, f, tau + b->vadr);
+        if (b->parent >= 0)
+            mbd__joint_to_parent(b, &d->X[i], d->trig + 2 * b->angle, q + b->qadr, f,
+                                 d->f[b->parent]);
+    }
+}
+
+/* the whole of RNEA with its argument checks (fn names the caller, out its output) */
+MBD__INLINE int rnea(const int ks, const int far, const char *fn, const char *out,
+                     const mbd_model *m, mbd_data *d, const double *q, const double *qd,
+                     const double *qdd, const mbd_load *loads, int nloads, double *tau)
+{
     int need_poses = 0;
     int rc = mbd__check_call(m, d, fn);
     if (!rc)
         rc = mbd__check_state(m, q, qd, qdd, fn);
     if (!rc && !tau)
-        rc = mbd__fail(MBD_ERR_NULL, "%s: tau is NULL", fn);
+        rc = mbd__fail(MBD_ERR_NULL, "%s: %s is NULL", fn, out);
     if (!rc && nloads)
         rc = mbd__check_loads(m, loads, nloads, &need_poses, fn);
     if (rc)
         return rc;
-    rnea(m, d, q, qd, qdd, loads, nloads, need_poses, tau);
+    /* rates that are not given are zeros, so that the steps need no test for NULL */
+    qd = qd ? qd : d->zero_rates;
+    qdd = qdd ? qdd : d->zero_rates;
+    MBD__ASSUME(qd && qdd);
+    const double base_acc[6] = { 0, 0, 0, -m->gravity[0], -m->gravity[1], -m->gravity[2] };
+    mbd__joint_angles(m, d, q);
+    forward_pass(ks, far, m, d, q, qd, qdd, base_acc);
+    d->q_valid = 1;
+    d->poses_valid = 0;
+    d->kin_valid = 0;
+    if (nloads)
+        mbd__subtract_loads(m, d, loads, nloads, need_poses);
+    backward_pass(far, m, d, q, tau);
     rc = mbd__check_result(tau, m->nv, fn);
     d->wrench_valid = rc == MBD_OK;
     return rc;
 }
 
+/* ---- one copy per kernel set, and one for big trees (kernels.h) ---- */
+
+#define RNEA_PARAMS const char *fn, const char *out, const mbd_model *m, mbd_data *d, \
+    const double *q, const double *qd, const double *qdd, const mbd_load *loads, int nloads, \
+    double *tau
+#define RNEA_ARGS fn, out, m, d, q, qd, qdd, loads, nloads, tau
+static int rnea_portable(RNEA_PARAMS)
+{
+    return rnea(MBD__KERNELS_PORTABLE, 0, RNEA_ARGS);
+}
+static int rnea_portable_far(RNEA_PARAMS)
+{
+    return rnea(MBD__KERNELS_PORTABLE, 1, RNEA_ARGS);
+}
+#if defined(MBD__HAVE_AVX2_SET)
+MBD__TARGET_AVX2 static int rnea_avx2(RNEA_PARAMS)
+{
+    return rnea(MBD__KERNELS_AVX2, 0, RNEA_ARGS);
+}
+MBD__TARGET_AVX2 static int rnea_avx2_far(RNEA_PARAMS)
+{
+    return rnea(MBD__KERNELS_AVX2, 1, RNEA_ARGS);
+}
+#endif
+
+static int rnea_dispatch(RNEA_PARAMS)
+{
+    const int far = m && m->nbody >= MBD__PREFETCH_MIN_BODIES;
+#if defined(MBD__HAVE_AVX2_SET)
+    if (m && m->kernels == MBD__KERNELS_AVX2)
+        return (far ? rnea_avx2_far : rnea_avx2)(RNEA_ARGS);
+#endif
+    return (far ? rnea_portable_far : rnea_portable)(RNEA_ARGS);
+}
+
+int mbd_inverse_dynamics(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
+                         const double *qdd, const mbd_load *loads, int nloads, double *tau)
+{
+    return rnea_dispatch("mbd_inverse_dynamics", "tau", m, d, q, qd, qdd, loads, nloads, tau);
+}
+
 int mbd_bias_forces(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
                     double *h)
 {
-    static const char *fn = "mbd_bias_forces";
-    int rc = mbd__check_call(m, d, fn);
-    if (!rc)
-        rc = mbd__check_state(m, q, qd, NULL, fn);
-    if (!rc && !h)
-        rc = mbd__fail(MBD_ERR_NULL, "%s: h is NULL", fn);
-    if (rc)
-        return rc;
-    rnea(m, d, q, qd, NULL, NULL, 0, 0, h);
-    rc = mbd__check_result(h, m->nv, fn);
-    d->wrench_valid = rc == MBD_OK;
-    return rc;
+    return rnea_dispatch("mbd_bias_forces", "h", m, d, q, qd, NULL, NULL, 0, h);
 }
 
 /* ---- joint wrenches ---- */
@@ -103,11 +179,11 @@ int mbd_joint_wrench(const mbd_model *m, mbd_data *d, int body, mbd_axes axes,
         rc = mbd__fail(MBD_ERR_ARGUMENT, "%s: axes must be MBD_AXES_WORLD or MBD_AXES_BODY", fn);
     if (rc)
         return rc;
+    static const double origin[3] = { 0 };
     if (axes == MBD_AXES_WORLD) {
-        world_wrench(m, d, body, point, w);
+        world_wrench(m, d, body, point ? point : origin, w);
     } else {
         /* n_P = n_O + (O - P) x f with O the body origin */
-        static const double origin[3] = { 0 };
         const double *P = point ? point : origin, *f = d->f[body];
         double t[3], arm[3] = { -P[0], -P[1], -P[2] };
         mbd__cross3(t, arm, f + 3);
@@ -125,7 +201,7 @@ int mbd_base_wrench(const mbd_model *m, mbd_data *d, const double point[3], doub
     int rc = check_wrench_query(m, d, point, w, fn);
     if (rc)
         return rc;
-    static const double origin[3] = { 0 };
+    static const double origin[3] = { 0 };   /* NULL: the world origin */
     memset(w, 0, 6 * sizeof(double));
     for (int i = 0; i < m->nbody; i++) {
         if (m->body[i].parent >= 0)

@@ -1,17 +1,16 @@
-/* trig.h - sine and cosine of an angle together, for the joint transforms, and of four at
+/* kernels_trig.h - sine and cosine of an angle together, for the joint transforms, and of four at
  * once. libm's sin and cos cost about 110 instructions each here; joint angles are
  * moderate, so a Cody-Waite reduction by pi/2 and the classic minimax kernels on
  * [-pi/4, pi/4] (coefficients from Sun's fdlibm, accurate to about 1 ulp) do the pair in
  * about 50, and four pairs in vectors in about 80. Angles beyond 1e5 rad fall back to libm. */
-#ifndef MBD_TRIG_H
-#define MBD_TRIG_H
+#ifndef MBD_KERNELS_TRIG_H
+#define MBD_KERNELS_TRIG_H
 
 #include <float.h>
 #include <math.h>
 #include <string.h>
-#if defined(__AVX__)
-#include <immintrin.h>
-#endif
+
+#include "spatial.h"
 
 /* The reduction's rounding by 1.5 * 2^52 and the NaN tests elsewhere need IEEE arithmetic
  * as written: -ffast-math and -ffinite-math-only fold them away, and say so by a macro;
@@ -44,7 +43,7 @@
 static const double mbd__trig_coeff[12] = { MBD__SIN_COEFFS, MBD__COS_COEFFS };
 #define MBD__TRIG_K(i) mbd__trig_coeff[i]
 
-static inline void mbd__sincos(double x, double *s, double *c)
+MBD__INLINE void mbd__sincos(double x, double *s, double *c)
 {
     if (!(fabs(x) < 1e5)) {
         *s = sin(x);
@@ -85,8 +84,8 @@ static const mbd__v4t mbd__trig_coeff4[17] = { MBD__EXPAND(MBD__FOUR6, MBD__SIN_
 #endif
 
 /* sine and cosine of four angles at once, lane by lane the same kernel as mbd__sincos: the
- * joint angles of a model go through it four at a time (internal.h: mbd__joint_angles) */
-static inline void mbd__sincos4(const double x[4], double s[4], double c[4])
+ * joint angles of a model go through it four at a time (kernels.h: mbd__joint_angles) */
+MBD__INLINE void mbd__sincos4(const double x[4], double s[4], double c[4])
 {
 #if defined(MBD__TRIG_VECTORS)
     typedef long long v4i __attribute__((vector_size(32)));
@@ -101,11 +100,7 @@ static inline void mbd__sincos4(const double x[4], double s[4], double c[4])
     /* one branch for the four: a NaN fails its lane's test, so it goes to libm with the
        others */
     v4i in = (mbd__v4t)((v4i)X & 0x7fffffffffffffffll) < 1e5;
-#if defined(__AVX__)
-    if (_mm256_movemask_pd((__m256d)in) == 15) {
-#else
     if ((in[0] & in[1]) & (in[2] & in[3])) {
-#endif
         mbd__v4t y = X * K4[MBD__K_INV_PIO2] + K4[MBD__K_SHIFT];
         mbd__v4t n = y - K4[MBD__K_SHIFT];
         v4i quad = (v4i)y & 3;   /* n mod 4 sits in the low bits of y */

@@ -1,0 +1,341 @@
+/* kernels.h - the fast kernels, in one place: four-wide vectors and the padded layouts they
+ * read, the AVX2 + FMA forms of the forward step and the body wrench, the finiteness checks,
+ * and the prefetches of big trees (the sines and cosines are in kernels_trig.h).
+ *
+ * The algorithms are written once, as the book has them, and compiled into two kernel sets:
+ * portable, and AVX2 + FMA through a function target attribute. A model picks its set once,
+ * at finalize (kernels.c); the algorithms' entry points branch on it. The vector code uses
+ * only GCC/clang vector extensions, so it compiles into both sets; only the AVX2 set runs it.
+ * Every vector load and store reads or writes exactly the doubles its type declares. */
+#ifndef MBD_KERNELS_H
+#define MBD_KERNELS_H
+
+#include <string.h>
+
+#include "spatial.h"
+#include "kernels_trig.h"
+
+#if defined(__GNUC__)
+#define MBD__ASSUME(c) do { if (!(c)) __builtin_unreachable(); } while (0)
+#else
+#define MBD__ASSUME(c) ((void)0)
+#endif
+
+/* ---- the kernel sets ---- */
+
+enum { MBD__KERNELS_PORTABLE = 0, MBD__KERNELS_AVX2 = 1 };
+
+#if defined(__GNUC__) && defined(__has_builtin)
+#if __has_builtin(__builtin_shufflevector)
+#define MBD__HAVE_VECTORS 1
+#endif
+#endif
+#if defined(MBD__HAVE_VECTORS) && defined(__x86_64__)
+#define MBD__HAVE_AVX2_SET 1
+#define MBD__TARGET_AVX2 __attribute__((target("arch=x86-64-v3")))
+#endif
+
+/* The set a new model runs: AVX2 where the CPU has AVX2 and FMA, unless the environment
+ * variable MBD_KERNELS says "portable" (read once per process). */
+int mbd__kernels_default(void);
+const char *mbd__kernels_name(int set);
+
+/* ---- padded layouts for four-wide loads ---- */
+
+/* A spatial inertia with each row of I and the first moment h padded by a zero */
+typedef struct mbd__inertia4 {
+    double J[3][4];
+    double h[4];
+    double m;
+} mbd__inertia4;
+
+static inline void mbd__inertia4_set(mbd__inertia4 *out, const mbd_inertia *I)
+{
+    memset(out, 0, sizeof *out);
+    for (int i = 0; i < 3; i++) {
+        for (int j = 0; j < 3; j++)
+            out->J[i][j] = I->I[3 * i + j];
+        out->h[i] = I->h[i];
+    }
+    out->m = I->m;
+}
+
+/* A rotation E as its three cyclic diagonals, E x = d[0] x + d[1] yzx(x) + d[2] zxy(x), and
+ * for a turn about e_j alone (d[1] and d[2] then zero but at j1 and j2 respectively) as
+ * E x = d[0] x + q swap(x), swap exchanging lanes j1 and j2 and q = d[1] + d[2]; lane 3 zero */
+typedef struct mbd__rot4 {
+    double d[3][4];
+    double q[4];
+} mbd__rot4;
+
+static inline void mbd__rot4_set(mbd__rot4 *out, const double E[9])
+{
+    memset(out, 0, sizeof *out);
+    for (int i = 0; i < 3; i++) {
+        for (int k = 0; k < 3; k++)
+            out->d[k][i] = E[3 * i + (i + k) % 3];
+        out->q[i] = out->d[1][i] + out->d[2][i];
+    }
+}
+
+#if defined(MBD__HAVE_VECTORS)
+#if defined(__GNUC__) && !defined(__clang__)
+/* the vector functions are always inlined, so no vector crosses a call: the ABI note on
+   32-byte vectors without AVX does not apply */
+#pragma GCC diagnostic ignored "-Wpsabi"
+#endif
+/* ---- four-wide vectors: a 3-vector in lanes 0-2, lane 3 finite and never read ---- */
+
+typedef double mbd__v4 __attribute__((vector_size(32)));
+
+MBD__INLINE mbd__v4 mbd__load4(const double p[4])
+{
+    mbd__v4 x;
+    memcpy(&x, p, sizeof x);
+    return x;
+}
+MBD__INLINE void mbd__store4(double p[4], mbd__v4 x)
+{
+    memcpy(p, &x, sizeof x);
+}
+/* p[0..2] as one 16-byte and one 8-byte load (lane 3 zero) */
+MBD__INLINE mbd__v4 mbd__load3(const double p[3])
+{
+    typedef double v2 __attribute__((vector_size(16)));
+    v2 lo, hi = { p[2], 0.0 };
+    memcpy(&lo, p, sizeof lo);
+    return __builtin_shufflevector(lo, hi, 0, 1, 2, 3);
+}
+MBD__INLINE void mbd__store3(double p[3], mbd__v4 x)
+{
+    typedef double v2 __attribute__((vector_size(16)));
+    v2 lo = __builtin_shufflevector(x, x, 0, 1);
+    memcpy(p, &lo, sizeof lo);
+    p[2] = x[2];
+}
+MBD__INLINE mbd__v4 mbd__bcast(double x)
+{
+    return (mbd__v4){ x, x, x, x };
+}
+/* (x, y, z, 0); the zero by a mask, so that it is not a separate move */
+MBD__INLINE mbd__v4 mbd__lanes3(double x, double y, double z)
+{
+    typedef long long v4i __attribute__((vector_size(32)));
+    return (mbd__v4)((v4i)(mbd__v4){ x, y, z, z } & (v4i){ -1, -1, -1, 0 });
+}
+#define MBD__YZX(a) __builtin_shufflevector(a, a, 1, 2, 0, 3)
+#define MBD__ZXY(a) __builtin_shufflevector(a, a, 2, 0, 1, 3)
+#define MBD__LANE(a, k) __builtin_shufflevector(a, a, k, k, k, k)
+/* a x b = yzx(a yzx(b) - yzx(a) b) */
+#define MBD__CROSS4(a, b) MBD__YZX((a) * MBD__YZX(b) - MBD__YZX(a) * (b))
+
+/* swap lanes (j + 1) % 3 and (j + 2) % 3 */
+#define MBD__SWAP4(j, v) ((j) == 0 ? __builtin_shufflevector(v, v, 0, 2, 1, 3) \
+                        : (j) == 1 ? __builtin_shufflevector(v, v, 2, 1, 0, 3) \
+                                   : __builtin_shufflevector(v, v, 1, 0, 2, 3))
+
+/* f = I a + v x* I v from v = [w; u] and a = [b; c] in registers (spatial.h has the scalar
+ * form and the derivation): I v = [n; g] = [J w + h x u; m u - h x w], then
+ * f = [J b + h x c + w x n + u x g; m c - h x b + w x g] */
+MBD__INLINE void mbd__body_wrench4(double f[6], const mbd__inertia4 *I, mbd__v4 w, mbd__v4 u,
+                                   mbd__v4 b, mbd__v4 c)
+{
+    mbd__v4 j0 = mbd__load4(I->J[0]), j1 = mbd__load4(I->J[1]), j2 = mbd__load4(I->J[2]);
+    mbd__v4 h = mbd__load4(I->h), m = mbd__bcast(I->m);
+    mbd__v4 n = j0 * MBD__LANE(w, 0) + j1 * MBD__LANE(w, 1) + j2 * MBD__LANE(w, 2)
+              + MBD__CROSS4(h, u);
+    mbd__v4 g = m * u - MBD__CROSS4(h, w);
+    mbd__v4 fa = j0 * MBD__LANE(b, 0) + j1 * MBD__LANE(b, 1) + j2 * MBD__LANE(b, 2)
+               + MBD__CROSS4(h, c) + MBD__CROSS4(w, n) + MBD__CROSS4(u, g);
+    mbd__v4 fl = m * c - MBD__CROSS4(h, b) + MBD__CROSS4(w, g);
+    mbd__v4 hi = __builtin_shufflevector(fa, fl, 2, 4, 5, 6);   /* f[2..5] */
+    memcpy(f, &fa, 2 * sizeof(double));
+    memcpy(f + 2, &hi, sizeof hi);
+}
+
+/* The forward step of a revolute (revolute != 0) or prismatic joint along +e_k whose
+ * placement is (T, r), turned as for mbd__rot4_apply (turn -1: not at all): from the parent's motion vp, ap to the
+ * body's v = [w; u], a = [al; li] in out[0..3]. x is the coordinate along +e_k, (c, s) its
+ * cosine and sine (1, 0 when prismatic), xd and xdd its rate and acceleration. The scalar
+ * form, with the derivation, is mbd__aligned_motion_k (joint.h); this one differs from it
+ * only in the order of its operations. */
+MBD__INLINE void mbd__aligned_motion4_k(const int k, int revolute, double x, double c,
+                                        double s, double xd, double xdd, const int turn,
+                                        const mbd__rot4 *T, const double r[4], const double vp[6],
+                                        const double ap[6], mbd__v4 out[4])
+{
+    const int i1 = (k + 1) % 3, i2 = (k + 2) % 3;
+    const mbd__v4 ek = { k == 0, k == 1, k == 2, 0.0 };
+    const mbd__v4 pm = { i1 == 0 ? 1.0 : i2 == 0 ? -1.0 : 0.0, i1 == 1 ? 1.0 : i2 == 1 ? -1.0 : 0.0,
+                         i1 == 2 ? 1.0 : i2 == 2 ? -1.0 : 0.0, 0.0 };   /* +1 at i1, -1 at i2 */
+#define MBD__SWAP_K(v) MBD__SWAP4(k, v)
+    /* the placement: u - r x w = u + w x r, then its turn */
+    mbd__v4 w = mbd__load3(vp), u = mbd__load3(vp + 3), al = mbd__load3(ap), li = mbd__load3(ap + 3);
+    mbd__v4 rv = mbd__load4(r);
+    u += MBD__CROSS4(w, rv);
+    li += MBD__CROSS4(al, rv);
+    if (turn >= 0) {
+        /* E x = d0 x + q swap(x) for a turn about one axis, d0 x + d1 yzx(x) + d2 zxy(x) else */
+        const mbd__v4 d0 = mbd__load4(T->d[0]), q = mbd__load4(T->q);
+#define MBD__PLANE(j) do { w = d0 * w + q * MBD__SWAP4(j, w); u = d0 * u + q * MBD__SWAP4(j, u); \
+        al = d0 * al + q * MBD__SWAP4(j, al); li = d0 * li + q * MBD__SWAP4(j, li); } while (0)
+        if (turn == 0) {
+            MBD__PLANE(0);
+        } else if (turn == 1) {
+            MBD__PLANE(1);
+        } else if (turn == 2) {
+            MBD__PLANE(2);
+        } else {
+            const mbd__v4 d1 = mbd__load4(T->d[1]), d2 = mbd__load4(T->d[2]);
+            w = d0 * w + d1 * MBD__YZX(w) + d2 * MBD__ZXY(w);
+            u = d0 * u + d1 * MBD__YZX(u) + d2 * MBD__ZXY(u);
+            al = d0 * al + d1 * MBD__YZX(al) + d2 * MBD__ZXY(al);
+            li = d0 * li + d1 * MBD__YZX(li) + d2 * MBD__ZXY(li);
+        }
+#undef MBD__PLANE
+    }
+    mbd__v4 xdpm = mbd__bcast(xd) * pm;
+    if (revolute) {
+        /* X_J turns the plane (i1, i2) by -x; v += xd e_k; a += xdd e_k + v x (xd e_k) */
+        mbd__v4 P = mbd__bcast(c) * (1.0 - ek) + ek, Q = mbd__bcast(s) * pm;
+        w = P * w + Q * MBD__SWAP_K(w);
+        u = P * u + Q * MBD__SWAP_K(u);
+        al = P * al + Q * MBD__SWAP_K(al);
+        li = P * li + Q * MBD__SWAP_K(li);
+        w += mbd__bcast(xd) * ek;
+        al += mbd__bcast(xdd) * ek + xdpm * MBD__SWAP_K(w);
+        li += xdpm * MBD__SWAP_K(u);
+    } else {
+        /* X_J shifts the origin by x e_k: u -= x e_k x w; v += [0; xd e_k];
+           a += [0; xdd e_k] + v x [0; xd e_k] */
+        mbd__v4 xpm = mbd__bcast(x) * pm;
+        u += xpm * MBD__SWAP_K(w);
+        li += xpm * MBD__SWAP_K(al);
+        u += mbd__bcast(xd) * ek;
+        li += mbd__bcast(xdd) * ek + xdpm * MBD__SWAP_K(w);
+    }
+#undef MBD__SWAP_K
+    out[0] = w; out[1] = u; out[2] = al; out[3] = li;
+}
+
+/* The forward step of a floating root whose placement does not turn, with the world
+ * accelerating by [0; acc]: E = EJ and w, dw from the Tait-Bryan part (mbd__tait_bryan), p
+ * and its rates in qd[0..2], qdd[0..2]. v = vJ = [w; EJ pd], a = aJ + [0; E acc]; the
+ * linear part of a is EJ (pdd + acc) + u x w, one product with EJ for both. The columns of
+ * EJ are S's translation columns: each is stored four wide into S, its fourth lane a zero of
+ * S or overwritten by the next store. */
+MBD__INLINE void mbd__floating_root4(const double E[9], const double w[3], const double dw[3],
+                                     const double qd[3], const double qdd[3],
+                                     const double acc[3], double S[36], mbd__v4 out[4])
+{
+    mbd__v4 c0 = mbd__lanes3(E[0], E[3], E[6]), c1 = mbd__lanes3(E[1], E[4], E[7]),
+            c2 = mbd__lanes3(E[2], E[5], E[8]);
+    mbd__store4(S + 3, c0);
+    mbd__store4(S + 9, c1);
+    mbd__store4(S + 15, c2);
+    mbd__v4 wv = mbd__lanes3(w[0], w[1], w[2]), dwv = mbd__lanes3(dw[0], dw[1], dw[2]);
+    mbd__v4 u = c0 * mbd__bcast(qd[0]) + c1 * mbd__bcast(qd[1]) + c2 * mbd__bcast(qd[2]);
+    mbd__v4 li = c0 * mbd__bcast(qdd[0] + acc[0]) + c1 * mbd__bcast(qdd[1] + acc[1])
+               + c2 * mbd__bcast(qdd[2] + acc[2]) + MBD__CROSS4(u, wv);
+    out[0] = wv; out[1] = u; out[2] = dwv; out[3] = li;
+}
+
+/* t[2j], t[2j + 1] = s[j], c[j] for j = 0..3 */
+MBD__INLINE void mbd__interleave4(const double s[4], const double c[4], double t[8])
+{
+    mbd__v4 sv = mbd__load4(s), cv = mbd__load4(c);
+    mbd__v4 ev = __builtin_shufflevector(sv, cv, 0, 4, 2, 6);   /* s0 c0 s2 c2 */
+    mbd__v4 od = __builtin_shufflevector(sv, cv, 1, 5, 3, 7);
+    mbd__store4(t, __builtin_shufflevector(ev, od, 0, 1, 4, 5));
+    mbd__store4(t + 4, __builtin_shufflevector(ev, od, 2, 3, 6, 7));
+}
+
+/* ---- finiteness: x - x is +0 for a finite x and NaN otherwise, summed four lanes wide ---- */
+
+typedef mbd__v4 mbd__finite_acc_t;
+#define MBD__FINITE_SUM(acc) (((acc)[0] + (acc)[1]) + ((acc)[2] + (acc)[3]))
+/* acc += x - x over x[0..n); the last four overlap the ones before, which a finiteness
+ * test does not mind */
+MBD__INLINE void mbd__finite_acc(mbd__finite_acc_t *acc, const double *x, int n)
+{
+    if (n < 4) {
+        mbd__v4 t = { n > 0 ? x[0] : 0.0, n > 1 ? x[1] : 0.0, n > 2 ? x[2] : 0.0, 0.0 };
+        *acc += t - t;
+        return;
+    }
+    mbd__v4 v;
+    for (int i = 0; i + 4 < n; i += 4) {
+        v = mbd__load4(x + i);
+        *acc += v - v;
+    }
+    v = mbd__load4(x + n - 4);
+    *acc += v - v;
+}
+/* the same over three vectors of one length n >= 4 in one sweep */
+MBD__INLINE void mbd__finite_acc3(mbd__finite_acc_t *acc, const double *x, const double *y,
+                                  const double *z, int n)
+{
+    mbd__v4 a, b, c;
+    for (int i = 0; i + 4 < n; i += 4) {
+        a = mbd__load4(x + i); b = mbd__load4(y + i); c = mbd__load4(z + i);
+        *acc += (a - a) + (b - b) + (c - c);
+    }
+    a = mbd__load4(x + n - 4); b = mbd__load4(y + n - 4); c = mbd__load4(z + n - 4);
+    *acc += (a - a) + (b - b) + (c - c);
+}
+#else
+typedef double mbd__finite_acc_t;
+#define MBD__FINITE_SUM(acc) (acc)
+static inline void mbd__finite_acc(mbd__finite_acc_t *acc, const double *x, int n)
+{
+    for (int i = 0; i < n; i++)
+        *acc += x[i] - x[i];
+}
+static inline void mbd__finite_acc3(mbd__finite_acc_t *acc, const double *x, const double *y,
+                                    const double *z, int n)
+{
+    mbd__finite_acc(acc, x, n);
+    mbd__finite_acc(acc, y, n);
+    mbd__finite_acc(acc, z, n);
+}
+#endif
+
+/* 1 if x[0..n) are all finite */
+static inline int mbd__all_finite(const double *x, int n)
+{
+    mbd__finite_acc_t acc = { 0.0 };
+    mbd__finite_acc(&acc, x, n);
+    return MBD__FINITE_SUM(acc) == 0.0;
+}
+
+/* ---- prefetch in big trees ----
+ * In a big tree a body's parent may be anywhere earlier in the arrays, and its rows have
+ * left L2 by the time the body needs them (a chain's parent is the body just done). So the
+ * passes over trees of MBD__PREFETCH_MIN_BODIES or more ask for the parent's rows
+ * MBD__PREFETCH_AHEAD bodies ahead; in smaller ones everything stays in cache. */
+#define MBD__PREFETCH_MIN_BODIES 512
+#define MBD__PREFETCH_AHEAD 6
+#if defined(__GNUC__)
+#define MBD__PREFETCH(p, for_write) __builtin_prefetch(p, for_write)
+#else
+#define MBD__PREFETCH(p, for_write) ((void)(p))
+#endif
+/* every cache line of the row of row_bytes at p; for_write must be a constant, hence macros */
+#define MBD__PREFETCH_ROW(p, row_bytes, for_write)                                              \
+    do {                                                                                        \
+        const char *row_ = (const char *)(p);                                                   \
+        for (size_t k_ = 0; k_ < (row_bytes); k_ += 64)                                         \
+            MBD__PREFETCH(row_ + k_, for_write);                                                \
+        MBD__PREFETCH(row_ + (row_bytes) - 1, for_write);                                       \
+    } while (0)
+/* body j's parent's row of the per-body array rows, if j is a body whose parent is not the
+ * body before it (that one is still in cache) */
+#define MBD__PREFETCH_PARENT_ROW(m, j, rows, for_write)                                         \
+    do {                                                                                        \
+        const int j_ = (j);                                                                     \
+        if (j_ >= 0 && j_ < (m)->nbody && (m)->body[j_].parent >= 0 &&                          \
+            (m)->body[j_].parent != j_ - 1)                                                     \
+            MBD__PREFETCH_ROW((rows)[(m)->body[j_].parent], sizeof (rows)[0], for_write);       \
+    } while (0)
+
+#endif
