@@ -1,5 +1,5 @@
 /*
- * test_urdf.c - the URDF loader (libmbd/src/urdf.c, docs/urdf.md).
+ * test_urdf.c - the URDF loader (libmbd/src/urdf_parse.c, urdf_build.c; docs/urdf.md).
  *
  * Independent references: masses and DOF counts of the real models come from a tiny string
  * scanner written here, not from the loader; hand-written URDFs are compared with the same

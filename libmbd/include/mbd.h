@@ -9,7 +9,9 @@
  * Conventions (docs/conventions.md): SI units; z up, gravity (0, 0, -9.81) by default;
  * Tait-Bryan angles (theta, psi, phi) are intrinsic x-y'-z'' rotations, the active rotation
  * of a frame in its parent being R = Rx(theta) Ry(psi) Rz(phi); matrices are row-major;
- * spatial vectors are [angular; linear]; a wrench is [torque; force].
+ * spatial vectors are [angular; linear]; a wrench is [torque; force]. "Eq N" and "the
+ * paper" in these headers are the equations of the paper libmbd started from, restated
+ * under the same numbers in docs/paper.md.
  *
  * Status codes: zero is success, positive is a warning (the call did its work), negative an
  * error (the call changed nothing the caller can see, except output arrays). The library

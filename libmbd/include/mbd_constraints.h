@@ -1,5 +1,6 @@
 /*
- * mbd_constraints.h - constrained dynamics with Lagrange multipliers (the paper's eqs 8-16).
+ * mbd_constraints.h - constrained dynamics with Lagrange multipliers (the paper's eqs 8-16,
+ * restated in docs/paper.md).
  *
  * A constraint set holds m velocity constraints  W^T(q, t) qd + w~(q, t) = 0  (eq 9) on a
  * finalised model. Solving it means solving eq 14,
