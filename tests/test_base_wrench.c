@@ -5,7 +5,7 @@
  * the sum of the root joints' wrenches, internal load pairs leave it unchanged, joint
  * wrenches about other points and in other axes follow the shift and rotation rules, they
  * project onto tau through each joint's motion (lambda_rot = E^T n for Tait-Bryan joints,
- * CONVENTIONS.md), and at rest the base carries the weight.
+ * docs/paper.md), and at rest the base carries the weight.
  */
 #include <stdarg.h>
 #include <stddef.h>

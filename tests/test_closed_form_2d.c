@@ -2,7 +2,7 @@
  * test_closed_form_2d.c - the paper's 2D model (appendix C, eqs 35-45) built through the
  * public API and compared with the closed-form M (eq 44), H (eq 45), T (eq 40), V (eq 41).
  *
- * As CONVENTIONS.md explains, eqs 44 and 45 use the order q = [y_p z_p y_LM theta_p]
+ * As docs/paper.md explains, eqs 44 and 45 use the order q = [y_p z_p y_LM theta_p]
  * (not eq 35's). The engine's DOF order follows the tree, [y_p z_p theta_p y_LM], so every
  * comparison goes through the permutation below. Eq 45 writes g for the signed z
  * component of gravity: g = -9.81 for the default (0, 0, -9.81).

@@ -4,7 +4,7 @@
  * - The recursive engine (mass matrix, bias forces, inverse dynamics) against the 3D closed
  *   form that gen_closed_form.py derives with Lagrange's equations, on hundreds of random
  *   states (tilted and moving platform) and on random parameter sets.
- * - The platform's generalised forces against the joint wrench: [F ; E^T n] (CONVENTIONS.md).
+ * - The platform's generalised forces against the joint wrench: [F ; E^T n] (docs/paper.md).
  * - Hand-derived cases: platform at rest (weight and torques of the com offsets), the beam
  *   accelerating along y, the arm spinning at a constant rate, a tilted platform at rest.
  * - The 2D model of appendix C (eqs 44-45) against finite differences of its T and V

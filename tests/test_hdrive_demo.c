@@ -430,7 +430,7 @@ static void test_hand_profile_force(void **state)
     free(s);
 }
 
-/* the rates' conjugate forces: lambda_xyz = F (world), lambda_rot = E^T n (CONVENTIONS.md) */
+/* the rates' conjugate forces: lambda_xyz = F (world), lambda_rot = E^T n (docs/paper.md) */
 static void test_wrench_matches_lambda(void **state)
 {
     fixture *f = *state;

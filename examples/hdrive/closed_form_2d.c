@@ -2,7 +2,7 @@
  * closed_form_2d.c - the paper's 2D model (appendix C): M from eq 44, H from eq 45.
  *
  * q = [y_p z_p y_LM theta_p], the order in which eqs 44-45 are written (eq 35 lists
- * theta_p third: a slip in the paper, see CONVENTIONS.md). g is the signed z component of
+ * theta_p third: a slip in the paper, see docs/paper.md). g is the signed z component of
  * gravity (-9.81), as in eq 41: V = -g (m1 z_p + m2 (z_p + y_LM sin + z21 cos)).
  */
 #include <math.h>

@@ -6,7 +6,7 @@
  * 3 rotor+arm (revolute about the beam's e3). Generalised coordinates (eq 23):
  *   q = [x_p y_p z_p theta_p psi_p phi_p y_LM phi_RM]
  * with (x_p, y_p, z_p) the platform's geometric centre in the world and the angles the
- * paper's intrinsic x-y'-z'' Tait-Bryan angles (CONVENTIONS.md).
+ * paper's intrinsic x-y'-z'' Tait-Bryan angles (docs/paper.md).
  *
  * The model is built only through the public libmbd API (hdrive_model.c); the paper's own
  * closed forms (the 3D model from gen_closed_form.py, the 2D model of appendix C) are here
@@ -73,7 +73,7 @@ void hdrive_closed_form_lambda(const hdrive_params *p, const double q[8], const 
 /* ---- the 2D model of appendix C (closed_form_2d.c) --------------------------------------
  * Platform in the y-z plane rotating by theta_p about e1, beam sliding along the platform's
  * e2 at height z21, centres of mass at the frame origins. q = [y_p z_p y_LM theta_p]: the
- * order eqs 44-45 use (CONVENTIONS.md corrects eq 35's order). */
+ * order eqs 44-45 use (docs/paper.md corrects eq 35's order). */
 typedef struct hdrive2d_params {
     double m1, m2, J1, J2, z21;
     double g;   /* signed z component of gravity, -9.81 */
