@@ -11,9 +11,9 @@
  *   (or, unless written as a call, in libmbd/src/: internal types such as mbd_body; or as
  *   a quoted word in the tool's or the benchmarks' sources: a command-line argument), and
  *   every internal name mbd__xxx outside comments in libmbd/src/;
- * - every ```c block of README.md and docs/api.md compiles with $CC (default cc): a block
- *   with a main function as it stands, any other as the body of a function that declares
- *   the variables such fragments use (see FRAGMENT_PRELUDE).
+ * - every ```c block of README.md, docs/api.md and docs/simulation.md compiles with $CC
+ *   (default cc): a block with a main function as it stands, any other as the body of a
+ *   function that declares the variables such fragments use (see FRAGMENT_PRELUDE).
  * docs/api.md's tutorial block is examples/tutorial/main.c as it stands.
  * One test feeds the checker a wrong path, a wrong name and a broken block, so that it is
  * seen to fail.
@@ -508,7 +508,8 @@ static void test_docs_name_what_exists(void **state)
             continue;
         char *text = read_all(f);
         assert_non_null(text);
-        bad += check_doc(f, text, "docs/", &t, strcmp(f, "docs/api.md") == 0, tmp);
+        int compile = strcmp(f, "docs/api.md") == 0 || strcmp(f, "docs/simulation.md") == 0;
+        bad += check_doc(f, text, "docs/", &t, compile, tmp);
         free(text);
         docs++;
     }
