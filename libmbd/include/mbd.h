@@ -131,6 +131,10 @@ typedef struct mbd_body_def {
     int has_limits;            /* nonzero: lower..upper (rad or m), effort, velocity are set */
     double lower, upper, effort, velocity;
     double damping, friction;  /* viscous (N m s/rad or N s/m) and Coulomb (N m or N) */
+    /* rotor inertia reflected onto each DOF of the joint (kg m^2 for a rotation, kg for a
+       translation; a gear of ratio n on a rotor of inertia J gives n^2 J): M gains it on
+       its diagonal, and every algorithm uses it (RNEA, CRBA, ABA, energy, constraints) */
+    double armature;
 } mbd_body_def;
 
 /* A fixed, massless body at the parent's origin, axis z; parent MBD_WORLD. */

@@ -154,8 +154,10 @@ static int singular(const mbd_model *m, int i, int j)
 {
     return mbd__fail(MBD_ERR_SINGULAR,
                      "mbd_forward_dynamics: the articulated inertia of body '%s' is singular "
-                     "along DOF '%s' (a massless subtree on a moving joint, or a Tait-Bryan "
-                     "joint at gimbal lock)", m->def[i].name, m->dof_name[m->body[i].vadr + j]);
+                     "along DOF '%s': a massless subtree on a moving joint (give the joint "
+                     "armature, mbd_body_def.armature, or make it fixed), or a Tait-Bryan "
+                     "joint at gimbal lock (a free joint has none)", m->def[i].name,
+                     m->dof_name[m->body[i].vadr + j]);
 }
 
 MBD__INLINE int aba_passes(const int ks, const int far, const mbd_model *m, mbd_data *d,
@@ -211,7 +213,7 @@ MBD__INLINE int aba_passes(const int ks, const int far, const mbd_model *m, mbd_
                     sc += fabs(s[l]) * sq[l];
                     x += s[l] * pA[l];
                 }
-                scale[j] = sc * sc;
+                scale[j] = sc * sc + (m->armature ? m->armature[va + j] : 0.0);
                 u[j] = tau[va + j] - x;
                 for (int r = 0; r <= j; r++) {
                     const double *ur = U + 6 * r;
@@ -219,6 +221,8 @@ MBD__INLINE int aba_passes(const int ks, const int far, const mbd_model *m, mbd_
                              + s[3] * ur[3] + s[4] * ur[4] + s[5] * ur[5];
                     D[j * k + r] = D[r * k + j] = y;
                 }
+                if (m->armature)   /* the rotor's inertia on this DOF */
+                    D[j * k + j] += m->armature[va + j];
             }
             int bad = spd_inverse(k, D, scale, Dinv);
             if (bad >= 0)

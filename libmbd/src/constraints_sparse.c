@@ -237,8 +237,9 @@ static void assemble_mass(mbd_constraints *cs, mbd_data *d)
             for (int r = 0; r < nj; r++)
                 for (int k = (j == i ? r : 0); k < ni; k++) {
                     const double *s = Sj + 6 * r, *f = F + 6 * k;
+                    double arm = j == i && k == r && m->armature ? m->armature[b->vadr + k] : 0.0;
                     Ax[cs->crba_pos[t++]] = s[0] * f[0] + s[1] * f[1] + s[2] * f[2]
-                                          + s[3] * f[3] + s[4] * f[4] + s[5] * f[5];
+                                          + s[3] * f[3] + s[4] * f[4] + s[5] * f[5] + arm;
                 }
             int p = m->body[j].parent;
             if (p < 0)

@@ -92,6 +92,9 @@ int mbd_mass_matrix(const mbd_model *m, mbd_data *d, const double *q, double *M)
                 }
         }
     }
+    if (m->armature)
+        for (int k = 0; k < nv; k++)
+            M[(size_t)k * nv + k] += m->armature[k];
     /* overflow shows on the diagonal: M is positive semi-definite, |M_ij| <= sqrt(M_ii M_jj),
        so an O(nv) check stands for the O(nv^2) one */
     for (int i = 0; i < nv; i++)

@@ -27,6 +27,9 @@ int mbd_energy(const mbd_model *m, mbd_data *d, const double *q, const double *q
         for (int k = 0; k < 3; k++)
             V -= m->gravity[k] * (I->m * d->p0[i][k] + c[k]);
     }
+    if (m->armature && qd)   /* the rotors: 1/2 J_a qd^2 */
+        for (int k = 0; k < m->nv; k++)
+            T += 0.5 * m->armature[k] * qd[k] * qd[k];
     if (kinetic)
         *kinetic = T;
     if (potential)

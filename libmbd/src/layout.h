@@ -50,6 +50,7 @@ struct mbd_model {
     int warning_count;
     /* forward dynamics (aba.c, mass_factor.c) */
     int *dof_parent;         /* nv: the DOF before each DOF on its path to the root, or -1 */
+    double *armature;        /* nv: each DOF's armature, or NULL when every one is zero */
     size_t *dof_row;         /* nv + 1: start of each DOF's row of ancestors in mbd_data.Mrow */
     /* RNEA keeps a body's v and a only until its last child has read them: in slots of
        mbd_data.va, reused, so that they stay in cache however big the tree (model.c) */

@@ -43,7 +43,7 @@ static void crba_sparse(const mbd_model *m, mbd_data *d)
                 double x = s[0] * f[0] + s[1] * f[1] + s[2] * f[2]
                          + s[3] * f[3] + s[4] * f[4] + s[5] * f[5];
                 if (r == k)
-                    d->Mdiag[vi + k] = x;
+                    d->Mdiag[vi + k] = x + (m->armature ? m->armature[vi + k] : 0.0);
                 else
                     row[k - 1 - r] = x;
             }

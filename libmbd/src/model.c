@@ -74,6 +74,7 @@ void mbd_model_free(mbd_model *m)
     mbd__free(m->warnings);
     /* forward dynamics (aba.c, mass_factor.c) */
     mbd__free(m->dof_parent);
+    mbd__free(m->armature);
     mbd__free(m->dof_row);
     mbd__free(m->motion_slot);
     mbd__free(m->tree_E);
@@ -230,6 +231,10 @@ static int def_nonfinite(const mbd_body_def *d, const char **field)
         *field = "damping/friction";
         return 1;
     }
+    if (!isfinite(d->armature)) {
+        *field = "armature";
+        return 1;
+    }
     return 0;
 }
 
@@ -258,6 +263,8 @@ int mbd_model_add_body(mbd_model *m, const mbd_body_def *d, int *id)
     const char *field;
     if (def_nonfinite(d, &field))
         return mbd__fail(MBD_ERR_NONFINITE, "body '%s': non-finite %s", name, field);
+    if (d->armature < 0.0)
+        return mbd__fail(MBD_ERR_ARGUMENT, "body '%s': negative armature %g", name, d->armature);
 
     mbd_body b;
     memset(&b, 0, sizeof b);
@@ -454,6 +461,8 @@ int mbd_model_finalize(mbd_model *m)
        and where its row of ancestors starts in the tree-sparse mass matrix */
     mbd__free(m->dof_parent);
     mbd__free(m->dof_row);
+    mbd__free(m->armature);
+    m->armature = NULL;
     m->dof_parent = mbd__calloc((size_t)(nv ? nv : 1), sizeof *m->dof_parent);
     m->dof_row = mbd__calloc((size_t)nv + 1, sizeof *m->dof_row);
     int *last_dof = mbd__calloc((size_t)m->nbody, sizeof *last_dof);
@@ -477,6 +486,13 @@ int mbd_model_finalize(mbd_model *m)
         list_joint_angles(m, nq) != MBD_OK)
         return mbd__fail(MBD_ERR_NOMEM, "mbd_model_finalize: out of memory");
     m->kernels = mbd__kernels_default();
+    for (int i = 0; i < m->nbody && !m->armature; i++)
+        if (m->def[i].armature > 0.0 && m->body[i].nv > 0 &&
+            !(m->armature = mbd__calloc((size_t)nv, sizeof *m->armature)))
+            return mbd__fail(MBD_ERR_NOMEM, "mbd_model_finalize: out of memory");
+    for (int i = 0; i < m->nbody && m->armature; i++)
+        for (int k = 0; k < m->body[i].nv; k++)
+            m->armature[m->body[i].vadr + k] = m->def[i].armature;
     static const char *sph[] = { "theta", "psi", "phi" };
     static const char *flt[] = { "x", "y", "z", "theta", "psi", "phi" };
     static const char *fre[] = { "vx", "vy", "vz", "wx", "wy", "wz" };

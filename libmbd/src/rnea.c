@@ -75,6 +75,9 @@ MBD__INLINE int rnea(const int ks, const int far, const char *fn, const char *ou
     if (nloads)
         mbd__subtract_loads(m, d, loads, nloads, need_poses);
     backward_pass(far, m, d, q, tau);
+    if (m->armature)   /* the rotors' inertia on their own coordinates: tau += J_a qdd */
+        for (int k = 0; k < m->nv; k++)
+            tau[k] += m->armature[k] * qdd[k];
     rc = mbd__check_result(tau, m->nv, fn);
     d->wrench_valid = rc == MBD_OK;
     return rc;
