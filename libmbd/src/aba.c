@@ -5,11 +5,14 @@
  *   2. leaves to root: U_i = IA_i S_i, D_i = S_i^T U_i, u_i = tau_i - S_i^T pA_i and the
  *      articulated inertia and bias force handed to the parent
  *   3. root to leaves: qdd_i = D_i^-1 (u_i - U_i^T a'_i), a_i = a'_i + S_i qdd_i
- * Gravity enters as the world's upward acceleration, as in RNEA. An articulated inertia is
- * kept as three 3x3 blocks [A B; B^T C] (force = [A w + B v; B^T w + C v]): 27 doubles. */
+ * Gravity enters as the world's upward acceleration, as in RNEA. Articulated inertias are
+ * kept as 3x3 blocks (articulated.h). An aligned joint (S = +-e_j, joint.h) takes the
+ * short form of each step: U is a column of IA, D one of its entries, and its transform a
+ * plane rotation and a shift. */
 #include <math.h>
 #include <string.h>
 
+#include "articulated.h"
 #include "internal.h"
 
 /* a pivot of D_i's Cholesky factor at or below this fraction of its scale is singular:
@@ -17,135 +20,46 @@
  * a Tait-Bryan joint within |cos psi| < ~1e-6 of gimbal lock are both caught */
 #define PIVOT_TOL 1e-12
 
-/* ---- articulated inertias as blocks A (angular), B (coupling), C (linear) ---- */
-
-static inline void abi_from_inertia(double IA[27], const mbd_inertia *I)
-{
-    const double *h = I->h;
-    memcpy(IA, I->I, 9 * sizeof(double));
-    /* B v = h x v */
-    double *B = IA + 9, *C = IA + 18;
-    B[0] = 0.0;    B[1] = -h[2]; B[2] = h[1];
-    B[3] = h[2];   B[4] = 0.0;   B[5] = -h[0];
-    B[6] = -h[1];  B[7] = h[0];  B[8] = 0.0;
-    memset(C, 0, 9 * sizeof(double));
-    C[0] = C[4] = C[8] = I->m;
-}
-
-/* out = IA m (out must not alias) */
-static inline void abi_apply(double out[6], const double IA[27], const double m[6])
-{
-    const double *A = IA, *B = IA + 9, *C = IA + 18;
-    for (int i = 0; i < 3; i++) {
-        out[i] = A[3 * i] * m[0] + A[3 * i + 1] * m[1] + A[3 * i + 2] * m[2]
-               + B[3 * i] * m[3] + B[3 * i + 1] * m[4] + B[3 * i + 2] * m[5];
-        out[3 + i] = B[i] * m[0] + B[3 + i] * m[1] + B[6 + i] * m[2]
-                   + C[3 * i] * m[3] + C[3 * i + 1] * m[4] + C[3 * i + 2] * m[5];
-    }
-}
-
-/* out = E^T M E for a 3x3 M (out must not alias) */
-static inline void rotate_back(double out[9], const double E[9], const double M[9])
-{
-    double T[9];
-    mbd__mat3_mul(T, M, E);
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++)
-            out[3 * i + j] = E[i] * T[j] + E[3 + i] * T[3 + j] + E[6 + i] * T[6 + j];
-}
-
-/* the same for a symmetric M: the upper triangle, mirrored */
-static inline void rotate_back_sym(double out[9], const double E[9], const double M[9])
-{
-    double T[9];
-    mbd__mat3_mul(T, M, E);
-    for (int i = 0; i < 3; i++)
-        for (int j = i; j < 3; j++)
-            out[3 * i + j] = out[3 * j + i] =
-                E[i] * T[j] + E[3 + i] * T[3 + j] + E[6 + i] * T[6 + j];
-}
-
-/* acc += X^T Ia X: rotate the blocks into the parent's axes (A' = E^T A E, ...), then move
- * the reference point by r: C'' = C', B'' = B' + rx C', A'' = A' + rx B'^T - B'' rx */
-static inline void abi_add_to_parent(double acc[27], const mbd_xform *X, const double Ia[27])
-{
-    const double *r = X->r;
-    double A[9], B[9], C[9], rC[9];
-    rotate_back_sym(A, X->E, Ia);
-    rotate_back(B, X->E, Ia + 9);
-    rotate_back_sym(C, X->E, Ia + 18);
-    /* rx C', column by column */
-    for (int j = 0; j < 3; j++) {
-        double col[3] = { C[j], C[3 + j], C[6 + j] }, t[3];
-        mbd__cross3(t, r, col);
-        rC[j] = t[0]; rC[3 + j] = t[1]; rC[6 + j] = t[2];
-    }
-    for (int k = 0; k < 9; k++)
-        B[k] += rC[k];
-    /* rx B'^T has column j = r x (row j of B'), with B' = B'' - rx C' */
-    double rBt[9], Brx[9];
-    for (int j = 0; j < 3; j++) {
-        double row[3] = { B[3 * j] - rC[3 * j], B[3 * j + 1] - rC[3 * j + 1],
-                          B[3 * j + 2] - rC[3 * j + 2] }, t[3];
-        mbd__cross3(t, r, row);
-        rBt[j] = t[0]; rBt[3 + j] = t[1]; rBt[6 + j] = t[2];
-        /* row j of B'' rx = (row j of B'') x r */
-        double b[3] = { B[3 * j], B[3 * j + 1], B[3 * j + 2] };
-        mbd__cross3(Brx + 3 * j, b, r);
-    }
-    for (int k = 0; k < 9; k++) {
-        acc[k] += A[k] + rBt[k] - Brx[k];
-        acc[9 + k] += B[k];
-        acc[18 + k] += C[k];
-    }
-}
-
 /* ---- D_i = S^T IA S: its inverse, with the singularity test ---- */
 
-/* Inverts the symmetric k x k matrix D (k <= 6, row-major) by Cholesky. Pivot j must exceed
- * PIVOT_TOL * scale[j]; otherwise returns j (D is singular or indefinite), else -1. */
-static int spd_inverse(int k, const double *D, const double *scale, double *Dinv)
+/* The Cholesky factor L of the symmetric k x k matrix D (k <= 6, row-major), lower, its
+ * diagonal stored inverted. Pivot j must exceed PIVOT_TOL * scale[j]; otherwise returns j
+ * (D is singular or indefinite), else -1. */
+static int spd_factor(int k, const double *D, const double *scale, double *L)
 {
-    if (k == 1) {
-        if (!(D[0] > PIVOT_TOL * scale[0]))
-            return 0;
-        Dinv[0] = 1.0 / D[0];
-        return -1;
-    }
-    double L[36], Li[36];
     for (int j = 0; j < k; j++) {
         double p = D[j * k + j];
         for (int l = 0; l < j; l++)
             p -= L[j * k + l] * L[j * k + l];
         if (!(p > PIVOT_TOL * scale[j]))
             return j;
-        double s = sqrt(p);
-        L[j * k + j] = s;
+        double inv = 1.0 / sqrt(p);
+        L[j * k + j] = inv;
         for (int i = j + 1; i < k; i++) {
             double x = D[i * k + j];
             for (int l = 0; l < j; l++)
                 x -= L[i * k + l] * L[j * k + l];
-            L[i * k + j] = x / s;
+            L[i * k + j] = x * inv;
         }
     }
-    /* Li = L^-1 (lower triangular), then D^-1 = Li^T Li */
-    for (int j = 0; j < k; j++) {
-        Li[j * k + j] = 1.0 / L[j * k + j];
-        for (int i = j + 1; i < k; i++) {
-            double x = 0.0;
-            for (int l = j; l < i; l++)
-                x -= L[i * k + l] * Li[l * k + j];
-            Li[i * k + j] = x / L[i * k + i];
-        }
-    }
-    for (int i = 0; i < k; i++)
-        for (int j = i; j < k; j++) {
-            double x = 0.0;
-            for (int l = j; l < k; l++)
-                x += Li[l * k + i] * Li[l * k + j];
-            Dinv[i * k + j] = Dinv[j * k + i] = x;
-        }
     return -1;
+}
+
+/* x = D^-1 x from spd_factor's L: L y = x, then L^T x = y */
+static void spd_solve(int k, const double *L, double *x)
+{
+    for (int i = 0; i < k; i++) {
+        double y = x[i];
+        for (int l = 0; l < i; l++)
+            y -= L[i * k + l] * x[l];
+        x[i] = y * L[i * k + i];
+    }
+    for (int i = k - 1; i >= 0; i--) {
+        double y = x[i];
+        for (int l = i + 1; l < k; l++)
+            y -= L[l * k + i] * x[l];
+        x[i] = y * L[i * k + i];
+    }
 }
 
 /* ---- the algorithm ---- */
@@ -158,6 +72,109 @@ static int singular(const mbd_model *m, int i, int j)
                      "armature, mbd_body_def.armature, or make it fixed), or a Tait-Bryan "
                      "joint at gimbal lock (a free joint has none)", m->def[i].name,
                      m->dof_name[m->body[i].vadr + j]);
+}
+
+/* Pass 2's step for body i with a joint of k = nv DOFs: U = IA S, D = S^T U (+ armature),
+ * D^-1, u = tau - S^T pA, then IA -= U D^-1 U^T and pA += U D^-1 u (for the parent).
+ * Returns the DOF along which D is singular, or -1. */
+MBD__INLINE int articulate(const mbd_model *m, mbd_data *d, int i, const double *tau)
+{
+    const mbd_body *b = &m->body[i];
+    const int k = b->nv, va = b->vadr;
+    const double *S = d->S + 6 * va;
+    double *IA = d->IA[i], *pA = d->f[i];
+    double *U = d->U + 6 * va, *Dinv = d->Dinv + 6 * va, *u = d->u + va;
+    if (k == 0)
+        return -1;
+    double D[36], scale[6], sq[6];
+    /* scale_j = (sum_l |S_lj| sqrt(IA_ll))^2 >= sum |S| |IA| |S|: the size of the terms that
+       make up D_jj, whatever the units of the column */
+    sq[0] = sqrt(fabs(IA[0]));  sq[1] = sqrt(fabs(IA[4]));  sq[2] = sqrt(fabs(IA[8]));
+    sq[3] = sqrt(fabs(IA[18])); sq[4] = sqrt(fabs(IA[22])); sq[5] = sqrt(fabs(IA[26]));
+    for (int j = 0; j < k; j++) {
+        const double *s = S + 6 * j;
+        mbd__abi_apply(U + 6 * j, IA, s);
+        double sc = 0.0, x = 0.0;
+        MBD__UNROLL
+        for (int l = 0; l < 6; l++) {
+            sc += fabs(s[l]) * sq[l];
+            x += s[l] * pA[l];
+        }
+        double arm = m->armature ? m->armature[va + j] : 0.0;
+        scale[j] = sc * sc + arm;
+        u[j] = tau[va + j] - x;
+        for (int r = 0; r <= j; r++) {
+            const double *ur = U + 6 * r;
+            double y = s[0] * ur[0] + s[1] * ur[1] + s[2] * ur[2]
+                     + s[3] * ur[3] + s[4] * ur[4] + s[5] * ur[5];
+            D[j * k + r] = D[r * k + j] = y;
+        }
+        D[j * k + j] += arm;
+    }
+    int bad = spd_factor(k, D, scale, Dinv);   /* Dinv holds D's factor */
+    if (bad >= 0 || b->parent < 0)
+        return bad;
+    double W[6][6];   /* W = U D^-1, row by row: W_r^T = D^-1 U_r^T */
+    for (int r = 0; r < 6; r++) {
+        double x[6];
+        for (int j = 0; j < k; j++)
+            x[j] = U[6 * j + r];
+        spd_solve(k, Dinv, x);
+        for (int j = 0; j < k; j++)
+            W[j][r] = x[j];
+    }
+    for (int j = 0; j < k; j++) {
+        mbd__abi_subtract(IA, W[j], U + 6 * j);
+        MBD__UNROLL
+        for (int l = 0; l < 6; l++)
+            pA[l] += W[j][l] * u[j];
+    }
+    return -1;
+}
+
+/* The same for an aligned joint, S = sg e_j: U = sg (column j of IA), D = IA_jj */
+MBD__INLINE int articulate_aligned(const mbd_model *m, mbd_data *d, int i, const double *tau)
+{
+    const mbd_body *b = &m->body[i];
+    const int va = b->vadr, j = b->type == MBD_JOINT_REVOLUTE ? b->axis_k : 3 + b->axis_k;
+    const double sg = b->axis[b->axis_k];
+    double *IA = d->IA[i], *pA = d->f[i], *U = d->U + 6 * va, col[6];
+    mbd__abi_column(col, IA, j);
+    double arm = m->armature ? m->armature[va] : 0.0, D = col[j] + arm;
+    if (!(D > PIVOT_TOL * (fabs(col[j]) + arm)))
+        return 0;
+    double Dinv = 1.0 / D, u = tau[va] - sg * pA[j];
+    d->Dinv[6 * va] = Dinv;
+    d->u[va] = u;
+    MBD__UNROLL
+    for (int l = 0; l < 6; l++)
+        U[l] = sg * col[l];
+    if (b->parent < 0)
+        return -1;
+    double W[6];   /* U D^-1, and U D^-1 u = W sg u */
+    MBD__UNROLL
+    for (int l = 0; l < 6; l++)
+        W[l] = col[l] * Dinv;
+    mbd__abi_subtract(IA, W, col);
+    MBD__UNROLL
+    for (int l = 0; l < 6; l++)
+        pA[l] += W[l] * (sg * u);
+    return -1;
+}
+
+/* acc += X^T Ia X for an aligned joint whose placement does not turn: X's rotation is the
+ * joint's plane turn (revolute) or none (prismatic), its origin X->r */
+MBD__INLINE void add_to_parent_aligned(const mbd_body *b, const mbd_xform *X, const double Ia[27],
+                                  double acc[27])
+{
+    const int k = b->axis_k, revolute = b->type == MBD_JOINT_REVOLUTE;
+    const int i1 = (k + 1) % 3, i2 = (k + 2) % 3;
+    double c = X->E[3 * i1 + i1], s = X->E[3 * i1 + i2];
+    switch (k) {
+    case 0: mbd__abi_add_to_parent_k(0, revolute, c, s, X->r, acc, Ia); break;
+    case 1: mbd__abi_add_to_parent_k(1, revolute, c, s, X->r, acc, Ia); break;
+    default: mbd__abi_add_to_parent_k(2, revolute, c, s, X->r, acc, Ia); break;
+    }
 }
 
 MBD__INLINE int aba_passes(const int ks, const int far, const mbd_model *m, mbd_data *d,
@@ -178,7 +195,7 @@ MBD__INLINE int aba_passes(const int ks, const int far, const mbd_model *m, mbd_
             MBD__PREFETCH_PARENT_ROW(m, i + MBD__PREFETCH_AHEAD, d->v, 0);
         mbd__body_step(ks, m, d, i, q, qd, d->zero_rates, p < 0 ? NULL : d->v[p], still, d->v[i],
                        d->a[i], NULL, NULL);
-        abi_from_inertia(d->IA[i], &m->inertia[i]);
+        mbd__abi_from_inertia(d->IA[i], &m->inertia[i]);
         mbd__body_wrench_of(ks, m, i, d->v[i], still, d->f[i]);   /* v x* I v */
     }
     d->q_valid = 1;
@@ -191,73 +208,26 @@ MBD__INLINE int aba_passes(const int ks, const int far, const mbd_model *m, mbd_
        Ia = IA - U D^-1 U^T and pa = pA + Ia c + U D^-1 u */
     for (int i = n - 1; i >= 0; i--) {
         const mbd_body *b = &m->body[i];
-        const int k = b->nv, va = b->vadr;
-        const double *S = d->S + 6 * va;
-        double *IA = d->IA[i], *pA = d->f[i];
-        double *U = d->U + 6 * va, *Dinv = d->Dinv + 6 * va, *u = d->u + va;
         if (far) {
             MBD__PREFETCH_PARENT_ROW(m, i - MBD__PREFETCH_AHEAD, d->IA, 1);
             MBD__PREFETCH_PARENT_ROW(m, i - MBD__PREFETCH_AHEAD, d->f, 1);
         }
-        if (k > 0) {
-            double D[36], scale[6], sq[6];
-            /* scale_j = (sum_l |S_lj| sqrt(IA_ll))^2 >= sum |S| |IA| |S|: the size of the
-               terms that make up D_jj, whatever the units of the column */
-            sq[0] = sqrt(fabs(IA[0]));  sq[1] = sqrt(fabs(IA[4]));  sq[2] = sqrt(fabs(IA[8]));
-            sq[3] = sqrt(fabs(IA[18])); sq[4] = sqrt(fabs(IA[22])); sq[5] = sqrt(fabs(IA[26]));
-            for (int j = 0; j < k; j++) {
-                const double *s = S + 6 * j;
-                abi_apply(U + 6 * j, IA, s);
-                double sc = 0.0, x = 0.0;
-                for (int l = 0; l < 6; l++) {
-                    sc += fabs(s[l]) * sq[l];
-                    x += s[l] * pA[l];
-                }
-                scale[j] = sc * sc + (m->armature ? m->armature[va + j] : 0.0);
-                u[j] = tau[va + j] - x;
-                for (int r = 0; r <= j; r++) {
-                    const double *ur = U + 6 * r;
-                    double y = s[0] * ur[0] + s[1] * ur[1] + s[2] * ur[2]
-                             + s[3] * ur[3] + s[4] * ur[4] + s[5] * ur[5];
-                    D[j * k + r] = D[r * k + j] = y;
-                }
-                if (m->armature)   /* the rotor's inertia on this DOF */
-                    D[j * k + j] += m->armature[va + j];
-            }
-            int bad = spd_inverse(k, D, scale, Dinv);
-            if (bad >= 0)
-                return singular(m, i, bad);
-        }
+        int bad = b->axis_k >= 0 ? articulate_aligned(m, d, i, tau) : articulate(m, d, i, tau);
+        if (bad >= 0)
+            return singular(m, i, bad);
         if (b->parent < 0)
             continue;
-        /* W = U D^-1; Ia = IA - W U^T (symmetric), pa = pA + Ia c + W u */
         double pa[6];
-        for (int j = 0; j < k; j++) {
-            double W[6] = { 0 };
-            for (int r = 0; r < k; r++) {
-                const double *ur = U + 6 * r, dr = Dinv[r * k + j];
-                for (int l = 0; l < 6; l++)
-                    W[l] += ur[l] * dr;
-            }
-            const double *uj = U + 6 * j;
-            double *A = IA, *B = IA + 9, *C = IA + 18;
-            for (int s = 0; s < 3; s++)
-                for (int t = 0; t < 3; t++) {
-                    A[3 * s + t] -= W[s] * uj[t];
-                    B[3 * s + t] -= W[s] * uj[3 + t];
-                    C[3 * s + t] -= W[3 + s] * uj[3 + t];
-                }
-            for (int l = 0; l < 6; l++)
-                pA[l] += W[l] * u[j];
-        }
-        abi_apply(pa, IA, d->a[i]);
+        mbd__abi_apply(pa, d->IA[i], d->a[i]);
+        MBD__UNROLL
         for (int l = 0; l < 6; l++)
-            pa[l] += pA[l];
-        abi_add_to_parent(d->IA[b->parent], &d->X[i], IA);
-        double t[6];
-        mbd__xform_force_inv(t, &d->X[i], pa);
-        for (int l = 0; l < 6; l++)
-            d->f[b->parent][l] += t[l];
+            pa[l] += d->f[i][l];
+        const mbd_xform *X = &d->X[i];
+        if (b->axis_k >= 0 && !b->tree_rotates)
+            add_to_parent_aligned(b, X, d->IA[i], d->IA[b->parent]);
+        else
+            mbd__abi_add_to_parent(d->IA[b->parent], X, d->IA[i]);
+        mbd__joint_to_parent(b, X, d->trig + 2 * b->angle, q + b->qadr, pa, d->f[b->parent]);
     }
 
     /* pass 3, root to leaves: a' = X a_parent + c, qdd = D^-1 (u - U^T a'), a = a' + S qdd */
@@ -274,22 +244,30 @@ MBD__INLINE int aba_passes(const int ks, const int far, const mbd_model *m, mbd_
         } else {
             mbd__xform_motion(a, &d->X[i], d->a[b->parent]);
         }
+        MBD__UNROLL
         for (int l = 0; l < 6; l++)
             a[l] += d->a[i][l];
-        if (k > 0) {
-            const double *U = d->U + 6 * va, *Dinv = d->Dinv + 6 * va, *S = d->S + 6 * va;
+        const double *U = d->U + 6 * va, *Dinv = d->Dinv + 6 * va;
+        if (b->axis_k >= 0) {   /* S = sg e_j */
+            const int j = b->type == MBD_JOINT_REVOLUTE ? b->axis_k : 3 + b->axis_k;
+            double x = Dinv[0] * (d->u[va] - (U[0] * a[0] + U[1] * a[1] + U[2] * a[2]
+                                             + U[3] * a[3] + U[4] * a[4] + U[5] * a[5]));
+            qdd[va] = x;
+            a[j] += b->axis[b->axis_k] * x;
+        } else if (k > 0) {
+            const double *S = d->S + 6 * va;
             double e[6];
             for (int j = 0; j < k; j++) {
                 const double *uj = U + 6 * j;
                 e[j] = d->u[va + j] - (uj[0] * a[0] + uj[1] * a[1] + uj[2] * a[2]
                                        + uj[3] * a[3] + uj[4] * a[4] + uj[5] * a[5]);
             }
+            spd_solve(k, Dinv, e);   /* Dinv holds D's factor */
             for (int j = 0; j < k; j++) {
-                double x = 0.0;
-                for (int r = 0; r < k; r++)
-                    x += Dinv[j * k + r] * e[r];
+                double x = e[j];
                 qdd[va + j] = x;
                 const double *s = S + 6 * j;
+                MBD__UNROLL
                 for (int l = 0; l < 6; l++)
                     a[l] += s[l] * x;
             }

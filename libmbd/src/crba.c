@@ -21,7 +21,7 @@ static inline void rotate6(double out[6], const double R0[9], const double x[6])
     mbd__mat3_vec(out + 3, R0, x + 3);
 }
 
-void mbd__composite_inertias(const mbd_model *m, mbd_data *d)
+MBD__INLINE void composite_inertias(const mbd_model *m, mbd_data *d)
 {
     /* backward pass over bodies, accumulate composite inertias */
     for (int i = 0; i < m->nbody; i++)
@@ -33,22 +33,19 @@ void mbd__composite_inertias(const mbd_model *m, mbd_data *d)
     }
 }
 
-int mbd_mass_matrix(const mbd_model *m, mbd_data *d, const double *q, double *M)
+void mbd__composite_inertias(const mbd_model *m, mbd_data *d)
 {
-    static const char *fn = "mbd_mass_matrix";
-    int rc = mbd__check_call(m, d, fn);
-    if (!rc)
-        rc = mbd__check_state(m, q, NULL, NULL, fn);
-    if (!rc && !M)
-        rc = mbd__fail(MBD_ERR_NULL, "%s: M is NULL", fn);
-    if (rc)
-        return rc;
+    composite_inertias(m, d);
+}
+
+MBD__INLINE void crba(const mbd_model *m, mbd_data *d, const double *q, double *M)
+{
     const int nv = m->nv;
-    mbd__update_transforms(m, d, q);
-    mbd__update_poses(m, d);
+    mbd__joint_transforms(m, d, q);
+    mbd__world_poses(m, d);
     memset(M, 0, (size_t)nv * (size_t)nv * sizeof *M);
 
-    mbd__composite_inertias(m, d);
+    composite_inertias(m, d);
 
     /* world-axes motion subspaces, and the arms from parent origins to body origins */
     for (int i = 0; i < m->nbody; i++) {
@@ -95,8 +92,40 @@ int mbd_mass_matrix(const mbd_model *m, mbd_data *d, const double *q, double *M)
     if (m->armature)
         for (int k = 0; k < nv; k++)
             M[(size_t)k * nv + k] += m->armature[k];
+}
+
+/* one copy per kernel set (kernels.h): the same scalar code, compiled for each */
+static void crba_portable(const mbd_model *m, mbd_data *d, const double *q, double *M)
+{
+    crba(m, d, q, M);
+}
+#if defined(MBD__HAVE_AVX2_SET)
+MBD__TARGET_AVX2 static void crba_avx2(const mbd_model *m, mbd_data *d, const double *q,
+                                       double *M)
+{
+    crba(m, d, q, M);
+}
+#endif
+
+int mbd_mass_matrix(const mbd_model *m, mbd_data *d, const double *q, double *M)
+{
+    static const char *fn = "mbd_mass_matrix";
+    int rc = mbd__check_call(m, d, fn);
+    if (!rc)
+        rc = mbd__check_state(m, q, NULL, NULL, fn);
+    if (!rc && !M)
+        rc = mbd__fail(MBD_ERR_NULL, "%s: M is NULL", fn);
+    if (rc)
+        return rc;
+#if defined(MBD__HAVE_AVX2_SET)
+    if (m->kernels == MBD__KERNELS_AVX2)
+        crba_avx2(m, d, q, M);
+    else
+#endif
+        crba_portable(m, d, q, M);
     /* overflow shows on the diagonal: M is positive semi-definite, |M_ij| <= sqrt(M_ii M_jj),
        so an O(nv) check stands for the O(nv^2) one */
+    const int nv = m->nv;
     for (int i = 0; i < nv; i++)
         if (mbd__check_result(&M[(size_t)i * nv + i], 1, fn))
             return MBD_ERR_NONFINITE;

@@ -533,4 +533,49 @@ MBD__INLINE void mbd__body_step(const int ks, const mbd_model *m, mbd_data *d, i
         mbd__body_wrench_of(ks, m, i, v, a, f);
 }
 
+/* X_i of every body for q, and S where it depends on q (mbd__update_transforms) */
+MBD__INLINE void mbd__joint_transforms(const mbd_model *m, mbd_data *d, const double *q)
+{
+    mbd__joint_angles(m, d, q);
+    for (int i = 0; i < m->nbody; i++) {
+        const mbd_body *b = &m->body[i];
+        const double *sc = d->trig + 2 * b->angle;
+        double vJ[6], aJ[6];
+        if (b->axis_k >= 0)   /* as the aligned steps write it, to the bit (joint.h) */
+            mbd__aligned_transform(b, q[b->qadr], sc, &d->X[i]);
+        else
+            mbd__joint_calc(b, q + b->qadr, sc, NULL, NULL, &d->X[i], d->S + 6 * b->vadr, vJ,
+                            aJ);
+    }
+    d->q_valid = 1;
+    d->poses_valid = 0;
+    d->kin_valid = 0;
+    d->wrench_valid = 0;
+}
+
+
+/* the world poses R0_i, p0_i from the X_i, root to leaves, if stale (mbd__update_poses) */
+MBD__INLINE void mbd__world_poses(const mbd_model *m, mbd_data *d)
+{
+    if (d->poses_valid)
+        return;
+    for (int i = 0; i < m->nbody; i++) {
+        const mbd_xform *X = &d->X[i];
+        int p = m->body[i].parent;
+        if (p < 0) {
+            /* R0 = E^T, p0 = r */
+            for (int j = 0; j < 3; j++)
+                for (int k = 0; k < 3; k++)
+                    d->R0[i][3 * j + k] = X->E[3 * k + j];
+            memcpy(d->p0[i], X->r, sizeof d->p0[i]);
+        } else {
+            mbd__mat3_mul_t(d->R0[i], d->R0[p], X->E);
+            mbd__mat3_vec(d->p0[i], d->R0[p], X->r);
+            for (int k = 0; k < 3; k++)
+                d->p0[i][k] += d->p0[p][k];
+        }
+    }
+    d->poses_valid = 1;
+}
+
 #endif

@@ -94,7 +94,8 @@ struct mbd_data {
     int wrench_valid;        /* f holds joint wrenches (mbd_inverse_dynamics) */
     /* forward dynamics (aba.c, mass_factor.c) */
     double (*IA)[27];        /* articulated inertias, blocks A, B, C (aba.c) */
-    double *U, *Dinv, *u;    /* U = IA S (6 per DOF), D^-1 (k x k at 6 vadr), u (per DOF) */
+    double *U, *Dinv, *u;    /* U = IA S (6 per DOF); D^-1 of an aligned joint, else D's
+                                Cholesky factor (k x k at 6 vadr); u (per DOF) */
     double *Mrow;            /* tree-sparse M below the diagonal, then L (dof_row[nv]) */
     double *Mdiag, *Mdiag0;  /* M's diagonal, then D; M's diagonal kept for the pivot test */
     double *fd_h;            /* h - J^T F for the CRBA path */

@@ -14,8 +14,10 @@
    copy must carry its own */
 #if defined(__GNUC__)
 #define MBD__INLINE static inline __attribute__((always_inline))
+#define MBD__UNROLL _Pragma("GCC unroll 9")   /* short fixed loops written out (-O2 does not) */
 #else
 #define MBD__INLINE static inline
+#define MBD__UNROLL
 #endif
 
 typedef struct mbd_xform {
@@ -63,7 +65,9 @@ MBD__INLINE void mbd__mat3t_vec(double out[3], const double A[9], const double x
 /* out = A B (out must not alias) */
 MBD__INLINE void mbd__mat3_mul(double out[9], const double A[9], const double B[9])
 {
+    MBD__UNROLL
     for (int i = 0; i < 3; i++)
+        MBD__UNROLL
         for (int j = 0; j < 3; j++)
             out[3 * i + j] = A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j];
 }
@@ -71,7 +75,9 @@ MBD__INLINE void mbd__mat3_mul(double out[9], const double A[9], const double B[
 /* out = A B^T (out must not alias) */
 MBD__INLINE void mbd__mat3_mul_t(double out[9], const double A[9], const double B[9])
 {
+    MBD__UNROLL
     for (int i = 0; i < 3; i++)
+        MBD__UNROLL
         for (int j = 0; j < 3; j++)
             out[3 * i + j] = A[3 * i] * B[3 * j] + A[3 * i + 1] * B[3 * j + 1]
                            + A[3 * i + 2] * B[3 * j + 2];
@@ -183,12 +189,16 @@ MBD__INLINE void mbd__inertia_add_to_parent(mbd_inertia *acc, const mbd_xform *X
     double h[3], T[9], Ir[9];
     mbd__mat3t_vec(h, X->E, I->h);            /* h rotated into A axes */
     mbd__mat3_mul(T, I->I, X->E);             /* Ibar E */
+    MBD__UNROLL
     for (int i = 0; i < 3; i++)               /* E^T Ibar E */
+        MBD__UNROLL
         for (int j = 0; j < 3; j++)
             Ir[3 * i + j] = X->E[i] * T[j] + X->E[3 + i] * T[3 + j] + X->E[6 + i] * T[6 + j];
     /* shift from B's origin to A's: m(|r|^2 1 - r r^T) - (h r^T + r h^T) + 2 (r.h) 1 */
     double rr = mbd__dot3(r, r), rh = mbd__dot3(r, h), m = I->m;
+    MBD__UNROLL
     for (int i = 0; i < 3; i++)
+        MBD__UNROLL
         for (int j = 0; j < 3; j++)
             acc->I[3 * i + j] += Ir[3 * i + j] - m * r[i] * r[j] - h[i] * r[j] - r[i] * h[j];
     double diag = m * rr + 2.0 * rh;
