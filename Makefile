@@ -102,6 +102,7 @@ test: deps-test lib $(EX_BIN) $(TEST_BIN) $(CLI_BIN)
 	@fail=0; for t in $(TEST_BIN); do \
 	  echo "== $$t"; MBD_BUILD=$(BUILD) $$t || { fail=1; failed="$$failed $$t"; }; done; \
 	  if [ $$fail = 0 ]; then echo "all tests passed"; else echo "SOME TESTS FAILED:$$failed"; exit 1; fi
+	@$(if $(filter /usr/bin/python3,$(PYTHON)),$(DEPS) python || true;) $(MAKE) --no-print-directory python-test
 check: test
 
 # SAN_ARCH=-march=x86-64-v3 checks the AVX2 kernels too (in build-san-x86-64-v3)
@@ -223,3 +224,46 @@ clean-reliability:
 	rm -rf build-fuzz build-valgrind build-tsan
 # the regression replay compiles the harnesses and the tool's CSV reader in
 $(BUILD)/tests/test_fuzz_regressions: $(wildcard tests/fuzz/*.c) libmbd/cli/csv.c libmbd/cli/csv.h
+
+# Python package (python/, docs/python.md)
+#   make python         the extension and the package in $(BUILD)/python/mbd
+#                       (use it with PYTHONPATH=$(BUILD)/python)
+#   make python-test    its pytest suite (make test runs it when PYTHON has numpy and pytest)
+#   make python-bench   per-call overhead and batch speed against the C calls
+#   make python-install the package into PYTHON's site directory under PREFIX
+# PYTHON is the interpreter the extension is built for: Debian's, where it exists.
+PYTHON ?= $(if $(wildcard /usr/bin/python3),/usr/bin/python3,python3)
+PY_BUILD = $(BUILD)/python
+PY_FILES = $(sort $(wildcard python/mbd/*.py))
+PY_OUT   = $(PY_FILES:python/%=$(PY_BUILD)/%)
+PY_FLAGS = $$($(PYTHON) -c 'import sysconfig, numpy; print("-isystem", sysconfig.get_paths()["include"], "-isystem", numpy.get_include())')
+# under the sanitizers the interpreter loads their runtimes first
+PY_SAN_RUN = $(if $(findstring -fsanitize,$(OPT)),LD_PRELOAD="$$($(CC) -print-file-name=libasan.so) $$($(CC) -print-file-name=libubsan.so)" ASAN_OPTIONS=detect_leaks=0)
+.PHONY: python python-test python-bench python-install
+python: lib $(PY_BUILD)/mbd/_core.so $(PY_OUT)
+$(PY_BUILD)/python.stamp: FORCE
+	@mkdir -p $(dir $@)
+	@echo '$(PYTHON) $(CC) $(OPT)' | cmp -s - $@ || echo '$(PYTHON) $(CC) $(OPT)' > $@
+$(PY_BUILD)/mbd/_core.so: python/mbd/_core.c $(wildcard python/mbd/*.h) $(STATIC) $(PY_BUILD)/python.stamp
+	@$(if $(filter /usr/bin/python3,$(PYTHON)),$(DEPS) python)
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS_ALL) $(PY_FLAGS) $(CFLAGS_ALL) -shared -Wl,--exclude-libs,ALL $< $(STATIC) $(LIBS) -o $@
+$(PY_BUILD)/mbd/%.py: python/mbd/%.py
+	@mkdir -p $(dir $@)
+	cp $< $@
+# the tests' reference: the same library called from C, results printed exactly
+$(PY_BUILD)/cref: python/tests/cref.c $(EXLIB) $(STATIC)
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS_ALL) -Iexamples $(CFLAGS_ALL) $< $(EXLIB) $(STATIC) $(LIBS) -o $@
+python-test:
+	@if $(PYTHON) -c 'import numpy, pytest' 2>/dev/null; then \
+	  $(MAKE) --no-print-directory python $(PY_BUILD)/cref $(CLI_BIN) $(BUILD)/examples/hdrive && \
+	  echo "== pytest python/tests ($(PYTHON))" && \
+	  MBD_BUILD=$(BUILD) PYTHONPATH=$(PY_BUILD) $(PY_SAN_RUN) $(PYTHON) -m pytest -q -p no:cacheprovider python/tests; \
+	else echo "python tests skipped: $(PYTHON) lacks numpy or pytest (sh libmbd/tools/ensure-deps.sh python)"; fi
+python-bench: python
+	PYTHONPATH=$(PY_BUILD) $(PYTHON) python/bench/bench_python.py
+python-install: python
+	@site=$$($(PYTHON) -c 'import sys; print("$(PREFIX)/lib/python%d.%d/dist-packages" % sys.version_info[:2])'); \
+	  install -d $(DESTDIR)$$site/mbd && install -m 644 $(PY_OUT) $(DESTDIR)$$site/mbd/ && \
+	  install -m 755 $(PY_BUILD)/mbd/_core.so $(DESTDIR)$$site/mbd/ && echo "installed mbd in $(DESTDIR)$$site"
