@@ -121,6 +121,34 @@ static int outcome_finish(const outcome *o, int batched)
 
 /* ---- argument parsing (vectorcall: positional then keywords) ------------------------------ */
 
+/* The interned strs of a parameter list, made on first use and kept for the life of the
+ * process; found by the address of the list (each method has its own static one). NULL
+ * when the table is full or interning failed: the caller compares the text instead. */
+static PyObject *const *interned_names(const char *const *names, int n)
+{
+    static struct {
+        const char *const *names;
+        PyObject *str[8];
+    } table[32];
+    static int count;
+    for (int i = 0; i < count; i++)
+        if (table[i].names == names)
+            return table[i].str;
+    if (count == (int)(sizeof table / sizeof table[0]) || n > 8)
+        return NULL;
+    for (int i = 0; i < n; i++) {
+        table[count].str[i] = PyUnicode_InternFromString(names[i]);   /* kept */
+        if (!table[count].str[i]) {
+            PyErr_Clear();
+            for (int j = 0; j < i; j++)
+                Py_DECREF(table[count].str[j]);
+            return NULL;
+        }
+    }
+    table[count].names = names;
+    return table[count++].str;
+}
+
 /* Fills vals[0..n) from the positional arguments, then the keywords; None counts as absent.
  * The first nreq parameters are required. */
 static int parse_args(const char *fname, PyObject *const *args, Py_ssize_t nargs,
@@ -135,15 +163,18 @@ static int parse_args(const char *fname, PyObject *const *args, Py_ssize_t nargs
     for (int i = 0; i < n; i++)
         vals[i] = i < nargs ? args[i] : NULL;
     if (kwnames) {
+        PyObject *const *keys = interned_names(names, n);
         const Py_ssize_t nk = PyTuple_GET_SIZE(kwnames);
         for (Py_ssize_t j = 0; j < nk; j++) {
             PyObject *key = PyTuple_GET_ITEM(kwnames, j);
             int found = -1;
-            for (int i = 0; i < n; i++)
-                if (PyUnicode_CompareWithASCIIString(key, names[i]) == 0) {
+            /* keyword names are interned: a pointer comparison finds them */
+            for (int i = 0; keys && i < n && found < 0; i++)
+                if (keys[i] == key)
                     found = i;
-                    break;
-                }
+            for (int i = 0; i < n && found < 0; i++)
+                if (PyUnicode_CompareWithASCIIString(key, names[i]) == 0)
+                    found = i;
             if (found < 0) {
                 PyErr_Format(PyExc_TypeError, "%s() got an unexpected keyword argument '%U'",
                              fname, key);
@@ -1569,7 +1600,7 @@ static PyObject *Model_momentum(ModelObject *self, PyObject *const *args, Py_ssi
 
 /* _bench_inverse_dynamics(q, qd, qdd, reps) -> ns per bare C call (the benchmark's yardstick:
  * the same library, the same workspace, no Python in the loop). q, qd, qdd (N, n) arrays are
- * walked state by state, reps times. */
+ * walked state by state, reps times, each state's tau written to its own row. */
 static double now_ns(void)
 {
     struct timespec ts;
@@ -1587,7 +1618,9 @@ static PyObject *Model_bench_id(ModelObject *self, PyObject *args)
     state_args s;
     if (!d || state_get(self, q, qd, qdd, "qdd", NULL, 0, &s))
         return NULL;
-    double *tau = PyMem_Malloc((size_t)(self->nv > 0 ? self->nv : 1) * sizeof *tau);
+    /* one result row per state, as a C batch writes them */
+    const size_t nv = (size_t)self->nv;
+    double *tau = PyMem_Malloc(((size_t)s.N * nv + 1) * sizeof *tau);
     if (!tau) {
         state_release(&s);
         return PyErr_NoMemory();
@@ -1597,7 +1630,7 @@ static PyObject *Model_bench_id(ModelObject *self, PyObject *args)
     for (long r = 0; r < reps; r++)
         for (npy_intp k = 0; k < s.N; k++)
             bad |= mbd_inverse_dynamics(self->m, d, vin_row(&s.q, k), vin_row(&s.qd, k),
-                                        vin_row(&s.x, k), NULL, 0, tau) < 0;
+                                        vin_row(&s.x, k), NULL, 0, tau + (size_t)k * nv) < 0;
     const double t1 = now_ns();
     PyMem_Free(tau);
     state_release(&s);
