@@ -223,7 +223,11 @@ def _axes(value, what):
 
 
 def loads(items, model=None):
-    """A load_dtype array from a sequence of Load (bodies given by name need the model)."""
+    """loads(items, model=None) -> array of load_dtype
+
+    The loads of a sequence of Load as an array (bodies given by name need the model).
+    The algorithms convert a list themselves; an array made once saves that per call.
+    """
     try:
         items = list(items)
     except TypeError:
@@ -302,9 +306,9 @@ class Model(_core.Model):
 
     @classmethod
     def from_urdf(cls, path, floating_base=False, merge_fixed=True, strict=False):
-        """Model.from_urdf(path, floating_base=False, merge_fixed=True, strict=False)
+        """from_urdf(path, floating_base=False, merge_fixed=True, strict=False) -> Model
 
-        Loads a URDF file into a finalised model (mbd_urdf_load_file). floating_base
+        A classmethod: loads a URDF file into a finalised model (mbd_urdf_load_file). floating_base
         attaches the root link by a floating joint named "base" (DOFs base.x .. base.phi);
         merge_fixed merges the children of fixed joints into their parents; strict
         rejects inertia warnings. Load warnings are issued as MbdWarning; errors raise
@@ -317,7 +321,11 @@ class Model(_core.Model):
 
     @classmethod
     def from_urdf_string(cls, xml, floating_base=False, merge_fixed=True, strict=False):
-        """Model.from_urdf_string(xml, ...) -> Model: the same from a str or bytes."""
+        """from_urdf_string(xml, floating_base=False, merge_fixed=True, strict=False) -> Model
+
+        A classmethod: the same as from_urdf from a str or bytes (messages name the
+        source "<string>").
+        """
         m = cls.__new__(cls)
         if m._load_urdf(xml, True, floating_base, merge_fixed, strict) > 0:
             _warn_model(m)
@@ -329,8 +337,11 @@ class Model(_core.Model):
         return [line for line in self._warning_text.splitlines() if line]
 
     def body(self, body):
-        """body(id_or_name) -> Body: the body's definition as stored (names, joint,
-        placement, inertia, limits) with id, dof_address, dof_count and q_address."""
+        """body(id_or_name) -> Body
+
+        The body's definition as stored (names, joint, placement, inertia, limits), with
+        id, dof_address, dof_count and q_address.
+        """
         t = self._body_def(body)
         b = Body.__new__(Body)
         for field, value in zip(_FIELDS, t[:18]):
@@ -361,12 +372,18 @@ class Model(_core.Model):
 
 
 def load_urdf(path, floating_base=False, merge_fixed=True, strict=False):
-    """load_urdf(path, ...) -> Model: the same as Model.from_urdf."""
+    """load_urdf(path, floating_base=False, merge_fixed=True, strict=False) -> Model
+
+    The same as Model.from_urdf.
+    """
     return Model.from_urdf(path, floating_base, merge_fixed, strict)
 
 
 def load_urdf_string(xml, floating_base=False, merge_fixed=True, strict=False):
-    """load_urdf_string(xml, ...) -> Model: the same as Model.from_urdf_string."""
+    """load_urdf_string(xml, floating_base=False, merge_fixed=True, strict=False) -> Model
+
+    The same as Model.from_urdf_string.
+    """
     return Model.from_urdf_string(xml, floating_base, merge_fixed, strict)
 
 
