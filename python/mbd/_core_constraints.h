@@ -390,10 +390,19 @@ static PyObject *Cons_get_model(ConsObject *self, void *c)
 static PyObject *Cons_solve(ConsObject *self, PyObject *const *args, Py_ssize_t nargs,
                             PyObject *kwnames)
 {
-    static const char *const names[] = {"t", "q", "qd", "tau", "loads"};
-    PyObject *a[5];
-    if (parse_args("solve", args, nargs, kwnames, names, 5, 2, a) || cons_ready(self))
+    static const char *const names[] = {"t", "q", "qd", "tau", "loads", "out"};
+    PyObject *a[6];
+    if (parse_args("solve", args, nargs, kwnames, names, 6, 2, a) || cons_ready(self))
         return NULL;
+    PyObject *out_q = NULL, *out_l = NULL;
+    if (a[5]) {
+        if (!PyTuple_Check(a[5]) || PyTuple_GET_SIZE(a[5]) != 2) {
+            PyErr_SetString(PyExc_TypeError, "out must be a tuple (qdd, lam) of arrays");
+            return NULL;
+        }
+        out_q = PyTuple_GET_ITEM(a[5], 0);
+        out_l = PyTuple_GET_ITEM(a[5], 1);
+    }
     ModelObject *mo = self->model;
     mbd_data *d = model_data(mo);
     state_args s;
@@ -429,9 +438,15 @@ static PyObject *Cons_solve(ConsObject *self, PyObject *const *args, Py_ssize_t 
         }
     }
     const npy_intp nv = mo->nv, m = mbd_constraints_row_count(self->cs);
-    if (!(qdd = out_get(NULL, s.batched, s.N, 1, &nv, "qdd")) ||
-        !(lam = out_get(NULL, s.batched, s.N, 1, &m, "lambda")))
+    if (!(qdd = out_get(out_q, s.batched, s.N, 1, &nv, "out[0]")) ||
+        !(lam = out_get(out_l, s.batched, s.N, 1, &m, "out[1]")))
         goto done;
+    if (a[5] && (state_overlap(qdd, &s) || state_overlap(lam, &s) ||
+                 ranges_overlap(qdd, PyArray_DATA(lam), (size_t)PyArray_NBYTES(lam)))) {
+        if (!PyErr_Occurred())
+            PyErr_SetString(PyExc_ValueError, "out[0] and out[1] must not share memory");
+        goto done;
+    }
     double *pq = PyArray_DATA(qdd), *pl = PyArray_DATA(lam);
     outcome oc;
     outcome_init(&oc);
@@ -573,9 +588,10 @@ static PyMethodDef Cons_methods[] = {
     {"prepare", (PyCFunction)Cons_prepare, METH_NOARGS,
      "prepare()\n\nAllocates the solver's storage (and runs the sparse symbolic analysis)."},
     {"solve", (PyCFunction)(void (*)(void))Cons_solve, METH_FASTCALL | METH_KEYWORDS,
-     "solve(t, q, qd=None, tau=None, loads=None) -> (qdd, lam)\n\nSolves eq 14 for qdd (nv,) "
-     "and the multipliers lam (m,); t a number or (N,)\nwith q (N, nq) for a batch. "
-     "Redundant but consistent rows warn (MbdWarning)."},
+     "solve(t, q, qd=None, tau=None, loads=None, out=None) -> (qdd, lam)\n\nSolves eq 14 "
+     "for qdd (nv,) and the multipliers lam (m,); t a number or (N,)\nwith q (N, nq) for a "
+     "batch; out=(qdd, lam) to write into. Redundant but consistent rows\nwarn "
+     "(MbdWarning)."},
     {"evaluate", (PyCFunction)(void (*)(void))Cons_evaluate, METH_FASTCALL | METH_KEYWORDS,
      "evaluate(t, q, qd=None) -> (Wt, velocity_error, position_error)\n\nThe rows at "
      "(t, q, qd): W^T (m, nv), c' = W^T qd + w~ (m,), c (m,)."},

@@ -237,3 +237,22 @@ def test_loops_by_name_and_bits(pendulum):
         cs.add_loop("tip", rows="sideways")
     with pytest.raises(mbd.Error):
         cs.add_loop("tip", rows=0)
+
+
+def test_solve_out_and_reference_counts(pendulum):
+    import sys
+    m = pendulum
+    base = sys.getrefcount(m)
+    cs = mbd.Constraints(m)
+    sim = mbd.Simulation(m, control=lambda t, q, qd, tau: None)
+    assert sys.getrefcount(m) == base + 2
+    cs.add_prescribed(1)
+    qdd, lam = np.empty((4, 2)), np.empty((4, 1))
+    r = cs.solve(0.0, np.zeros((4, 2)), out=(qdd, lam))
+    assert r[0] is qdd and r[1] is lam and np.all(qdd[:, 1] == 0.0)
+    with pytest.raises(ValueError, match="out\\[1\\] must have shape"):
+        cs.solve(0.0, np.zeros((4, 2)), out=(qdd, np.empty(4)))
+    with pytest.raises(TypeError, match="tuple"):
+        cs.solve(0.0, np.zeros(2), out=qdd)
+    del cs, sim
+    assert sys.getrefcount(m) == base

@@ -33,9 +33,10 @@ def test_model_is_the_c_example_model(example):
     q = np.linspace(-0.3, 0.4, 8)
     qd = np.linspace(0.5, -0.2, 8)
     ref = cref("hdrive", ["id %s %s %s 0" % (hexs(q), hexs(qd), hexs(qd)), "mass %s" % hexs(q)])
-    # the parameters are assembled with the C code's operations in its order
-    assert np.array_equal(m.inverse_dynamics(q, qd, qd), ref[0])
-    assert np.array_equal(m.mass_matrix(q).ravel(), ref[1])
+    # the parameters are assembled with the C code's operations in its order: the same
+    # numbers, unless the compiler fused the C side's multiply-adds (FMA builds)
+    np.testing.assert_allclose(m.inverse_dynamics(q, qd, qd), ref[0], rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(m.mass_matrix(q).ravel(), ref[1], rtol=1e-13, atol=1e-15)
     assert m.dof_names[6:] == ("y_LM", "phi_RM")
     assert m.body("beam").friction == 2.0
 
