@@ -57,3 +57,11 @@ def test_wrench_matches_the_c_demo(example, tmp_path):
         np.testing.assert_allclose(py[name], c[name], rtol=0, atol=1e-11 * max(scale, 1.0),
                                    err_msg=name)
     assert abs(py["bearing.fy"]).max() > 1.0   # the beam's reaction is there
+
+
+def test_plot_when_matplotlib_is_there(example, tmp_path):
+    pytest.importorskip("matplotlib")
+    assert example.main(["--out", str(tmp_path), "--samples", "200"]) == 0
+    png = tmp_path / "hdrive_wrench.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not any(p.name.endswith(".tmp.png") for p in tmp_path.iterdir())
