@@ -6,7 +6,9 @@
      per-call overhead of the binding;
   2. a batch of 100,000 states in one call against a C loop over the same states.
 
-Rounds alternate the Python and C measurements; medians are reported. The C loop is
+Rounds alternate the Python and C measurements, so that both see the same machine;
+medians are reported, and the minimum over the rounds next to them (on a loaded machine
+the minimum is the better estimate of the unloaded cost). The C loop is
 Model._bench_inverse_dynamics (python/mbd/_core.c), which calls mbd_inverse_dynamics
 state by state with no Python in between.
 
@@ -26,8 +28,8 @@ spec = importlib.util.spec_from_file_location(
 hd = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(hd)
 
-ROUNDS = 7
-SINGLE_CALLS = 20000
+ROUNDS = 15
+SINGLE_CALLS = 5000
 BATCH = 100000
 
 
@@ -62,18 +64,24 @@ def main():
     noop = statistics.median(per_call_ns(lambda: None, SINGLE_CALLS) for _ in range(ROUNDS))
 
     med = statistics.median
-    c1 = med(c_single)
+
+    def fig(xs, minus=0.0):
+        return "%8.1f ns (min %8.1f)" % (med(xs) - minus, min(xs) - minus)
+
+    c1, c1min = med(c_single), min(c_single)
     print("H-drive inverse dynamics (nv = %d), medians of %d rounds" % (m.nv, ROUNDS))
-    print("  C call (C loop)                      %8.1f ns" % c1)
-    print("  Python call, out= given              %8.1f ns   overhead %6.1f ns"
-          % (med(py_out) - noop, med(py_out) - noop - c1))
-    print("  Python call, new result array        %8.1f ns   overhead %6.1f ns"
-          % (med(py_new) - noop, med(py_new) - noop - c1))
-    print("  (a Python lambda call, taken out:    %8.1f ns)" % noop)
-    pb, cb = med(py_batch), med(c_batch)
+    print("  C call (C loop)                   %s" % fig(c_single))
+    print("  Python call, out= given           %s   overhead %6.1f ns (min %6.1f)"
+          % (fig(py_out, noop), med(py_out) - noop - c1, min(py_out) - noop - c1min))
+    print("  Python call, new result array     %s   overhead %6.1f ns (min %6.1f)"
+          % (fig(py_new, noop), med(py_new) - noop - c1, min(py_new) - noop - c1min))
+    print("  (a Python lambda call, taken out: %8.1f ns)" % noop)
     print("batch of %d states, per state:" % BATCH)
-    print("  C loop                               %8.1f ns" % cb)
-    print("  Python, one call with out=           %8.1f ns   ratio %.3f" % (pb, pb / cb))
+    print("  C loop                            %s" % fig(c_batch))
+    ratios = [p / c for p, c in zip(py_batch, c_batch)]
+    print("  Python, one call with out=        %s   ratio %.3f (median of the rounds' "
+          "ratios; min-to-min %.3f)" % (fig(py_batch), med(ratios),
+                                        min(py_batch) / min(c_batch)))
     # the two are computed the same way: identical results
     ref = np.empty(m.nv)
     id_(Q[BATCH - 1], QD[BATCH - 1], QDD[BATCH - 1], out=ref)
