@@ -273,8 +273,9 @@ class Model(_core.Model):
 
     After finalising the model is read-only and the algorithms run; each takes one state
     (q (nq,), qd and qdd (nv,)) or a batch ((N, nq), (N, nv)); an argument of shape (n,)
-    is shared by every state of a batch. A model holds one workspace: calls hold the GIL
-    and do not run concurrently on one model.
+    is shared by every state of a batch. A model holds one workspace, used by one call at
+    a time: calls on one model from several threads take turns, and a batch of 16 states
+    or more runs without the GIL, so that other threads (other models) go on meanwhile.
     """
 
     __slots__ = ()

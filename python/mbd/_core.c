@@ -4,8 +4,8 @@
  * Every algorithm takes its state arguments as arrays of shape (n,) (one state) or (N, n)
  * (a batch), loops over the batch here in C and writes into out= when given. Contiguous
  * float64 input is used in place; anything else is converted once (numpy's casting rules:
- * safe casts only) and counted in _copies(). A model owns one workspace (mbd_data); every
- * call holds the GIL, so no two calls use it at once.
+ * safe casts only) and counted in _copies(). A model owns one workspace (mbd_data) and a
+ * lock that gives it to one call at a time (model_hold).
  *
  * Library errors raise mbd.Error (status, name, message); library warnings go through the
  * warnings module as mbd.MbdWarning; shape, dtype and type problems in the arguments raise
@@ -68,6 +68,7 @@ static int warn_status(const char *prefix)
 /* Collects the outcome of the calls of one batch: the first error stops the loop; the first
  * warning is remembered and issued once at the end. */
 typedef struct outcome {
+    int python_error;     /* a Python exception is set (the workspace was not available) */
     int error;            /* negative status of the failed call, or 0 */
     npy_intp warn_at;     /* state of the first warning, -1 if none */
     char warn_msg[512];
@@ -75,6 +76,7 @@ typedef struct outcome {
 
 static void outcome_init(outcome *o)
 {
+    o->python_error = 0;
     o->error = 0;
     o->warn_at = -1;
     o->warn_msg[0] = '\0';
@@ -99,6 +101,8 @@ static int outcome_add(outcome *o, int st, npy_intp k)
 static int outcome_finish(const outcome *o, int batched)
 {
     char prefix[64] = "";
+    if (o->python_error)
+        return -1;
     if (o->error < 0) {
         if (batched)
             snprintf(prefix, sizeof prefix, "state %ld", (long)o->warn_at);
@@ -585,7 +589,8 @@ typedef struct ModelObject {
     mbd_model *m;
     mbd_data *d;        /* created on the first algorithm call after finalising */
     int finalized;
-    int busy;           /* a constraint solve is using the workspace (callbacks run) */
+    PyThread_type_lock lock;   /* held by the call that uses the workspace */
+    unsigned long owner;       /* thread ident of its holder, 0 when free */
     int nq, nv, nbody;
 } ModelObject;
 
@@ -599,7 +604,8 @@ static PyObject *Model_new(PyTypeObject *type, PyObject *args, PyObject *kw)
     if (!self)
         return NULL;
     self->m = mbd_model_create();
-    if (!self->m) {
+    self->lock = PyThread_allocate_lock();
+    if (!self->m || !self->lock) {
         Py_DECREF(self);
         return PyErr_NoMemory();
     }
@@ -608,6 +614,8 @@ static PyObject *Model_new(PyTypeObject *type, PyObject *args, PyObject *kw)
 
 static void Model_dealloc(ModelObject *self)
 {
+    if (self->lock)
+        PyThread_free_lock(self->lock);
     mbd_data_free(self->d);
     mbd_model_free(self->m);
     Py_TYPE(self)->tp_free((PyObject *)self);
@@ -623,12 +631,6 @@ static void model_refresh_sizes(ModelObject *self)
 /* The workspace, created on first use; MBD_ERR_MISUSE before finalize(). */
 static mbd_data *model_data(ModelObject *self)
 {
-    if (self->busy) {
-        PyErr_SetString(PyExc_RuntimeError,
-                        "the model's workspace is in use by a constraint solve (a callback "
-                        "cannot run the model's algorithms; use a second model)");
-        return NULL;
-    }
     if (self->d)
         return self->d;
     if (!self->finalized) {
@@ -646,6 +648,69 @@ static mbd_data *model_data(ModelObject *self)
     if (!self->d)
         raise_status(MBD_ERR_NOMEM, "creating the workspace");
     return self->d;
+}
+
+/* The workspace is used by one call at a time. A call takes it with the GIL held and,
+ * for a batch, lets the GIL go while the C loop runs, so that other threads (with other
+ * models) go on; a thread that finds it taken waits without the GIL. The thread that holds
+ * it cannot take it again: that is a Python callback inside a constraint solve calling the
+ * same model, and it gets a RuntimeError instead of a corrupted solve. */
+typedef struct held {
+    ModelObject *model;
+    PyThreadState *saved;   /* non-NULL while the GIL is released */
+} held;
+
+/* Batches at least this long run without the GIL. */
+enum { GIL_RELEASE_MIN_STATES = 16 };
+
+static int model_hold(ModelObject *self, int release_gil, held *h)
+{
+    const unsigned long me = PyThread_get_thread_ident();
+    h->model = self;
+    h->saved = NULL;
+    if (self->owner == me) {
+        PyErr_SetString(PyExc_RuntimeError,
+                        "the model's workspace is in use by a constraint solve in this "
+                        "thread (a callback cannot run the same model's algorithms; use a "
+                        "second model)");
+        return -1;
+    }
+    if (!PyThread_acquire_lock(self->lock, NOWAIT_LOCK)) {
+        Py_BEGIN_ALLOW_THREADS
+        PyThread_acquire_lock(self->lock, WAIT_LOCK);
+        Py_END_ALLOW_THREADS
+    }
+    self->owner = me;
+    if (release_gil)
+        h->saved = PyEval_SaveThread();
+    return 0;
+}
+
+static void model_release(held *h)
+{
+    if (h->saved)
+        PyEval_RestoreThread(h->saved);
+    h->saved = NULL;
+    h->model->owner = 0;
+    PyThread_release_lock(h->model->lock);
+}
+
+/* Takes the workspace for a loop over n states (the GIL released for a long batch):
+ * returns n, or 0 with the Python error recorded in the outcome. */
+static npy_intp outcome_hold(outcome *o, ModelObject *self, int batched, npy_intp n, held *h)
+{
+    if (model_hold(self, batched && n >= GIL_RELEASE_MIN_STATES, h) < 0) {
+        o->python_error = 1;
+        h->model = NULL;
+        return 0;
+    }
+    return n;
+}
+
+static void outcome_release(held *h)
+{
+    if (h->model)
+        model_release(h);
 }
 
 static int model_mutable(ModelObject *self)
@@ -995,7 +1060,9 @@ static PyObject *config_pair(ModelObject *self, PyObject *const *args, Py_ssize_
     double *o = (double *)PyArray_DATA(out);
     outcome oc;
     outcome_init(&oc);
-    for (npy_intp k = 0; k < N; k++) {
+    held hold;
+    const npy_intp n_run = outcome_hold(&oc, self, batched, N, &hold);
+    for (npy_intp k = 0; k < n_run; k++) {
         int st = integrate
                      ? mbd_integrate_configuration(self->m, vin_row(&x, k), vin_row(&y, k), dt,
                                                    o + k * inner)
@@ -1004,6 +1071,7 @@ static PyObject *config_pair(ModelObject *self, PyObject *const *args, Py_ssize_
         if (outcome_add(&oc, st, k))
             break;
     }
+    outcome_release(&hold);
     vin_release(&x);
     vin_release(&y);
     if (outcome_finish(&oc, batched)) {
@@ -1094,13 +1162,16 @@ static PyObject *Model_inverse_dynamics(ModelObject *self, PyObject *const *args
     double *tau = (double *)PyArray_DATA(out);
     outcome oc;
     outcome_init(&oc);
-    for (npy_intp k = 0; k < s.N; k++) {
+    held hold;
+    const npy_intp n_run = outcome_hold(&oc, self, s.batched, s.N, &hold);
+    for (npy_intp k = 0; k < n_run; k++) {
         int st = mbd_inverse_dynamics(self->m, d, vin_row(&s.q, k), vin_row(&s.qd, k),
                                       vin_row(&s.x, k), lin_row(&s.loads, k), s.loads.count,
                                       tau + k * nv);
         if (outcome_add(&oc, st, k))
             break;
     }
+    outcome_release(&hold);
     state_release(&s);
     if (outcome_finish(&oc, s.batched)) {
         Py_DECREF(out);
@@ -1130,11 +1201,14 @@ static PyObject *Model_bias_forces(ModelObject *self, PyObject *const *args, Py_
     double *h = (double *)PyArray_DATA(out);
     outcome oc;
     outcome_init(&oc);
-    for (npy_intp k = 0; k < s.N; k++) {
+    held hold;
+    const npy_intp n_run = outcome_hold(&oc, self, s.batched, s.N, &hold);
+    for (npy_intp k = 0; k < n_run; k++) {
         int st = mbd_bias_forces(self->m, d, vin_row(&s.q, k), vin_row(&s.qd, k), h + k * nv);
         if (outcome_add(&oc, st, k))
             break;
     }
+    outcome_release(&hold);
     state_release(&s);
     if (outcome_finish(&oc, s.batched)) {
         Py_DECREF(out);
@@ -1165,11 +1239,14 @@ static PyObject *Model_mass_matrix(ModelObject *self, PyObject *const *args, Py_
     const npy_intp size = inner[0] * inner[1];
     outcome oc;
     outcome_init(&oc);
-    for (npy_intp k = 0; k < s.N; k++) {
+    held hold;
+    const npy_intp n_run = outcome_hold(&oc, self, s.batched, s.N, &hold);
+    for (npy_intp k = 0; k < n_run; k++) {
         int st = mbd_mass_matrix(self->m, d, vin_row(&s.q, k), M + k * size);
         if (outcome_add(&oc, st, k))
             break;
     }
+    outcome_release(&hold);
     state_release(&s);
     if (outcome_finish(&oc, s.batched)) {
         Py_DECREF(out);
@@ -1219,7 +1296,9 @@ static PyObject *Model_forward_dynamics(ModelObject *self, PyObject *const *args
     static const double none[1] = {0.0};
     outcome oc;
     outcome_init(&oc);
-    for (npy_intp k = 0; k < s.N; k++) {
+    held hold;
+    const npy_intp n_run = outcome_hold(&oc, self, s.batched, s.N, &hold);
+    for (npy_intp k = 0; k < n_run; k++) {
         const double *tau = s.x.p ? vin_row(&s.x, k) : zero ? zero : none;
         int st = crba ? mbd_forward_dynamics_crba(self->m, d, vin_row(&s.q, k),
                                                   vin_row(&s.qd, k), tau, lin_row(&s.loads, k),
@@ -1230,6 +1309,7 @@ static PyObject *Model_forward_dynamics(ModelObject *self, PyObject *const *args
         if (outcome_add(&oc, st, k))
             break;
     }
+    outcome_release(&hold);
     PyMem_Free(zero);
     state_release(&s);
     if (outcome_finish(&oc, s.batched)) {
@@ -1301,7 +1381,9 @@ static PyObject *wrench_common(ModelObject *self, PyObject *const *args, Py_ssiz
     }
     outcome oc;
     outcome_init(&oc);
-    for (npy_intp k = 0; k < s.N; k++) {
+    held hold;
+    const npy_intp n_run = outcome_hold(&oc, self, s.batched, s.N, &hold);
+    for (npy_intp k = 0; k < n_run; k++) {
         int st = mbd_inverse_dynamics(self->m, d, vin_row(&s.q, k), vin_row(&s.qd, k),
                                       vin_row(&s.x, k), lin_row(&s.loads, k), s.loads.count,
                                       tau);
@@ -1312,6 +1394,7 @@ static PyObject *wrench_common(ModelObject *self, PyObject *const *args, Py_ssiz
         if (outcome_add(&oc, st, k))
             break;
     }
+    outcome_release(&hold);
     PyMem_Free(tau);
     state_release(&s);
     vin_release(&point);
@@ -1446,7 +1529,9 @@ static PyObject *kin_common(ModelObject *self, PyObject *const *args, Py_ssize_t
     double *r2 = o2 ? (double *)PyArray_DATA(o2) : NULL;
     outcome oc;
     outcome_init(&oc);
-    for (npy_intp k = 0; k < s.N; k++) {
+    held hold;
+    const npy_intp n_run = outcome_hold(&oc, self, s.batched, s.N, &hold);
+    for (npy_intp k = 0; k < n_run; k++) {
         int st = mbd_kinematics(self->m, d, vin_row(&s.q, k), vin_row(&s.qd, k),
                                 vin_row(&s.x, k));
         if (outcome_add(&oc, st, k))
@@ -1475,6 +1560,7 @@ static PyObject *kin_common(ModelObject *self, PyObject *const *args, Py_ssize_t
         if (outcome_add(&oc, st, k))
             break;
     }
+    outcome_release(&hold);
     if (outcome_finish(&oc, s.batched))
         goto done;
     if (kind == KIN_POSE)
@@ -1555,7 +1641,9 @@ static PyObject *sys_common(ModelObject *self, PyObject *const *args, Py_ssize_t
     double *r = (double *)PyArray_DATA(out);
     outcome oc;
     outcome_init(&oc);
-    for (npy_intp k = 0; k < s.N; k++) {
+    held hold;
+    const npy_intp n_run = outcome_hold(&oc, self, s.batched, s.N, &hold);
+    for (npy_intp k = 0; k < n_run; k++) {
         int st;
         if (kind == SYS_ENERGY)
             st = mbd_energy(self->m, d, vin_row(&s.q, k), vin_row(&s.qd, k), r + 2 * k,
@@ -1568,6 +1656,7 @@ static PyObject *sys_common(ModelObject *self, PyObject *const *args, Py_ssize_t
         if (outcome_add(&oc, st, k))
             break;
     }
+    outcome_release(&hold);
     state_release(&s);
     vin_release(&point);
     if (outcome_finish(&oc, s.batched)) {
@@ -1626,12 +1715,19 @@ static PyObject *Model_bench_id(ModelObject *self, PyObject *args)
         return PyErr_NoMemory();
     }
     int bad = 0;
+    held h;
+    if (model_hold(self, 1, &h) < 0) {
+        PyMem_Free(tau);
+        state_release(&s);
+        return NULL;
+    }
     const double t0 = now_ns();
     for (long r = 0; r < reps; r++)
         for (npy_intp k = 0; k < s.N; k++)
             bad |= mbd_inverse_dynamics(self->m, d, vin_row(&s.q, k), vin_row(&s.qd, k),
                                         vin_row(&s.x, k), NULL, 0, tau + (size_t)k * nv) < 0;
     const double t1 = now_ns();
+    model_release(&h);
     PyMem_Free(tau);
     state_release(&s);
     if (bad)

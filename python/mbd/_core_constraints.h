@@ -4,8 +4,8 @@
  *
  * Python time functions (prescribed coordinates) and row functions are called from inside
  * the solve; they get copies of q and qd. An exception in one makes the solve fail and is
- * raised once the library has returned. While a solve runs the model's workspace is
- * marked busy, so a callback cannot use the same model's algorithms.
+ * raised once the library has returned. A solve holds the model's workspace (with the
+ * GIL: the callbacks need it), so a callback cannot use the same model's algorithms.
  */
 
 typedef struct ConsObject ConsObject;
@@ -199,7 +199,6 @@ static cons_callback *cons_add_callback(ConsObject *self, PyObject *fn)
 static int cons_after(ConsObject *self, int st)
 {
     self->running = 0;
-    self->model->busy = 0;
     if (self->exc_type) {
         PyErr_Restore(self->exc_type, self->exc_value, self->exc_tb);
         self->exc_type = self->exc_value = self->exc_tb = NULL;
@@ -450,22 +449,23 @@ static PyObject *Cons_solve(ConsObject *self, PyObject *const *args, Py_ssize_t 
     double *pq = PyArray_DATA(qdd), *pl = PyArray_DATA(lam);
     outcome oc;
     outcome_init(&oc);
+    held h;
+    const npy_intp n_run = outcome_hold(&oc, mo, 0, s.N, &h);
     self->running = 1;
-    mo->busy = 1;
     int st = 0;
-    for (npy_intp k = 0; k < s.N; k++) {
+    for (npy_intp k = 0; k < n_run; k++) {
         st = mbd_constraints_solve(self->cs, d, tp[k * tstride], vin_row(&s.q, k),
                                    vin_row(&s.qd, k), vin_row(&s.x, k), lin_row(&s.loads, k),
                                    s.loads.count, pq + k * nv, pl + k * m);
         if (self->exc_type || outcome_add(&oc, st, k))
             break;
     }
+    outcome_release(&h);
     if (cons_after(self, 0) < 0 || outcome_finish(&oc, s.batched) < 0)
         goto done;
     result = PyTuple_Pack(2, (PyObject *)qdd, (PyObject *)lam);
 done:
     self->running = 0;
-    mo->busy = 0;
     Py_XDECREF(qdd);
     Py_XDECREF(lam);
     Py_XDECREF(ta);
@@ -500,11 +500,12 @@ static PyObject *Cons_evaluate(ConsObject *self, PyObject *const *args, Py_ssize
     PyArrayObject *ve = (PyArrayObject *)PyArray_SimpleNew(1, &m, NPY_DOUBLE);
     PyArrayObject *pe = (PyArrayObject *)PyArray_SimpleNew(1, &m, NPY_DOUBLE);
     PyObject *result = NULL;
-    if (W && ve && pe) {
+    held h;
+    if (W && ve && pe && model_hold(mo, 0, &h) == 0) {
         self->running = 1;
-        mo->busy = 1;
         int st = mbd_constraints_evaluate(self->cs, d, t, s.q.p, s.qd.p, PyArray_DATA(W),
                                           PyArray_DATA(ve), PyArray_DATA(pe));
+        model_release(&h);
         if (cons_after(self, st) == 0)
             result = PyTuple_Pack(3, (PyObject *)W, (PyObject *)ve, (PyObject *)pe);
     }
