@@ -102,7 +102,7 @@ test: deps-test lib $(EX_BIN) $(TEST_BIN) $(CLI_BIN)
 	@fail=0; for t in $(TEST_BIN); do \
 	  echo "== $$t"; MBD_BUILD=$(BUILD) $$t || { fail=1; failed="$$failed $$t"; }; done; \
 	  if [ $$fail = 0 ]; then echo "all tests passed"; else echo "SOME TESTS FAILED:$$failed"; exit 1; fi
-	@$(if $(filter /usr/bin/python3,$(PYTHON)),$(DEPS) python || true;) $(MAKE) --no-print-directory python-test
+	@$(if $(filter /usr/bin/python3,$(PYTHON)),$(DEPS) python-test || true;) $(MAKE) --no-print-directory python-test
 check: test
 
 # SAN_ARCH=-march=x86-64-v3 checks the AVX2 kernels too (in build-san-x86-64-v3)
@@ -260,7 +260,7 @@ python-test:
 	  $(MAKE) --no-print-directory python $(PY_BUILD)/cref $(CLI_BIN) $(BUILD)/examples/hdrive && \
 	  echo "== pytest python/tests ($(PYTHON))" && \
 	  MBD_BUILD=$(BUILD) PYTHONPATH=$(PY_BUILD) $(PY_SAN_RUN) $(PYTHON) -m pytest -q -p no:cacheprovider python/tests; \
-	else echo "python tests skipped: $(PYTHON) lacks numpy or pytest (sh libmbd/tools/ensure-deps.sh python)"; fi
+	else echo "python tests skipped: $(PYTHON) lacks numpy or pytest (sh libmbd/tools/ensure-deps.sh python-test)"; fi
 python-bench: python
 	PYTHONPATH=$(PY_BUILD) $(PYTHON) python/bench/bench_python.py
 python-install: python

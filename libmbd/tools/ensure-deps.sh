@@ -2,7 +2,7 @@
 # Makes sure what a make target needs is installed: checks for a file each package
 # provides, installs the missing Debian packages with apt-get when run as root, and
 # otherwise prints the exact command and fails.
-# usage: ensure-deps.sh build|test|demo|bench|closed-form|fuzz|valgrind|python
+# usage: ensure-deps.sh build|test|demo|bench|closed-form|fuzz|valgrind|python|python-test
 set -u
 need=""
 check() { # check FILE PACKAGE
@@ -23,15 +23,18 @@ case "${1:-build}" in
          [ -n "$rt" ] && [ -e "$rt/libclang_rt.fuzzer-$(uname -m).a" ] &&
            [ -e "$rt/libclang_rt.tsan-$(uname -m).a" ] || need="$need libclang-rt-14-dev" ;;
   valgrind) command -v valgrind >/dev/null 2>&1 || need="$need valgrind" ;;
-  # make python: Debian's interpreter with its headers, numpy and pytest (the Makefile's
-  # PYTHON defaults to /usr/bin/python3; another interpreter brings its own packages)
-  python) py=/usr/bin/python3
+  # make python (python-test: and pytest): Debian's interpreter with its headers and numpy
+  # (the Makefile's PYTHON defaults to /usr/bin/python3; another one brings its own)
+  python|python-test)
+          py=/usr/bin/python3
           check $py python3
           [ -x $py ] && $py -c 'import sysconfig, os, sys
 sys.exit(not os.path.exists(os.path.join(sysconfig.get_paths()["include"], "Python.h")))' \
             2>/dev/null || need="$need python3-dev"
           [ -x $py ] && $py -c 'import numpy' 2>/dev/null || need="$need python3-numpy"
-          [ -x $py ] && $py -c 'import pytest' 2>/dev/null || need="$need python3-pytest" ;;
+          if [ "$1" = python-test ]; then
+            [ -x $py ] && $py -c 'import pytest' 2>/dev/null || need="$need python3-pytest"
+          fi ;;
 esac
 [ -z "$need" ] && exit 0
 cmd="apt-get install -y --no-install-recommends$need"
