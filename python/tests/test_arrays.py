@@ -208,7 +208,7 @@ def test_memory_stays_flat_over_100000_calls(m, states):
     def burst(n):
         for _ in range(n):
             m.inverse_dynamics(q0, qd0, qdd0)
-        for _ in range(n // 10):
+        for _ in range(n // 4):
             m.inverse_dynamics(q, qd, qdd, loads=loads, out=out)
             m.body_pose(2, q0)
             m.joint_wrench("arm", q0, qd0, qdd0, point=q0[:3])
@@ -221,4 +221,5 @@ def test_memory_stays_flat_over_100000_calls(m, states):
     start = rss_pages()
     burst(100000)
     grown = (rss_pages() - start) * 4096
-    assert grown < 1 << 20, "RSS grew by %d bytes" % grown
+    # a leak of 16 bytes per call of any kind above would be 400 kB or more
+    assert grown < 256 << 10, "RSS grew by %d bytes" % grown
