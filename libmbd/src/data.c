@@ -55,7 +55,7 @@ mbd_data *mbd_data_create(const mbd_model *m)
     d->Mdiag0 = mbd__calloc(nv, sizeof *d->Mdiag0);
     d->fd_h = mbd__calloc(nv, sizeof *d->fd_h);
     if (!d->IA || !d->U || !d->Dinv || !d->u || (!d->Mrow && nrow <= row_limit) ||
-        !d->Mdiag || !d->Mdiag0 || !d->fd_h) {
+        !d->Mdiag || !d->Mdiag0 || !d->fd_h || !(d->toolkit = mbd__toolkit_work_create(m))) {
         mbd_data_free(d);
         mbd__fail(MBD_ERR_NOMEM, "mbd_data_create: out of memory");
         return NULL;
@@ -90,6 +90,7 @@ void mbd_data_free(mbd_data *d)
     mbd__free(d->fd_h);
     mbd__free(d->zero_rates);
     mbd__free(d->trig);
+    mbd__toolkit_work_free(d->toolkit);
     mbd__free(d);
 }
 

@@ -154,6 +154,7 @@ struct mbd_model {
        padded with repeats of its last */
     int *angle_q;
     int nangle;
+    struct mbd__frame_set *frames;   /* named frames on bodies (frames.c), NULL if none */
 };
 
 /* ---- the per-call workspace ---- */
@@ -185,7 +186,13 @@ struct mbd_data {
     double *Mdiag, *Mdiag0;  /* M's diagonal, then D; M's diagonal kept for the pivot test */
     double *fd_h;            /* h - J^T F for the CRBA path */
     int factor_valid;        /* Mrow, Mdiag hold a factorisation */
+    struct mbd__toolkit_work *toolkit;   /* Jacobians' work arrays (jacobian.c) */
 };
+
+/* ---- the toolkit's storage (frames.c, jacobian.c; toolkit.h has the layouts) ---- */
+void mbd__frames_free(struct mbd__frame_set *frames);
+struct mbd__toolkit_work *mbd__toolkit_work_create(const mbd_model *m);
+void mbd__toolkit_work_free(struct mbd__toolkit_work *w);
 
 /* ---- shared steps of the algorithms ---- */
 #include "joint.h"

@@ -80,6 +80,7 @@ void mbd_model_free(mbd_model *m)
     mbd__free(m->tree_plane);
     mbd__free(m->inertia);
     mbd__free(m->angle_q);
+    mbd__frames_free(m->frames);
     mbd__free(m);
 }
 

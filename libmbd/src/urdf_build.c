@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "urdf_internal.h"
+#include "toolkit.h"
 
 /* ---- the tree ------------------------------------------------------------------------------ */
 
@@ -497,6 +498,17 @@ static int build_model(urdf *u, tree *t, mbd_model **out)
         if (mbd__model_warn(m, "%s", text) != MBD_WARNING) {
             mbd_model_free(m);
             return mbd__urdf_nomem(u);
+        }
+    }
+    /* a link merged into another link's body stays as a frame of that body, named after it */
+    for (int l = 0; l < u->nlink; l++) {
+        int bi = t->body_of[l];
+        if (bi == MBD_WORLD || t->body[bi].link == l)
+            continue;
+        int frc = mbd__frame_add(m, bi, t->lpos[l], t->lR[l], u->link[l].name, NULL);
+        if (frc < 0) {
+            mbd_model_free(m);
+            return frc == MBD_ERR_NOMEM ? mbd__urdf_nomem(u) : frc;
         }
     }
     int rc = mbd_model_finalize(m);

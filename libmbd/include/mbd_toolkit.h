@@ -1,0 +1,100 @@
+/*
+ * mbd_toolkit.h - what a manipulator controller and an actuator-sizing study need next to
+ * the dynamics: named frames fixed on bodies, frame Jacobians and their time derivatives,
+ * the centre-of-mass Jacobian, joint friction (viscous, smoothed Coulomb, load-dependent)
+ * and a joint-space motor and transmission model. docs/api.md shows each in use,
+ * docs/theory.md has the equations and docs/conventions.md the axes of the Jacobians.
+ *
+ * Spatial vectors are [angular; linear] as everywhere in libmbd; a 6 x nv Jacobian is
+ * row-major with rows (wx, wy, wz, vx, vy, vz). Pinocchio orders them [linear; angular]:
+ * swap the two row blocks to compare.
+ */
+#ifndef MBD_TOOLKIT_H
+#define MBD_TOOLKIT_H
+
+#include "mbd.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ---- frames ------------------------------------------------------------------------------ *
+ * A frame is fixed on a body (or on the world, body MBD_WORLD): its origin pos and its axes,
+ * turned by the Tait-Bryan angles tait_bryan, in the body's coordinates. The URDF loader keeps
+ * every link that it merges into its parent through a fixed joint as a frame named after the
+ * link. Frames are numbered 0, 1, 2, ... in order of addition. */
+
+/* Adds a frame before mbd_model_finalize (MBD_ERR_MISUSE afterwards); pos and tait_bryan
+ * may be NULL (zero); name NULL gives "frame<id>"; names are unique among frames
+ * (MBD_ERR_ARGUMENT for a second frame of the same name). Its id goes to *id (may be NULL). */
+MBD_API int mbd_model_add_frame(mbd_model *model, int body, const double pos[3],
+                                const double tait_bryan[3], const char *name, int *id);
+MBD_API int mbd_model_frame_count(const mbd_model *model);
+/* Frame id by name, or -1. */
+MBD_API int mbd_model_find_frame(const mbd_model *model, const char *name);
+/* Name, or NULL for a bad id. */
+MBD_API const char *mbd_frame_name(const mbd_model *model, int frame);
+/* The body it is fixed on (MBD_WORLD for a world frame), -2 for a bad id. */
+MBD_API int mbd_frame_body(const mbd_model *model, int frame);
+/* Its placement on the body: R (frame axes in body coordinates, row-major) and origin p in
+ * body coordinates; either may be NULL. */
+MBD_API int mbd_frame_placement(const mbd_model *model, int frame, double R[9], double p[3]);
+
+/* World pose (frame axes in world coordinates, origin) after any algorithm call with q. */
+MBD_API int mbd_frame_pose(const mbd_model *model, mbd_data *data, int frame, double R[9],
+                           double p[3]);
+
+/* ---- Jacobians ----------------------------------------------------------------------------- *
+ * The three ways of writing a frame F's velocity, Pinocchio's definitions (docs/conventions.md):
+ *   MBD_REF_WORLD                [omega; v_O]: world axes, v_O the velocity of the body-fixed
+ *                                point at the world origin, v_O = pdot - omega x p
+ *   MBD_REF_LOCAL                [omega; pdot] in F's own axes (R^T omega, R^T pdot)
+ *   MBD_REF_LOCAL_WORLD_ALIGNED  [omega; pdot] in world axes
+ * with p, pdot F's origin and its velocity and omega the body's angular velocity. The Jacobian
+ * J of a convention is the matrix with velocity = J qd; its time derivative Jdot is such that
+ * d/dt (J qd) = J qdd + Jdot qd: the spatial acceleration in WORLD and LOCAL, and the classical
+ * one [omegadot; pddot] in LOCAL_WORLD_ALIGNED. */
+typedef enum mbd_reference_frame {
+    MBD_REF_WORLD = 0,
+    MBD_REF_LOCAL = 1,
+    MBD_REF_LOCAL_WORLD_ALIGNED = 2
+} mbd_reference_frame;
+
+/* J (6 x nv, row-major) of a frame at q (q NULL: the configuration of the last algorithm
+ * call on the workspace). Columns of DOFs that do not move the frame are zero. Floating and
+ * spherical joints' angular columns are conjugate to the Tait-Bryan rates, free joints' to
+ * the body-axes angular velocity (their qd). */
+MBD_API int mbd_frame_jacobian(const mbd_model *model, mbd_data *data, const double *q,
+                               int frame, mbd_reference_frame ref, double *J);
+/* The same for a point of a body (body coordinates) with the body's axes: LOCAL is body axes
+ * at the point. */
+MBD_API int mbd_point_jacobian(const mbd_model *model, mbd_data *data, const double *q,
+                               int body, const double point[3], mbd_reference_frame ref,
+                               double *J);
+/* Jdot qd (6) of a frame at (q, qd), both required; velocity (may be NULL) gets J qd in the
+ * same convention. */
+MBD_API int mbd_frame_jacobian_dot_qd(const mbd_model *model, mbd_data *data, const double *q,
+                                      const double *qd, int frame, mbd_reference_frame ref,
+                                      double jdot_qd[6], double velocity[6]);
+
+/* After mbd_kinematics: the frame's velocity J qd and acceleration J qdd + Jdot qd in a
+ * convention (see above: spatial in WORLD and LOCAL, classical in LOCAL_WORLD_ALIGNED). */
+MBD_API int mbd_frame_velocity(const mbd_model *model, mbd_data *data, int frame,
+                               mbd_reference_frame ref, double v[6]);
+MBD_API int mbd_frame_acceleration(const mbd_model *model, mbd_data *data, int frame,
+                                   mbd_reference_frame ref, double a[6]);
+/* After mbd_kinematics: [omegadot; pddot], the classical acceleration of the frame's origin,
+ * in world axes (MBD_AXES_WORLD) or the frame's own (MBD_AXES_BODY). */
+MBD_API int mbd_frame_classical_acceleration(const mbd_model *model, mbd_data *data, int frame,
+                                             mbd_axes axes, double a[6]);
+
+/* The centre of mass c (world coordinates; may be NULL) and its Jacobian, cdot = Jc qd,
+ * 3 x nv row-major, at q (required). MBD_ERR_ARGUMENT for a massless model. */
+MBD_API int mbd_center_of_mass_jacobian(const mbd_model *model, mbd_data *data,
+                                        const double *q, double com[3], double *Jc);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* MBD_TOOLKIT_H */
