@@ -50,10 +50,15 @@ MBD_API int mbd_frame_pose(const mbd_model *model, mbd_data *data, int frame, do
  *                                point at the world origin, v_O = pdot - omega x p
  *   MBD_REF_LOCAL                [omega; pdot] in F's own axes (R^T omega, R^T pdot)
  *   MBD_REF_LOCAL_WORLD_ALIGNED  [omega; pdot] in world axes
- * with p, pdot F's origin and its velocity and omega the body's angular velocity. The Jacobian
- * J of a convention is the matrix with velocity = J qd; its time derivative Jdot is such that
- * d/dt (J qd) = J qdd + Jdot qd: the spatial acceleration in WORLD and LOCAL, and the classical
- * one [omegadot; pddot] in LOCAL_WORLD_ALIGNED. */
+ * with p, pdot F's origin and its velocity and omega the body's angular velocity; LOCAL is
+ * the spatial velocity in F's coordinates and LOCAL_WORLD_ALIGNED is LOCAL with both halves
+ * turned into world axes. The Jacobian J of a convention gives velocity = J qd. Its time
+ * variation Jdot is Pinocchio's: J qdd + Jdot qd is the frame's spatial acceleration in the
+ * same convention (in WORLD and LOCAL that is d/dt (J qd); in LOCAL_WORLD_ALIGNED it is LOCAL's
+ * turned into world axes, which lacks the omega x pdot of the classical acceleration).
+ * The classical acceleration [omegadot; pddot] of F's origin has its own functions:
+ * mbd_frame_classical_acceleration, and mbd_frame_classical_bias, its value at qdd = 0, so
+ * that pddot = J_lin qdd + bias_lin with J of LOCAL_WORLD_ALIGNED (world axes) or LOCAL. */
 typedef enum mbd_reference_frame {
     MBD_REF_WORLD = 0,
     MBD_REF_LOCAL = 1,
@@ -77,8 +82,15 @@ MBD_API int mbd_frame_jacobian_dot_qd(const mbd_model *model, mbd_data *data, co
                                       const double *qd, int frame, mbd_reference_frame ref,
                                       double jdot_qd[6], double velocity[6]);
 
-/* After mbd_kinematics: the frame's velocity J qd and acceleration J qdd + Jdot qd in a
- * convention (see above: spatial in WORLD and LOCAL, classical in LOCAL_WORLD_ALIGNED). */
+/* The classical bias [omegadot; pddot] at qdd = 0 of the frame's origin at (q, qd), both
+ * required, in world axes (MBD_AXES_WORLD) or the frame's own (MBD_AXES_BODY): the classical
+ * acceleration is J qdd + bias with J of LOCAL_WORLD_ALIGNED or LOCAL respectively. */
+MBD_API int mbd_frame_classical_bias(const mbd_model *model, mbd_data *data, const double *q,
+                                     const double *qd, int frame, mbd_axes axes,
+                                     double bias[6]);
+
+/* After mbd_kinematics: the frame's velocity J qd and spatial acceleration J qdd + Jdot qd
+ * in a convention (see above). */
 MBD_API int mbd_frame_velocity(const mbd_model *model, mbd_data *data, int frame,
                                mbd_reference_frame ref, double v[6]);
 MBD_API int mbd_frame_acceleration(const mbd_model *model, mbd_data *data, int frame,

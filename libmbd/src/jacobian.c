@@ -250,8 +250,9 @@ static void bias_motion(const mbd_model *m, mbd_data *d, int body, const double 
 }
 
 /* world-axes, world-origin spatial velocity v and acceleration a (a may be NULL) of the body
- * carrying a placement whose world pose is (RF, pF), in the convention ref; the acceleration
- * classical for LOCAL_WORLD_ALIGNED */
+ * carrying a placement whose world pose is (RF, pF), in the convention ref: at the world
+ * origin (WORLD) or at pF (the others), in world axes or F's (LOCAL). Pinocchio's definitions:
+ * LOCAL_WORLD_ALIGNED is LOCAL turned into world axes, the acceleration spatial in all three. */
 static void express(mbd_reference_frame ref, const double RF[9], const double pF[3],
                     const double v[6], const double *a, double vout[6], double *aout)
 {
@@ -283,12 +284,36 @@ static void express(mbd_reference_frame ref, const double RF[9], const double pF
     memcpy(vout, v, 3 * sizeof *v);
     memcpy(vout + 3, vp, 3 * sizeof *v);
     if (a) {
-        /* classical: pddot = a_lin + alpha x pF + omega x pdot */
-        mbd__cross3(t, v, vp);
         memcpy(aout, a, 3 * sizeof *a);
-        for (int c = 0; c < 3; c++)
-            aout[3 + c] = ap[c] + t[c];
+        memcpy(aout + 3, ap, 3 * sizeof *a);
     }
+}
+
+/* the classical acceleration [omegadot; pddot] of F's origin in world axes (axes WORLD) or
+ * F's (BODY), from the spatial v, a (world axes, world origin): pddot = a_lin + alpha x pF +
+ * omega x pdot */
+static void classical(mbd_axes axes, const double RF[9], const double pF[3], const double v[6],
+                      const double a[6], double out[6])
+{
+    double vl[6], al[6], t[3];
+    express(MBD_REF_LOCAL_WORLD_ALIGNED, RF, pF, v, a, vl, al);
+    mbd__cross3(t, vl, vl + 3);
+    for (int c = 0; c < 3; c++)
+        al[3 + c] += t[c];
+    if (axes == MBD_AXES_WORLD) {
+        memcpy(out, al, sizeof al);
+    } else {
+        mbd__mat3t_vec(out, RF, al);
+        mbd__mat3t_vec(out + 3, RF, al + 3);
+    }
+}
+
+static int check_axes(mbd_axes axes, const char *fn)
+{
+    if (axes != MBD_AXES_WORLD && axes != MBD_AXES_BODY)
+        return mbd__fail(MBD_ERR_ARGUMENT, "%s: axes must be MBD_AXES_WORLD or MBD_AXES_BODY "
+                         "(the frame's axes)", fn);
+    return MBD_OK;
 }
 
 int mbd_frame_jacobian_dot_qd(const mbd_model *m, mbd_data *d, const double *q,
@@ -312,6 +337,27 @@ int mbd_frame_jacobian_dot_qd(const mbd_model *m, mbd_data *d, const double *q,
     express(ref, RF, pF, v, a, vout, jdot_qd);
     if (velocity)
         memcpy(velocity, vout, sizeof vout);
+    return MBD_OK;
+}
+
+int mbd_frame_classical_bias(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
+                             int frame, mbd_axes axes, double bias[6])
+{
+    static const char *fn = "mbd_frame_classical_bias";
+    placement pl;
+    int rc = frame_placement(m, d, frame, &pl, fn);
+    if (!rc)
+        rc = check_axes(axes, fn);
+    if (!rc && (!q || !qd || !bias))
+        rc = mbd__fail(MBD_ERR_NULL, "%s: q, qd and bias are required", fn);
+    if (!rc)
+        rc = configure(m, d, q, qd, fn);
+    if (rc)
+        return rc;
+    double v[6], a[6], RF[9], pF[3];
+    bias_motion(m, d, pl.body, q, qd, v, a);
+    world_pose(d, &pl, RF, pF);
+    classical(axes, RF, pF, v, a, bias);
     return MBD_OK;
 }
 
@@ -382,21 +428,14 @@ int mbd_frame_classical_acceleration(const mbd_model *m, mbd_data *d, int frame,
     static const char *fn = "mbd_frame_classical_acceleration";
     placement pl;
     int rc = kinematics_query(m, d, frame, aout, &pl, fn);
-    if (!rc && axes != MBD_AXES_WORLD && axes != MBD_AXES_BODY)
-        rc = mbd__fail(MBD_ERR_ARGUMENT, "%s: axes must be MBD_AXES_WORLD or MBD_AXES_BODY "
-                       "(the frame's axes)", fn);
+    if (!rc)
+        rc = check_axes(axes, fn);
     if (rc)
         return rc;
-    double v[6], a[6], RF[9], pF[3], vout[6], acl[6];
+    double v[6], a[6], RF[9], pF[3];
     body_motion_world(d, pl.body, v, a);
     world_pose(d, &pl, RF, pF);
-    express(MBD_REF_LOCAL_WORLD_ALIGNED, RF, pF, v, a, vout, acl);
-    if (axes == MBD_AXES_WORLD) {
-        memcpy(aout, acl, sizeof acl);
-    } else {
-        mbd__mat3t_vec(aout, RF, acl);
-        mbd__mat3t_vec(aout + 3, RF, acl + 3);
-    }
+    classical(axes, RF, pF, v, a, aout);
     return MBD_OK;
 }
 
