@@ -105,6 +105,59 @@ MBD_API int mbd_frame_classical_acceleration(const mbd_model *model, mbd_data *d
 MBD_API int mbd_center_of_mass_jacobian(const mbd_model *model, mbd_data *data,
                                         const double *q, double com[3], double *Jc);
 
+/* ---- joint friction ------------------------------------------------------------------------ *
+ * An opt-in generalised force, kept apart from the rigid-body tau (docs/theory.md, "Joint
+ * friction"). For each DOF of a joint with rate qd:
+ *   tau_friction = b qd + (f_c + mu N_eff) tanh(qd / v_s)
+ * tanh(qd / v_s) is the smoothed sign: continuous and differentiable, within 1 - 2 e^-6 of
+ * sign(qd) once |qd| > 3 v_s. The load-dependent term (revolute, prismatic and helical joints
+ * only) takes the normal load N from the joint's own reaction wrench [n; f] (what
+ * mbd_joint_wrench gives, body axes about the body origin, which lies on the joint's axis a):
+ *   N = |f - (f.a) a| + |n - (n.a) a| / L      (the moment term only with L = moment_arm > 0)
+ * i.e. the force across the axis plus the bending moment over the distance L between the two
+ * bearings or the two ends of a carriage; the axial force and the moment about the axis are
+ * not counted (the first is the prismatic joint's own drive force, the second the revolute
+ * joint's torque). N_eff = N for a prismatic joint (a force), r N for a revolute or helical
+ * joint with r = bearing_radius (a torque). Floating, spherical and free joints take b and
+ * f_c on each of their DOFs (the angular ones conjugate to their rates: Tait-Bryan rates or
+ * the body angular velocity). tau_rigid + tau_friction is what the drives must supply. */
+typedef struct mbd_friction_params {
+    double viscous;             /* b >= 0: N m s/rad or N s/m */
+    double coulomb;             /* f_c >= 0: N m or N */
+    double smoothing_velocity;  /* v_s > 0 (needed when f_c or mu is nonzero): rad/s or m/s */
+    double load_coefficient;    /* mu >= 0, dimensionless */
+    double bearing_radius;      /* r >= 0 [m], revolute and helical joints */
+    double moment_arm;          /* L >= 0 [m]; 0: bending moments not counted */
+} mbd_friction_params;
+
+/* params[nbody] from the model's definitions: viscous = damping, coulomb = friction (URDF's
+ * <dynamics>), smoothing_velocity as given, the load-dependent fields zero. */
+MBD_API int mbd_friction_params_from_model(const mbd_model *model, double smoothing_velocity,
+                                           mbd_friction_params *params);
+
+/* tau_friction (nv) at the rates qd with one parameter set per body (params[nbody]). The
+ * load-dependent terms read the joint wrenches of the last mbd_inverse_dynamics (or
+ * mbd_bias_forces) on the workspace: MBD_ERR_MISUSE if there are none; without them the
+ * workspace is not read. MBD_ERR_ARGUMENT for a negative or non-finite parameter, v_s = 0
+ * with a Coulomb term, or mu on a joint that is not revolute, prismatic or helical. */
+MBD_API int mbd_joint_friction(const mbd_model *model, mbd_data *data, const double *qd,
+                               const mbd_friction_params *params, double *tau_friction);
+
+/* The normal load N of body's joint from its last joint wrench (see above; L from params,
+ * which may be NULL: no moment term). */
+MBD_API int mbd_joint_normal_load(const mbd_model *model, mbd_data *data, int body,
+                                  const mbd_friction_params *params, double *load);
+
+/* Forward dynamics with friction as an added generalised force:
+ * qdd = M^-1 (tau - tau_friction(qd) + sum J^T loads - h), the smoothed law at the current
+ * rates (not stick-slip: near qd = 0 it is a steep viscous law of slope f_c / v_s, so that
+ * small v_s makes the equations stiff). The load-dependent terms depend on qdd through the
+ * joint wrenches and are not available here: MBD_ERR_ARGUMENT when any mu is nonzero. */
+MBD_API int mbd_forward_dynamics_friction(const mbd_model *model, mbd_data *data,
+                                          const double *q, const double *qd, const double *tau,
+                                          const mbd_load *loads, int nloads,
+                                          const mbd_friction_params *params, double *qdd);
+
 #ifdef __cplusplus
 }
 #endif

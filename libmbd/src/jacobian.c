@@ -14,8 +14,9 @@ struct mbd__toolkit_work *mbd__toolkit_work_create(const mbd_model *m)
     if (!w)
         return NULL;
     w->sub = mbd__calloc((size_t)(m->nbody ? m->nbody : 1), sizeof *w->sub);
-    if (!w->sub) {
-        mbd__free(w);
+    w->tau = mbd__calloc((size_t)(m->nv ? m->nv : 1), sizeof *w->tau);
+    if (!w->sub || !w->tau) {
+        mbd__toolkit_work_free(w);
         return NULL;
     }
     return w;
@@ -26,6 +27,7 @@ void mbd__toolkit_work_free(struct mbd__toolkit_work *w)
     if (!w)
         return;
     mbd__free(w->sub);
+    mbd__free(w->tau);
     mbd__free(w);
 }
 

@@ -20,6 +20,7 @@ struct mbd__frame_set {
 
 struct mbd__toolkit_work {
     double (*sub)[4];  /* per body: its subtree's first moment (world) and mass */
+    double *tau;       /* nv: forward dynamics' tau less friction (friction.c) */
 };
 
 /* Adds a frame with its rotation given as a matrix (the URDF loader's merged links). */
