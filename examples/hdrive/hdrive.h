@@ -16,6 +16,7 @@
 #define HDRIVE_H
 
 #include <mbd.h>
+#include <mbd_toolkit.h>
 
 typedef struct hdrive_params {
     double m1, m2, m3;                 /* platform, beam, rotor+arm [kg] */
@@ -34,7 +35,14 @@ typedef struct hdrive_params {
     int lin_actuator_count;     /* 2 in parallel */
     double lin_leg_offset;      /* distance of each leg from the beam centre along the beam (x) */
     double lin_friction, rot_friction;   /* Coulomb [N], [N m] */
-    double friction_smoothing_velocity;  /* velocity scale of the tanh smoothing near zero */
+    double friction_smoothing_velocity;  /* velocity scale of the tanh smoothing near zero, > 0 */
+    double lin_friction_mu;     /* load-dependent Coulomb coefficient of the beam's guides,
+                                   times their normal load from the beam's joint wrench (0: the
+                                   paper's constant friction only) */
+    double lin_guide_spacing;   /* distance between the beam's two guide rails [m]: the moment
+                                   arm of the load-dependent law */
+    double lin_resistance, rot_resistance;   /* winding resistance per motor [ohm] */
+    double tool[3];             /* the arm's tool point in arm coordinates (frame "tool") */
 } hdrive_params;
 
 /* The example's parameters (hdrive_params.c states the source of each value). */
@@ -54,6 +62,8 @@ enum {
 #define HDRIVE_BODY_BEAM "beam"
 #define HDRIVE_BODY_ARM "arm"
 enum { HDRIVE_PLATFORM = 0, HDRIVE_BEAM = 1, HDRIVE_ARM = 2 };
+/* The frame at the arm's tool point (frame 0). */
+#define HDRIVE_FRAME_TOOL "tool"
 
 /* Builds and finalises the three-body model; *out is NULL on failure. Returns an mbd status
  * (a positive warning from the library is passed on, the model is still built). */

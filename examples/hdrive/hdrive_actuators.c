@@ -31,14 +31,47 @@ void hdrive_leg_forces(double f_total, double yaw, double offset, double legs[2]
     legs[1] = 0.5 * f_total - dy;
 }
 
+void hdrive_friction_params(const hdrive_params *p, mbd_friction_params fp[3])
+{
+    memset(fp, 0, 3 * sizeof *fp);
+    for (int i = 0; i < 3; i++)
+        fp[i].smoothing_velocity = p->friction_smoothing_velocity;
+    fp[HDRIVE_BEAM].coulomb = p->lin_friction;
+    fp[HDRIVE_BEAM].load_coefficient = p->lin_friction_mu;
+    fp[HDRIVE_BEAM].moment_arm = p->lin_guide_spacing;
+    fp[HDRIVE_ARM].coulomb = p->rot_friction;
+}
+
+void hdrive_actuator_models(const hdrive_params *p, mbd_actuator act[HDRIVE_NQ])
+{
+    memset(act, 0, HDRIVE_NQ * sizeof *act);
+    act[HDRIVE_YLM].gear_ratio = 1.0;   /* direct linear motors */
+    act[HDRIVE_YLM].motor_constant = p->lin_motor_constant;
+    act[HDRIVE_YLM].resistance = p->lin_resistance;
+    act[HDRIVE_YLM].count = p->lin_actuator_count;
+    act[HDRIVE_PHIRM].gear_ratio = 1.0;   /* direct-drive rotary motor */
+    act[HDRIVE_PHIRM].motor_constant = p->rot_motor_constant;
+    act[HDRIVE_PHIRM].resistance = p->rot_resistance;
+    act[HDRIVE_PHIRM].count = 1;
+}
+
+/* one DOF's current through the library's model (NaN for parameters it refuses) */
+static double current(const hdrive_params *p, int dof, double load)
+{
+    mbd_actuator act[HDRIVE_NQ];
+    mbd_actuator_output o;
+    hdrive_actuator_models(p, act);
+    return mbd_actuator_eval(&act[dof], load, 0.0, &o) == MBD_OK ? o.current : NAN;
+}
+
 double hdrive_linear_current(const hdrive_params *p, double f_total)
 {
-    return f_total / (p->lin_actuator_count * p->lin_motor_constant);
+    return current(p, HDRIVE_YLM, f_total);
 }
 
 double hdrive_rotary_current(const hdrive_params *p, double torque)
 {
-    return torque / p->rot_motor_constant;
+    return current(p, HDRIVE_PHIRM, torque);
 }
 
 static void cross(double out[3], const double a[3], const double b[3])
@@ -105,14 +138,34 @@ int hdrive_evaluate(const hdrive_params *p, const mbd_model *model, mbd_data *da
     hdrive_sensor_wrench(sensor, R, out->wrench, out->sensor);
 
     /* friction acts between beam and platform (and arm and beam): the actuators must
-     * overcome it, the platform's total wrench does not see it (an internal force) */
-    const double vs = p->friction_smoothing_velocity;
-    out->f_lin = tau[HDRIVE_YLM] + hdrive_friction(p->lin_friction, qd[HDRIVE_YLM], vs);
-    out->t_rot = tau[HDRIVE_PHIRM] + hdrive_friction(p->rot_friction, qd[HDRIVE_PHIRM], vs);
+     * overcome it, the platform's total wrench does not see it (an internal force). The
+     * load-dependent part reads the beam's joint wrench of the inverse dynamics above. */
+    mbd_friction_params fp[3];
+    double tf[HDRIVE_NQ], total[HDRIVE_NQ];
+    hdrive_friction_params(p, fp);
+    if ((st2 = mbd_joint_friction(model, data, qd, fp, tf)) < 0 ||
+        (st2 = mbd_joint_normal_load(model, data, HDRIVE_BEAM, &fp[HDRIVE_BEAM], &out->n_lin)) < 0)
+        return st2;
+    for (int k = 0; k < HDRIVE_NQ; k++)
+        total[k] = tau[k] + tf[k];
+    out->f_lin = total[HDRIVE_YLM];
+    out->t_rot = total[HDRIVE_PHIRM];
     /* single-force model: the guides carry the yaw torque, each leg half the force */
     hdrive_leg_forces(out->f_lin, 0.0, p->lin_leg_offset, out->f_leg);
-    out->i_lin = hdrive_linear_current(p, out->f_lin);
-    out->i_rot = hdrive_rotary_current(p, out->t_rot);
+    mbd_actuator act[HDRIVE_NQ];
+    mbd_actuator_output ao[HDRIVE_NQ];
+    hdrive_actuator_models(p, act);
+    if ((st2 = mbd_actuator_outputs(model, act, total, qd, ao)) < 0)
+        return st2;
+    out->i_lin = ao[HDRIVE_YLM].current;
+    out->i_rot = ao[HDRIVE_PHIRM].current;
+    out->power = ao[HDRIVE_YLM].power + ao[HDRIVE_PHIRM].power;
+    /* the tool point (frame poses hold for the q of the inverse dynamics) */
+    const int tool = mbd_model_find_frame(model, HDRIVE_FRAME_TOOL);
+    if (tool < 0)
+        return MBD_ERR_ARGUMENT;
+    if ((st2 = mbd_frame_pose(model, data, tool, NULL, out->tool)) < 0)
+        return st2;
     return st;
 }
 
@@ -133,6 +186,7 @@ int hdrive_friction_loads(const hdrive_params *p, const mbd_model *model, mbd_da
     if (st < 0)
         return st;
     const double vs = p->friction_smoothing_velocity;
+    /* the same law as mbd_joint_friction's constant part */
     const double ff = hdrive_friction(p->lin_friction, qd[HDRIVE_YLM], vs);
     const double tf = hdrive_friction(p->rot_friction, qd[HDRIVE_PHIRM], vs);
     const double e2[3] = {Rp[1], Rp[4], Rp[7]};   /* platform's e2: the slide direction */

@@ -110,11 +110,15 @@ typedef struct hdrive_sample {
                            platform's geometric centre */
     double sensor[6];   /* sensor wrench [T; F]: platform -> sensor, sensor axes, about the
                            sensor's origin (= -wrench, moved and rotated) */
+    double n_lin;       /* normal load of the beam's guides from its joint wrench [N]
+                           (mbd_joint_normal_load, moment arm lin_guide_spacing) */
     double f_lin;       /* total linear actuator force (both legs), friction included [N] */
     double f_leg[2];    /* per leg: legs at x = +lin_leg_offset and x = -lin_leg_offset */
     double t_rot;       /* rotary motor torque, friction included [N m] */
     double i_lin;       /* current of each linear actuator [A] */
     double i_rot;       /* rotary motor current [A] */
+    double power;       /* electrical input of all three motors [W] (mbd_actuator_outputs) */
+    double tool[3];     /* the tool point in the world [m] */
 } hdrive_sample;
 
 /* Coulomb friction smoothed near zero velocity: c tanh(v / v_s); v_s <= 0 gives c sign(v). */
@@ -126,7 +130,17 @@ double hdrive_friction(double coulomb, double v, double v_s);
  * demo passes yaw = 0 and each leg carries half (issue 6 computes the real split). */
 void hdrive_leg_forces(double f_total, double yaw, double offset, double legs[2]);
 
-/* Currents from loads: per linear actuator I = F / (count K), rotary I = T / K. */
+/* The library's models of the H-drive's drives: friction per body (platform none; beam
+ * Coulomb lin_friction plus lin_friction_mu times the guides' normal load, moment arm
+ * lin_guide_spacing; arm Coulomb rot_friction; all smoothed by friction_smoothing_velocity)
+ * and actuators per DOF (platform none; beam lin_actuator_count direct linear motors of
+ * lin_motor_constant; arm one direct rotary motor of rot_motor_constant). The moving parts
+ * of the motors are parts of the bodies, so no rotor inertia is reflected. */
+void hdrive_friction_params(const hdrive_params *p, mbd_friction_params fp[3]);
+void hdrive_actuator_models(const hdrive_params *p, mbd_actuator act[HDRIVE_NQ]);
+
+/* Currents from loads through the actuator models: per linear actuator I = F / (count K),
+ * rotary I = T / K. */
 double hdrive_linear_current(const hdrive_params *p, double f_total);
 double hdrive_rotary_current(const hdrive_params *p, double torque);
 
@@ -142,7 +156,7 @@ int hdrive_evaluate(const hdrive_params *p, const mbd_model *model, mbd_data *da
                     const double qd[HDRIVE_NQ], const double qdd[HDRIVE_NQ],
                     hdrive_sample *out);
 
-/* The same friction as hdrive_evaluate adds to the actuator loads, written instead as
+/* The constant friction of hdrive_evaluate (lin_friction_mu = 0), written instead as
  * internal load pairs for mbd_inverse_dynamics: the linear friction on the beam and its
  * reaction on the platform (through the beam's origin), the rotary friction torque on the
  * arm and its reaction on the beam. Needs the poses for q: calls mbd_kinematics. Writes 4

@@ -5,6 +5,7 @@
  *             body frame at the geometric centre, centre of mass at r1lcl (eq 24)
  *   beam:     prismatic joint along the platform's e2 at r21, q[6] = y_LM (eq 25)
  *   arm:      revolute joint about the beam's e3 at r32, q[7] = phi_RM (eqs 26, 29)
+ *   frame "tool" on the arm at its tool point
  */
 #include <string.h>
 
@@ -56,7 +57,7 @@ int hdrive_build_model(const hdrive_params *p, mbd_model **out)
     d.mass = p->m2;
     memcpy(d.com, p->r2lcl, sizeof d.com);
     memcpy(d.inertia, p->J2, sizeof d.inertia);
-    d.friction = p->lin_friction;   /* kept for users; the algorithms ignore it */
+    d.friction = p->lin_friction;   /* hdrive_friction_params reads the parameters instead */
     int beam;
     st = mbd_model_add_body(m, &d, &beam);
     if (st < 0)
@@ -77,10 +78,15 @@ int hdrive_build_model(const hdrive_params *p, mbd_model **out)
     memcpy(d.com, p->r3lcl, sizeof d.com);
     memcpy(d.inertia, p->J3, sizeof d.inertia);
     d.friction = p->rot_friction;
-    st = mbd_model_add_body(m, &d, NULL);
+    int arm;
+    st = mbd_model_add_body(m, &d, &arm);
     if (st < 0)
         goto fail;
     warn |= st;
+    /* the tool point on the arm */
+    st = mbd_model_add_frame(m, arm, p->tool, NULL, HDRIVE_FRAME_TOOL, NULL);
+    if (st < 0)
+        goto fail;
 
     st = mbd_model_finalize(m);
     if (st < 0)

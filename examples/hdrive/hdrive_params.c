@@ -167,6 +167,7 @@ void hdrive_default_params(hdrive_params *p)
         }
         add_part(&a, 0.07, tip, zero3);
         assembly_result(&a, &p->m3, p->r3lcl, p->J3);
+        memcpy(p->tool, tip, sizeof p->tool);   /* the tool's point is the frame "tool" */
     }
     /* arm joint (rotary motor axis) from the beam frame origin: assumed 30 mm below the beam
      * centre, on the stator's axis 8 mm to the side in y, 2 mm in x (mounting tolerance) */
@@ -195,4 +196,11 @@ void hdrive_default_params(hdrive_params *p)
                                        torque, typical of a bearing-supported ironless rotor */
     p->friction_smoothing_velocity = 1e-3; /* m/s or rad/s, assumed: far below the profiles'
                                                speeds, so friction is at full value while moving */
+    p->lin_friction_mu = 0.0;       /* the paper's friction is a constant 2 N; the demo's second
+                                       run adds a load-dependent part (main.c, --guide-mu) */
+    p->lin_guide_spacing = 0.270;   /* m: the rails under the carriages at x = +-0.135 above */
+
+    /* ---- motor windings: not in Table I; assumed, typical of motors of these constants ---- */
+    p->lin_resistance = 8.0;        /* ohm per linear actuator, assumed */
+    p->rot_resistance = 1.5;        /* ohm, assumed */
 }

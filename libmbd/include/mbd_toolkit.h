@@ -158,6 +158,43 @@ MBD_API int mbd_forward_dynamics_friction(const mbd_model *model, mbd_data *data
                                           const mbd_load *loads, int nloads,
                                           const mbd_friction_params *params, double *qdd);
 
+/* ---- transmissions and motors -------------------------------------------------------------- *
+ * A joint-space actuator per DOF: `count` equal motors in parallel, each driving the joint
+ * through an ideal transmission of ratio n (motor angle or travel = n q; n = 1 for a direct
+ * drive). For a generalised force tau and rate qd at the joint, per motor:
+ *   motor torque tau_m = tau / (n count),  current i = tau_m / k_t,
+ *   back-EMF k_t n qd (SI units: the voltage constant equals k_t),  voltage u = R i + k_t n qd,
+ * and for all motors of the DOF: electrical power P = count u i = count R i^2 + tau qd and
+ * copper loss count R i^2. The rotors' inertia reflected onto the joint coordinate is
+ * count n^2 J_rotor (mbd_actuator_reflected_inertia): the armature of the DOF, which the
+ * model takes in its mbd_body_def so that tau includes it. */
+typedef struct mbd_actuator {
+    double gear_ratio;       /* n > 0; 0: the DOF has no actuator (outputs zero) */
+    double motor_constant;   /* k_t > 0: N m/A (rotary) or N/A (linear), per motor */
+    double resistance;       /* R >= 0: winding resistance per motor [ohm] */
+    double rotor_inertia;    /* J_rotor >= 0: kg m^2 (rotary) or kg (linear), per motor */
+    int count;               /* motors in parallel, >= 1 (0 is taken as 1) */
+} mbd_actuator;
+
+typedef struct mbd_actuator_output {
+    double motor_torque;     /* per motor [N m or N] */
+    double current;          /* per motor [A] */
+    double voltage;          /* per motor [V] (R i + back-EMF) */
+    double power;            /* electrical input of all motors of the DOF [W]; negative: regenerating */
+    double copper_loss;      /* count R i^2 [W] */
+} mbd_actuator_output;
+
+/* count n^2 J_rotor [kg m^2 or kg]; 0 for a DOF without actuator or a NULL actuator. */
+MBD_API double mbd_actuator_reflected_inertia(const mbd_actuator *actuator);
+/* One DOF's outputs at tau and qd. MBD_ERR_ARGUMENT for a negative or non-finite parameter or
+ * an actuated DOF with k_t = 0; MBD_ERR_NONFINITE for non-finite tau or qd. */
+MBD_API int mbd_actuator_eval(const mbd_actuator *actuator, double tau, double qd,
+                              mbd_actuator_output *out);
+/* All DOFs: actuators, tau (e.g. tau_rigid + tau_friction), qd (NULL: at rest) and out, nv
+ * each; messages name the DOF. */
+MBD_API int mbd_actuator_outputs(const mbd_model *model, const mbd_actuator *actuators,
+                                 const double *tau, const double *qd, mbd_actuator_output *out);
+
 #ifdef __cplusplus
 }
 #endif
