@@ -570,6 +570,93 @@ static void test_sensor_reading(void **state)
     }
 }
 
+
+/* the load-dependent guide friction by hand: the beam accelerating at a on the level, fixed
+ * platform, the arm at rest. The platform holds beam and arm with f = sum m_b (a_b - g),
+ * (0, (m2 + m3) a, (m2 + m3) g), and n = sum (c_b - o) x m_b (a_b - g) about the beam's
+ * origin o; N = |f across e2| + |n across e2| / L = (m2 + m3) g + sqrt(n_x^2 + n_z^2) / L */
+static void test_load_dependent_friction_hand(void **state)
+{
+    fixture *f = *state;
+    hdrive_params p = f->p;
+    p.lin_friction_mu = 0.004;
+    const double a = -2.3, yLM = -0.031, phi = 1.1, v = 0.25, g = p.gravity;
+    double q[8] = {0}, qd[8] = {0}, qdd[8] = {0};
+    q[HDRIVE_YLM] = yLM;
+    q[HDRIVE_PHIRM] = phi;
+    qd[HDRIVE_YLM] = v;
+    qdd[HDRIVE_YLM] = a;
+    hdrive_sample s;
+    assert_true(hdrive_evaluate(&p, f->model, f->data, &f->sensor, 0.0, q, qd, qdd, &s) >= 0);
+    double c[3][3];
+    hand_coms(&p, yLM, phi, c);
+    const double o[3] = {p.r21[0], p.r21[1] + yLM, p.r21[2]};
+    const double m[3] = {p.m1, p.m2, p.m3};
+    double n[3] = {0};
+    for (int b = 1; b < 3; b++) {
+        const double mf[3] = {0.0, m[b] * a, m[b] * g};
+        double r[3] = {c[b][0] - o[0], c[b][1] - o[1], c[b][2] - o[2]}, t[3];
+        cross3(t, r, mf);
+        for (int i = 0; i < 3; i++)
+            n[i] += t[i];
+    }
+    const double N = (p.m2 + p.m3) * g + sqrt(n[0] * n[0] + n[2] * n[2]) / p.lin_guide_spacing;
+    assert_close("normal load", s.n_lin, N, 1e-12, 0.0);
+    const double fric = (p.lin_friction + p.lin_friction_mu * N) * tanh(v / p.friction_smoothing_velocity);
+    assert_close("f_lin", s.f_lin, (p.m2 + p.m3) * a + fric, 1e-12, 1.0);
+    /* the test can fail: without mu the friction is the constant 2 N */
+    p.lin_friction_mu = 0.0;
+    hdrive_sample s0;
+    assert_true(hdrive_evaluate(&p, f->model, f->data, &f->sensor, 0.0, q, qd, qdd, &s0) >= 0);
+    assert_true(fabs(s.f_lin - s0.f_lin) > 0.9 * 0.004 * N);
+    /* the bearings see none of it */
+    assert_vec_close("wrench", s.wrench, s0.wrench, 6, 1e-15, 0.0);
+}
+
+/* the tool frame: its position by hand, and its Jacobian's J qd against the derivative of the
+ * sampled tool point along a profile with the platform moving */
+static void test_tool_frame(void **state)
+{
+    fixture *f = *state;
+    const hdrive_params *p = &f->p;
+    double q[8] = {0}, qd[8] = {0}, qdd[8] = {0};
+    q[HDRIVE_YLM] = 0.04;
+    q[HDRIVE_PHIRM] = -0.7;
+    hdrive_sample s;
+    assert_true(hdrive_evaluate(p, f->model, f->data, &f->sensor, 0.0, q, qd, qdd, &s) >= 0);
+    const double cp = cos(q[HDRIVE_PHIRM]), sp = sin(q[HDRIVE_PHIRM]);
+    const double tool[3] = {p->r21[0] + p->r32[0] + cp * p->tool[0] - sp * p->tool[1],
+                            p->r21[1] + 0.04 + p->r32[1] + sp * p->tool[0] + cp * p->tool[1],
+                            p->r21[2] + p->r32[2] + p->tool[2]};
+    assert_vec_close("tool point", s.tool, tool, 3, 1e-15, 0.0);
+
+    hdrive_profile prof;
+    hdrive_profile_default(&prof);
+    prof.platform_motion = 1;
+    const int frame = mbd_model_find_frame(f->model, HDRIVE_FRAME_TOOL);
+    assert_true(frame == 0);
+    const double h = 1e-4;
+    for (int k = 1; k < 8; k++) {
+        const double t = 0.5 * k;
+        double x[4][3];
+        const double dt[4] = {-2 * h, -h, h, 2 * h};
+        for (int j = 0; j < 4; j++) {
+            hdrive_profile_eval(&prof, t + dt[j], q, qd, qdd);
+            assert_true(hdrive_evaluate(p, f->model, f->data, &f->sensor, t, q, qd, qdd, &s) >= 0);
+            memcpy(x[j], s.tool, sizeof x[j]);
+        }
+        double J[6 * 8], v[3] = {0}, fd[3];
+        hdrive_profile_eval(&prof, t, q, qd, qdd);
+        assert_true(mbd_frame_jacobian(f->model, f->data, q, frame, MBD_REF_LOCAL_WORLD_ALIGNED, J) >= 0);
+        for (int i = 0; i < 3; i++) {
+            for (int c = 0; c < 8; c++)
+                v[i] += J[8 * (3 + i) + c] * qd[c];
+            fd[i] = fd4(x[0][i], x[1][i], x[2][i], x[3][i], h);
+        }
+        assert_vec_close("tool velocity J qd vs FD", v, fd, 3, 1e-7, 1e-3);
+    }
+}
+
 /* ---- currents and limits ------------------------------------------------------------------ */
 
 static void test_currents_hand(void **state)
@@ -830,6 +917,8 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_hand_profile_force, setup, teardown),
         cmocka_unit_test_setup_teardown(test_wrench_matches_lambda, setup, teardown),
         cmocka_unit_test_setup_teardown(test_friction_is_internal, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_load_dependent_friction_hand, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_tool_frame, setup, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

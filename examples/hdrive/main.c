@@ -25,6 +25,7 @@ typedef struct options {
     hdrive_profile prof;
     hdrive_sensor sensor;
     double lin_friction, rot_friction;  /* < 0: the parameter file's values */
+    double guide_mu;                    /* the second run's load-dependent guide friction */
     int filter;
     double cutoff;
     long samples;                       /* 0: 1 kHz over the profile */
@@ -52,6 +53,8 @@ static void usage(FILE *f)
           "  --sensor-angles A,B,C    sensor orientation, Tait-Bryan angles [rad] (default 0,0,0)\n"
           "  --friction N             Coulomb friction of the linear axis [N] (default 2)\n"
           "  --rot-friction NM        Coulomb friction of the rotary axis [N m] (default 0.005)\n"
+          "  --guide-mu MU            the second run adds MU times the guides' normal load to\n"
+          "                           the linear friction (default 0.003)\n"
           "  --filter                 4th-order Butterworth low-pass of the wrench outputs\n"
           "  --cutoff HZ              its cutoff (default 80, as in the paper)\n"
           "  --samples N              samples over the whole profile (default: 1 kHz)\n"
@@ -96,6 +99,7 @@ static int parse_args(int argc, char **argv, options *o)
     hdrive_profile_default(&o->prof);
     hdrive_sensor_default(&o->sensor);
     o->lin_friction = o->rot_friction = -1.0;
+    o->guide_mu = 0.003;
     o->filter = 0;
     o->cutoff = 80.0;
     o->samples = 0;
@@ -122,7 +126,7 @@ static int parse_args(int argc, char **argv, options *o)
         /* the rest take a value */
         static const char *const with_value[] = {
             "--profile", "--stroke", "--arm-stroke", "--duration", "--dwell", "--reps",
-            "--sensor", "--sensor-angles", "--friction", "--rot-friction", "--cutoff",
+            "--sensor", "--sensor-angles", "--friction", "--rot-friction", "--guide-mu", "--cutoff",
             "--samples", "--out"};
         int known = 0;
         for (size_t k = 0; k < sizeof with_value / sizeof with_value[0]; k++)
@@ -184,6 +188,9 @@ static int parse_args(int argc, char **argv, options *o)
         } else if (strcmp(a, "--rot-friction") == 0) {
             bad = !(x >= 0.0);
             o->rot_friction = x;
+        } else if (strcmp(a, "--guide-mu") == 0) {
+            bad = !(x >= 0.0);
+            o->guide_mu = x;
         } else if (strcmp(a, "--cutoff") == 0) {
             bad = !(x > 0.0);
             o->cutoff = x;
@@ -299,10 +306,118 @@ static int write_plot_script(const char *path, const hdrive_params *p)
             col("lin.force"), col("lin.leg1"), col("rot.torque"), col("lin.current"),
             p->lin_cont_current, -p->lin_cont_current, col("rot.current"), p->rot_cont_current,
             -p->rot_cont_current);
+    /* the tool point's path (the frame "tool"), seen from above and in height */
+    fputs("set output 'tool_path.png'\n"
+          "set multiplot layout 1,2 title 'tool point of the rotary arm (frame \"tool\"), world'\n"
+          "set size ratio -1\n"
+          "set xtics 25\n"
+          "set xlabel 'x [mm]'\n"
+          "set ylabel 'y [mm]'\n"
+          "plot 'tool_path.csv' skip 1 using ($2*1000):($3*1000) with lines lw 2 notitle\n"
+          "set size noratio\n"
+          "set xtics autofreq\n"
+          "set key bottom right\n"
+          "set xlabel 't [s]'\n"
+          "set ylabel 'position [mm]'\n"
+          "plot 'tool_path.csv' skip 1 using 1:($2*1000) with lines lw 2 title 'x', "
+          "'' skip 1 using 1:($3*1000) with lines lw 2 title 'y', "
+          "'' skip 1 using 1:($4*1000) with lines lw 2 title 'z'\n"
+          "unset multiplot\n",
+          f);
     const int bad = ferror(f);
     if (fclose(f) != 0 || bad)
         return -1;
     return 0;
+}
+
+/* t and the tool point of every sample */
+static int write_tool_path(const char *path, const hdrive_sample *s, size_t n)
+{
+    static const char *const names[4] = {"t", "tool.x", "tool.y", "tool.z"};
+    double *rows = malloc(4 * n * sizeof *rows);
+    if (!rows) {
+        errno = ENOMEM;
+        return -1;
+    }
+    for (size_t k = 0; k < n; k++) {
+        rows[4 * k] = s[k].t;
+        memcpy(rows + 4 * k + 1, s[k].tool, 3 * sizeof *rows);
+    }
+    const int rc = hdrive_write_csv(path, names, 4, rows, n);
+    free(rows);
+    return rc;
+}
+
+/* the tool frame's Jacobian (LOCAL_WORLD_ALIGNED: world axes at the tool point) at the
+ * profile's time t, one row per velocity component, one column per DOF */
+static int print_tool_jacobian(const mbd_model *model, mbd_data *data, const hdrive_profile *pr,
+                               double t)
+{
+    double q[HDRIVE_NQ], qd[HDRIVE_NQ], J[6 * HDRIVE_NQ], p[3], v[6];
+    hdrive_profile_eval(pr, t, q, qd, NULL);
+    const int tool = mbd_model_find_frame(model, HDRIVE_FRAME_TOOL);
+    int st = mbd_frame_jacobian(model, data, q, tool, MBD_REF_LOCAL_WORLD_ALIGNED, J);
+    if (st >= 0)
+        st = mbd_frame_pose(model, data, tool, NULL, p);
+    if (st < 0)
+        return st;
+    for (int r = 0; r < 6; r++) {
+        v[r] = 0.0;
+        for (int c = 0; c < HDRIVE_NQ; c++)
+            v[r] += J[HDRIVE_NQ * r + c] * qd[c];
+    }
+    printf("Tool point (frame \"%s\") at t = %.4g s: y_LM = %.4g mm, phi_RM = %.4g deg, at "
+           "(%.4g, %.4g, %.4g) mm\n"
+           "Jacobian, world axes at the tool point (LOCAL_WORLD_ALIGNED): rows wx wy wz vx vy vz;\n"
+           "the platform's angular columns are conjugate to its Tait-Bryan rates\n  %-3s",
+           HDRIVE_FRAME_TOOL, t, q[HDRIVE_YLM] * 1000.0, q[HDRIVE_PHIRM] * 180.0 / pi,
+           p[0] * 1000.0, p[1] * 1000.0, p[2] * 1000.0, "");
+    for (int c = 0; c < HDRIVE_NQ; c++)
+        printf(" %10s", mbd_model_dof_name(model, c));
+    static const char *const rows[6] = {"wx", "wy", "wz", "vx", "vy", "vz"};
+    for (int r = 0; r < 6; r++) {
+        printf("\n  %-3s", rows[r]);
+        for (int c = 0; c < HDRIVE_NQ; c++)
+            printf(" %10.5f", J[HDRIVE_NQ * r + c]);
+    }
+    printf("\n  tool velocity J qd: (%.4g, %.4g, %.4g) m/s, |v| %.4g m/s\n\n", v[3], v[4], v[5],
+           sqrt(v[3] * v[3] + v[4] * v[4] + v[5] * v[5]));
+    return MBD_OK;
+}
+
+/* the second run: the same profile with load-dependent guide friction; what it changes */
+static void print_load_dependent(const hdrive_params *p, const hdrive_params *p2,
+                                 const hdrive_sample *s, const hdrive_sample *s2, size_t n)
+{
+    double dw[6] = {0}, di = 0.0, nmin = INFINITY, nmax = 0.0;
+    for (size_t k = 0; k < n; k++) {
+        for (int i = 0; i < 6; i++)
+            dw[i] = fmax(dw[i], fabs(s2[k].wrench[i] - s[k].wrench[i]));
+        di = fmax(di, fabs(s2[k].i_lin - s[k].i_lin));
+        nmin = fmin(nmin, s2[k].n_lin);
+        nmax = fmax(nmax, s2[k].n_lin);
+    }
+    hdrive_load_stats a, b;
+    hdrive_load_stats_compute(p, s, n, &a);
+    hdrive_load_stats_compute(p2, s2, n, &b);
+    printf("Second run, load-dependent guide friction: %.3g N + mu N, mu = %.4g, N the normal "
+           "load of the beam's guides\n"
+           "from its joint wrench (force across the slide plus "
+           "bending moment / %.3g m rail spacing):\n"
+           "  normal load N: %.4g .. %.4g N (the weight of beam and arm alone is %.4g N)\n"
+           "  extra friction mu N: %.4g .. %.4g N\n"
+           "  linear current per actuator: peak %.5g -> %.5g A (%+.3g %%), RMS %.5g -> %.5g A "
+           "(%+.3g %%), largest change %.3g A\n"
+           "  rotary current: peak %.5g -> %.5g A (its friction is not load-dependent)\n"
+           "  disturbance wrench, largest change: T %.3g %.3g %.3g N m, F %.3g %.3g %.3g N\n"
+           "  (the guide friction acts between beam and platform: internal to the platform's "
+           "subtree, it does not reach the bearings)\n\n",
+           p->lin_friction, p2->lin_friction_mu, p2->lin_guide_spacing, nmin, nmax,
+           (p->m2 + p->m3) * p->gravity, p2->lin_friction_mu * nmin, p2->lin_friction_mu * nmax,
+           a.lin_current_peak, b.lin_current_peak,
+           100.0 * (b.lin_current_peak / a.lin_current_peak - 1.0), a.lin_current_rms,
+           b.lin_current_rms, 100.0 * (b.lin_current_rms / a.lin_current_rms - 1.0), di,
+           a.rot_current_peak, b.rot_current_peak, dw[0], dw[1], dw[2], dw[3], dw[4], dw[5]);
 }
 
 static void print_wrench_table(const char *title, const hdrive_sample *s, size_t n, int sensor)
@@ -370,9 +485,9 @@ int main(int argc, char **argv)
         return 1;
     }
     mbd_data *data = mbd_data_create(model);
-    hdrive_sample *s = calloc(n, sizeof *s);
+    hdrive_sample *s = calloc(n, sizeof *s), *s2 = calloc(n, sizeof *s2);
     int rc = 0;
-    if (!data || !s) {
+    if (!data || !s || !s2) {
         fprintf(stderr, "hdrive: out of memory\n");
         rc = 1;
         goto done;
@@ -384,7 +499,17 @@ int main(int argc, char **argv)
         rc = 1;
         goto done;
     }
-    if (o.filter && hdrive_filter_samples(s, n, o.cutoff, fs) != 0) {
+    hdrive_params p2 = p;
+    p2.lin_friction_mu = o.guide_mu;
+    st = hdrive_run(&p2, model, data, &o.prof, &o.sensor, n, s2);
+    if (st < 0) {
+        fprintf(stderr, "hdrive: inverse dynamics with load-dependent friction failed: %s: %s\n",
+                mbd_status_name(st), mbd_last_message());
+        rc = 1;
+        goto done;
+    }
+    if (o.filter && (hdrive_filter_samples(s, n, o.cutoff, fs) != 0 ||
+                     hdrive_filter_samples(s2, n, o.cutoff, fs) != 0)) {
         fprintf(stderr, "hdrive: filter design failed\n");
         rc = 1;
         goto done;
@@ -426,6 +551,17 @@ int main(int argc, char **argv)
     const int failed = hdrive_limit_checks(&p, &ls, checks);
     hdrive_print_limit_table(stdout, checks, HDRIVE_NCHECKS);
     printf("%s\n\n", failed ? "SOME LIMITS EXCEEDED" : "all limits met");
+    print_load_dependent(&p, &p2, s, s2, n);
+    /* the tool's Jacobian at 70 % of the beam's first move, both axes on their way (with the
+       default profile) */
+    st = print_tool_jacobian(model, data, &o.prof,
+                             o.prof.dwell + o.prof.beam.delay + 0.7 * o.prof.beam.time);
+    if (st < 0) {
+        fprintf(stderr, "hdrive: tool Jacobian failed: %s: %s\n", mbd_status_name(st),
+                mbd_last_message());
+        rc = 1;
+        goto done;
+    }
 
     /* ---- output ---- */
     if (ex_make_dirs(o.out) != 0) {
@@ -434,20 +570,26 @@ int main(int argc, char **argv)
         goto done;
     }
     const size_t dl = strlen(o.out);
-    char *csv = malloc(dl + 32), *gp = malloc(dl + 32);
-    if (!csv || !gp) {
+    char *csv = malloc(dl + 32), *gp = malloc(dl + 32), *tp = malloc(dl + 32);
+    if (!csv || !gp || !tp) {
         free(csv);
         free(gp);
+        free(tp);
         fprintf(stderr, "hdrive: out of memory\n");
         rc = 1;
         goto done;
     }
     snprintf(csv, dl + 32, "%s/hdrive.csv", o.out);
     snprintf(gp, dl + 32, "%s/hdrive.gp", o.out);
+    snprintf(tp, dl + 32, "%s/tool_path.csv", o.out);
     if (hdrive_write_samples_csv(csv, s, n) != 0) {
         fprintf(stderr, "hdrive: writing '%s' failed: %s\n", csv, strerror(errno));
         rc = 1;
+    } else if (write_tool_path(tp, s, n) != 0) {
+        fprintf(stderr, "hdrive: writing '%s' failed: %s\n", tp, strerror(errno));
+        rc = 1;
     } else {
+        printf("wrote %s (t and the tool point)\n", tp);
         printf("wrote %s (%d columns, %zu rows)\n", csv, hdrive_csv_ncols(), n);
         if (!o.plots) {
             printf("plots: skipped (--no-plots)\n");
@@ -458,7 +600,7 @@ int main(int argc, char **argv)
             const int g = ex_run_gnuplot(o.out, "hdrive.gp");
             if (g == 0)
                 printf("wrote %s/{profiles,fig19_force_y,fig20_torque_x,fig21_torque_z,wrench,"
-                       "actuators}.png\n",
+                       "actuators,tool_path}.png\n",
                        o.out);
             else if (g == 1)
                 printf("plots: skipped, gnuplot not found (install gnuplot-nox; the script "
@@ -472,11 +614,13 @@ int main(int argc, char **argv)
     }
     free(csv);
     free(gp);
+    free(tp);
     if (!rc && failed)
         rc = 1;
 
 done:
     free(s);
+    free(s2);
     mbd_data_free(data);
     mbd_model_free(model);
     return rc;
