@@ -326,14 +326,20 @@ static void test_point_is_frame(void **state)
     TU_OK(mbd_model_finalize(m));
     mbd_data *d = mbd_data_create(m);
     int nq = mbd_model_nq(m), nv = mbd_model_nv(m);
-    double *q = tu_alloc(nq), *J1 = tu_alloc(6 * nv), *J2 = tu_alloc(6 * nv);
-    models_random_state(m, &s, q, NULL, NULL);
+    double *q = tu_alloc(nq), *qd = tu_alloc(nv), *J1 = tu_alloc(6 * nv), *J2 = tu_alloc(6 * nv);
+    models_random_state(m, &s, q, qd, NULL);
     for (int r = 0; r < 3; r++) {
         TU_OK(mbd_frame_jacobian(m, d, q, 0, refs[r], J1));
         TU_OK(mbd_point_jacobian(m, d, NULL, 4, P, refs[r], J2));   /* q NULL: the same q */
         TU_ASSERT_CLOSE("point Jacobian = frame Jacobian", J1, J2, 6 * nv, 0.0, 1.0);
+        double a1[6], a2[6], v1[6], v2[6];
+        TU_OK(mbd_frame_jacobian_dot_qd(m, d, q, qd, 0, refs[r], a1, v1));
+        TU_OK(mbd_point_jacobian_dot_qd(m, d, q, qd, 4, P, refs[r], a2, v2));
+        TU_ASSERT_CLOSE("point Jdot qd = frame Jdot qd", a1, a2, 6, 0.0, 1.0);
+        TU_ASSERT_CLOSE("point velocity = frame velocity", v1, v2, 6, 0.0, 1.0);
     }
     free(q);
+    free(qd);
     free(J1);
     free(J2);
     mbd_data_free(d);

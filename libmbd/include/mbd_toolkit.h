@@ -81,6 +81,11 @@ MBD_API int mbd_point_jacobian(const mbd_model *model, mbd_data *data, const dou
 MBD_API int mbd_frame_jacobian_dot_qd(const mbd_model *model, mbd_data *data, const double *q,
                                       const double *qd, int frame, mbd_reference_frame ref,
                                       double jdot_qd[6], double velocity[6]);
+/* The same for a point of a body with the body's axes (as mbd_point_jacobian). */
+MBD_API int mbd_point_jacobian_dot_qd(const mbd_model *model, mbd_data *data, const double *q,
+                                      const double *qd, int body, const double point[3],
+                                      mbd_reference_frame ref, double jdot_qd[6],
+                                      double velocity[6]);
 
 /* The classical bias [omegadot; pddot] at qdd = 0 of the frame's origin at (q, qd), both
  * required, in world axes (MBD_AXES_WORLD) or the frame's own (MBD_AXES_BODY): the classical

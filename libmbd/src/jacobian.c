@@ -99,16 +99,18 @@ static int configure(const mbd_model *m, mbd_data *d, const double *q, const dou
     return MBD_OK;
 }
 
-/* world pose of the placement: R = R_b R_F, p = p_b + R_b p_F */
-static void world_pose(const mbd_data *d, const placement *pl, double R[9], double p[3])
+/* world pose of the placement: R = R_b R_F (R may be NULL), p = p_b + R_b p_F */
+static void world_pose(const mbd_data *d, const placement *pl, double *R, double p[3])
 {
     if (pl->body < 0) {
-        memcpy(R, pl->R, 9 * sizeof *R);
+        if (R)
+            memcpy(R, pl->R, 9 * sizeof *R);
         memcpy(p, pl->p, 3 * sizeof *p);
         return;
     }
     const double *Rb = d->R0[pl->body], *pb = d->p0[pl->body];
-    mbd__mat3_mul(R, Rb, pl->R);
+    if (R)
+        mbd__mat3_mul(R, Rb, pl->R);
     mbd__mat3_vec(p, Rb, pl->p);
     for (int k = 0; k < 3; k++)
         p[k] += pb[k];
@@ -134,6 +136,15 @@ int mbd_frame_pose(const mbd_model *m, mbd_data *d, int frame, double R[9], doub
 
 /* ---- Jacobians ---- */
 
+/* which halves of a multi-DOF joint's motion-subspace column j can be nonzero: 1 angular,
+ * 2 linear */
+static int column_parts(const mbd_body *b, int j)
+{
+    if (b->type == MBD_JOINT_SPHERICAL)
+        return 1;
+    return j < 3 ? 2 : 1;   /* floating and free: translation columns, then rotation columns */
+}
+
 /* J of the placement (poses valid): body k's DOF columns are X_0k S in world axes, the
  * linear part then taken at the world origin (WORLD) or at the frame's origin pF (the
  * others), and in the frame's axes for LOCAL */
@@ -143,7 +154,7 @@ static void jacobian(const mbd_model *m, const mbd_data *d, const placement *pl,
     const int nv = m->nv;
     memset(J, 0, 6 * (size_t)nv * sizeof *J);
     double RF[9], pF[3];
-    world_pose(d, pl, RF, pF);
+    world_pose(d, pl, ref == MBD_REF_LOCAL ? RF : NULL, pF);
     for (int k = pl->body; k >= 0; k = m->body[k].parent) {
         const mbd_body *b = &m->body[k];
         const double *R = d->R0[k], *pk = d->p0[k];
@@ -152,10 +163,27 @@ static void jacobian(const mbd_model *m, const mbd_data *d, const placement *pl,
         for (int c = 0; c < 3; c++)
             arm[c] = (ref == MBD_REF_WORLD ? 0.0 : pF[c]) - pk[c];
         for (int j = 0; j < b->nv; j++) {
-            const double *s = d->S + 6 * (b->vadr + j);
             double w[3], u[3], t[3];
-            mbd__mat3_vec(w, R, s);
-            mbd__mat3_vec(u, R, s + 3);
+            if (b->nv == 1) {
+                /* S = [turns a; lead a] with the body's axis a */
+                double ra[3];
+                mbd__mat3_vec(ra, R, b->axis);
+                for (int c = 0; c < 3; c++) {
+                    w[c] = b->turns * ra[c];
+                    u[c] = b->lead * ra[c];
+                }
+            } else {
+                const double *s = d->S + 6 * (b->vadr + j);
+                const int parts = column_parts(b, j);
+                if (parts & 2)
+                    mbd__mat3_vec(u, R, s + 3);
+                else
+                    u[0] = u[1] = u[2] = 0.0;
+                if (parts & 1)
+                    mbd__mat3_vec(w, R, s);
+                else
+                    w[0] = w[1] = w[2] = 0.0;
+            }
             mbd__cross3(t, w, arm);
             for (int c = 0; c < 3; c++)
                 u[c] += t[c];
@@ -318,15 +346,11 @@ static int check_axes(mbd_axes axes, const char *fn)
     return MBD_OK;
 }
 
-int mbd_frame_jacobian_dot_qd(const mbd_model *m, mbd_data *d, const double *q,
-                              const double *qd, int frame, mbd_reference_frame ref,
-                              double jdot_qd[6], double velocity[6])
+static int jacobian_dot_call(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
+                             const placement *pl, mbd_reference_frame ref, double jdot_qd[6],
+                             double velocity[6], const char *fn)
 {
-    static const char *fn = "mbd_frame_jacobian_dot_qd";
-    placement pl;
-    int rc = frame_placement(m, d, frame, &pl, fn);
-    if (!rc)
-        rc = check_ref(ref, fn);
+    int rc = check_ref(ref, fn);
     if (!rc && (!q || !qd || !jdot_qd))
         rc = mbd__fail(MBD_ERR_NULL, "%s: q, qd and jdot_qd are required", fn);
     if (!rc)
@@ -334,12 +358,32 @@ int mbd_frame_jacobian_dot_qd(const mbd_model *m, mbd_data *d, const double *q,
     if (rc)
         return rc;
     double v[6], a[6], RF[9], pF[3], vout[6];
-    bias_motion(m, d, pl.body, q, qd, v, a);
-    world_pose(d, &pl, RF, pF);
+    bias_motion(m, d, pl->body, q, qd, v, a);
+    world_pose(d, pl, RF, pF);
     express(ref, RF, pF, v, a, vout, jdot_qd);
     if (velocity)
         memcpy(velocity, vout, sizeof vout);
     return MBD_OK;
+}
+
+int mbd_frame_jacobian_dot_qd(const mbd_model *m, mbd_data *d, const double *q,
+                              const double *qd, int frame, mbd_reference_frame ref,
+                              double jdot_qd[6], double velocity[6])
+{
+    static const char *fn = "mbd_frame_jacobian_dot_qd";
+    placement pl;
+    int rc = frame_placement(m, d, frame, &pl, fn);
+    return rc ? rc : jacobian_dot_call(m, d, q, qd, &pl, ref, jdot_qd, velocity, fn);
+}
+
+int mbd_point_jacobian_dot_qd(const mbd_model *m, mbd_data *d, const double *q,
+                              const double *qd, int body, const double P[3],
+                              mbd_reference_frame ref, double jdot_qd[6], double velocity[6])
+{
+    static const char *fn = "mbd_point_jacobian_dot_qd";
+    placement pl;
+    int rc = point_placement(m, d, body, P, &pl, fn);
+    return rc ? rc : jacobian_dot_call(m, d, q, qd, &pl, ref, jdot_qd, velocity, fn);
 }
 
 int mbd_frame_classical_bias(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
