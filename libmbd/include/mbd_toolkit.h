@@ -114,7 +114,7 @@ MBD_API int mbd_center_of_mass_jacobian(const mbd_model *model, mbd_data *data,
  * An opt-in generalised force, kept apart from the rigid-body tau (docs/theory.md, "Joint
  * friction"). For each DOF of a joint with rate qd:
  *   tau_friction = b qd + (f_c + mu N_eff) tanh(qd / v_s)
- * tanh(qd / v_s) is the smoothed sign: continuous and differentiable, within 1 - 2 e^-6 of
+ * tanh(qd / v_s) is the smoothed sign: continuous and differentiable, within 0.5 % of
  * sign(qd) once |qd| > 3 v_s. The load-dependent term (revolute, prismatic and helical joints
  * only) takes the normal load N from the joint's own reaction wrench [n; f] (what
  * mbd_joint_wrench gives, body axes about the body origin, which lies on the joint's axis a):
