@@ -40,6 +40,7 @@ int main(void)
 
 #include "timing.h"
 #include "mjcf.h"
+#include "mbd_toolkit.h"
 #include "mbd_urdf.h"
 #include "hdrive/hdrive.h"
 #include "models/models.h"
@@ -65,6 +66,7 @@ static struct mj_api {
     void (*crb)(const mjModel *, mjData *);
     void (*rne)(const mjModel *, mjData *, int, mjtNum *);
     void (*fullM)(const mjModel *, mjtNum *, const mjtNum *);
+    void (*jac)(const mjModel *, const mjData *, mjtNum *, mjtNum *, const mjtNum *, int);
     int (*version)(void);
     int (*name2id)(const mjModel *, int, const char *);
     void (**user_warning)(const char *);
@@ -113,6 +115,7 @@ static int mj_load(void)
     SYM(crb, "mj_crb");
     SYM(rne, "mj_rne");
     SYM(fullM, "mj_fullM");
+    SYM(jac, "mj_jac");
     SYM(version, "mj_version");
     SYM(name2id, "mj_name2id");
     SYM(user_warning, "mju_user_warning");
@@ -521,6 +524,8 @@ typedef struct run_ctx {
     double *mq, *mqd, *mqdd;       /* the same in MuJoCo's order */
     double *out;                   /* nv x nv */
     double *zero;                  /* nv zero joint forces, for forward dynamics */
+    int jac_body, mj_jac_body;     /* the Jacobian's body (its origin): libmbd's, MuJoCo's id */
+    double *J, *jacp, *jacr;       /* libmbd's 6 x nv; MuJoCo's 3 x nv translation, rotation */
 } run_ctx;
 
 static void ctx_free(run_ctx *c)
@@ -536,6 +541,9 @@ static void ctx_free(run_ctx *c)
     free(c->mqdd);
     free(c->out);
     free(c->zero);
+    free(c->J);
+    free(c->jacp);
+    free(c->jacr);
     memset(c, 0, sizeof *c);
 }
 
@@ -575,11 +583,23 @@ static int ctx_init(run_ctx *c, const bench_model *b)
     c->mqdd = malloc(sz);
     c->out = malloc(sizeof(double) * ((size_t)nv * (size_t)nv + 1));
     c->zero = calloc((size_t)nv + 1, sizeof(double));
+    c->J = malloc(sizeof(double) * (6 * (size_t)nv + 1));
+    c->jacp = malloc(sizeof(double) * (3 * (size_t)nv + 1));
+    c->jacr = malloc(sizeof(double) * (3 * (size_t)nv + 1));
     if (!c->d || !c->md || !c->q || !c->qd || !c->qdd || !c->mq || !c->mqd || !c->mqdd ||
-        !c->out || !c->zero) {
+        !c->out || !c->zero || !c->J || !c->jacp || !c->jacr) {
         ctx_free(c);
         return -1;
     }
+    /* the Jacobian of the last body's origin, if MuJoCo has that body by name */
+    c->jac_body = b->nbody - 1;
+    char gen[32];
+    const char *bn = gen;
+    if (b->urdf[0])
+        bn = mbd_body_name(b->m, c->jac_body);
+    else
+        snprintf(gen, sizeof gen, "b%d", c->jac_body);
+    c->mj_jac_body = bn ? mj.name2id(b->mm, mjOBJ_BODY, bn) : -1;
     unsigned seed = 2024;
     for (int k = 0; k < POOL; k++) {
         double *q = c->q + k * nq, *qd = c->qd + k * nv, *qdd = c->qdd + k * nv;
@@ -658,6 +678,25 @@ static void run_mj_crb_only(void *c_, int k)
     mj.fullM(c->mm, c->out, c->md->qM);
 }
 
+/* the geometric Jacobian of a body's origin, world axes (libmbd's LOCAL_WORLD_ALIGNED) */
+static void run_mbd_jac(void *c_, int k)
+{
+    run_ctx *c = c_;
+    static const double origin[3] = { 0.0, 0.0, 0.0 };
+    mbd_point_jacobian(c->b->m, c->d, c->q + k * c->nq, c->jac_body, origin,
+                       MBD_REF_LOCAL_WORLD_ALIGNED, c->J);
+}
+
+/* MuJoCo's: the kinematics and com quantities mj_jac reads, then mj_jac at the body's xpos */
+static void run_mj_jac(void *c_, int k)
+{
+    run_ctx *c = c_;
+    set_mj_state(c, k, 0, 0);
+    mj.kinematics(c->mm, c->md);
+    mj.comPos(c->mm, c->md);
+    mj.jac(c->mm, c->md, c->jacp, c->jacr, c->md->xpos + 3 * c->mj_jac_body, c->mj_jac_body);
+}
+
 /* forward dynamics with no joint forces, as mj_forward computes it here (passive forces,
    actuators and constraints are off) */
 static void run_mbd_fd(void *c_, int k)
@@ -683,6 +722,28 @@ static double max_abs(const double *a, int n)
         if (fabs(a[i]) > m)
             m = fabs(a[i]);
     return m;
+}
+
+/* relative difference of the two Jacobians over NCHECK states (columns mapped), or -1 */
+static double check_jacobian(run_ctx *c)
+{
+    const bench_model *b = c->b;
+    int nv = c->nv;
+    double err = 0.0;
+    if (c->mj_jac_body < 0)
+        return -1;
+    for (int k = 0; k < NCHECK && k < POOL; k++) {
+        run_mbd_jac(c, k);
+        run_mj_jac(c, k);
+        double e = 0.0, scale = max_abs(c->J, 6 * nv);
+        for (int r = 0; r < 3; r++)
+            for (int i = 0; i < nv; i++) {
+                e = fmax(e, fabs(c->J[r * nv + i] - c->jacr[r * nv + b->mjv[i]]));
+                e = fmax(e, fabs(c->J[(3 + r) * nv + i] - c->jacp[r * nv + b->mjv[i]]));
+            }
+        err = fmax(err, e / (scale > 0.0 ? scale : 1.0));
+    }
+    return err;
 }
 
 typedef struct check_result {
@@ -826,6 +887,7 @@ static const struct alg_entry {
     { "mbd_id", run_mbd_id }, { "mj_rne", run_mj_rne }, { "mj_inverse", run_mj_inverse },
     { "mbd_M", run_mbd_M }, { "mj_M", run_mj_M },
     { "mbd_fd", run_mbd_fd }, { "mj_forward", run_mj_forward },
+    { "mbd_jac", run_mbd_jac }, { "mj_jac", run_mj_jac },
 };
 
 /* callgrind collects only inside this function (--toggle-collect), so model loading and
@@ -1155,6 +1217,25 @@ static void compare(int idx, int valgrind)
         time_pair(run_mbd_fd, run_mj_forward, &c, POOL, &rm, &rj);
         emit(&b, "forward_dyn", &rm, &rj, -1, -1, &chk);
     }
+
+    /* the last body's Jacobian: the same matrix first, then the times */
+    double jac_err = check_jacobian(&c);
+    if (jac_err < 0) {
+        printf("%-16s jacobian: skipped (MuJoCo has no body named like libmbd's last)\n", b.name);
+    } else if (!(jac_err <= chk.tol)) {
+        printf("%-16s jacobian: no speed reported: J differs by %.1e relative\n", b.name,
+               jac_err);
+    } else {
+        time_pair(run_mbd_jac, run_mj_jac, &c, POOL, &rm, &rj);
+        im = ij = -1;
+        if (cnt) {
+            im = count_instructions(b.name, "mbd_jac", ncalls);
+            ij = count_instructions(b.name, "mj_jac", ncalls);
+        }
+        emit(&b, "jacobian", &rm, &rj, im, ij, &chk);
+        printf("%-16s jacobian check: J of body %d's origin against mj_jac: %.1e relative\n",
+               b.name, c.jac_body, jac_err);
+    }
     fflush(stdout);
     ctx_free(&c);
     bench_model_free(&b);
@@ -1174,7 +1255,9 @@ int main(int argc, char **argv)
            "mj_comVel + mj_rne(flg_acc=1);\n"
            "  mj_inverse = copy + mj_inverse (also CRB, factorisation, sensors); "
            "mass_matrix = copy q + mj_kinematics + mj_comPos + mj_crb + mj_fullM;\n"
-           "  forward_dyn = libmbd ABA (tau = 0) against copy q,qd + mj_forward (checked to agree first)\n");
+           "  forward_dyn = libmbd ABA (tau = 0) against copy q,qd + mj_forward (checked to agree first)\n"
+           "  jacobian = mbd_point_jacobian (last body's origin, world axes) against copy q +\n"
+           "  mj_kinematics + mj_comPos + mj_jac (checked to agree first)\n");
     printf("instructions per call (callgrind, %d calls): %s\n\n", 2000,
            valgrind ? "libmbd, MuJoCo (MuJoCo/libmbd)" : "valgrind not found, not counted");
     printf("%-16s %5s %5s %-15s %22s %22s %7s  %s\n", "model", "bodies", "nv", "algorithm",
