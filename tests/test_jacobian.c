@@ -305,6 +305,53 @@ static void test_standard_cases(void **state)
     }
 }
 
+/* J^T [n; f] is the generalised force of a wrench at the frame's origin: mbd_inverse_dynamics
+ * with the wrench as a load gives tau - J^T w (loads enter as -J^T F), every joint type */
+static void test_transpose_is_load(void **state)
+{
+    (void)state;
+    for (int root = 0; root < 3; root++) {
+        mbd_model *m = random_model(8, 300u + (unsigned)root, root);
+        mbd_data *d = mbd_data_create(m);
+        int nq = mbd_model_nq(m), nv = mbd_model_nv(m);
+        double *q = tu_alloc(nq), *qd = tu_alloc(nv), *J = tu_alloc(6 * nv);
+        double *t0 = tu_alloc(nv), *t1 = tu_alloc(nv), *jt = tu_alloc(nv);
+        unsigned s = 41u + (unsigned)root;
+        models_random_state(m, &s, q, qd, NULL);
+        for (int f = 0; f < NFRAMES - 1; f++) {
+            double R[9], p[3], w[6];
+            TU_OK(mbd_frame_jacobian(m, d, q, f, MBD_REF_LOCAL_WORLD_ALIGNED, J));
+            TU_OK(mbd_frame_pose(m, d, f, R, p));
+            tu_uniform_vec(&s, w, 6, -2.0, 2.0);
+            mbd_load L;
+            memset(&L, 0, sizeof L);
+            L.body = mbd_frame_body(m, f);
+            L.point_axes = MBD_AXES_WORLD;
+            memcpy(L.point, p, sizeof p);
+            L.vector_axes = MBD_AXES_WORLD;
+            memcpy(L.torque, w, 3 * sizeof *w);
+            memcpy(L.force, w + 3, 3 * sizeof *w);
+            TU_OK(mbd_inverse_dynamics(m, d, q, qd, NULL, NULL, 0, t0));
+            TU_OK(mbd_inverse_dynamics(m, d, q, qd, NULL, &L, 1, t1));
+            for (int j = 0; j < nv; j++) {
+                jt[j] = 0.0;
+                for (int r = 0; r < 6; r++)
+                    jt[j] += J[r * nv + j] * w[r];
+                t1[j] = t0[j] - t1[j];
+            }
+            TU_ASSERT_CLOSE("J^T w = tau(no load) - tau(load)", jt, t1, nv, RTOL_EXACT, 1.0);
+        }
+        free(q);
+        free(qd);
+        free(J);
+        free(t0);
+        free(t1);
+        free(jt);
+        mbd_data_free(d);
+        mbd_model_free(m);
+    }
+}
+
 /* a point Jacobian is the Jacobian of a frame with the body's axes at that point */
 static void test_point_is_frame(void **state)
 {
@@ -496,6 +543,7 @@ int main(void)
         cmocka_unit_test(test_random_all_joints),
         cmocka_unit_test(test_standard_cases),
         cmocka_unit_test(test_com_jacobian),
+        cmocka_unit_test(test_transpose_is_load),
         cmocka_unit_test(test_errors),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);

@@ -66,9 +66,12 @@ typedef enum mbd_reference_frame {
 } mbd_reference_frame;
 
 /* J (6 x nv, row-major) of a frame at q (q NULL: the configuration of the last algorithm
- * call on the workspace). Columns of DOFs that do not move the frame are zero. Floating and
- * spherical joints' angular columns are conjugate to the Tait-Bryan rates, free joints' to
- * the body-axes angular velocity (their qd). */
+ * call on the workspace). Columns of DOFs that do not move the frame are zero. The columns
+ * are those of qd: a floating or spherical joint's angular ones belong to its Tait-Bryan
+ * rates, a free joint's to its body-axes angular velocity (J^T f then gives the generalised
+ * forces of mbd_inverse_dynamics, E^T n for Tait-Bryan joints). Like any algorithm call with
+ * q, the Jacobian functions below replace the workspace's configuration and invalidate its
+ * velocities and joint wrenches. */
 MBD_API int mbd_frame_jacobian(const mbd_model *model, mbd_data *data, const double *q,
                                int frame, mbd_reference_frame ref, double *J);
 /* The same for a point of a body (body coordinates) with the body's axes: LOCAL is body axes
