@@ -4,7 +4,7 @@
  * - The recursive engine (mass matrix, bias forces, inverse dynamics) against the 3D closed
  *   form that gen_closed_form.py derives with Lagrange's equations, on hundreds of random
  *   states (tilted and moving platform) and on random parameter sets.
- * - The platform's generalised forces against the joint wrench: [F ; E^T n] (CONVENTIONS.md).
+ * - The platform's generalised forces against the joint wrench: [F ; E^T n] (docs/paper.md).
  * - Hand-derived cases: platform at rest (weight and torques of the com offsets), the beam
  *   accelerating along y, the arm spinning at a constant rate, a tilted platform at rest.
  * - The 2D model of appendix C (eqs 44-45) against finite differences of its T and V
@@ -297,11 +297,17 @@ static void test_platform_wrench(void **state)
         }
         expect_close(4, "platform tau vs [F ; E^T n] of the joint wrench", tau, mine, 6,
                      1e-10, 1e-12);
-        /* NULL point: the body origin, the same point here */
+        /* NULL point in world axes: the world origin, as for mbd_base_wrench */
+        static const double world_origin[3] = { 0 };
+        double wb[6];
         assert_true(mbd_joint_wrench(f->model, f->data, HDRIVE_PLATFORM, MBD_AXES_WORLD, NULL,
                                      w0) >= 0);
-        expect_close(5, "joint wrench about NULL vs about the platform origin", w, w0, 6,
+        assert_true(mbd_joint_wrench(f->model, f->data, HDRIVE_PLATFORM, MBD_AXES_WORLD,
+                                     world_origin, w) >= 0);
+        expect_close(5, "joint wrench about NULL vs about the world origin", w, w0, 6,
                      1e-12, 1e-12);
+        assert_true(mbd_base_wrench(f->model, f->data, NULL, wb) >= 0);
+        expect_close(5, "joint wrench about NULL vs the base wrench", wb, w0, 6, 1e-12, 1e-12);
     }
 }
 
