@@ -110,12 +110,45 @@ static void test_model_outputs(void **state)
     mbd_model_free(m);
 }
 
+/* the reflected inertia given to the model as armature: M's diagonal grows by exactly it */
+static void test_reflected_inertia_as_armature(void **state)
+{
+    (void)state;
+    const mbd_actuator motor = { 80.0, 0.05, 1.0, 4e-6, 2 };
+    const double Ja = mbd_actuator_reflected_inertia(&motor);   /* 2 * 6400 * 4e-6 */
+    assert_true(fabs(Ja - 0.0512) < 1e-17);
+    double M[2][4];
+    for (int with = 0; with < 2; with++) {
+        mbd_model *m = mbd_model_create();
+        mbd_body_def b = mbd_body_default();
+        b.joint = MBD_JOINT_REVOLUTE;
+        b.mass = 1.0;
+        b.com[0] = 0.2;
+        b.inertia[0] = b.inertia[4] = b.inertia[8] = 0.01;
+        b.armature = with ? Ja : 0.0;
+        TU_OK(mbd_model_add_body(m, &b, NULL));
+        b.parent = 0;
+        b.pos[0] = 0.4;
+        b.armature = 0.0;
+        TU_OK(mbd_model_add_body(m, &b, NULL));
+        TU_OK(mbd_model_finalize(m));
+        mbd_data *d = mbd_data_create(m);
+        const double q[2] = { 0.3, -0.8 };
+        TU_OK(mbd_mass_matrix(m, d, q, M[with]));
+        mbd_data_free(d);
+        mbd_model_free(m);
+    }
+    double expect[4] = { M[0][0] + Ja, M[0][1], M[0][2], M[0][3] };
+    TU_ASSERT_CLOSE("M with armature", M[1], expect, 4, 1e-15, 0.0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_hand_values),
         cmocka_unit_test(test_power_balance),
         cmocka_unit_test(test_model_outputs),
+        cmocka_unit_test(test_reflected_inertia_as_armature),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     tu_print_margins();

@@ -130,7 +130,9 @@ typedef struct mbd_body_def {
     /* joint data kept for users (URDF <limit>, <dynamics>); the algorithms do not use it */
     int has_limits;            /* nonzero: lower..upper (rad or m), effort, velocity are set */
     double lower, upper, effort, velocity;
-    double damping, friction;  /* viscous (N m s/rad or N s/m) and Coulomb (N m or N) */
+    double damping, friction;  /* viscous (N m s/rad or N s/m) and Coulomb (N m or N); the
+                                  opt-in friction term of mbd_toolkit.h takes them
+                                  (mbd_friction_params_from_model) */
     /* rotor inertia reflected onto each DOF of the joint (kg m^2 for a rotation, kg for a
        translation; a gear of ratio n on a rotor of inertia J gives n^2 J): M gains it on
        its diagonal, and every algorithm uses it (RNEA, CRBA, ABA, energy, constraints) */
