@@ -119,6 +119,7 @@ BENCH_OPT ?= -O3 $(if $(filter x86_64,$(shell uname -m)),-march=x86-64-v3,-march
 bench:
 	@$(DEPS) bench
 	@$(MAKE) --no-print-directory BUILD=$(BUILD)/native OPT="$(BENCH_OPT)" bench-run
+	@sh bench/instructions.sh $(BUILD)/bench/instructions.csv
 bench-run: lib $(BENCH_BIN)
 	@for b in $(BENCH_BIN); do echo "== $$b"; MBD_BUILD=$(BUILD) $$b || exit 1; done
 	@if command -v gnuplot >/dev/null; then gnuplot -e "dir='$(BUILD)/bench'" bench/scaling.gp 2>/dev/null && \
