@@ -136,8 +136,8 @@ MBD__INLINE int articulate(const mbd_model *m, mbd_data *d, int i, const double 
 MBD__INLINE int articulate_aligned(const mbd_model *m, mbd_data *d, int i, const double *tau)
 {
     const mbd_body *b = &m->body[i];
-    const int va = b->vadr, j = b->type == MBD_JOINT_REVOLUTE ? b->axis_k : 3 + b->axis_k;
-    const double sg = b->axis[b->axis_k];
+    double sg;
+    const int va = b->vadr, j = mbd__aligned_column(b, &sg);
     double *IA = d->IA[i], *pA = d->f[i], *U = d->U + 6 * va, col[6];
     mbd__abi_column(col, IA, j);
     double arm = m->armature ? m->armature[va] : 0.0, D = col[j] + arm;
@@ -164,10 +164,11 @@ MBD__INLINE int articulate_aligned(const mbd_model *m, mbd_data *d, int i, const
 
 /* acc += X^T Ia X for an aligned joint whose placement does not turn: X's rotation is the
  * joint's plane turn (revolute) or none (prismatic), its origin X->r */
-MBD__INLINE void add_to_parent_aligned(const mbd_body *b, const mbd_xform *X, const double Ia[27],
-                                  double acc[27])
+MBD__INLINE void add_to_parent_aligned(const mbd_body *b, const mbd_xform *X,
+                                       const double Ia[27], double acc[27])
 {
-    const int k = b->axis_k, revolute = b->type == MBD_JOINT_REVOLUTE;
+    double sg;
+    const int j = mbd__aligned_column(b, &sg), k = j % 3, revolute = j < 3;
     const int i1 = (k + 1) % 3, i2 = (k + 2) % 3;
     double c = X->E[3 * i1 + i1], s = X->E[3 * i1 + i2];
     switch (k) {
@@ -223,7 +224,7 @@ MBD__INLINE int aba_passes(const int ks, const int far, const mbd_model *m, mbd_
         for (int l = 0; l < 6; l++)
             pa[l] += d->f[i][l];
         const mbd_xform *X = &d->X[i];
-        if (b->axis_k >= 0 && !b->tree_rotates)
+        if (mbd__aligned_unturned(b))
             add_to_parent_aligned(b, X, d->IA[i], d->IA[b->parent]);
         else
             mbd__abi_add_to_parent(d->IA[b->parent], X, d->IA[i]);
@@ -248,12 +249,13 @@ MBD__INLINE int aba_passes(const int ks, const int far, const mbd_model *m, mbd_
         for (int l = 0; l < 6; l++)
             a[l] += d->a[i][l];
         const double *U = d->U + 6 * va, *Dinv = d->Dinv + 6 * va;
-        if (b->axis_k >= 0) {   /* S = sg e_j */
-            const int j = b->type == MBD_JOINT_REVOLUTE ? b->axis_k : 3 + b->axis_k;
+        double sg;
+        const int col = mbd__aligned_column(b, &sg);
+        if (col >= 0) {   /* S = sg e_col */
             double x = Dinv[0] * (d->u[va] - (U[0] * a[0] + U[1] * a[1] + U[2] * a[2]
                                              + U[3] * a[3] + U[4] * a[4] + U[5] * a[5]));
             qdd[va] = x;
-            a[j] += b->axis[b->axis_k] * x;
+            a[col] += sg * x;
         } else if (k > 0) {
             const double *S = d->S + 6 * va;
             double e[6];

@@ -377,6 +377,24 @@ MBD__INLINE void mbd__joint_project(const mbd_body *b, const double *S, const do
 }
 
 
+/* An aligned joint's S = sg e_j as (j, sg): j = k for a revolute joint along +-e_k, 3 + k
+ * for a prismatic one; j = -1 for every other joint */
+MBD__INLINE int mbd__aligned_column(const mbd_body *b, double *sg)
+{
+    if (b->axis_k < 0)
+        return -1;
+    *sg = b->axis[b->axis_k];
+    return b->type == MBD_JOINT_REVOLUTE ? b->axis_k : 3 + b->axis_k;
+}
+
+/* Whether X_i of an aligned joint is its own plane turn (revolute) or shift (prismatic)
+ * alone, its placement not turning: X's rotation then has entries c = E[i1][i1] and
+ * s = E[i1][i2] in the plane (i1, i2) = (k + 1, k + 2) mod 3 */
+MBD__INLINE int mbd__aligned_unturned(const mbd_body *b)
+{
+    return b->axis_k >= 0 && !b->tree_rotates;
+}
+
 /* ---- the four operations the algorithms call ---- */
 
 /* The sines and cosines of the joint angles in q into d->trig, four at a time, so that no
