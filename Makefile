@@ -25,7 +25,10 @@ EX_OBJ   = $(EX_SRC:%.c=$(BUILD)/obj/%.o)
 EX_MAINS = $(sort $(wildcard examples/*/main.c))
 EX_BIN   = $(patsubst examples/%/main.c,$(BUILD)/examples/%,$(EX_MAINS))
 CLI_SRC  = $(sort $(wildcard libmbd/cli/*.c))
+CLI_OBJ  = $(CLI_SRC:%.c=$(BUILD)/obj/%.o)
 CLI_BIN  = $(if $(CLI_SRC),$(BUILD)/mbd)
+# the tool's CSV reader, linked by the tests and the fuzz harness too
+CSV_OBJ  = $(BUILD)/obj/libmbd/cli/csv.o
 TEST_SRC = $(sort $(wildcard tests/test_*.c))
 TEST_BIN = $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
 TEST_COMMON = $(sort $(filter-out tests/test_%,$(wildcard tests/*.c)))
@@ -71,11 +74,11 @@ $(EXLIB): $(EX_OBJ)
 $(BUILD)/examples/%: examples/%/main.c $(EXLIB) $(STATIC)
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS_ALL) -Iexamples $(CFLAGS_ALL) $< $(EXLIB) $(STATIC) $(LIBS) -o $@
-$(BUILD)/mbd: $(CLI_SRC) $(STATIC)
-	$(CC) $(CPPFLAGS_ALL) $(CFLAGS_ALL) $(CLI_SRC) $(STATIC) $(LIBS) -o $@
+$(BUILD)/mbd: $(CLI_OBJ) $(STATIC)
+	$(CC) $(CFLAGS_ALL) $(CLI_OBJ) $(STATIC) $(LIBS) -o $@
 $(BUILD)/tests/%: tests/%.c $(TEST_COMMON) $(EXLIB) $(STATIC)
 	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS_ALL) -Iexamples -Itests $(CFLAGS_ALL) $< $(TEST_COMMON) $(EXLIB) $(STATIC) -lcmocka $(LIBS) -o $@
+	$(CC) $(CPPFLAGS_ALL) -Iexamples -Itests $(CFLAGS_ALL) $< $(TEST_COMMON) $(TEST_LINK) $(EXLIB) $(STATIC) -lcmocka $(LIBS) -o $@
 $(BUILD)/bench/%: bench/%.c $(BENCH_COMMON) $(EXLIB) $(STATIC)
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS_ALL) -Iexamples -Ibench $(CFLAGS_ALL) $< $(BENCH_COMMON) $(EXLIB) $(STATIC) $(LIBS) -o $@
@@ -190,7 +193,8 @@ fuzz-link: $(STATIC) $(FUZZ_NAMES:%=$(BUILD)/fuzz/fuzz_%)
 $(BUILD)/fuzz/fuzz_%: tests/fuzz/fuzz_%.c $(STATIC)
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS_ALL) $(HAVE_FLAGS) $(WARN) -O1 -g -fsanitize=fuzzer $(FUZZ_SAN) $< \
-	  $(if $(filter csv,$*),libmbd/cli/csv.c) $(STATIC) $(LIBS) -o $@
+	  $(if $(filter csv,$*),$(CSV_OBJ)) $(STATIC) $(LIBS) -o $@
+$(BUILD)/fuzz/fuzz_csv: $(CSV_OBJ)
 
 # Tests run under memcheck; MBD_BUILD points them at wrappers that start the mbd tool and the
 # examples under memcheck as well, each process logging to build-valgrind/vg/logs/ (a
@@ -221,5 +225,11 @@ tsan:
 clean: clean-reliability
 clean-reliability:
 	rm -rf build-fuzz build-valgrind build-tsan
-# the regression replay compiles the harnesses and the tool's CSV reader in
-$(BUILD)/tests/test_fuzz_regressions: $(wildcard tests/fuzz/*.c) libmbd/cli/csv.c libmbd/cli/csv.h
+# the regression replay links the three harnesses (each entry point renamed) and the tool's
+# CSV reader
+FUZZ_REPLAY_OBJ = $(FUZZ_NAMES:%=$(BUILD)/obj/tests/fuzz/replay_%.o)
+$(BUILD)/obj/tests/fuzz/replay_%.o: tests/fuzz/fuzz_%.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS_ALL) $(HAVE_FLAGS) -DLLVMFuzzerTestOneInput=fuzz_$*_one $(CFLAGS_ALL) -MMD -MP -c $< -o $@
+$(BUILD)/tests/test_fuzz_regressions: $(FUZZ_REPLAY_OBJ) $(CSV_OBJ)
+$(BUILD)/tests/test_fuzz_regressions: private TEST_LINK += $(FUZZ_REPLAY_OBJ) $(CSV_OBJ)

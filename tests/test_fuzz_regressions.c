@@ -16,18 +16,11 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* the three harnesses, each entry point under its own name */
-#define LLVMFuzzerTestOneInput fuzz_urdf_one
-#include "fuzz/fuzz_urdf.c"
-#undef LLVMFuzzerTestOneInput
-#define LLVMFuzzerTestOneInput fuzz_csv_one
-#include "fuzz/fuzz_csv.c"
-#undef LLVMFuzzerTestOneInput
-#define LLVMFuzzerTestOneInput fuzz_build_one
-#include "fuzz/fuzz_build.c"
-#undef LLVMFuzzerTestOneInput
-/* the CSV harness tests the mbd tool's reader: compiled in, as `make fuzz` does */
-#include "../libmbd/cli/csv.c"
+/* the three harnesses, linked in with each entry point under its own name (see the
+ * Makefile), and the CSV harness with the mbd tool's reader */
+int fuzz_urdf_one(const uint8_t *data, size_t size);
+int fuzz_csv_one(const uint8_t *data, size_t size);
+int fuzz_build_one(const uint8_t *data, size_t size);
 
 typedef int (*harness)(const uint8_t *data, size_t size);
 

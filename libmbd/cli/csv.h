@@ -1,5 +1,5 @@
 /*
- * csv.h - the small CSV reader and the all-or-nothing output file of the mbd tool.
+ * csv.h - the small CSV reader of the mbd tool.
  *
  * The dialect: comma-separated fields, the first record is the header, blank lines and
  * lines whose first non-blank character is '#' are skipped, spaces and tabs around a field
@@ -33,21 +33,5 @@ void csv_close(csv_reader *r);
 /* Parses a whole field as a finite number: 0, or -1 if it is empty, has trailing text,
  * overflows or is NaN/Inf. */
 int csv_parse_double(const char *s, double *x);
-
-/* Output that is complete or absent: written to a temporary file in the target's folder,
- * renamed over the target by out_commit; out_abort removes it. path NULL or "-" is stdout. */
-typedef struct out_file {
-    FILE *fp;
-    char *path;           /* target (NULL for stdout) */
-    char *tmp;            /* temporary file name (NULL for stdout) */
-} out_file;
-
-/* Returns 0, or -1 with a message on stderr. */
-int out_open(out_file *o, const char *path);
-/* Flushes, closes and renames. Returns 0, or -1 with a message on stderr (the temporary
- * file is then removed). */
-int out_commit(out_file *o);
-/* Discards the output: closes and removes the temporary file. */
-void out_abort(out_file *o);
 
 #endif /* MBD_CLI_CSV_H */

@@ -1,0 +1,63 @@
+/*
+ * cli.h - what the mbd tool's commands share: the command table, the parsed options, the
+ * model loader and the CSV error reporter. Each command lives in its own file (info.c,
+ * rows.c for id/mass/fd, simulate.c); options.c parses the arguments and holds the help.
+ */
+#ifndef MBD_CLI_H
+#define MBD_CLI_H
+
+#include "csv.h"
+#include "output.h"
+
+#include "mbd.h"
+#include "mbd_sim.h"
+#include "mbd_urdf.h"
+
+enum { EXIT_OK = 0, EXIT_INPUT = 1, EXIT_USAGE = 2 };
+
+typedef enum command { CMD_INFO, CMD_ID, CMD_MASS, CMD_FD, CMD_SIMULATE } command;
+enum { CMD_COUNT = CMD_SIMULATE + 1 };
+
+typedef struct cli_options {
+    command cmd;
+    const char *model;
+    const char *input;
+    const char *output;
+    int precision;
+    mbd_urdf_options urdf;
+    /* simulate */
+    const char *q0, *qd0, *tau;
+    double t_end, dt, rtol, atol;
+    int has_t_end;
+    mbd_integrator integrator;
+} cli_options;
+
+/* the command's name ("id") and its help text */
+const char *cli_command_name(command cmd);
+const char *cli_command_help(command cmd);
+/* the command named name, or -1 */
+int cli_find_command(const char *name);
+extern const char cli_help_top[];
+
+/* Parses a command's arguments (after the command name). Returns -1 when they are fine,
+ * else the exit code (0 after --help, with the help printed). */
+int cli_parse_options(command cmd, int argc, char **argv, cli_options *o);
+
+/* Loads the model, prints its warnings on stderr. Returns 0 or EXIT_INPUT. */
+int cli_load_model(const cli_options *o, mbd_model **model);
+
+/* "NAME:LINE: message" on stderr for the reader's current record */
+void cli_report(const csv_reader *r, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+
+/* n zeroed doubles (at least one), or NULL */
+double *cli_alloc_vec(int n);
+
+int cmd_info(const cli_options *o);
+int cmd_rows(const cli_options *o);   /* id, mass, fd */
+int cmd_simulate(const cli_options *o);
+
+#endif /* MBD_CLI_H */

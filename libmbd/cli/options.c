@@ -1,0 +1,295 @@
+/* options.c - the mbd tool's help texts and argument parsing (see cli.h). */
+#include "cli.h"
+
+#include <errno.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* ---- help -------------------------------------------------------------------------------- */
+
+const char cli_help_top[] =
+    "usage: mbd COMMAND MODEL [options]\n"
+    "\n"
+    "Multibody dynamics of a URDF model, row by row over a CSV trajectory.\n"
+    "\n"
+    "commands:\n"
+    "  info   the tree: bodies, joints, DOF names in order, nq, nv, total mass\n"
+    "  id     inverse dynamics: joint forces and the base wrench per row\n"
+    "  mass   the joint-space mass matrix per row\n"
+    "  fd     forward dynamics: joint accelerations per row\n"
+    "  simulate  integrate the motion from an initial state under given joint forces\n"
+    "  help   help on a command (also: mbd COMMAND --help)\n"
+    "\n"
+    "Exit status: 0 success, 1 bad input (file, model or row), 2 usage error.\n"
+    "See docs/cli.md for the columns and conventions.\n";
+
+#define MODEL_OPTIONS                                                                          \
+    "  --floating-base   attach the root link to the world by a 6-DOF floating joint\n"        \
+    "                    (DOFs base.x base.y base.z base.theta base.psi base.phi)\n"          \
+    "  --no-merge        keep bodies joined by fixed joints separate\n"                       \
+    "  --strict          reject suspicious inertias instead of warning\n"
+
+#define IO_OPTIONS                                                                             \
+    "  -i, --input FILE  input CSV (required; - for standard input)\n"                        \
+    "  -o, --output FILE output CSV (default: standard output); written to a\n"               \
+    "                    temporary file and renamed, so it is complete or absent\n"           \
+    "  --precision N     significant digits, 1..17 (default 17, which round-trips)\n"
+
+static const char help_info[] =
+    "usage: mbd info MODEL [--floating-base] [--no-merge] [--strict]\n"
+    "\n"
+    "Prints the model's tree (each body with its parent, joint, joint type, mass and DOF\n"
+    "names), the DOF names in order, nq, nv and the total mass. Model warnings go to stderr.\n"
+    "\n"
+    "options:\n" MODEL_OPTIONS "  -h, --help        this help\n";
+
+static const char help_id[] =
+    "usage: mbd id MODEL -i STATES.csv [-o OUT.csv] [options]\n"
+    "\n"
+    "Inverse dynamics for each row. Input columns (by header name, any order):\n"
+    "  q.NAME, qd.NAME, qdd.NAME for every DOF NAME (see mbd info); an optional t column\n"
+    "  is copied to the output; other columns are ignored.\n"
+    "Output columns: [t,] tau.NAME for every DOF, then\n"
+    "  base.fx base.fy base.fz base.tx base.ty base.tz: the wrench the world (for a\n"
+    "  floating base: the bearings) applies to the root body, in world axes, about the\n"
+    "  origin of the root body's frame.\n"
+    "\n"
+    "options:\n" MODEL_OPTIONS IO_OPTIONS "  -h, --help        this help\n";
+
+static const char help_mass[] =
+    "usage: mbd mass MODEL -i STATES.csv [-o OUT.csv] [options]\n"
+    "\n"
+    "The mass matrix M(q) for each row. Input columns: q.NAME for every DOF (an optional t\n"
+    "is copied, other columns are ignored). Output: [t,] M.i.j for i, j = 0 .. nv-1 in\n"
+    "row-major order (DOF indices as listed by mbd info).\n"
+    "\n"
+    "options:\n" MODEL_OPTIONS IO_OPTIONS "  -h, --help        this help\n";
+
+static const char help_fd[] =
+    "usage: mbd fd MODEL -i STATES.csv [-o OUT.csv] [options]\n"
+    "\n"
+    "Forward dynamics for each row: qdd = M(q)^-1 (tau - h(q, qd)), by the articulated-body\n"
+    "algorithm. Input columns: q.NAME, qd.NAME, tau.NAME for every DOF (an optional t is\n"
+    "copied, other columns are ignored). Output: [t,] qdd.NAME for every DOF.\n"
+    "\n"
+    "options:\n" MODEL_OPTIONS IO_OPTIONS "  -h, --help        this help\n";
+
+static const char help_simulate[] =
+    "usage: mbd simulate MODEL (--q0 LIST [--qd0 LIST] | -i INITIAL.csv) --t-end T\n"
+    "                    [--tau LIST | --tau FORCES.csv] [--dt DT] [--integrator NAME]\n"
+    "                    [--rtol R] [--atol A] [-o OUT.csv] [options]\n"
+    "\n"
+    "Integrates the model's motion from t0 to T under the given joint forces (no external\n"
+    "loads). Output: t, q.NAME for every coordinate, qd.NAME for every DOF; the first row is\n"
+    "the initial state, then one row per step (DOPRI5: per accepted step).\n"
+    "\n"
+    "initial state (one of):\n"
+    "  --q0 LIST         comma-separated coordinates in the order of mbd info (t0 = 0)\n"
+    "  --qd0 LIST        their rates (default: all zero); only with --q0\n"
+    "  -i, --input FILE  a CSV with one row: q.NAME for every coordinate, qd.NAME for every\n"
+    "                    DOF (all or none; none: at rest), optional t (t0; default 0)\n"
+    "joint forces:\n"
+    "  --tau LIST        constant joint forces, one per DOF (default: all zero)\n"
+    "  --tau FILE        a CSV with columns t and tau.NAME for every DOF, t increasing:\n"
+    "                    linear in t between rows, held before the first and after the last\n"
+    "integration:\n"
+    "  --t-end T         end time (required, >= t0); the last step lands on it\n"
+    "  --dt DT           step (default 1e-3); DOPRI5: the first step\n"
+    "  --integrator NAME rk4 (default), euler (semi-implicit), dopri5 (adaptive)\n"
+    "  --rtol R, --atol A  DOPRI5 error tolerances (default 1e-8, 1e-10)\n"
+    "\n"
+    "options:\n" MODEL_OPTIONS
+    "  -o, --output FILE output CSV (default: standard output); written to a\n"
+    "                    temporary file and renamed, so it is complete or absent\n"
+    "  --precision N     significant digits of q and qd, 1..17 (default 17); t is\n"
+    "                    written in the fewest digits that read back exactly\n"
+    "  -h, --help        this help\n";
+
+/* ---- options ------------------------------------------------------------------------------ */
+
+static const struct {
+    const char *name;
+    const char *help;
+} commands[] = {
+    [CMD_INFO] = {"info", help_info},
+    [CMD_ID] = {"id", help_id},
+    [CMD_MASS] = {"mass", help_mass},
+    [CMD_FD] = {"fd", help_fd},
+    [CMD_SIMULATE] = {"simulate", help_simulate},
+};
+
+const char *cli_command_name(command cmd)
+{
+    return commands[cmd].name;
+}
+
+const char *cli_command_help(command cmd)
+{
+    return commands[cmd].help;
+}
+
+int cli_find_command(const char *name)
+{
+    for (int c = 0; c < CMD_COUNT; c++)
+        if (strcmp(name, commands[c].name) == 0)
+            return c;
+    return -1;
+}
+
+static int usage_error(command cmd, const char *fmt, ...)
+{
+    va_list ap;
+    fprintf(stderr, "mbd %s: ", commands[cmd].name);
+    va_start(ap, fmt);
+    vfprintf(stderr, fmt, ap);
+    va_end(ap);
+    fprintf(stderr, "\ntry 'mbd %s --help'\n", cli_command_name(cmd));
+    return EXIT_USAGE;
+}
+
+/* The value of an option that takes one: "--opt=V", "-oV" or the next argument. */
+static const char *option_value(int argc, char **argv, int *i, const char *arg,
+                                size_t namelen)
+{
+    if (arg[namelen] == '=')
+        return arg + namelen + 1;
+    if (arg[namelen] != '\0')  /* only short options get here with attached text */
+        return arg + namelen;
+    if (*i + 1 >= argc)
+        return NULL;
+    return argv[++*i];
+}
+
+/* Length of the long option name if arg is "--name" or "--name=...", else 0. */
+static size_t long_option(const char *arg, const char *name)
+{
+    size_t n = strlen(name);
+    return strncmp(arg, name, n) == 0 && (arg[n] == '\0' || arg[n] == '=') ? n : 0;
+}
+
+/* The simulate command's own options; returns 1 if arg was one (value checked), 0 if not,
+ * or -2 - exit code on a usage error. */
+static int parse_simulate_option(int argc, char **argv, int *i, cli_options *o)
+{
+    const char *a = argv[*i];
+    static const char *const lists[] = {"--q0", "--qd0", "--tau"};
+    static const char *const numbers[] = {"--t-end", "--dt", "--rtol", "--atol"};
+    size_t n;
+    for (int k = 0; k < 3; k++) {
+        if ((n = long_option(a, lists[k])) != 0) {
+            const char *v = option_value(argc, argv, i, a, n);
+            if (!v || !*v)
+                return -2 - usage_error(CMD_SIMULATE, "option '%s' needs a value", lists[k]);
+            *(k == 0 ? &o->q0 : k == 1 ? &o->qd0 : &o->tau) = v;
+            return 1;
+        }
+    }
+    for (int k = 0; k < 4; k++) {
+        if ((n = long_option(a, numbers[k])) != 0) {
+            const char *v = option_value(argc, argv, i, a, n);
+            double x;
+            if (!v || csv_parse_double(v, &x) != 0)
+                return -2 - usage_error(CMD_SIMULATE, "option '%s' needs a finite number",
+                                        numbers[k]);
+            if ((k == 1 && !(x > 0.0)) || (k >= 2 && x < 0.0))
+                return -2 - usage_error(CMD_SIMULATE, "option '%s' must be %s", numbers[k],
+                                        k == 1 ? "positive" : "zero or positive");
+            *(k == 0 ? &o->t_end : k == 1 ? &o->dt : k == 2 ? &o->rtol : &o->atol) = x;
+            o->has_t_end |= k == 0;
+            return 1;
+        }
+    }
+    if ((n = long_option(a, "--integrator")) != 0) {
+        const char *v = option_value(argc, argv, i, a, n);
+        if (v && strcmp(v, "rk4") == 0)
+            o->integrator = MBD_INTEGRATOR_RK4;
+        else if (v && strcmp(v, "euler") == 0)
+            o->integrator = MBD_INTEGRATOR_SEMI_IMPLICIT_EULER;
+        else if (v && strcmp(v, "dopri5") == 0)
+            o->integrator = MBD_INTEGRATOR_DOPRI5;
+        else
+            return -2 - usage_error(CMD_SIMULATE, "--integrator needs rk4, euler or dopri5");
+        return 1;
+    }
+    return 0;
+}
+
+/* Returns -1 when the arguments are fine, else the exit code (0 after --help). */
+int cli_parse_options(command cmd, int argc, char **argv, cli_options *o)
+{
+    memset(o, 0, sizeof *o);
+    o->cmd = cmd;
+    o->precision = 17;
+    o->urdf = mbd_urdf_default_options();
+    mbd_sim_options sd = mbd_sim_default_options();
+    o->dt = sd.dt;
+    o->rtol = sd.rtol;
+    o->atol = sd.atol;
+    o->integrator = sd.integrator;
+    int io = cmd != CMD_INFO;
+    int only_positional = 0;
+    for (int i = 0; i < argc; i++) {
+        const char *a = argv[i];
+        if (only_positional || a[0] != '-' || strcmp(a, "-") == 0) {
+            if (o->model)
+                return usage_error(cmd, "unexpected argument '%s'", a);
+            o->model = a;
+            continue;
+        }
+        int so = cmd == CMD_SIMULATE ? parse_simulate_option(argc, argv, &i, o) : 0;
+        if (so < 0)
+            return -2 - so;
+        if (so) {
+            continue;
+        } else if (strcmp(a, "--") == 0) {
+            only_positional = 1;
+        } else if (strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0) {
+            fputs(commands[cmd].help, stdout);
+            return EXIT_OK;
+        } else if (strcmp(a, "--floating-base") == 0) {
+            o->urdf.floating_base = 1;
+        } else if (strcmp(a, "--no-merge") == 0) {
+            o->urdf.merge_fixed = 0;
+        } else if (strcmp(a, "--strict") == 0) {
+            o->urdf.strict = 1;
+        } else if (io && (strncmp(a, "-i", 2) == 0 || strncmp(a, "--input", 7) == 0) &&
+                   (a[1] == 'i' || a[7] == '\0' || a[7] == '=')) {
+            const char *v = option_value(argc, argv, &i, a, a[1] == 'i' ? 2 : 7);
+            if (!v || !*v)
+                return usage_error(cmd, "option '%s' needs a file name", a);
+            o->input = v;
+        } else if (io && (strncmp(a, "-o", 2) == 0 || strncmp(a, "--output", 8) == 0) &&
+                   (a[1] == 'o' || a[8] == '\0' || a[8] == '=')) {
+            const char *v = option_value(argc, argv, &i, a, a[1] == 'o' ? 2 : 8);
+            if (!v || !*v)
+                return usage_error(cmd, "option '%s' needs a file name", a);
+            o->output = v;
+        } else if (io && strncmp(a, "--precision", 11) == 0 && (a[11] == '\0' || a[11] == '=')) {
+            const char *v = option_value(argc, argv, &i, a, 11);
+            char *end;
+            long p = v ? (errno = 0, strtol(v, &end, 10)) : 0;
+            if (!v || end == v || *end != '\0' || errno || p < 1 || p > 17)
+                return usage_error(cmd, "--precision needs a whole number from 1 to 17");
+            o->precision = (int)p;
+        } else {
+            return usage_error(cmd, "unknown option '%s'", a);
+        }
+    }
+    if (!o->model)
+        return usage_error(cmd, "no MODEL given");
+    if (cmd == CMD_SIMULATE) {
+        if (!o->input == !o->q0)
+            return usage_error(cmd, "give the initial state by either --q0 or -i INITIAL.csv");
+        if (o->qd0 && !o->q0)
+            return usage_error(cmd, "--qd0 goes with --q0 (with -i, the rates are qd. columns)");
+        if (!o->has_t_end)
+            return usage_error(cmd, "no end time: give --t-end T");
+        if (!(o->rtol + o->atol > 0.0))
+            return usage_error(cmd, "--rtol and --atol cannot both be 0");
+    } else if (io && !o->input) {
+        return usage_error(cmd, "no input: give -i STATES.csv");
+    }
+    return -1;
+}
