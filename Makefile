@@ -14,7 +14,7 @@ CFLAGS  ?=
 WARN     = -std=c11 -Wall -Wextra -Werror -pedantic -Wmissing-prototypes -Wshadow
 CPPFLAGS_ALL = -D_POSIX_C_SOURCE=200809L -Ilibmbd/include -I/usr/include/suitesparse $(CPPFLAGS)
 CFLAGS_ALL   = $(WARN) $(OPT) -fPIC $(CFLAGS)
-LIBS     = -lexpat -lcholmod -lm
+LIBS     = -lexpat -lcholmod -lm -pthread
 VERSION  = 0.1.0
 
 LIB_SRC  = $(sort $(wildcard libmbd/src/*.c))

@@ -73,6 +73,69 @@ static int push_field(csv_reader *r, char *f)
     return 0;
 }
 
+/* A field in double quotes (RFC 4180): commas and blanks inside are kept, "" is one quote.
+ * Unquotes in place from q (the opening quote); *end gets the text after the closing quote.
+ * Returns the field, or NULL if the closing quote is missing. */
+static char *unquote(char *q, char **end)
+{
+    char *out = q, *in = q + 1;
+    for (;;) {
+        if (*in == '\0')
+            return NULL;
+        if (*in == '"') {
+            if (in[1] != '"')
+                break;
+            in++;
+        }
+        *out++ = *in++;
+    }
+    *end = in + 1;
+    *out = '\0';
+    return q;
+}
+
+/* Splits the line at commas into r->field, in place. Returns 1, -1 after reporting a
+ * malformed quoted field, -2 when out of memory. */
+static int split_record(csv_reader *r, char *line)
+{
+    for (char *f = line;;) {
+        char *p = f;
+        while (is_blank(*p))
+            p++;
+        char *field, *rest;
+        if (*p == '"') {
+            long col = (long)r->nfield + 1;
+            field = unquote(p, &rest);
+            if (!field) {
+                fprintf(stderr, "%s:%ld: field %ld: no closing quote (a quoted field must end "
+                        "on its line)\n", r->name, r->line, col);
+                return -1;
+            }
+            while (is_blank(*rest))
+                rest++;
+            if (*rest != ',' && *rest != '\0') {
+                fprintf(stderr, "%s:%ld: field %ld: text after the closing quote\n", r->name,
+                        r->line, col);
+                return -1;
+            }
+        } else {
+            rest = strchr(p, ',');
+            if (!rest)
+                rest = p + strlen(p);
+            field = p;
+        }
+        int last = *rest == '\0';
+        *rest = '\0';
+        if (field == p)
+            field = trim(p);   /* a quoted field keeps its blanks */
+        if (push_field(r, field) != 0)
+            return -2;
+        if (last)
+            return 1;
+        f = rest + 1;
+    }
+}
+
 int csv_next(csv_reader *r)
 {
     for (;;) {
@@ -99,24 +162,17 @@ int csv_next(csv_reader *r)
         if (n > 0 && r->buf[n - 1] == '\r')
             r->buf[--n] = '\0';
         char *s = r->buf;
+        /* a UTF-8 byte-order mark (spreadsheets write one) is not part of the first field */
+        if (r->line == 1 && (unsigned char)s[0] == 0xEF && (unsigned char)s[1] == 0xBB &&
+            (unsigned char)s[2] == 0xBF)
+            s += 3;
+        char *start = s;
         while (is_blank(*s))
             s++;
         if (*s == '\0' || *s == '#')
             continue;
-
-        /* split at commas, in place */
         r->nfield = 0;
-        for (char *f = r->buf;;) {
-            char *comma = strchr(f, ',');
-            if (comma)
-                *comma = '\0';
-            if (push_field(r, trim(f)) != 0)
-                return -2;
-            if (!comma)
-                break;
-            f = comma + 1;
-        }
-        return 1;
+        return split_record(r, start);
     }
 }
 

@@ -3,7 +3,9 @@
  *
  * The dialect: comma-separated fields, the first record is the header, blank lines and
  * lines whose first non-blank character is '#' are skipped, spaces and tabs around a field
- * are ignored, a trailing '\r' (DOS line ends) is dropped. No quoting. Lines of any length.
+ * are ignored, a trailing '\r' (DOS line ends) is dropped, and so is a UTF-8 byte-order
+ * mark at the start of the file. A field may be quoted ("a,b", "say ""x""": RFC 4180) but
+ * must end on its line. Lines of any length.
  */
 #ifndef MBD_CLI_CSV_H
 #define MBD_CLI_CSV_H
@@ -25,8 +27,9 @@ typedef struct csv_reader {
 /* Opens path ("-": standard input). Returns 0, or -1 with errno set. */
 int csv_open(csv_reader *r, const char *path);
 /* Reads the next record into r->field / r->nfield.
- * Returns 1 for a record, 0 at the end of the file, -1 on a read error or an embedded NUL
- * byte (reported on stderr as NAME:LINE: message), -2 when out of memory. */
+ * Returns 1 for a record, 0 at the end of the file, -1 on a read error, an embedded NUL
+ * byte or a malformed quoted field (reported on stderr as NAME:LINE: message), -2 when
+ * out of memory. */
 int csv_next(csv_reader *r);
 void csv_close(csv_reader *r);
 

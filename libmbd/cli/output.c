@@ -1,7 +1,9 @@
-/* output.c - output files that are complete or absent (see output.h). */
+/* output.c - output files that are complete or absent, and streams (see output.h). */
+#define _XOPEN_SOURCE 700   /* for SIGXFSZ */
 #include "output.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <signal.h>
 #include <stdlib.h>
 #include <string.h>
@@ -34,6 +36,79 @@ static void watch_signals(void)
         sigemptyset(&sa.sa_mask);
         sigaction(sigs[k], &sa, NULL);
     }
+    /* past the file size limit (ulimit -f) a write fails with EFBIG instead of killing the
+     * process: the error is reported and the temporary file removed like any other */
+    signal(SIGXFSZ, SIG_IGN);
+}
+
+static char *copy_of(const char *s, size_t extra)
+{
+    size_t n = strlen(s);
+    char *c = malloc(n + 1 + extra);
+    if (c)
+        memcpy(c, s, n + 1);
+    return c;
+}
+
+/* The file path names after following symbolic links (the last one may not exist yet), in
+ * a new string; NULL with errno set (ELOOP for a cycle). */
+static char *follow_links(const char *path)
+{
+    char *p = copy_of(path, 0);
+    for (int hops = 0; p; hops++) {
+        struct stat st;
+        if (lstat(p, &st) != 0 || !S_ISLNK(st.st_mode))
+            return p;   /* absent (created by the rename) or not a link */
+        if (hops == 40) {
+            free(p);
+            errno = ELOOP;
+            return NULL;
+        }
+        size_t cap = (size_t)st.st_size + 1 > 256 ? (size_t)st.st_size + 1 : 256;
+        char *target = malloc(cap);
+        ssize_t n = target ? readlink(p, target, cap) : -1;
+        if (n < 0 || (size_t)n >= cap) {
+            int e = n < 0 ? errno : ENAMETOOLONG;
+            free(target);
+            free(p);
+            errno = target ? e : ENOMEM;
+            return NULL;
+        }
+        target[n] = '\0';
+        const char *slash = strrchr(p, '/');
+        if (target[0] == '/' || !slash) {
+            free(p);
+            p = target;
+        } else {
+            /* relative to the link's folder */
+            size_t dirlen = (size_t)(slash - p) + 1;
+            char *joined = malloc(dirlen + (size_t)n + 1);
+            if (joined) {
+                memcpy(joined, p, dirlen);
+                memcpy(joined + dirlen, target, (size_t)n + 1);
+            }
+            free(target);
+            free(p);
+            p = joined;
+            if (!p)
+                errno = ENOMEM;
+        }
+    }
+    return NULL;
+}
+
+static int open_stream(out_file *o, const char *path)
+{
+    /* no O_TRUNC: a device or a pipe has nothing to truncate */
+    int fd = open(path, O_WRONLY | O_NOCTTY);
+    if (fd < 0 || !(o->fp = fdopen(fd, "w"))) {
+        fprintf(stderr, "mbd: cannot open '%s' for writing: %s\n", path, strerror(errno));
+        if (fd >= 0)
+            close(fd);
+        return -1;
+    }
+    signal(SIGXFSZ, SIG_IGN);
+    return 0;
 }
 
 int out_open(out_file *o, const char *path)
@@ -41,35 +116,52 @@ int out_open(out_file *o, const char *path)
     memset(o, 0, sizeof *o);
     if (!path || strcmp(path, "-") == 0) {
         o->fp = stdout;
+        o->shown = "standard output";
+        signal(SIGXFSZ, SIG_IGN);
         return 0;
     }
+    o->shown = path;
     size_t len = strlen(path);
     if (len == 0 || path[len - 1] == '/') {
         fprintf(stderr, "mbd: '%s': not a file name\n", path);
         return -1;
     }
-    o->path = malloc(len + 1);
+    struct stat st;
+    int exists = stat(path, &st) == 0;
+    if (exists && S_ISDIR(st.st_mode)) {
+        fprintf(stderr, "mbd: '%s' is a folder\n", path);
+        return -1;
+    }
+    if (exists && !S_ISREG(st.st_mode))
+        return open_stream(o, path);
+
+    o->path = follow_links(path);
+    if (!o->path) {
+        fprintf(stderr, "mbd: '%s': %s\n", path, strerror(errno));
+        return -1;
+    }
     /* ".NAME.XXXXXX" beside the target, so that rename stays within one file system */
-    o->tmp = malloc(len + 10);
-    if (!o->path || !o->tmp) {
+    const char *target = o->path;
+    const char *slash = strrchr(target, '/');
+    size_t dirlen = slash ? (size_t)(slash - target) + 1 : 0;
+    o->tmp = malloc(strlen(target) + 10);
+    if (!o->tmp) {
         fprintf(stderr, "mbd: out of memory\n");
         goto fail;
     }
-    memcpy(o->path, path, len + 1);
-    const char *slash = strrchr(path, '/');
-    size_t dirlen = slash ? (size_t)(slash - path) + 1 : 0;
-    memcpy(o->tmp, path, dirlen);
-    sprintf(o->tmp + dirlen, ".%s.XXXXXX", path + dirlen);
+    memcpy(o->tmp, target, dirlen);
+    sprintf(o->tmp + dirlen, ".%s.XXXXXX", target + dirlen);
     int fd = mkstemp(o->tmp);
     if (fd < 0) {
         fprintf(stderr, "mbd: cannot create a temporary file for '%s': %s\n", path,
                 strerror(errno));
         goto fail;
     }
-    /* mkstemp makes the file 0600: give it the permissions a plain fopen would */
+    /* mkstemp makes the file 0600: give it the existing file's permissions, or the ones a
+     * plain fopen would */
     mode_t mask = umask(0);
     umask(mask);
-    (void)fchmod(fd, 0666 & ~mask);
+    (void)fchmod(fd, exists ? st.st_mode & 07777 : 0666 & ~mask);
     pending_tmp = o->tmp;
     watch_signals();
     o->fp = fdopen(fd, "w");
@@ -92,17 +184,21 @@ int out_commit(out_file *o)
 {
     if (!o->fp)
         return -1;
-    if (o->fp == stdout) {
-        o->fp = NULL;
-        if (fflush(stdout) != 0 || ferror(stdout)) {
-            fprintf(stderr, "mbd: error writing to standard output: %s\n", strerror(errno));
-            return -1;
-        }
-        return 0;
-    }
     int err = 0;
+    errno = 0;
     if (fflush(o->fp) != 0 || ferror(o->fp))
         err = errno ? errno : EIO;
+    if (!o->tmp) {
+        /* a stream */
+        int is_stdout = o->fp == stdout;
+        if (!is_stdout && fclose(o->fp) != 0 && !err)
+            err = errno ? errno : EIO;
+        o->fp = NULL;
+        if (err)
+            fprintf(stderr, "mbd: error writing to %s%s%s: %s\n", is_stdout ? "" : "'",
+                    o->shown, is_stdout ? "" : "'", strerror(err));
+        return err ? -1 : 0;
+    }
     /* the data must be on disk before the name points at it */
     if (!err && fsync(fileno(o->fp)) != 0 && errno != EINVAL && errno != EROFS)
         err = errno;
@@ -112,7 +208,7 @@ int out_commit(out_file *o)
     if (!err && rename(o->tmp, o->path) != 0)
         err = errno;
     if (err) {
-        fprintf(stderr, "mbd: error writing '%s': %s\n", o->path, strerror(err));
+        fprintf(stderr, "mbd: error writing '%s': %s\n", o->shown, strerror(err));
         remove(o->tmp);
     }
     pending_tmp = NULL;
@@ -124,12 +220,14 @@ int out_commit(out_file *o)
 
 void out_abort(out_file *o)
 {
-    if (o->fp && o->fp != stdout) {
+    if (o->fp && o->tmp) {
         fclose(o->fp);
         remove(o->tmp);
         pending_tmp = NULL;
     } else if (o->fp == stdout) {
         fflush(stdout);
+    } else if (o->fp) {
+        fclose(o->fp);
     }
     free(o->path);
     free(o->tmp);

@@ -311,6 +311,51 @@ int mbd_joint_wrench(const mbd_model *model, mbd_data *data, int body, mbd_axes 
 int mbd_base_wrench(const mbd_model *model, mbd_data *data, const double point[3],
                     double wrench[6]);
 
+/* ---- batches: one call over n states stored row after row -------------------------------- *
+ * q is n x nq, qd, qdd and tau n x nv, row-major (state k at q + k*nq, ...); loads, when
+ * nloads > 0, are nloads per state (state k's at loads + k*nloads). The states are split in
+ * nthreads contiguous parts, one workspace each, and every state gives exactly what the
+ * one-call function gives for it (the same code on the same inputs). No allocation per
+ * state; with batch->data NULL the call creates one workspace per thread and frees it.
+ * On failure: the status and message (prefixed "state K: ") of the first failing state,
+ * whose index goes to batch->failed; the other states are still computed. */
+typedef struct mbd_batch {
+    int nthreads;          /* threads to use; 0 or 1: the calling thread only */
+    mbd_data **data;       /* NULL, or max(nthreads, 1) workspaces of the model */
+    int failed;            /* out: index of the first failed state, -1 if none */
+} mbd_batch;
+
+/* The reference point and axes of a batch's base wrench: about a point fixed in
+ * point_body (MBD_WORLD: fixed in the world), given by its coordinates in that frame (point
+ * NULL: the frame's origin), written in the axes of axes_body (MBD_WORLD: world axes). The
+ * wrench equals mbd_base_wrench about that point's world coordinates (for a body frame:
+ * p + R point from mbd_body_pose), each part rotated by R^T of axes_body when it is a body.
+ * A NULL frame is {MBD_WORLD, NULL, MBD_WORLD}: mbd_base_wrench(NULL). */
+typedef struct mbd_wrench_frame {
+    int point_body;
+    const double *point;
+    int axes_body;
+} mbd_wrench_frame;
+
+/* batch may be NULL (one thread, workspace created inside). */
+MBD_API int mbd_inverse_dynamics_batch(const mbd_model *model, mbd_batch *batch, int n,
+                                       const double *q, const double *qd, const double *qdd,
+                                       const mbd_load *loads, int nloads, double *tau);
+MBD_API int mbd_bias_forces_batch(const mbd_model *model, mbd_batch *batch, int n,
+                                  const double *q, const double *qd, double *h);
+MBD_API int mbd_mass_matrix_batch(const mbd_model *model, mbd_batch *batch, int n,
+                                  const double *q, double *M);
+MBD_API int mbd_forward_dynamics_batch(const mbd_model *model, mbd_batch *batch, int n,
+                                       const double *q, const double *qd, const double *tau,
+                                       const mbd_load *loads, int nloads, double *qdd);
+/* Inverse dynamics, then the base wrench (n x 6, [torque; force]) of each state; tau may be
+ * NULL (not kept). */
+MBD_API int mbd_base_wrench_batch(const mbd_model *model, mbd_batch *batch, int n,
+                                  const double *q, const double *qd, const double *qdd,
+                                  const mbd_load *loads, int nloads,
+                                  const mbd_wrench_frame *frame, double *tau,
+                                  double *wrench);
+
 #ifdef __cplusplus
 }
 #endif

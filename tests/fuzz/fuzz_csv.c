@@ -1,10 +1,11 @@
 /*
- * fuzz_csv.c - libFuzzer harness for the mbd tool's CSV reader (libmbd/cli/csv.c, compiled
- * in beside this file).
+ * fuzz_csv.c - libFuzzer harness for the mbd tool's CSV reader (libmbd/cli/csv.c, linked
+ * with this file).
  *
  * The input is read as a file (fmemopen) record by record; every field goes through
  * csv_parse_double. Contract checked (abort = finding): csv_next returns 1, 0, -1 or -2;
- * a record has at least one field; fields have no surrounding blanks, no comma, and lie
+ * a record has at least one field; fields have no surrounding blanks, no comma (unless the
+ * input has a quote), and lie
  * inside the line buffer; the record's line number grows; a parsed number is finite; the
  * reader ends (no more records than input lines).
  */
@@ -47,6 +48,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     size_t lines = 1;
     for (size_t i = 0; i < size; i++)
         lines += data[i] == '\n';
+    int quoted = memchr(data, '"', size) != NULL;
     long last_line = 0;
     size_t records = 0;
     int rc;
@@ -60,8 +62,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             const char *f = r.field[k];
             csv_check(f >= r.buf && f < r.buf + r.cap);
             size_t n = strlen(f);
-            csv_check(!strchr(f, ','));
-            if (n > 0)
+            /* a quoted field may hold commas and keeps its blanks */
+            if (!quoted)
+                csv_check(!strchr(f, ','));
+            if (n > 0 && !quoted)
                 csv_check(f[0] != ' ' && f[0] != '\t' && f[n - 1] != ' ' && f[n - 1] != '\t');
             double x = 12345.0;
             if (csv_parse_double(f, &x) == 0)
