@@ -28,7 +28,7 @@ CLI_SRC  = $(sort $(wildcard libmbd/cli/*.c))
 CLI_OBJ  = $(CLI_SRC:%.c=$(BUILD)/obj/%.o)
 CLI_BIN  = $(if $(CLI_SRC),$(BUILD)/mbd)
 # the tool's CSV reader, linked by the tests and the fuzz harness too
-CSV_OBJ  = $(BUILD)/obj/libmbd/cli/csv.o
+CSV_OBJ  = $(BUILD)/obj/libmbd/cli/csv.o $(BUILD)/obj/libmbd/cli/numfmt.o
 TEST_SRC = $(sort $(wildcard tests/test_*.c))
 TEST_BIN = $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
 TEST_COMMON = $(sort $(filter-out tests/test_%,$(wildcard tests/*.c)))
@@ -55,6 +55,7 @@ $(BUILD)/obj/%.o: %.c
 	$(CC) $(CPPFLAGS_ALL) $(CFLAGS_ALL) -MMD -MP -c $< -o $@
 
 $(EX_OBJ): CPPFLAGS_ALL += -Iexamples
+$(BUILD)/obj/libmbd/cli/main.o: CPPFLAGS_ALL += -DMBD_CLI_VERSION='"$(VERSION)"'
 # the library's scalar kernels are written to stay in registers; the SLP vectoriser packs
 # their 3-vectors into pairs, then shuffles and spills them (callgrind: 3 % more instructions
 # on RNEA). Where vectors pay, spatial.h and trig.h write them out.
@@ -134,9 +135,15 @@ install: lib $(CLI_BIN)
 	sed -e 's|@PREFIX@|$(PREFIX)|' -e 's|@VERSION@|$(VERSION)|' libmbd/tools/libmbd.pc.in \
 	  > $(DESTDIR)$(PREFIX)/lib/pkgconfig/libmbd.pc
 	$(if $(CLI_BIN),install -m 755 $(CLI_BIN) $(DESTDIR)$(PREFIX)/bin/mbd)
+	install -d $(DESTDIR)$(PREFIX)/share/man/man1 $(DESTDIR)$(PREFIX)/share/doc/libmbd/img
+	install -m 644 libmbd/cli/mbd.1 $(DESTDIR)$(PREFIX)/share/man/man1/mbd.1
+	install -m 644 docs/*.md $(DESTDIR)$(PREFIX)/share/doc/libmbd/
+	$(if $(wildcard docs/img/*),install -m 644 docs/img/* $(DESTDIR)$(PREFIX)/share/doc/libmbd/img/)
 uninstall:
 	rm -f $(DESTDIR)$(PREFIX)/include/mbd*.h $(DESTDIR)$(PREFIX)/lib/libmbd.* \
-	  $(DESTDIR)$(PREFIX)/lib/pkgconfig/libmbd.pc $(DESTDIR)$(PREFIX)/bin/mbd
+	  $(DESTDIR)$(PREFIX)/lib/pkgconfig/libmbd.pc $(DESTDIR)$(PREFIX)/bin/mbd \
+	  $(DESTDIR)$(PREFIX)/share/man/man1/mbd.1
+	rm -rf $(DESTDIR)$(PREFIX)/share/doc/libmbd
 clean:
 	rm -rf build build-san build-san-x86-64-v3 build-clang build-avx2
 

@@ -457,10 +457,30 @@ static int rel_equal(double a, double b, double rtol)
     return fabs(a - b) <= rtol * fmax(fabs(a), fabs(b));
 }
 
-/* Runs mbd id on random rows and compares every column with the C API; returns the parsed
- * output (the caller frees it) for further checks. */
-static void id_against_api(const char *path, int floating, unsigned seed, table *t,
-                           states *s)
+/* The reference point and axes options of mbd id, and the library's frame for each (the
+ * root is body `root`): explicit points are in the chosen axes' coordinates. */
+typedef struct wrench_choice {
+    const char *args;
+    int point_root, axes_root, given;
+} wrench_choice;
+
+static const double given_point[3] = {0.25, -0.5, 1.125};
+static const wrench_choice wrench_choices[] = {
+    {"", 0, 0, 0},
+    {" --wrench-point world --wrench-axes world", 0, 0, 0},
+    {" --wrench-point root", 1, 0, 0},
+    {" --wrench-point 0.25,-0.5,1.125", 0, 0, 1},
+    {" --wrench-axes root", 0, 1, 0},
+    {" --wrench-axes root --wrench-point root", 1, 1, 0},
+    {" --wrench-axes=root --wrench-point=0.25,-0.5,1.125", 1, 1, 1},
+};
+enum { NCHOICE = sizeof wrench_choices / sizeof wrench_choices[0] };
+
+/* Runs mbd id on random rows and compares every column with the C API (exactly: the tool
+ * writes numbers that read back to the same double); returns the parsed output (the
+ * caller frees it) for further checks. */
+static void id_against_api_with(const char *path, int floating, unsigned seed, table *t,
+                                states *s, const wrench_choice *wc)
 {
     mbd_model *m = load(path, floating);
     mbd_data *d = mbd_data_create(m);
@@ -471,8 +491,8 @@ static void id_against_api(const char *path, int floating, unsigned seed, table 
     write_states(in, m, s, "qdd.", s->qdd);
     fclose(temp_file(outp));
     char *err;
-    int rc = run_tool(NULL, &err, "id %s%s -i %s -o %s", path,
-                      floating ? " --floating-base" : "", in, outp);
+    int rc = run_tool(NULL, &err, "id %s%s%s -i %s -o %s", path,
+                      floating ? " --floating-base" : "", wc->args, in, outp);
     if (rc != 0)
         print_error("mbd id: exit %d\n%s\n", rc, err);
     assert_int_equal(rc, 0);
@@ -481,7 +501,7 @@ static void id_against_api(const char *path, int floating, unsigned seed, table 
     free(text);
     free(err);
 
-    /* header: t, tau.NAME..., base wrench */
+    /* header: t, tau.NAME..., base wrench [torque; force] */
     assert_int_equal(t->ncol, 1 + nv + 6);
     assert_int_equal(t->nrow, nrow);
     assert_string_equal(t->name[0], "t");
@@ -490,40 +510,89 @@ static void id_against_api(const char *path, int floating, unsigned seed, table 
         snprintf(name, sizeof name, "tau.%s", mbd_model_dof_name(m, i));
         assert_string_equal(t->name[1 + i], name);
     }
-    static const char *const base[6] = {"base.fx", "base.fy", "base.fz",
-                                        "base.tx", "base.ty", "base.tz"};
+    static const char *const base[6] = {"base.tx", "base.ty", "base.tz",
+                                        "base.fx", "base.fy", "base.fz"};
     for (int k = 0; k < 6; k++)
         assert_string_equal(t->name[1 + nv + k], base[k]);
 
-    double *tau = tu_alloc(nv), w[6], wb[6], p[3];
+    /* the library's answer for every row at once */
+    int nq = mbd_model_nq(m);
+    assert_int_equal(nq, nv);
+    double *qa = tu_alloc(nrow * nq), *tau_b = tu_alloc(nrow * nv), *w_b = tu_alloc(nrow * 6);
+    for (int r = 0; r < nrow; r++)
+        memcpy(qa + r * nq, s->q + r * nv, (size_t)nq * sizeof(double));
+    mbd_wrench_frame frame = {wc->point_root ? root : MBD_WORLD,
+                              wc->given ? given_point : NULL,
+                              wc->axes_root ? root : MBD_WORLD};
+    TU_OK(mbd_base_wrench_batch(m, NULL, nrow, qa, s->qd, s->qdd, NULL, 0, &frame, tau_b,
+                                w_b));
+
+    double *tau = tu_alloc(nv), w[6], wj[6], p[3], R[9];
     for (int r = 0; r < nrow; r++) {
         char tt[32];
         snprintf(tt, sizeof tt, "%.3f", 0.001 * r);
         assert_string_equal(t->first[r], tt);  /* t passes through as written */
         TU_OK(mbd_inverse_dynamics(m, d, s->q + r * nv, s->qd + r * nv, s->qdd + r * nv,
                                    NULL, 0, tau));
-        TU_OK(mbd_body_pose(m, d, root, NULL, p));
-        TU_OK(mbd_joint_wrench(m, d, root, MBD_AXES_WORLD, p, w));
-        TU_OK(mbd_base_wrench(m, d, p, wb));
         const double *row = t->v + r * t->ncol;
         for (int i = 0; i < nv; i++) {
-            if (!rel_equal(row[1 + i], tau[i], 1e-15))
+            if (row[1 + i] != tau[i])
                 print_error("row %d tau %d: tool %.17g, API %.17g\n", r, i, row[1 + i], tau[i]);
-            assert_true(rel_equal(row[1 + i], tau[i], 1e-15));
+            assert_true(row[1 + i] == tau[i]);
         }
-        for (int k = 0; k < 3; k++) {
-            /* CSV fx fy fz tx ty tz, library [torque; force] */
-            assert_true(rel_equal(row[1 + nv + k], w[3 + k], 1e-15));
-            assert_true(rel_equal(row[1 + nv + 3 + k], w[k], 1e-15));
+        /* to the last digit: the tool's numbers are the library's */
+        assert_memory_equal(row + 1 + nv, w_b + 6 * r, 6 * sizeof(double));
+        if (!wc->point_root && !wc->axes_root && !wc->given) {
+            /* the default is mbd_base_wrench about the world origin, itself */
+            TU_OK(mbd_base_wrench(m, d, NULL, w));
+            assert_memory_equal(row + 1 + nv, w, sizeof w);
         }
-        /* one root: its joint wrench is the world's whole wrench */
-        TU_ASSERT_CLOSE("cli base wrench vs mbd_base_wrench", w, wb, 6, 1e-12, 1e-12);
+        /* independently: the root's joint wrench (one root: the world's whole wrench),
+         * from the library's own point and axes handling */
+        TU_OK(mbd_body_pose(m, d, root, R, p));
+        double pt[3] = {0, 0, 0};
+        mbd_axes axes = wc->axes_root ? MBD_AXES_BODY : MBD_AXES_WORLD;
+        if (wc->given)
+            memcpy(pt, given_point, sizeof pt);
+        else if (wc->point_root && !wc->axes_root)
+            memcpy(pt, p, sizeof pt);
+        else if (!wc->point_root && wc->axes_root)
+            for (int k = 0; k < 3; k++)   /* the world origin in root coordinates: -R^T p */
+                pt[k] = -(R[k] * p[0] + R[3 + k] * p[1] + R[6 + k] * p[2]);
+        TU_OK(mbd_joint_wrench(m, d, root, axes, pt, wj));
+        TU_ASSERT_CLOSE("cli base wrench vs the root's joint wrench", row + 1 + nv, wj, 6,
+                        1e-12, 1e-9);
     }
+    free(qa);
+    free(tau_b);
+    free(w_b);
     free(tau);
     unlink(in);
     unlink(outp);
     mbd_data_free(d);
     mbd_model_free(m);
+}
+
+static void id_against_api(const char *path, int floating, unsigned seed, table *t,
+                           states *s)
+{
+    id_against_api_with(path, floating, seed, t, s, &wrench_choices[0]);
+}
+
+/* every reference point and axes choice, fixed and floating base */
+static void test_id_wrench_options(void **state)
+{
+    (void)state;
+    for (int k = 0; k < NCHOICE; k++) {
+        for (int floating = 0; floating < 2; floating++) {
+            table t;
+            states s;
+            id_against_api_with(floating ? "tests/models/solo12.urdf" : PENDULUM, floating,
+                                40u + (unsigned)k, &t, &s, &wrench_choices[k]);
+            table_free(&t);
+            states_free(&s);
+        }
+    }
 }
 
 static void test_id_pendulum_matches_api(void **state)
@@ -567,9 +636,9 @@ static void momentum_at(void *ctx, double t, double *out)
 }
 
 /* The base wrench columns are what the world applies: they equal the rate of change of the
- * momentum minus gravity, moved to the root body's origin (Newton and Euler for the whole
+ * momentum minus gravity, about the world origin (Newton and Euler for the whole
  * mechanism, by finite differences). For a floating base the base DOFs' tau are the same
- * wrench: tau_xyz = f, tau_rot = E^T n (CONVENTIONS.md). */
+ * wrench about the root's origin p: tau_xyz = f, tau_rot = E^T n_p (docs/conventions.md). */
 static void check_momentum_balance(const char *path, int floating)
 {
     table t;
@@ -598,14 +667,17 @@ static void check_momentum_balance(const char *path, int floating)
             wo[3 + k] = dmom[3 + k] - mg[k];
             wo[k] = dmom[k] - cxmg[k];
         }
-        /* about the root's origin p: n_p = n_O - p x f; CSV order f then n */
-        tu_cross(pxf, p, wo + 3);
-        for (int k = 0; k < 3; k++) {
-            expect[k] = wo[3 + k];
-            expect[3 + k] = wo[k] - pxf[k];
-        }
+        /* CSV order: torque, then force */
+        memcpy(expect, wo, sizeof expect);
         memcpy(got, t.v + r * t.ncol + 1 + nv, sizeof got);
         TU_ASSERT_CLOSE("cli base wrench vs momentum balance", got, expect, 6, 1e-10, 1.0);
+        /* about the root's origin p: n_p = n_O - p x f, force first for the check below */
+        double np[6];
+        tu_cross(pxf, p, got + 3);
+        for (int k = 0; k < 3; k++) {
+            np[k] = got[3 + k];
+            np[3 + k] = got[k] - pxf[k];
+        }
 
         if (floating) {
             /* base DOFs are 0..5 of the root: x y z theta psi phi */
@@ -614,8 +686,8 @@ static void check_momentum_balance(const char *path, int floating)
             double E[9], lam[6], tb[3] = {c.q[qa + 3], c.q[qa + 4], c.q[qa + 5]};
             tu_rate_matrix(E, tb[0], tb[1]);
             for (int k = 0; k < 3; k++) {
-                lam[k] = got[k];
-                lam[3 + k] = E[0 * 3 + k] * got[3] + E[1 * 3 + k] * got[4] + E[2 * 3 + k] * got[5];
+                lam[k] = np[k];
+                lam[3 + k] = E[0 * 3 + k] * np[3] + E[1 * 3 + k] * np[4] + E[2 * 3 + k] * np[5];
             }
             assert_string_equal(mbd_model_dof_name(m, a), "base.x");
             TU_ASSERT_CLOSE("cli base tau vs E^T base wrench", row + a, lam, 6, 1e-13, 1e-9);
@@ -656,8 +728,9 @@ static void test_id_pendulum_statics_by_hand(void **state)
             com[k] += m[b] * c[b][k] / M;
     double f[3] = {0, 0, 9.81 * M}, n[3];
     tu_cross(n, com, f);
+    /* the root's origin is the world's at q = 0 */
     double expect[8] = {9.81 * (m[1] * c[1][1] + m[2] * c[2][1]), 9.81 * m[2] * c[2][1],
-                        f[0], f[1], f[2], n[0], n[1], n[2]};
+                        n[0], n[1], n[2], f[0], f[1], f[2]};
 
     char in[64];
     FILE *fp = temp_file(in);
@@ -975,6 +1048,329 @@ static void test_output_complete_or_absent(void **state)
 
 /* Corrupted and truncated inputs: the tool reports (exit 1) or accepts (exit 0), never crashes;
  * lines of any length are read whole. */
+/* The tool's output for one pendulum row at rest, for the output-target tests. */
+static char *expected_rest_output(void)
+{
+    char in[64];
+    char *out;
+    FILE *f = temp_file(in);
+    fprintf(f, "%s0,0,0,0,0,0\n", good_header);
+    fclose(f);
+    assert_int_equal(run_tool(&out, NULL, "id " PENDULUM " -i %s", in), 0);
+    unlink(in);
+    return out;
+}
+
+/* -o through a symbolic link writes the link's target and keeps the link, also for a
+ * dangling link (the target is created) and a link to a link */
+static void test_output_symlink(void **state)
+{
+    (void)state;
+    char dir[] = "/tmp/test_cli_dir_XXXXXX", in[64], target[128], link1[128], link2[128];
+    assert_non_null(mkdtemp(dir));
+    snprintf(target, sizeof target, "%s/target.csv", dir);
+    snprintf(link1, sizeof link1, "%s/link.csv", dir);
+    snprintf(link2, sizeof link2, "%s/link2.csv", dir);
+    char *expect = expected_rest_output();
+    FILE *f = temp_file(in);
+    fprintf(f, "%s0,0,0,0,0,0\n", good_header);
+    fclose(f);
+    for (int existing = 0; existing < 2; existing++) {
+        if (existing) {
+            f = fopen(target, "w");
+            assert_non_null(f);
+            fputs("old\n", f);
+            fclose(f);
+            assert_int_equal(chmod(target, 0640), 0);
+        }
+        assert_int_equal(symlink("target.csv", link1), 0);   /* relative to the link */
+        assert_int_equal(symlink(link1, link2), 0);
+        assert_int_equal(run_tool(NULL, NULL, "id " PENDULUM " -i %s -o %s", in, link2), 0);
+        struct stat st;
+        assert_int_equal(lstat(link1, &st), 0);
+        assert_true(S_ISLNK(st.st_mode));
+        assert_int_equal(lstat(link2, &st), 0);
+        assert_true(S_ISLNK(st.st_mode));
+        assert_int_equal(lstat(target, &st), 0);
+        assert_true(S_ISREG(st.st_mode));
+        if (existing)
+            assert_int_equal(st.st_mode & 0777, 0640);   /* the file keeps its permissions */
+        char *got = read_all(target);
+        assert_string_equal(got, expect);
+        free(got);
+        assert_int_equal(dir_entries(dir), 3);   /* no temporary file left */
+        /* a failed run leaves the target as it was */
+        char bad[64];
+        FILE *g = temp_file(bad);
+        fprintf(g, "%s0,0,0,0,0,oops\n", good_header);
+        fclose(g);
+        assert_int_equal(run_tool(NULL, NULL, "id " PENDULUM " -i %s -o %s", bad, link1), 1);
+        got = read_all(target);
+        assert_string_equal(got, expect);
+        free(got);
+        assert_int_equal(dir_entries(dir), 3);
+        unlink(bad);
+        unlink(link1);
+        unlink(link2);
+        unlink(target);
+    }
+    /* a loop of links is an error, not a hang */
+    assert_int_equal(symlink("b", link1), 0);
+    snprintf(link2, sizeof link2, "%s/b", dir);
+    assert_int_equal(symlink("link.csv", link2), 0);
+    char *err;
+    assert_int_equal(run_tool(NULL, &err, "id " PENDULUM " -i %s -o %s", in, link1), 1);
+    assert_true(strlen(err) > 0);
+    free(err);
+    unlink(link1);
+    unlink(link2);
+    free(expect);
+    unlink(in);
+    assert_int_equal(rmdir(dir), 0);
+}
+
+/* -o onto a character device or a FIFO streams into it: the node stays what it was */
+static void test_output_devices(void **state)
+{
+    (void)state;
+    char dir[] = "/tmp/test_cli_dir_XXXXXX", in[64], fifo[128], got_path[128];
+    assert_non_null(mkdtemp(dir));
+    FILE *f = temp_file(in);
+    fprintf(f, "%s0,0,0,0,0,0\n", good_header);
+    fclose(f);
+    struct stat before, after;
+    assert_int_equal(stat("/dev/null", &before), 0);
+    assert_true(S_ISCHR(before.st_mode));
+    assert_int_equal(run_tool(NULL, NULL, "id " PENDULUM " -i %s -o /dev/null", in), 0);
+    assert_int_equal(stat("/dev/null", &after), 0);
+    assert_true(S_ISCHR(after.st_mode));
+    assert_true(after.st_ino == before.st_ino && after.st_rdev == before.st_rdev);
+
+    /* a FIFO: a reader (cat, in the same shell line) gets the rows; the FIFO stays */
+    snprintf(fifo, sizeof fifo, "%s/pipe", dir);
+    snprintf(got_path, sizeof got_path, "%s/got.csv", dir);
+    assert_int_equal(mkfifo(fifo, 0600), 0);
+    char *expect = expected_rest_output();
+    char cmd[8192];
+    snprintf(cmd, sizeof cmd, "cat %s > %s & '%s' id " PENDULUM " -i %s -o %s; wait", fifo,
+             got_path, g_tool, in, fifo);
+    int st = system(cmd);
+    assert_true(WIFEXITED(st) && WEXITSTATUS(st) == 0);
+    assert_int_equal(lstat(fifo, &after), 0);
+    assert_true(S_ISFIFO(after.st_mode));
+    char *got = read_all(got_path);
+    assert_string_equal(got, expect);
+    free(got);
+    free(expect);
+    /* a folder is an error */
+    char *err;
+    assert_int_equal(run_tool(NULL, &err, "id " PENDULUM " -i %s -o %s", in, dir), 1);
+    assert_non_null(strstr(err, "folder"));
+    free(err);
+    unlink(fifo);
+    unlink(got_path);
+    unlink(in);
+    assert_int_equal(rmdir(dir), 0);
+}
+
+/* past the file size limit (ulimit -f in a child shell) the run fails with an I/O error,
+ * not SIGXFSZ, and leaves no temporary file; the old output survives */
+static void test_output_file_size_limit(void **state)
+{
+    (void)state;
+    char dir[] = "/tmp/test_cli_dir_XXXXXX", in[64], out[128];
+    assert_non_null(mkdtemp(dir));
+    snprintf(out, sizeof out, "%s/out.csv", dir);
+    FILE *f = temp_file(in);
+    fputs(good_header, f);
+    for (int r = 0; r < 20000; r++)   /* about 2 MB of output */
+        fprintf(f, "0.%d,0.5,1,2,3,%d\n", r, r);
+    fclose(f);
+    f = fopen(out, "w");
+    assert_non_null(f);
+    fputs("old\n", f);
+    fclose(f);
+    for (int to_stdout = 0; to_stdout < 2; to_stdout++) {
+        char cmd[8192], errp[64];
+        fclose(temp_file(errp));
+        if (to_stdout)
+            snprintf(cmd, sizeof cmd, "ulimit -f 64; '%s' id " PENDULUM " -i %s > %s/s.csv "
+                     "2>%s", g_tool, in, dir, errp);
+        else
+            snprintf(cmd, sizeof cmd, "ulimit -f 64; '%s' id " PENDULUM " -i %s -o %s 2>%s",
+                     g_tool, in, out, errp);
+        int st = system(cmd);
+        char *err = read_all(errp);
+        unlink(errp);
+        if (!WIFEXITED(st) || WEXITSTATUS(st) != 1)
+            print_error("status %d, stderr:\n%s\n", st, err);
+        assert_true(WIFEXITED(st));   /* not killed by SIGXFSZ */
+        assert_int_equal(WEXITSTATUS(st), 1);
+        assert_non_null(strstr(err, "File too large"));
+        free(err);
+    }
+    char path[160];
+    snprintf(path, sizeof path, "%s/s.csv", dir);
+    unlink(path);
+    assert_int_equal(dir_entries(dir), 1);   /* out.csv only: no temporary file */
+    char *old = read_all(out);
+    assert_string_equal(old, "old\n");
+    free(old);
+    unlink(out);
+    unlink(in);
+    assert_int_equal(rmdir(dir), 0);
+}
+
+/* a UTF-8 byte-order mark is skipped; quoted header names and fields are unquoted; a
+ * malformed quote is reported with its line and field */
+static void test_bom_and_quotes(void **state)
+{
+    (void)state;
+    char *expect = expected_rest_output();
+    static const char *const good[] = {
+        "\xEF\xBB\xBFq.joint1,q.joint2,qd.joint1,qd.joint2,qdd.joint1,qdd.joint2\n0,0,0,0,0,0\n",
+        "\"q.joint1\",\"q.joint2\",\"qd.joint1\",\"qd.joint2\",\"qdd.joint1\",\"qdd.joint2\"\n"
+        "0,0,0,0,0,0\n",
+        "\xEF\xBB\xBF\"q.joint1\", \"q.joint2\" ,qd.joint1,qd.joint2,qdd.joint1,qdd.joint2\n"
+        "\"0\",0,0,0,0,\"0\"\n",
+    };
+    for (int k = 0; k < 3; k++) {
+        char in[64], *out, *err;
+        FILE *f = temp_file(in);
+        fputs(good[k], f);
+        fclose(f);
+        int rc = run_tool(&out, &err, "id " PENDULUM " -i %s", in);
+        if (rc != 0)
+            print_error("case %d: %s\n", k, err);
+        assert_int_equal(rc, 0);
+        assert_string_equal(out, expect);
+        free(out);
+        free(err);
+        unlink(in);
+    }
+    /* a quoted name with a comma is one column (and names no DOF here) */
+    static const char *const bad[] = {
+        "\"q.joint1,q.joint2,qd.joint1,qd.joint2,qdd.joint1,qdd.joint2\n",
+        "\"q.joint1\"x,q.joint2,qd.joint1,qd.joint2,qdd.joint1,qdd.joint2\n",
+        "q.joint1,q.joint2,qd.joint1,qd.joint2,qdd.joint1,qdd.joint2\n0,\"0,0,0,0,0\n",
+    };
+    static const char *const why[] = {":1: field 1: no closing quote",
+                                      ":1: field 1: text after the closing quote",
+                                      ":2: field 2: no closing quote"};
+    for (int k = 0; k < 3; k++) {
+        char in[64], *err;
+        int rc = id_on_text(bad[k], in, &err, NULL);
+        if (rc != 1 || !strstr(err, why[k]))
+            print_error("case %d: exit %d, stderr:\n%s\n", k, rc, err);
+        assert_int_equal(rc, 1);
+        assert_non_null(strstr(err, why[k]));
+        free(err);
+        unlink(in);
+    }
+    free(expect);
+}
+
+/* columns that name no DOF are an error naming them, with a hint for a floating base;
+ * --ignore-unmatched-columns accepts them */
+static void test_unmatched_columns(void **state)
+{
+    (void)state;
+    char in[64], *err, *out;
+    char text[1024];
+    snprintf(text, sizeof text, "q.base.x,q.base.psi,qd.base.x,tau.joint9,%s", good_header);
+    snprintf(text + strlen(text) - 1, sizeof text - strlen(text) + 1,
+             "\n1,2,3,4,0,0,0,0,0,0\n");
+    assert_int_equal(id_on_text(text, in, &err, NULL), 1);
+    assert_non_null(strstr(err, ":1: 4 columns name no DOF of the model: 'q.base.x', "
+                                "'q.base.psi', 'qd.base.x', 'tau.joint9'"));
+    assert_non_null(strstr(err, "--floating-base"));
+    assert_non_null(strstr(err, "--ignore-unmatched-columns"));
+    free(err);
+    unlink(in);
+    /* without base DOFs: no floating-base hint */
+    snprintf(text, sizeof text, "qdd.elbow,%s", good_header);
+    snprintf(text + strlen(text) - 1, sizeof text - strlen(text) + 1, "\n1,0,0,0,0,0,0\n");
+    assert_int_equal(id_on_text(text, in, &err, NULL), 1);
+    assert_non_null(strstr(err, "1 column names no DOF of the model: 'qdd.elbow'"));
+    assert_null(strstr(err, "--floating-base"));
+    free(err);
+    /* accepted on request, ignored in the results; other columns are ignored anyway */
+    char *expect = expected_rest_output();
+    assert_int_equal(run_tool(&out, &err, "id " PENDULUM " -i %s --ignore-unmatched-columns",
+                              in), 0);
+    assert_string_equal(out, expect);
+    free(out);
+    free(err);
+    unlink(in);
+    snprintf(text, sizeof text, "notes,base.fx,%s", good_header);
+    snprintf(text + strlen(text) - 1, sizeof text - strlen(text) + 1, "\nx,1,0,0,0,0,0,0\n");
+    assert_int_equal(id_on_text(text, in, NULL, NULL), 0);
+    unlink(in);
+    free(expect);
+}
+
+/* every long option of every command's help is in the man page (groff writes '-' as
+ * "\-") */
+static void test_man_page_covers_help(void **state)
+{
+    (void)state;
+    char *man = read_all("libmbd/cli/mbd.1");
+    static const char *const cmds[] = {"info", "id", "mass", "fd", "simulate"};
+    int checked = 0;
+    for (int k = 0; k < 5; k++) {
+        char *out;
+        assert_int_equal(run_tool(&out, NULL, "%s --help", cmds[k]), 0);
+        for (const char *p = out; (p = strstr(p, "--")) != NULL;) {
+            const char *e = p + 2;
+            while ((*e >= 'a' && *e <= 'z') || *e == '-' || (*e >= '0' && *e <= '9'))
+                e++;
+            char groff[128];
+            size_t n = 0;
+            for (const char *c = p; c < e && n + 3 < sizeof groff; c++) {
+                if (*c == '-')
+                    groff[n++] = '\\';
+                groff[n++] = *c;
+            }
+            groff[n] = '\0';
+            if (e - p > 2 && !strstr(man, groff))
+                print_error("mbd.1 lacks %.*s (mbd %s --help)\n", (int)(e - p), p, cmds[k]);
+            assert_true(e - p <= 2 || strstr(man, groff) != NULL);
+            checked++;
+            p = e;
+        }
+        free(out);
+    }
+    assert_true(checked > 10);
+    free(man);
+}
+
+/* --version, and the help says what tau of a floating base's angles is */
+static void test_version_and_help(void **state)
+{
+    (void)state;
+    char *out;
+    assert_int_equal(run_tool(&out, NULL, "--version"), 0);
+    assert_true(strncmp(out, "mbd ", 4) == 0 && strstr(out, "libmbd"));
+    free(out);
+    assert_int_equal(run_tool(&out, NULL, "id --help"), 0);
+    assert_non_null(strstr(out, "E^T n"));
+    assert_non_null(strstr(out, "--wrench-point"));
+    assert_non_null(strstr(out, "--wrench-axes"));
+    assert_non_null(strstr(out, "base.tx base.ty base.tz base.fx base.fy base.fz"));
+    free(out);
+    /* bad values */
+    char in[64];
+    FILE *f = temp_file(in);
+    fprintf(f, "%s0,0,0,0,0,0\n", good_header);
+    fclose(f);
+    assert_int_equal(run_tool(NULL, NULL, "id " PENDULUM " -i %s --wrench-point 1,2", in), 2);
+    assert_int_equal(run_tool(NULL, NULL, "id " PENDULUM " -i %s --wrench-axes body", in), 2);
+    assert_int_equal(run_tool(NULL, NULL, "mass " PENDULUM " -i %s --wrench-axes root", in),
+                     2);
+    assert_int_equal(run_tool(NULL, NULL, "id " PENDULUM " -i %s --threads 0", in), 2);
+    unlink(in);
+}
+
 static void test_fuzzed_input(void **state)
 {
     (void)state;
@@ -1409,6 +1805,7 @@ int main(void)
         cmocka_unit_test(test_id_pendulum_matches_api),
         cmocka_unit_test(test_id_floating_matches_api),
         cmocka_unit_test(test_id_base_wrench_momentum),
+        cmocka_unit_test(test_id_wrench_options),
         cmocka_unit_test(test_id_pendulum_statics_by_hand),
         cmocka_unit_test(test_mass_matches_api),
         cmocka_unit_test(test_fd_inverts_id),
@@ -1421,6 +1818,13 @@ int main(void)
         cmocka_unit_test(test_missing_files),
         cmocka_unit_test(test_output_complete_or_absent),
         cmocka_unit_test(test_fuzzed_input),
+        cmocka_unit_test(test_output_symlink),
+        cmocka_unit_test(test_output_devices),
+        cmocka_unit_test(test_output_file_size_limit),
+        cmocka_unit_test(test_bom_and_quotes),
+        cmocka_unit_test(test_unmatched_columns),
+        cmocka_unit_test(test_version_and_help),
+        cmocka_unit_test(test_man_page_covers_help),
     };
     int fails = cmocka_run_group_tests(tests, NULL, NULL);
     tu_print_margins();

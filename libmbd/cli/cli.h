@@ -18,13 +18,21 @@ enum { EXIT_OK = 0, EXIT_INPUT = 1, EXIT_USAGE = 2 };
 typedef enum command { CMD_INFO, CMD_ID, CMD_MASS, CMD_FD, CMD_SIMULATE } command;
 enum { CMD_COUNT = CMD_SIMULATE + 1 };
 
+/* the base wrench's reference point and axes (mbd id) */
+typedef enum wrench_ref { WRENCH_WORLD, WRENCH_ROOT, WRENCH_GIVEN } wrench_ref;
+
 typedef struct cli_options {
     command cmd;
     const char *model;
     const char *input;
     const char *output;
-    int precision;
+    int precision;             /* significant digits; 0: the fewest that round-trip */
     mbd_urdf_options urdf;
+    /* id, mass, fd */
+    int threads;               /* 0: one per CPU */
+    int ignore_unmatched;
+    wrench_ref wrench_point, wrench_axes;
+    double wrench_xyz[3];
     /* simulate */
     const char *q0, *qd0, *tau;
     double t_end, dt, rtol, atol;

@@ -1,5 +1,6 @@
 /* csv.c - CSV records in (see csv.h). */
 #include "csv.h"
+#include "numfmt.h"
 
 #include <errno.h>
 #include <math.h>
@@ -47,32 +48,6 @@ static int is_blank(char c)
     return c == ' ' || c == '\t';
 }
 
-/* strips spaces and tabs at both ends, in place */
-static char *trim(char *s)
-{
-    while (is_blank(*s))
-        s++;
-    char *e = s + strlen(s);
-    while (e > s && is_blank(e[-1]))
-        e--;
-    *e = '\0';
-    return s;
-}
-
-static int push_field(csv_reader *r, char *f)
-{
-    if (r->nfield == r->cap_field) {
-        size_t cap = r->cap_field ? 2 * r->cap_field : 16;
-        char **p = realloc(r->field, cap * sizeof *p);
-        if (!p)
-            return -1;
-        r->field = p;
-        r->cap_field = cap;
-    }
-    r->field[r->nfield++] = f;
-    return 0;
-}
-
 /* A field in double quotes (RFC 4180): commas and blanks inside are kept, "" is one quote.
  * Unquotes in place from q (the opening quote); *end gets the text after the closing quote.
  * Returns the field, or NULL if the closing quote is missing. */
@@ -94,49 +69,54 @@ static char *unquote(char *q, char **end)
     return q;
 }
 
-/* Splits the line at commas into r->field, in place. Returns 1, -1 after reporting a
- * malformed quoted field, -2 when out of memory. */
-static int split_record(csv_reader *r, char *line)
+size_t csv_split(char *line, char **field, size_t cap, size_t *count, const char **error)
 {
-    for (char *f = line;;) {
-        char *p = f;
+    size_t n = 0;
+    for (char *p = line;; n++) {
         while (is_blank(*p))
             p++;
-        char *field, *rest;
-        if (*p == '"') {
-            long col = (long)r->nfield + 1;
-            field = unquote(p, &rest);
-            if (!field) {
-                fprintf(stderr, "%s:%ld: field %ld: no closing quote (a quoted field must end "
-                        "on its line)\n", r->name, r->line, col);
-                return -1;
+        char *f, *rest;
+        int quoted = *p == '"';
+        if (quoted) {
+            f = unquote(p, &rest);
+            if (!f) {
+                *error = "no closing quote (a quoted field must end on its line)";
+                *count = n + 1;
+                return n + 1;
             }
             while (is_blank(*rest))
                 rest++;
             if (*rest != ',' && *rest != '\0') {
-                fprintf(stderr, "%s:%ld: field %ld: text after the closing quote\n", r->name,
-                        r->line, col);
-                return -1;
+                *error = "text after the closing quote";
+                *count = n + 1;
+                return n + 1;
             }
         } else {
+            f = p;
             rest = strchr(p, ',');
             if (!rest)
                 rest = p + strlen(p);
-            field = p;
         }
         int last = *rest == '\0';
+        if (!quoted) {
+            /* a quoted field keeps its blanks; others lose the trailing ones */
+            char *e = rest;
+            while (e > p && is_blank(e[-1]))
+                e--;
+            *e = '\0';
+        }
+        if (n < cap)
+            field[n] = f;
+        if (last) {
+            *count = n + 1;
+            return 0;
+        }
         *rest = '\0';
-        if (field == p)
-            field = trim(p);   /* a quoted field keeps its blanks */
-        if (push_field(r, field) != 0)
-            return -2;
-        if (last)
-            return 1;
-        f = rest + 1;
+        p = rest + 1;
     }
 }
 
-int csv_next(csv_reader *r)
+int csv_next_line(csv_reader *r, char **line, size_t *len)
 {
     for (;;) {
         errno = 0;
@@ -163,31 +143,50 @@ int csv_next(csv_reader *r)
             r->buf[--n] = '\0';
         char *s = r->buf;
         /* a UTF-8 byte-order mark (spreadsheets write one) is not part of the first field */
-        if (r->line == 1 && (unsigned char)s[0] == 0xEF && (unsigned char)s[1] == 0xBB &&
-            (unsigned char)s[2] == 0xBF)
+        if (r->line == 1 && n >= 3 && (unsigned char)s[0] == 0xEF &&
+            (unsigned char)s[1] == 0xBB && (unsigned char)s[2] == 0xBF) {
             s += 3;
-        char *start = s;
-        while (is_blank(*s))
-            s++;
-        if (*s == '\0' || *s == '#')
+            n -= 3;
+        }
+        char *first = s;
+        while (is_blank(*first))
+            first++;
+        if (*first == '\0' || *first == '#')
             continue;
-        r->nfield = 0;
-        return split_record(r, start);
+        *line = s;
+        *len = (size_t)n;
+        return 1;
     }
+}
+
+int csv_next(csv_reader *r)
+{
+    char *line;
+    size_t len;
+    int k = csv_next_line(r, &line, &len);
+    if (k != 1)
+        return k;
+    /* at most one field more than commas */
+    size_t need = 1;
+    for (const char *c = line; (c = strchr(c, ',')) != NULL; c++)
+        need++;
+    if (need > r->cap_field) {
+        char **p = realloc(r->field, need * sizeof *p);
+        if (!p)
+            return -2;
+        r->field = p;
+        r->cap_field = need;
+    }
+    const char *error = NULL;
+    size_t bad = csv_split(line, r->field, r->cap_field, &r->nfield, &error);
+    if (bad) {
+        fprintf(stderr, "%s:%ld: field %zu: %s\n", r->name, r->line, bad, error);
+        return -1;
+    }
+    return 1;
 }
 
 int csv_parse_double(const char *s, double *x)
 {
-    if (*s == '\0')
-        return -1;
-    char *end;
-    errno = 0;
-    double v = strtod(s, &end);
-    if (end == s || *end != '\0')
-        return -1;
-    /* ERANGE on underflow still gives a usable (subnormal or zero) value; overflow is Inf */
-    if (!isfinite(v))
-        return -1;
-    *x = v;
-    return 0;
+    return num_parse(s, strlen(s), x);
 }

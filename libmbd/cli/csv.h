@@ -31,7 +31,15 @@ int csv_open(csv_reader *r, const char *path);
  * byte or a malformed quoted field (reported on stderr as NAME:LINE: message), -2 when
  * out of memory. */
 int csv_next(csv_reader *r);
+/* Reads the next record's line without splitting it: *line (in r->buf, NUL-terminated,
+ * without its line end or a byte-order mark) and *len. Returns as csv_next. */
+int csv_next_line(csv_reader *r, char **line, size_t *len);
 void csv_close(csv_reader *r);
+
+/* Splits line at commas in place. The first min(count, cap) fields go to field; the count
+ * of fields to *count. Returns 0, or for a malformed quoted field 1 + its index (0-based)
+ * with *error saying what is wrong. Reentrant: threads split lines of their own. */
+size_t csv_split(char *line, char **field, size_t cap, size_t *count, const char **error);
 
 /* Parses a whole field as a finite number: 0, or -1 if it is empty, has trailing text,
  * overflows or is NaN/Inf. */

@@ -11,6 +11,11 @@
 #include <stdio.h>
 #include <string.h>
 
+/* the Makefile passes the release; a build without it says so */
+#ifndef MBD_CLI_VERSION
+#define MBD_CLI_VERSION "unknown"
+#endif
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -18,6 +23,10 @@ int main(int argc, char **argv)
         return EXIT_USAGE;
     }
     const char *a = argv[1];
+    if (strcmp(a, "--version") == 0 || strcmp(a, "-V") == 0) {
+        printf("mbd %s (libmbd %s)\n", MBD_CLI_VERSION, MBD_CLI_VERSION);
+        return EXIT_OK;
+    }
     if (strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0) {
         fputs(cli_help_top, stdout);
         return EXIT_OK;

@@ -23,19 +23,30 @@ const char cli_help_top[] =
     "  help   help on a command (also: mbd COMMAND --help)\n"
     "\n"
     "Exit status: 0 success, 1 bad input (file, model or row), 2 usage error.\n"
-    "See docs/cli.md for the columns and conventions.\n";
+    "  --version         the version of mbd and libmbd\n"
+    "\n"
+    "See man mbd, or docs/cli.md, for the columns and conventions.\n";
 
 #define MODEL_OPTIONS                                                                          \
     "  --floating-base   attach the root link to the world by a 6-DOF floating joint\n"        \
-    "                    (DOFs base.x base.y base.z base.theta base.psi base.phi)\n"          \
+    "                    named base (DOFs base.x base.y base.z base.theta base.psi\n"          \
+    "                    base.phi)\n"                                                         \
     "  --no-merge        keep bodies joined by fixed joints separate\n"                       \
     "  --strict          reject suspicious inertias instead of warning\n"
 
 #define IO_OPTIONS                                                                             \
     "  -i, --input FILE  input CSV (required; - for standard input)\n"                        \
-    "  -o, --output FILE output CSV (default: standard output); written to a\n"               \
-    "                    temporary file and renamed, so it is complete or absent\n"           \
-    "  --precision N     significant digits, 1..17 (default 17, which round-trips)\n"
+    "  -o, --output FILE output CSV (default: standard output). A regular file (also\n"       \
+    "                    through a symbolic link, which stays) is written to a temporary\n"  \
+    "                    file and renamed: complete or absent. Devices, FIFOs and - are\n"   \
+    "                    written as a stream.\n"                                              \
+    "  --precision N     significant digits, 1..17 (default: the fewest that read back\n"    \
+    "                    to the same double, so the output is exact)\n"                      \
+    "  --threads N       worker threads (default: one per CPU); the output keeps the\n"      \
+    "                    input's row order\n"                                                 \
+    "  --ignore-unmatched-columns\n"                                                           \
+    "                    accept q., qd., qdd. and tau. columns that name no DOF of the\n"    \
+    "                    model (by default an error)\n"
 
 static const char help_info[] =
     "usage: mbd info MODEL [--floating-base] [--no-merge] [--strict]\n"
@@ -50,11 +61,24 @@ static const char help_id[] =
     "\n"
     "Inverse dynamics for each row. Input columns (by header name, any order):\n"
     "  q.NAME, qd.NAME, qdd.NAME for every DOF NAME (see mbd info); an optional t column\n"
-    "  is copied to the output; other columns are ignored.\n"
+    "  is copied to the output; columns without these prefixes are ignored.\n"
     "Output columns: [t,] tau.NAME for every DOF, then\n"
-    "  base.fx base.fy base.fz base.tx base.ty base.tz: the wrench the world (for a\n"
-    "  floating base: the bearings) applies to the root body, in world axes, about the\n"
-    "  origin of the root body's frame.\n"
+    "  base.tx base.ty base.tz base.fx base.fy base.fz: the wrench [torque; force] the\n"
+    "  world (for a floating base: the bearings) applies to the mechanism, by default in\n"
+    "  world axes about the world origin (as mbd_base_wrench with point NULL).\n"
+    "tau of a translation or rotation axis is a force or torque. For the angular DOFs of\n"
+    "a floating (base.theta base.psi base.phi) or spherical joint it is E^T n: the joint's\n"
+    "torque n (world axes, about the joint) times the matrix E that maps the Tait-Bryan\n"
+    "rates to the angular velocity (omega = E qd), i.e. the generalised force conjugate to\n"
+    "the angle rates, not a torque component; see docs/conventions.md.\n"
+    "\n"
+    "base wrench:\n"
+    "  --wrench-axes world|root\n"
+    "                    the axes of base.*: the world's (default) or the root body's\n"
+    "  --wrench-point world|root|X,Y,Z\n"
+    "                    the point the torque is taken about: the world origin (default),\n"
+    "                    the root body's origin, or the point X,Y,Z given in the\n"
+    "                    coordinates of the chosen axes (world, or root body frame)\n"
     "\n"
     "options:\n" MODEL_OPTIONS IO_OPTIONS "  -h, --help        this help\n";
 
@@ -62,8 +86,8 @@ static const char help_mass[] =
     "usage: mbd mass MODEL -i STATES.csv [-o OUT.csv] [options]\n"
     "\n"
     "The mass matrix M(q) for each row. Input columns: q.NAME for every DOF (an optional t\n"
-    "is copied, other columns are ignored). Output: [t,] M.i.j for i, j = 0 .. nv-1 in\n"
-    "row-major order (DOF indices as listed by mbd info).\n"
+    "is copied, columns without the q., qd., qdd., tau. prefixes are ignored). Output:\n"
+    "[t,] M.i.j for i, j = 0 .. nv-1 in row-major order (DOF indices as listed by mbd info).\n"
     "\n"
     "options:\n" MODEL_OPTIONS IO_OPTIONS "  -h, --help        this help\n";
 
@@ -72,7 +96,8 @@ static const char help_fd[] =
     "\n"
     "Forward dynamics for each row: qdd = M(q)^-1 (tau - h(q, qd)), by the articulated-body\n"
     "algorithm. Input columns: q.NAME, qd.NAME, tau.NAME for every DOF (an optional t is\n"
-    "copied, other columns are ignored). Output: [t,] qdd.NAME for every DOF.\n"
+    "copied, columns without these prefixes are ignored). Output: [t,] qdd.NAME for every\n"
+    "DOF. tau of a floating or spherical joint's angular DOFs is E^T n (see mbd id --help).\n"
     "\n"
     "options:\n" MODEL_OPTIONS IO_OPTIONS "  -h, --help        this help\n";
 
@@ -103,8 +128,8 @@ static const char help_simulate[] =
     "options:\n" MODEL_OPTIONS
     "  -o, --output FILE output CSV (default: standard output); written to a\n"
     "                    temporary file and renamed, so it is complete or absent\n"
-    "  --precision N     significant digits of q and qd, 1..17 (default 17); t is\n"
-    "                    written in the fewest digits that read back exactly\n"
+    "  --precision N     significant digits of q and qd, 1..17 (default: the fewest\n"
+    "                    that read back exactly); t is always written that way\n"
     "  -h, --help        this help\n";
 
 /* ---- options ------------------------------------------------------------------------------ */
@@ -216,12 +241,31 @@ static int parse_simulate_option(int argc, char **argv, int *i, cli_options *o)
     return 0;
 }
 
+/* "X,Y,Z" into p: 0, or -1 unless it is three finite numbers */
+static int parse_point(const char *v, double p[3])
+{
+    char buf[256];
+    size_t n = strlen(v);
+    if (n >= sizeof buf)
+        return -1;
+    memcpy(buf, v, n + 1);
+    char *f[3];
+    size_t count = 0;
+    const char *err;
+    if (csv_split(buf, f, 3, &count, &err) != 0 || count != 3)
+        return -1;
+    for (int k = 0; k < 3; k++)
+        if (csv_parse_double(f[k], &p[k]) != 0)
+            return -1;
+    return 0;
+}
+
 /* Returns -1 when the arguments are fine, else the exit code (0 after --help). */
 int cli_parse_options(command cmd, int argc, char **argv, cli_options *o)
 {
     memset(o, 0, sizeof *o);
     o->cmd = cmd;
-    o->precision = 17;
+    o->precision = 0;
     o->urdf = mbd_urdf_default_options();
     mbd_sim_options sd = mbd_sim_default_options();
     o->dt = sd.dt;
@@ -229,6 +273,7 @@ int cli_parse_options(command cmd, int argc, char **argv, cli_options *o)
     o->atol = sd.atol;
     o->integrator = sd.integrator;
     int io = cmd != CMD_INFO;
+    int rows = cmd == CMD_ID || cmd == CMD_MASS || cmd == CMD_FD;
     int only_positional = 0;
     for (int i = 0; i < argc; i++) {
         const char *a = argv[i];
@@ -273,6 +318,35 @@ int cli_parse_options(command cmd, int argc, char **argv, cli_options *o)
             if (!v || end == v || *end != '\0' || errno || p < 1 || p > 17)
                 return usage_error(cmd, "--precision needs a whole number from 1 to 17");
             o->precision = (int)p;
+        } else if (rows && long_option(a, "--threads")) {
+            const char *v = option_value(argc, argv, &i, a, 9);
+            char *end;
+            long p = v ? (errno = 0, strtol(v, &end, 10)) : 0;
+            if (!v || end == v || *end != '\0' || errno || p < 1 || p > 256)
+                return usage_error(cmd, "--threads needs a whole number from 1 to 256");
+            o->threads = (int)p;
+        } else if (rows && strcmp(a, "--ignore-unmatched-columns") == 0) {
+            o->ignore_unmatched = 1;
+        } else if (cmd == CMD_ID && long_option(a, "--wrench-axes")) {
+            const char *v = option_value(argc, argv, &i, a, 13);
+            if (v && strcmp(v, "world") == 0)
+                o->wrench_axes = WRENCH_WORLD;
+            else if (v && strcmp(v, "root") == 0)
+                o->wrench_axes = WRENCH_ROOT;
+            else
+                return usage_error(cmd, "--wrench-axes needs world or root");
+        } else if (cmd == CMD_ID && long_option(a, "--wrench-point")) {
+            const char *v = option_value(argc, argv, &i, a, 14);
+            if (v && strcmp(v, "world") == 0) {
+                o->wrench_point = WRENCH_WORLD;
+            } else if (v && strcmp(v, "root") == 0) {
+                o->wrench_point = WRENCH_ROOT;
+            } else if (v && parse_point(v, o->wrench_xyz) == 0) {
+                o->wrench_point = WRENCH_GIVEN;
+            } else {
+                return usage_error(cmd, "--wrench-point needs world, root or X,Y,Z (three "
+                                        "finite numbers)");
+            }
         } else {
             return usage_error(cmd, "unknown option '%s'", a);
         }

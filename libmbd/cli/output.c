@@ -180,13 +180,20 @@ fail:
     return -1;
 }
 
+int out_failed(out_file *o)
+{
+    if (o->fp && ferror(o->fp) && !o->err)
+        o->err = errno ? errno : EIO;
+    return o->err != 0;
+}
+
 int out_commit(out_file *o)
 {
     if (!o->fp)
         return -1;
-    int err = 0;
+    int err = o->err;
     errno = 0;
-    if (fflush(o->fp) != 0 || ferror(o->fp))
+    if ((fflush(o->fp) != 0 || ferror(o->fp)) && !err)
         err = errno ? errno : EIO;
     if (!o->tmp) {
         /* a stream */

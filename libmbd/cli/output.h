@@ -14,10 +14,14 @@ typedef struct out_file {
     char *path;           /* the file renamed over (NULL for a stream) */
     char *tmp;            /* the temporary file (NULL for a stream) */
     const char *shown;    /* the name for messages */
+    int err;              /* errno of the first failed write, 0 if none */
 } out_file;
 
 /* Returns 0, or -1 with a message on stderr. */
 int out_open(out_file *o, const char *path);
+/* Whether a write has failed; call right after writing, so that the reason (errno) is
+ * kept for out_commit's message. */
+int out_failed(out_file *o);
 /* Flushes and closes, then renames a temporary file over its target. Returns 0, or -1 with
  * a message on stderr (the temporary file is then removed). */
 int out_commit(out_file *o);

@@ -1,57 +1,297 @@
-/* rows.c - mbd id, mass and fd: one result row per input row of a CSV trajectory. */
+/*
+ * rows.c - mbd id, mass and fd: one result row per input row of a CSV trajectory.
+ *
+ * The rows go in blocks: the main thread reads a block of lines, each worker thread takes
+ * a contiguous part of it, splits and parses its lines, runs the library's batch function
+ * on them with a workspace of its own and formats its results into a text buffer; the
+ * main thread then writes the buffers in order, so the output keeps the input's order.
+ * An error stops the run at the first bad row in input order.
+ */
 #include "cli.h"
+#include "names.h"
+#include "numfmt.h"
 
 #include <errno.h>
 #include <math.h>
+#include <pthread.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
-/* Work for one of id, mass, fd: the model, workspace and the row's vectors. */
-typedef struct job {
+enum {
+    MAX_WORKERS = 256,
+    MIN_ROWS_PER_WORKER = 256,   /* fewer rows are not worth a thread */
+    MAX_BLOCK_ROWS = 16384,
+    MESSAGE_MAX = 1024
+};
+
+/* the input groups: values of group g for DOF i go to the g-th input array */
+static const char *const group_prefix[][3] = {
+    [CMD_ID] = {"q.", "qd.", "qdd."},
+    [CMD_MASS] = {"q.", NULL, NULL},
+    [CMD_FD] = {"q.", "qd.", "tau."},
+};
+/* every prefix that names a DOF: a column with one of these must match a DOF */
+static const char *const dof_prefix[] = {"q.", "qd.", "qdd.", "tau."};
+
+struct rows_job;
+
+/* One worker's part of a block and its buffers (sized for a whole block). */
+typedef struct worker {
+    struct rows_job *J;
+    mbd_data *data;
+    int begin, end;            /* block rows */
+    double *in[3];             /* block rows x nq (q) or nv */
+    double *out, *wrench;      /* block rows x nout (id: nv) and x 6 */
+    const char **t;            /* the t field of each row, as written */
+    char **field;              /* ncol field pointers */
+    char *text;                /* formatted rows */
+    size_t len, cap;
+    int failed;                /* block row of the first error, or -1 */
+    char message[MESSAGE_MAX];
+} worker;
+
+typedef struct rows_job {
     const cli_options *opt;
     mbd_model *model;
-    mbd_data *data;
-    int nq, nv;
-    int *qidx;            /* q index of DOF i (q columns are named after DOFs) */
-    double *q, *qd, *qdd, *tau, *out;
-    int nout;
-    int root;             /* first body attached to the world */
-    int nroots;
-} job;
+    int nq, nv, ngroups, nout;
+    int *qidx;                 /* q index of DOF i (q columns are named after DOFs) */
+    int *src;                  /* header column of input g * nv + i */
+    size_t ncol;               /* header fields */
+    int tcol;
+    mbd_wrench_frame frame;
+    /* the block */
+    char *arena;               /* the block's lines, NUL-terminated */
+    size_t arena_len, arena_cap;
+    size_t *line_at;
+    long *line_no;
+    int block_rows;
+    const char *input_name;
+    worker w[MAX_WORKERS];
+    int nworkers;
+} rows_job;
 
-/* An input column the command needs, and where its value goes. */
-typedef struct need {
-    char *name;
-    double *dst;
-    int col;              /* header index, -1 if absent */
-} need;
+static void set_message(worker *W, int row, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
 
-static char *join(const char *a, const char *b)
+static void set_message(worker *W, int row, const char *fmt, ...)
 {
-    size_t la = strlen(a), lb = strlen(b);
-    char *s = malloc(la + lb + 1);
-    if (s) {
-        memcpy(s, a, la);
-        memcpy(s + la, b, lb + 1);
-    }
-    return s;
+    int n = snprintf(W->message, sizeof W->message, "%s:%ld: ", W->J->input_name,
+                     W->J->line_no[row]);
+    va_list ap;
+    va_start(ap, fmt);
+    if (n > 0 && (size_t)n < sizeof W->message)
+        vsnprintf(W->message + n, sizeof W->message - (size_t)n, fmt, ap);
+    va_end(ap);
+    W->failed = row;
 }
 
-static void job_free(job *J)
+/* Parses the rows of W's part into its input arrays; returns the first row not parsed. */
+static int parse_rows(worker *W)
 {
+    rows_job *J = W->J;
+    int nv = J->nv, nq = J->nq, b = W->begin;
+    for (int r = W->begin; r < W->end; r++) {
+        char *line = J->arena + J->line_at[r];
+        size_t count = 0;
+        const char *err = NULL;
+        size_t bad = csv_split(line, W->field, J->ncol, &count, &err);
+        if (bad) {
+            set_message(W, r, "field %zu: %s", bad, err);
+            return r;
+        }
+        if (count != J->ncol) {
+            set_message(W, r, "%zu fields, but the header has %zu", count, J->ncol);
+            return r;
+        }
+        for (int g = 0; g < J->ngroups; g++) {
+            double *dst = W->in[g] + (size_t)(r - b) * (size_t)(g == 0 ? nq : nv);
+            const int *src = J->src + g * nv;
+            for (int i = 0; i < nv; i++) {
+                const char *f = W->field[src[i]];
+                if (num_parse(f, strlen(f), g == 0 ? &dst[J->qidx[i]] : &dst[i]) != 0) {
+                    set_message(W, r, "column '%s%s': '%s' is not a finite number",
+                                group_prefix[J->opt->cmd][g], mbd_model_dof_name(J->model, i),
+                                f);
+                    return r;
+                }
+            }
+        }
+        if (J->tcol >= 0) {
+            const char *f = W->field[J->tcol];
+            double t;
+            if (num_parse(f, strlen(f), &t) != 0) {
+                set_message(W, r, "column 't': '%s' is not a finite number", f);
+                return r;
+            }
+            W->t[r - b] = f;
+        }
+    }
+    return W->end;
+}
+
+static const char *what_of(command cmd)
+{
+    return cmd == CMD_ID ? "inverse dynamics" : cmd == CMD_MASS ? "mass matrix"
+                                                                : "forward dynamics";
+}
+
+/* Runs the batch function on rows [begin, end) of W's part; returns the first row without
+ * a result. */
+static int compute_rows(worker *W, int end)
+{
+    rows_job *J = W->J;
+    int n = end - W->begin;
+    if (n <= 0)
+        return end;
+    mbd_batch b = {1, &W->data, -1};
+    int st = MBD_OK;
+    switch (J->opt->cmd) {
+    case CMD_ID:
+        st = mbd_base_wrench_batch(J->model, &b, n, W->in[0], W->in[1], W->in[2], NULL, 0,
+                                   &J->frame, W->out, W->wrench);
+        break;
+    case CMD_MASS:
+        st = mbd_mass_matrix_batch(J->model, &b, n, W->in[0], W->out);
+        break;
+    case CMD_FD:
+        st = mbd_forward_dynamics_batch(J->model, &b, n, W->in[0], W->in[1], W->in[2], NULL,
+                                        0, W->out);
+        break;
+    case CMD_INFO:
+    case CMD_SIMULATE:
+        break;
+    }
+    int done = n;
+    if (st < 0 && b.failed >= 0) {
+        /* the batch's message is "state K: why" */
+        const char *msg = mbd_last_message(), *why = strstr(msg, ": ");
+        why = why ? why + 2 : msg;
+        set_message(W, W->begin + b.failed, "%s failed: %s", what_of(J->opt->cmd),
+                    *why ? why : mbd_status_name(st));
+        done = b.failed;
+    } else if (st < 0) {
+        set_message(W, W->begin, "%s failed: %s", what_of(J->opt->cmd), mbd_last_message());
+        done = 0;
+    }
+    /* a result that overflowed is an error of its row, not a number to write */
+    int nout = J->opt->cmd == CMD_ID ? J->nv : J->nout;
+    for (int k = 0; k < done; k++) {
+        const double *o = W->out + (size_t)k * (size_t)nout;
+        int ok = 1;
+        for (int i = 0; i < nout && ok; i++)
+            ok = isfinite(o[i]);
+        for (int i = 0; J->opt->cmd == CMD_ID && i < 6 && ok; i++)
+            ok = isfinite(W->wrench[6 * (size_t)k + i]);
+        if (!ok) {
+            set_message(W, W->begin + k, "%s gave a non-finite result", what_of(J->opt->cmd));
+            return W->begin + k;
+        }
+    }
+    return W->begin + done;
+}
+
+static int reserve(worker *W, size_t more)
+{
+    if (W->len + more <= W->cap)
+        return 0;
+    size_t cap = W->cap ? W->cap : 1 << 16;
+    while (cap < W->len + more)
+        cap *= 2;
+    char *p = realloc(W->text, cap);
+    if (!p)
+        return -1;
+    W->text = p;
+    W->cap = cap;
+    return 0;
+}
+
+static size_t format(double x, int precision, char *out)
+{
+    return precision ? num_format_digits(x, precision, out) : num_format(x, out);
+}
+
+/* Formats rows [begin, end) into W->text; returns -1 when out of memory. */
+static int format_rows(worker *W, int end)
+{
+    rows_job *J = W->J;
+    int prec = J->opt->precision, id = J->opt->cmd == CMD_ID;
+    int nout = id ? J->nv : J->nout;
+    W->len = 0;
+    for (int r = W->begin; r < end; r++) {
+        size_t k = (size_t)(r - W->begin);
+        size_t tlen = J->tcol >= 0 ? strlen(W->t[k]) : 0;
+        if (reserve(W, tlen + 2 + (size_t)(J->nout) * (NUM_FORMAT_MAX + 1)) != 0)
+            return -1;
+        char *p = W->text + W->len;
+        const char *sep = "";
+        if (J->tcol >= 0) {
+            memcpy(p, W->t[k], tlen);   /* t passes through as written */
+            p += tlen;
+            sep = ",";
+        }
+        const double *o = W->out + k * (size_t)nout;
+        for (int i = 0; i < nout; i++) {
+            if (*sep)
+                *p++ = ',';
+            p += format(o[i], prec, p);
+            sep = ",";
+        }
+        for (int i = 0; id && i < 6; i++) {
+            *p++ = ',';
+            p += format(W->wrench[6 * k + (size_t)i], prec, p);
+        }
+        *p++ = '\n';
+        W->len = (size_t)(p - W->text);
+    }
+    return 0;
+}
+
+static void *run_worker(void *arg)
+{
+    worker *W = arg;
+    W->failed = -1;
+    W->len = 0;
+    int end = parse_rows(W);
+    end = compute_rows(W, end);
+    if (format_rows(W, end) != 0 && W->failed < 0) {
+        snprintf(W->message, sizeof W->message, "mbd %s: out of memory",
+                 cli_command_name(W->J->opt->cmd));
+        W->failed = W->begin;
+        W->len = 0;
+    }
+    return NULL;
+}
+
+static void job_free(rows_job *J)
+{
+    for (int t = 0; t < J->nworkers; t++) {
+        worker *W = &J->w[t];
+        for (int g = 0; g < 3; g++)
+            free(W->in[g]);
+        free(W->out);
+        free(W->wrench);
+        free(W->t);
+        free(W->field);
+        free(W->text);
+        mbd_data_free(W->data);
+    }
     free(J->qidx);
-    free(J->q);
-    free(J->qd);
-    free(J->qdd);
-    free(J->tau);
-    free(J->out);
-    mbd_data_free(J->data);
+    free(J->src);
+    free(J->arena);
+    free(J->line_at);
+    free(J->line_no);
     mbd_model_free(J->model);
     memset(J, 0, sizeof *J);
 }
 
-static int job_init(job *J, const cli_options *o)
+/* Loads the model and maps DOFs to coordinates. Returns 0 or the exit code. */
+static int job_init(rows_job *J, const cli_options *o)
 {
     memset(J, 0, sizeof *J);
     J->opt = o;
@@ -59,37 +299,34 @@ static int job_init(job *J, const cli_options *o)
     if (rc)
         return rc;
     const char *cmd = cli_command_name(o->cmd);
-    J->nq = mbd_model_nq(J->model);
-    J->nv = mbd_model_nv(J->model);
-    int nv = J->nv, nb = mbd_model_body_count(J->model);
-    J->qidx = malloc((size_t)(nv > 0 ? nv : 1) * sizeof *J->qidx);
-    J->q = cli_alloc_vec(J->nq);
-    J->qd = cli_alloc_vec(nv);
-    J->qdd = cli_alloc_vec(nv);
-    J->tau = cli_alloc_vec(nv);
+    mbd_model *m = J->model;
+    J->nq = mbd_model_nq(m);
+    J->nv = mbd_model_nv(m);
+    int nv = J->nv, nb = mbd_model_body_count(m);
+    J->ngroups = o->cmd == CMD_MASS ? 1 : 3;
     J->nout = o->cmd == CMD_ID ? nv + 6 : o->cmd == CMD_MASS ? nv * nv : nv;
-    J->out = cli_alloc_vec(J->nout);
-    J->data = mbd_data_create(J->model);
-    if (!J->qidx || !J->q || !J->qd || !J->qdd || !J->tau || !J->out ||
-        !J->data) {
+    if (o->cmd == CMD_MASS && nv > 46340) {
+        fprintf(stderr, "mbd mass: '%s': %d DOFs, a mass matrix too large to write\n",
+                o->model, nv);
+        job_free(J);
+        return EXIT_INPUT;
+    }
+    J->qidx = malloc((size_t)(nv > 0 ? nv : 1) * sizeof *J->qidx);
+    J->src = malloc((size_t)(3 * nv + 1) * sizeof *J->src);
+    if (!J->qidx || !J->src) {
         fprintf(stderr, "mbd %s: out of memory\n", cmd);
         job_free(J);
         return EXIT_INPUT;
     }
-
     /* q columns carry DOF names, which needs one coordinate per DOF in every joint */
-    int ok = J->nq == nv;
+    int ok = J->nq == nv, root = -1;
     for (int i = 0; i < nv; i++)
         J->qidx[i] = -1;
-    J->root = -1;
     for (int b = 0; b < nb && ok; b++) {
-        if (mbd_body_parent(J->model, b) == MBD_WORLD) {
-            if (J->root < 0)
-                J->root = b;
-            J->nroots++;
-        }
-        int a = mbd_body_dof_address(J->model, b), n = mbd_body_dof_count(J->model, b);
-        int qa = mbd_body_q_address(J->model, b);
+        if (mbd_body_parent(m, b) == MBD_WORLD && root < 0)
+            root = b;
+        int a = mbd_body_dof_address(m, b), n = mbd_body_dof_count(m, b);
+        int qa = mbd_body_q_address(m, b);
         for (int k = 0; k < n && ok; k++) {
             ok = a + k < nv && qa + k < J->nq && J->qidx[a + k] < 0;
             if (ok)
@@ -98,131 +335,147 @@ static int job_init(job *J, const cli_options *o)
     }
     for (int i = 0; i < nv && ok; i++)
         ok = J->qidx[i] >= 0;
-    if (!ok || J->root < 0) {
+    if (!ok || root < 0) {
         fprintf(stderr, "mbd %s: '%s': %s\n", cmd, o->model,
-                J->root < 0 ? "the model has no body attached to the world"
-                            : "the model's coordinates do not map one to one to its DOFs");
+                root < 0 ? "the model has no body attached to the world"
+                         : "the model's coordinates do not map one to one to its DOFs");
         job_free(J);
         return EXIT_INPUT;
     }
+    /* the base wrench: the point's frame and the axes (mbd id --help) */
+    int axes = o->wrench_axes == WRENCH_ROOT ? root : MBD_WORLD;
+    J->frame.axes_body = axes;
+    J->frame.point_body = o->wrench_point == WRENCH_ROOT    ? root
+                          : o->wrench_point == WRENCH_GIVEN ? axes
+                                                            : MBD_WORLD;
+    J->frame.point = o->wrench_point == WRENCH_GIVEN ? o->wrench_xyz : NULL;
     return 0;
 }
 
-/* Computes one row's outputs into J->out. Returns 0, or -1 after reporting. */
-static int job_row(job *J, const csv_reader *r)
+/* Reports up to a few of the header's columns that name no DOF; -1 if there are any (and
+ * they are not accepted). */
+static int check_unmatched(const rows_job *J, const csv_reader *r, const name_table *dofs)
+{
+    static const char *const floating[] = {"base.x", "base.y", "base.z",
+                                           "base.theta", "base.psi", "base.phi"};
+    enum { SHOWN = 8 };
+    size_t unmatched = 0;
+    int looks_floating = 0;
+    char list[1024];
+    size_t used = 0;
+    list[0] = '\0';
+    for (size_t j = 0; j < r->nfield; j++) {
+        const char *f = r->field[j];
+        for (size_t p = 0; p < sizeof dof_prefix / sizeof dof_prefix[0]; p++) {
+            size_t lp = strlen(dof_prefix[p]);
+            if (strncmp(f, dof_prefix[p], lp) != 0)
+                continue;
+            const char *dof = f + lp;
+            if (names_find(dofs, dof, strlen(dof)) >= 0)
+                break;
+            for (int k = 0; k < 6; k++)
+                looks_floating |= strcmp(dof, floating[k]) == 0;
+            if (unmatched++ < SHOWN) {
+                int n = snprintf(list + used, sizeof list - used, "%s'%s'",
+                                 unmatched > 1 ? ", " : "", f);
+                if (n > 0 && used + (size_t)n < sizeof list)
+                    used += (size_t)n;
+            }
+            break;
+        }
+    }
+    if (unmatched == 0 || J->opt->ignore_unmatched)
+        return 0;
+    cli_report(r, "%zu column%s name%s no DOF of the model: %s%s", unmatched,
+               unmatched > 1 ? "s" : "", unmatched > 1 ? "" : "s", list,
+               unmatched > SHOWN ? ", ..." : "");
+    if (looks_floating && !J->opt->urdf.floating_base)
+        fprintf(stderr, "hint: base.x .. base.phi are the DOFs of a floating base: add "
+                        "--floating-base\n");
+    fprintf(stderr, "(mbd %s lists the DOFs; --ignore-unmatched-columns accepts such "
+                    "columns)\n", "info MODEL");
+    return -1;
+}
+
+/* Matches the header against the needed columns, in time linear in their number. Returns
+ * 0 or -1 after reporting. */
+static int read_header(rows_job *J, const csv_reader *r)
 {
     const mbd_model *m = J->model;
-    int nv = J->nv, st = MBD_OK;
-    const char *what = "";
-    switch (J->opt->cmd) {
-    case CMD_ID: {
-        what = "inverse dynamics";
-        st = mbd_inverse_dynamics(m, J->data, J->q, J->qd, J->qdd, NULL, 0, J->tau);
-        if (st < 0)
-            break;
-        double p[3], w[6];
-        what = "base wrench";
-        st = mbd_body_pose(m, J->data, J->root, NULL, p);
-        if (st < 0)
-            break;
-        /* one root: its joint wrench; several: the world's total, about the first root */
-        st = J->nroots == 1 ? mbd_joint_wrench(m, J->data, J->root, MBD_AXES_WORLD, p, w)
-                            : mbd_base_wrench(m, J->data, p, w);
-        if (st < 0)
-            break;
-        memcpy(J->out, J->tau, (size_t)nv * sizeof(double));
-        /* the library's [torque; force] becomes the CSV's fx fy fz tx ty tz */
-        for (int k = 0; k < 3; k++) {
-            J->out[nv + k] = w[3 + k];
-            J->out[nv + 3 + k] = w[k];
+    int nv = J->nv, rc = -1;
+    name_table cols = {0}, dofs = {0};
+    char *name = NULL;
+    if (names_init(&cols, r->nfield) != 0 || names_init(&dofs, (size_t)nv) != 0) {
+        fprintf(stderr, "mbd %s: out of memory\n", cli_command_name(J->opt->cmd));
+        goto done;
+    }
+    J->tcol = -1;
+    for (size_t j = 0; j < r->nfield; j++) {
+        const char *f = r->field[j];
+        if (*f == '\0') {
+            cli_report(r, "column %zu of the header has no name", j + 1);
+            goto done;
         }
-        break;
-    }
-    case CMD_MASS:
-        what = "mass matrix";
-        st = mbd_mass_matrix(m, J->data, J->q, J->out);
-        break;
-    case CMD_FD:
-        what = "forward dynamics";
-        st = mbd_forward_dynamics(m, J->data, J->q, J->qd, J->tau, NULL, 0, J->out);
-        break;
-    case CMD_INFO:
-    case CMD_SIMULATE:
-        break;
-    }
-    if (st < 0) {
-        const char *msg = mbd_last_message();
-        cli_report(r, "%s failed: %s", what, msg && *msg ? msg : mbd_status_name(st));
-        return -1;
-    }
-    for (int i = 0; i < J->nout; i++) {
-        if (!isfinite(J->out[i])) {
-            cli_report(r, "%s gave a non-finite result", what);
-            return -1;
+        long had = names_add(&cols, f, strlen(f), (int)j);
+        if (had > 0) {
+            cli_report(r, "column '%s' appears twice (columns %ld and %zu)", f, had, j + 1);
+            goto done;
         }
+        if (strcmp(f, "t") == 0)
+            J->tcol = (int)j;
     }
-    return 0;
-}
-
-/* Required input columns of the command; NULL when out of memory. */
-static need *make_needs(job *J, int *count)
-{
-    static const char *const prefix[][3] = {
-        [CMD_ID] = {"q.", "qd.", "qdd."},
-        [CMD_MASS] = {"q.", NULL, NULL},
-        [CMD_FD] = {"q.", "qd.", "tau."},
-    };
-    int nv = J->nv, groups = 0;
-    while (groups < 3 && prefix[J->opt->cmd][groups])
-        groups++;
-    need *nd = calloc((size_t)(groups * nv + 1), sizeof *nd);
-    if (!nd)
-        return NULL;
-    int n = 0;
-    for (int g = 0; g < groups; g++) {
+    size_t longest = 0;
+    for (int i = 0; i < nv; i++) {
+        const char *d = mbd_model_dof_name(m, i);
+        size_t n = strlen(d);
+        longest = n > longest ? n : longest;
+        names_add(&dofs, d, n, i);
+    }
+    if (check_unmatched(J, r, &dofs) != 0)
+        goto done;
+    name = malloc(longest + 8);
+    if (!name) {
+        fprintf(stderr, "mbd %s: out of memory\n", cli_command_name(J->opt->cmd));
+        goto done;
+    }
+    int missing = 0;
+    for (int g = 0; g < J->ngroups; g++) {
+        const char *prefix = group_prefix[J->opt->cmd][g];
+        size_t lp = strlen(prefix);
+        memcpy(name, prefix, lp);
         for (int i = 0; i < nv; i++) {
-            double *d;
-            if (g == 0)
-                d = &J->q[J->qidx[i]];
-            else if (g == 1)
-                d = &J->qd[i];
-            else
-                d = J->opt->cmd == CMD_ID ? &J->qdd[i] : &J->tau[i];
-            nd[n].name = join(prefix[J->opt->cmd][g], mbd_model_dof_name(J->model, i));
-            nd[n].dst = d;
-            nd[n].col = -1;
-            if (!nd[n].name) {
-                for (int k = 0; k < n; k++)
-                    free(nd[k].name);
-                free(nd);
-                return NULL;
-            }
-            n++;
+            const char *d = mbd_model_dof_name(m, i);
+            size_t n = strlen(d);
+            memcpy(name + lp, d, n + 1);
+            int col = names_find(&cols, name, lp + n);
+            J->src[g * nv + i] = col;
+            if (col < 0 && missing++ < 8)
+                cli_report(r, "missing column '%s'", name);
         }
     }
-    *count = n;
-    return nd;
+    if (missing > 8)
+        cli_report(r, "... %d missing columns in all", missing);
+    J->ncol = r->nfield;
+    rc = missing ? -1 : 0;
+done:
+    free(name);
+    names_free(&cols);
+    names_free(&dofs);
+    return rc;
 }
 
-static void free_needs(need *nd, int n)
-{
-    for (int i = 0; i < n; i++)
-        free(nd[i].name);
-    free(nd);
-}
-
-static void write_header(FILE *fp, const job *J, int with_t)
+static void write_header(FILE *fp, const rows_job *J)
 {
     const char *sep = "";
-    if (with_t) {
+    if (J->tcol >= 0) {
         fputs("t", fp);
         sep = ",";
     }
     int nv = J->nv;
     switch (J->opt->cmd) {
     case CMD_ID: {
-        static const char *const base[6] = {"base.fx", "base.fy", "base.fz",
-                                            "base.tx", "base.ty", "base.tz"};
+        static const char *const base[6] = {"base.tx", "base.ty", "base.tz",
+                                            "base.fx", "base.fy", "base.fz"};
         for (int i = 0; i < nv; i++, sep = ",")
             fprintf(fp, "%stau.%s", sep, mbd_model_dof_name(J->model, i));
         for (int k = 0; k < 6; k++, sep = ",")
@@ -245,64 +498,127 @@ static void write_header(FILE *fp, const job *J, int with_t)
     fputc('\n', fp);
 }
 
-/* Matches the header against the needed columns. Returns 0 or -1 after reporting. */
-static int read_header(const csv_reader *r, need *nd, int nneed, int *tcol)
+/* The workers' buffers for blocks of J->block_rows rows. Returns 0 or -1 (out of memory). */
+static int workers_init(rows_job *J)
 {
-    int bad = 0;
-    *tcol = -1;
-    for (size_t j = 0; j < r->nfield; j++) {
-        const char *name = r->field[j];
-        if (*name == '\0') {
-            cli_report(r, "column %zu of the header has no name", j + 1);
+    size_t ncol = J->ncol, nout = (size_t)J->nout, nv = (size_t)J->nv;
+    size_t big = ncol > nout ? ncol : nout;
+    size_t rows = ((size_t)1 << 20) / (big + 1);
+    rows = rows < 1 ? 1 : rows > MAX_BLOCK_ROWS ? MAX_BLOCK_ROWS : rows;
+    int threads = J->opt->threads;
+    if (threads <= 0) {
+        long cpus = sysconf(_SC_NPROCESSORS_ONLN);
+        threads = cpus < 1 ? 1 : cpus > MAX_WORKERS ? MAX_WORKERS : (int)cpus;
+    }
+    J->block_rows = (int)rows;
+    J->nworkers = threads;
+    J->line_at = malloc(rows * sizeof *J->line_at);
+    J->line_no = malloc(rows * sizeof *J->line_no);
+    if (!J->line_at || !J->line_no)
+        return -1;
+    /* every worker can take a whole block (a short block goes to the first ones) */
+    for (int t = 0; t < threads; t++) {
+        worker *W = &J->w[t];
+        W->J = J;
+        W->data = mbd_data_create(J->model);
+        for (int g = 0; g < J->ngroups; g++)
+            W->in[g] = calloc(rows * (g == 0 ? (size_t)J->nq : nv) + 1, sizeof(double));
+        W->out = calloc(rows * (J->opt->cmd == CMD_ID ? nv : nout) + 1, sizeof(double));
+        W->wrench = calloc(rows * 6, sizeof(double));
+        W->t = calloc(rows, sizeof *W->t);
+        W->field = calloc(ncol + 1, sizeof *W->field);
+        if (!W->data || !W->in[0] || (J->ngroups == 3 && (!W->in[1] || !W->in[2])) ||
+            !W->out || !W->wrench || !W->t || !W->field)
+            return -1;
+    }
+    return 0;
+}
+
+/* Reads the next block of lines into the arena. Returns the rows read (0 at the end), or
+ * -1 after a reported read error, -2 when out of memory. */
+static int read_block(rows_job *J, csv_reader *r)
+{
+    J->arena_len = 0;
+    int n = 0;
+    while (n < J->block_rows) {
+        char *line;
+        size_t len;
+        int k = csv_next_line(r, &line, &len);
+        if (k != 1)
+            return k < 0 ? k : n;
+        if (J->arena_len + len + 1 > J->arena_cap) {
+            size_t cap = J->arena_cap ? J->arena_cap : 1 << 20;
+            while (cap < J->arena_len + len + 1)
+                cap *= 2;
+            char *a = realloc(J->arena, cap);
+            if (!a)
+                return -2;
+            J->arena = a;
+            J->arena_cap = cap;
+        }
+        memcpy(J->arena + J->arena_len, line, len + 1);
+        J->line_at[n] = J->arena_len;
+        J->line_no[n] = r->line;
+        J->arena_len += len + 1;
+        n++;
+    }
+    return n;
+}
+
+/* Computes a block of n rows and writes it. Returns 0, or -1 after reporting a bad row. */
+static int run_block(rows_job *J, int n, FILE *fp)
+{
+    int used = (n + MIN_ROWS_PER_WORKER - 1) / MIN_ROWS_PER_WORKER;
+    used = used > J->nworkers ? J->nworkers : used < 1 ? 1 : used;
+    pthread_t thread[MAX_WORKERS];
+    int started = 1;
+    for (int t = 0; t < used; t++) {
+        J->w[t].begin = (int)((long long)n * t / used);
+        J->w[t].end = (int)((long long)n * (t + 1) / used);
+    }
+    for (int t = 1; t < used; t++, started++)
+        if (pthread_create(&thread[t], NULL, run_worker, &J->w[t]) != 0)
+            break;
+    run_worker(&J->w[0]);
+    for (int t = started; t < used; t++)   /* parts no thread could be started for */
+        run_worker(&J->w[t]);
+    for (int t = 1; t < started; t++)
+        pthread_join(thread[t], NULL);
+    for (int t = 0; t < used; t++) {
+        worker *W = &J->w[t];
+        if (W->len > 0)
+            fwrite(W->text, 1, W->len, fp);
+        if (W->failed >= 0) {
+            fprintf(stderr, "%s\n", W->message);
             return -1;
         }
-        for (size_t k = 0; k < j; k++) {
-            if (strcmp(r->field[k], name) == 0) {
-                cli_report(r, "column '%s' appears twice (columns %zu and %zu)", name, k + 1,
-                       j + 1);
-                return -1;
-            }
-        }
-        if (strcmp(name, "t") == 0)
-            *tcol = (int)j;
-        for (int i = 0; i < nneed; i++)
-            if (strcmp(nd[i].name, name) == 0)
-                nd[i].col = (int)j;
     }
-    for (int i = 0; i < nneed; i++) {
-        if (nd[i].col < 0) {
-            cli_report(r, "missing column '%s'", nd[i].name);
-            bad = 1;
-        }
-    }
-    return bad ? -1 : 0;
+    return 0;
 }
 
 int cmd_rows(const cli_options *o)
 {
     const char *cmd = cli_command_name(o->cmd);
-    job J;
-    int rc = job_init(&J, o);
-    if (rc)
-        return rc;
-    int nneed = 0;
-    need *nd = make_needs(&J, &nneed);
-    if (!nd) {
+    rows_job *J = malloc(sizeof *J);
+    if (!J) {
         fprintf(stderr, "mbd %s: out of memory\n", cmd);
-        job_free(&J);
         return EXIT_INPUT;
+    }
+    int rc = job_init(J, o);
+    if (rc) {
+        free(J);
+        return rc;
     }
     csv_reader r;
     if (csv_open(&r, o->input) != 0) {
         fprintf(stderr, "mbd %s: cannot open '%s': %s\n", cmd, o->input, strerror(errno));
-        free_needs(nd, nneed);
-        job_free(&J);
+        job_free(J);
+        free(J);
         return EXIT_INPUT;
     }
-
+    J->input_name = r.name;
     out_file out = {0};
-    int opened = 0, tcol = -1, prec = o->precision;
-    size_t ncol = 0;
+    int opened = 0;
     rc = EXIT_INPUT;
     int k = csv_next(&r);
     if (k == 0) {
@@ -311,45 +627,25 @@ int cmd_rows(const cli_options *o)
     }
     if (k == -2)
         fprintf(stderr, "mbd %s: out of memory\n", cmd);
-    if (k < 0 || read_header(&r, nd, nneed, &tcol) != 0)
+    if (k < 0 || read_header(J, &r) != 0)
         goto done;
-    ncol = r.nfield;
+    if (workers_init(J) != 0) {
+        fprintf(stderr, "mbd %s: out of memory\n", cmd);
+        goto done;
+    }
     if (out_open(&out, o->output) != 0)
         goto done;
     opened = 1;
-    write_header(out.fp, &J, tcol >= 0);
-
-    while ((k = csv_next(&r)) == 1) {
-        if (r.nfield != ncol) {
-            cli_report(&r, "%zu fields, but the header has %zu", r.nfield, ncol);
+    write_header(out.fp, J);
+    while ((k = read_block(J, &r)) > 0) {
+        if (run_block(J, k, out.fp) != 0)
             goto done;
-        }
-        for (int i = 0; i < nneed; i++) {
-            const char *f = r.field[nd[i].col];
-            if (csv_parse_double(f, nd[i].dst) != 0) {
-                cli_report(&r, "column '%s': '%s' is not a finite number", nd[i].name, f);
-                goto done;
-            }
-        }
-        double t;
-        if (tcol >= 0 && csv_parse_double(r.field[tcol], &t) != 0) {
-            cli_report(&r, "column 't': '%s' is not a finite number", r.field[tcol]);
-            goto done;
-        }
-        if (job_row(&J, &r) != 0)
-            goto done;
-        const char *sep = "";
-        if (tcol >= 0) {
-            fputs(r.field[tcol], out.fp);  /* t passes through as written */
-            sep = ",";
-        }
-        for (int i = 0; i < J.nout; i++, sep = ",")
-            fprintf(out.fp, "%s%.*g", sep, prec, J.out[i]);
-        fputc('\n', out.fp);
+        if (out_failed(&out))
+            break;   /* out_commit reports it */
     }
     if (k == -2)
         fprintf(stderr, "mbd %s: out of memory\n", cmd);
-    if (k == 0)
+    if (k >= 0)
         rc = EXIT_OK;
 done:
     if (opened) {
@@ -361,7 +657,7 @@ done:
         }
     }
     csv_close(&r);
-    free_needs(nd, nneed);
-    job_free(&J);
+    job_free(J);
+    free(J);
     return rc;
 }

@@ -1,5 +1,7 @@
 /* simulate.c - mbd simulate: the motion from an initial state under given joint forces. */
 #include "cli.h"
+#include "names.h"
+#include "numfmt.h"
 
 #include <errno.h>
 #include <stdio.h>
@@ -76,33 +78,54 @@ static int is_number_list(const char *text)
 }
 
 /* Looks up the header column of each name (prefix + name i); -1 if absent. Returns 0, or
- * -1 after reporting a bad header (unnamed or repeated column). */
+ * -1 after reporting a bad header (unnamed or repeated column). Linear in the columns. */
 static int header_columns(const csv_reader *r, const char *prefix, int n,
                           const char *(*name_of)(const mbd_model *, int), const mbd_model *m,
                           int *col)
 {
+    name_table cols;
+    if (names_init(&cols, r->nfield) != 0) {
+        fprintf(stderr, "mbd simulate: out of memory\n");
+        return -1;
+    }
+    int rc = -1;
     for (size_t j = 0; j < r->nfield; j++) {
-        if (*r->field[j] == '\0') {
+        const char *f = r->field[j];
+        if (*f == '\0') {
             cli_report(r, "column %zu of the header has no name", j + 1);
-            return -1;
+            goto done;
         }
-        for (size_t k = 0; k < j; k++) {
-            if (strcmp(r->field[k], r->field[j]) == 0) {
-                cli_report(r, "column '%s' appears twice (columns %zu and %zu)", r->field[j],
-                       k + 1, j + 1);
-                return -1;
-            }
+        long had = names_add(&cols, f, strlen(f), (int)j);
+        if (had > 0) {
+            cli_report(r, "column '%s' appears twice (columns %ld and %zu)", f, had, j + 1);
+            goto done;
         }
     }
     size_t lp = strlen(prefix);
+    char *name = NULL;
+    size_t cap = 0;
     for (int i = 0; i < n; i++) {
         const char *nm = name_of(m, i);
-        col[i] = -1;
-        for (size_t j = 0; j < r->nfield; j++)
-            if (strncmp(r->field[j], prefix, lp) == 0 && strcmp(r->field[j] + lp, nm) == 0)
-                col[i] = (int)j;
+        size_t len = strlen(nm);
+        if (lp + len + 1 > cap) {
+            cap = 2 * (lp + len + 1);
+            char *p = realloc(name, cap);
+            if (!p) {
+                free(name);
+                fprintf(stderr, "mbd simulate: out of memory\n");
+                goto done;
+            }
+            name = p;
+        }
+        memcpy(name, prefix, lp);
+        memcpy(name + lp, nm, len + 1);
+        col[i] = names_find(&cols, name, lp + len);
     }
-    return 0;
+    free(name);
+    rc = 0;
+done:
+    names_free(&cols);
+    return rc;
 }
 
 static int find_column(const csv_reader *r, const char *name)
@@ -316,26 +339,25 @@ static int sim_control(void *user, double t, const double *q, const double *qd, 
     return 0;
 }
 
-/* t in the fewest digits that read back to the same double (0.003, not 0.0030000000000000001) */
-static void write_time(FILE *fp, double t)
+static void write_number(FILE *fp, double x, int prec)
 {
-    char buf[40];
-    for (int p = 15; p <= 17; p++) {
-        snprintf(buf, sizeof buf, "%.*g", p, t);
-        if (strtod(buf, NULL) == t)
-            break;
-    }
-    fputs(buf, fp);
+    char buf[NUM_FORMAT_MAX];
+    size_t n = prec ? num_format_digits(x, prec, buf) : num_format(x, buf);
+    fwrite(buf, 1, n, fp);
 }
 
 static void write_state_row(sim_job *S, double t, const double *q, const double *qd)
 {
     FILE *fp = S->out.fp;
-    write_time(fp, t);
-    for (int i = 0; i < S->nq; i++)
-        fprintf(fp, ",%.*g", S->prec, q[i]);
-    for (int i = 0; i < S->nv; i++)
-        fprintf(fp, ",%.*g", S->prec, qd[i]);
+    write_number(fp, t, 0);   /* t in the fewest digits that read back (0.003) */
+    for (int i = 0; i < S->nq; i++) {
+        fputc(',', fp);
+        write_number(fp, q[i], S->prec);
+    }
+    for (int i = 0; i < S->nv; i++) {
+        fputc(',', fp);
+        write_number(fp, qd[i], S->prec);
+    }
     fputc('\n', fp);
 }
 
@@ -344,7 +366,7 @@ static int sim_log(void *user, double t, const double *q, const double *qd)
 {
     sim_job *S = user;
     write_state_row(S, t, q, qd);
-    return ferror(S->out.fp) != 0;
+    return out_failed(&S->out);
 }
 
 int cmd_simulate(const cli_options *o)
@@ -434,13 +456,15 @@ int cmd_simulate(const cli_options *o)
     double t = S.t0;
     int st = mbd_sim_run(sim, &t, o->t_end, S.q, S.qd);
     if (st == MBD_SIM_STOPPED) {
-        fprintf(stderr, "mbd simulate: error writing the output at t = %.17g\n", t);
+        out_failed(&S.out);
+        fprintf(stderr, "mbd simulate: error writing the output at t = %.17g: %s\n", t,
+                strerror(S.out.err ? S.out.err : EIO));
     } else if (st != MBD_OK) {
         const char *msg = mbd_last_message();
         fprintf(stderr, "mbd simulate: the simulation failed at t = %.17g: %s\n", t,
                 msg && *msg ? msg : mbd_status_name(st));
-    } else if (ferror(S.out.fp)) {
-        fprintf(stderr, "mbd simulate: error writing the output\n");
+    } else if (out_failed(&S.out)) {
+        fprintf(stderr, "mbd simulate: error writing the output: %s\n", strerror(S.out.err));
     } else {
         rc = EXIT_OK;
     }

@@ -1,0 +1,25 @@
+/* numfmt.h - decimal text to double and back, exactly, for the mbd tool's CSV files. */
+#ifndef MBD_CLI_NUMFMT_H
+#define MBD_CLI_NUMFMT_H
+
+#include <stddef.h>
+
+/* The longest text num_format writes, with its NUL ("-2.2250738585072014e-308"). */
+#define NUM_FORMAT_MAX 32
+
+/* Parses s[0..len) as a whole as a finite decimal number (the syntax of strtod: sign,
+ * digits with an optional point, optional exponent; also hexadecimal floats), rounded to
+ * the nearest double, ties to even. Returns 0, or -1 (and *x untouched) for an empty field,
+ * trailing text, NaN, Inf or a number too large for a double. */
+int num_parse(const char *s, size_t len, double *x);
+
+/* Writes x in the fewest significant digits that parse back to exactly x (the one nearest
+ * x among those), in plain notation for decimal exponents -5..15 and as d.ddde+XX
+ * otherwise; "-0" for negative zero, "inf", "-inf" and "nan" for the non-finite. Returns
+ * the length; out gets a NUL too and needs NUM_FORMAT_MAX bytes. */
+size_t num_format(double x, char *out);
+
+/* x in `digits` significant digits (1..17), like printf's %.*g. Returns the length. */
+size_t num_format_digits(double x, int digits, char *out);
+
+#endif /* MBD_CLI_NUMFMT_H */
