@@ -240,3 +240,6 @@ $(BUILD)/obj/tests/fuzz/replay_%.o: tests/fuzz/fuzz_%.c
 	$(CC) $(CPPFLAGS_ALL) $(HAVE_FLAGS) -DLLVMFuzzerTestOneInput=fuzz_$*_one $(CFLAGS_ALL) -MMD -MP -c $< -o $@
 $(BUILD)/tests/test_fuzz_regressions: $(FUZZ_REPLAY_OBJ) $(CSV_OBJ)
 $(BUILD)/tests/test_fuzz_regressions: private TEST_LINK += $(FUZZ_REPLAY_OBJ) $(CSV_OBJ)
+# the tool's number conversions, tested on their own
+$(BUILD)/tests/test_numfmt: $(CSV_OBJ)
+$(BUILD)/tests/test_numfmt: private TEST_LINK += $(CSV_OBJ)

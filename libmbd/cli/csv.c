@@ -51,7 +51,7 @@ static int is_blank(char c)
 /* A field in double quotes (RFC 4180): commas and blanks inside are kept, "" is one quote.
  * Unquotes in place from q (the opening quote); *end gets the text after the closing quote.
  * Returns the field, or NULL if the closing quote is missing. */
-static char *unquote(char *q, char **end)
+static char *unquote(char *q, char **end, size_t *len)
 {
     char *out = q, *in = q + 1;
     for (;;) {
@@ -66,19 +66,21 @@ static char *unquote(char *q, char **end)
     }
     *end = in + 1;
     *out = '\0';
+    *len = (size_t)(out - q);
     return q;
 }
 
-size_t csv_split(char *line, char **field, size_t cap, size_t *count, const char **error)
+size_t csv_split(char *line, char **field, size_t *length, size_t cap, size_t *count,
+                 const char **error)
 {
-    size_t n = 0;
+    size_t n = 0, len = 0;
     for (char *p = line;; n++) {
         while (is_blank(*p))
             p++;
         char *f, *rest;
         int quoted = *p == '"';
         if (quoted) {
-            f = unquote(p, &rest);
+            f = unquote(p, &rest, &len);
             if (!f) {
                 *error = "no closing quote (a quoted field must end on its line)";
                 *count = n + 1;
@@ -93,9 +95,9 @@ size_t csv_split(char *line, char **field, size_t cap, size_t *count, const char
             }
         } else {
             f = p;
-            rest = strchr(p, ',');
-            if (!rest)
-                rest = p + strlen(p);
+            rest = p;
+            while (*rest != ',' && *rest != '\0')
+                rest++;
         }
         int last = *rest == '\0';
         if (!quoted) {
@@ -104,9 +106,13 @@ size_t csv_split(char *line, char **field, size_t cap, size_t *count, const char
             while (e > p && is_blank(e[-1]))
                 e--;
             *e = '\0';
+            len = (size_t)(e - p);
         }
-        if (n < cap)
+        if (n < cap) {
             field[n] = f;
+            if (length)
+                length[n] = len;
+        }
         if (last) {
             *count = n + 1;
             return 0;
@@ -178,7 +184,7 @@ int csv_next(csv_reader *r)
         r->cap_field = need;
     }
     const char *error = NULL;
-    size_t bad = csv_split(line, r->field, r->cap_field, &r->nfield, &error);
+    size_t bad = csv_split(line, r->field, NULL, r->cap_field, &r->nfield, &error);
     if (bad) {
         fprintf(stderr, "%s:%ld: field %zu: %s\n", r->name, r->line, bad, error);
         return -1;

@@ -36,10 +36,11 @@ int csv_next(csv_reader *r);
 int csv_next_line(csv_reader *r, char **line, size_t *len);
 void csv_close(csv_reader *r);
 
-/* Splits line at commas in place. The first min(count, cap) fields go to field; the count
- * of fields to *count. Returns 0, or for a malformed quoted field 1 + its index (0-based)
+/* Splits line at commas in place. The first min(count, cap) fields go to field (and their
+ * lengths to length, unless it is NULL); the count of fields to *count. Returns 0, or for a malformed quoted field 1 + its index (0-based)
  * with *error saying what is wrong. Reentrant: threads split lines of their own. */
-size_t csv_split(char *line, char **field, size_t cap, size_t *count, const char **error);
+size_t csv_split(char *line, char **field, size_t *length, size_t cap, size_t *count,
+                 const char **error);
 
 /* Parses a whole field as a finite number: 0, or -1 if it is empty, has trailing text,
  * overflows or is NaN/Inf. */

@@ -252,7 +252,7 @@ static int parse_point(const char *v, double p[3])
     char *f[3];
     size_t count = 0;
     const char *err;
-    if (csv_split(buf, f, 3, &count, &err) != 0 || count != 3)
+    if (csv_split(buf, f, NULL, 3, &count, &err) != 0 || count != 3)
         return -1;
     for (int k = 0; k < 3; k++)
         if (csv_parse_double(f[k], &p[k]) != 0)

@@ -47,6 +47,7 @@ typedef struct worker {
     double *out, *wrench;      /* block rows x nout (id: nv) and x 6 */
     const char **t;            /* the t field of each row, as written */
     char **field;              /* ncol field pointers */
+    size_t *flen;              /* and their lengths */
     char *text;                /* formatted rows */
     size_t len, cap;
     int failed;                /* block row of the first error, or -1 */
@@ -100,7 +101,7 @@ static int parse_rows(worker *W)
         char *line = J->arena + J->line_at[r];
         size_t count = 0;
         const char *err = NULL;
-        size_t bad = csv_split(line, W->field, J->ncol, &count, &err);
+        size_t bad = csv_split(line, W->field, W->flen, J->ncol, &count, &err);
         if (bad) {
             set_message(W, r, "field %zu: %s", bad, err);
             return r;
@@ -114,7 +115,7 @@ static int parse_rows(worker *W)
             const int *src = J->src + g * nv;
             for (int i = 0; i < nv; i++) {
                 const char *f = W->field[src[i]];
-                if (num_parse(f, strlen(f), g == 0 ? &dst[J->qidx[i]] : &dst[i]) != 0) {
+                if (num_parse(f, W->flen[src[i]], g == 0 ? &dst[J->qidx[i]] : &dst[i]) != 0) {
                     set_message(W, r, "column '%s%s': '%s' is not a finite number",
                                 group_prefix[J->opt->cmd][g], mbd_model_dof_name(J->model, i),
                                 f);
@@ -125,7 +126,7 @@ static int parse_rows(worker *W)
         if (J->tcol >= 0) {
             const char *f = W->field[J->tcol];
             double t;
-            if (num_parse(f, strlen(f), &t) != 0) {
+            if (num_parse(f, W->flen[J->tcol], &t) != 0) {
                 set_message(W, r, "column 't': '%s' is not a finite number", f);
                 return r;
             }
@@ -278,6 +279,7 @@ static void job_free(rows_job *J)
         free(W->wrench);
         free(W->t);
         free(W->field);
+        free(W->flen);
         free(W->text);
         mbd_data_free(W->data);
     }
@@ -527,8 +529,9 @@ static int workers_init(rows_job *J)
         W->wrench = calloc(rows * 6, sizeof(double));
         W->t = calloc(rows, sizeof *W->t);
         W->field = calloc(ncol + 1, sizeof *W->field);
+        W->flen = calloc(ncol + 1, sizeof *W->flen);
         if (!W->data || !W->in[0] || (J->ngroups == 3 && (!W->in[1] || !W->in[2])) ||
-            !W->out || !W->wrench || !W->t || !W->field)
+            !W->out || !W->wrench || !W->t || !W->field || !W->flen)
             return -1;
     }
     return 0;

@@ -1,0 +1,262 @@
+/*
+ * test_numfmt.c - the mbd tool's number conversions (libmbd/cli/numfmt.c) against the C
+ * library's strtod and printf, which are exact: every double written reads back to the
+ * same bits (through strtod and through num_parse), in no more digits than the shortest
+ * correctly rounded printf output that reads back; num_parse gives strtod's bits for
+ * random decimal texts, ties, subnormals and the edges of the range.
+ */
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <setjmp.h>
+#include <cmocka.h>
+
+#include <float.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "../libmbd/cli/numfmt.h"
+
+static uint64_t rng = 0x9E3779B97F4A7C15ull;
+
+static uint64_t next_u64(void)
+{
+    /* xorshift64* */
+    rng ^= rng >> 12;
+    rng ^= rng << 25;
+    rng ^= rng >> 27;
+    return rng * 2685821657736338717ull;
+}
+
+static double from_bits(uint64_t b)
+{
+    double x;
+    memcpy(&x, &b, sizeof x);
+    return x;
+}
+
+static uint64_t bits_of(double x)
+{
+    uint64_t b;
+    memcpy(&b, &x, sizeof b);
+    return b;
+}
+
+/* significant digits of a decimal text */
+static int sig_digits(const char *s)
+{
+    int n = 0, started = 0, trailing = 0;
+    for (; *s && *s != 'e' && *s != 'E'; s++) {
+        if (*s < '0' || *s > '9')
+            continue;
+        if (*s != '0')
+            started = 1;
+        if (started) {
+            n++;
+            trailing = *s == '0' ? trailing + 1 : 0;
+        }
+    }
+    return n - trailing;
+}
+
+/* the fewest digits of a correctly rounded %.*e that read back to x */
+static int shortest_printf(double x)
+{
+    char buf[64];
+    for (int p = 1; p <= 17; p++) {
+        snprintf(buf, sizeof buf, "%.*e", p - 1, x);
+        if (strtod(buf, NULL) == x)
+            return p;
+    }
+    return 17;
+}
+
+/* x written, then read back by strtod and by num_parse: the same bits */
+static void check_round_trip(double x, int compare_length)
+{
+    char out[NUM_FORMAT_MAX + 8];
+    memset(out, 'X', sizeof out);
+    size_t n = num_format(x, out);
+    assert_true(n < NUM_FORMAT_MAX);
+    assert_int_equal(strlen(out), n);
+    double back = strtod(out, NULL), mine = 0.0;
+    if (bits_of(back) != bits_of(x))
+        fprintf(stderr, "%a (%.17g) written as '%s' reads back as %a\n", x, x, out, back);
+    assert_true(bits_of(back) == bits_of(x));
+    assert_int_equal(num_parse(out, n, &mine), 0);
+    assert_true(bits_of(mine) == bits_of(x));
+    if (compare_length && x != 0) {
+        int ref = shortest_printf(x), got = sig_digits(out);
+        if (got > ref)
+            fprintf(stderr, "%.17g: '%s' has %d digits, %d suffice\n", x, out, got, ref);
+        assert_true(got <= ref);
+    }
+}
+
+static void test_format_random_bits(void **state)
+{
+    (void)state;
+    /* every exponent, subnormals included (NaN and Inf patterns are skipped) */
+    for (long k = 0; k < 2000000; k++) {
+        double x = from_bits(next_u64());
+        if (!isfinite(x))
+            continue;
+        check_round_trip(x, k < 20000);
+    }
+    /* subnormals and the smallest normals, densely */
+    for (long k = 0; k < 300000; k++) {
+        double x = from_bits(next_u64() % (1ull << 53));
+        check_round_trip(x, k < 5000);
+        check_round_trip(-x, 0);
+    }
+    /* powers of two (the rounding interval is lopsided) and their neighbours */
+    for (int e = -1074; e <= 1023; e++) {
+        double x = ldexp(1.0, e);
+        check_round_trip(x, 1);
+        check_round_trip(nextafter(x, 0), 1);
+        check_round_trip(nextafter(x, INFINITY), 1);
+    }
+    /* short decimals and integers */
+    for (int k = 0; k < 20000; k++) {
+        char buf[64];
+        snprintf(buf, sizeof buf, "%de%d", (int)(next_u64() % 100000),
+                 (int)(next_u64() % 600) - 300);
+        check_round_trip(strtod(buf, NULL), 1);
+        check_round_trip((double)(int64_t)(next_u64() >> (next_u64() % 64)), 1);
+    }
+}
+
+static void test_format_cases(void **state)
+{
+    (void)state;
+    static const struct {
+        double x;
+        const char *text;
+    } cases[] = {
+        {0.0, "0"}, {1.0, "1"}, {-2.5, "-2.5"}, {0.1, "0.1"}, {0.3, "0.3"},
+        {100.0, "100"}, {1e15, "1000000000000000"}, {1e16, "1e+16"}, {1e23, "1e+23"},
+        {1e-5, "0.00001"}, {1.5e-6, "1.5e-06"}, {123456.789, "123456.789"},
+        {DBL_MAX, "1.7976931348623157e+308"}, {DBL_MIN, "2.2250738585072014e-308"},
+        {4.9406564584124654e-324, "5e-324"}, {1.0 / 3.0, "0.3333333333333333"},
+        {9007199254740993.0, "9007199254740992"}, {0.003, "0.003"},
+    };
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        char out[NUM_FORMAT_MAX];
+        num_format(cases[k].x, out);
+        if (strcmp(out, cases[k].text) != 0)
+            fprintf(stderr, "%.17g: '%s', expected '%s'\n", cases[k].x, out, cases[k].text);
+        assert_string_equal(out, cases[k].text);
+    }
+    char out[NUM_FORMAT_MAX];
+    num_format(-0.0, out);
+    assert_string_equal(out, "-0");
+    num_format(INFINITY, out);
+    assert_string_equal(out, "inf");
+    num_format(-INFINITY, out);
+    assert_string_equal(out, "-inf");
+    num_format(NAN, out);
+    assert_string_equal(out, "nan");
+    double z = 1.0;
+    assert_int_equal(num_parse("-0", 2, &z), 0);
+    assert_true(bits_of(z) == bits_of(-0.0));
+}
+
+/* num_parse and strtod agree on a text, also on rejecting it */
+static void check_parse(const char *s)
+{
+    size_t n = strlen(s);
+    char *end;
+    double ref = strtod(s, &end), got = 12345.0;
+    int ok = n > 0 && end == s + n && isfinite(ref);
+    int rc = num_parse(s, n, &got);
+    if (rc != (ok ? 0 : -1) || (ok && bits_of(got) != bits_of(ref)))
+        fprintf(stderr, "'%s': num_parse %d %a, strtod %a\n", s, rc, got, ref);
+    assert_int_equal(rc, ok ? 0 : -1);
+    if (ok)
+        assert_true(bits_of(got) == bits_of(ref));
+    else
+        assert_true(got == 12345.0);   /* untouched */
+}
+
+static void test_parse_random_texts(void **state)
+{
+    (void)state;
+    char buf[128];
+    for (long k = 0; k < 300000; k++) {
+        /* 1 to 20 digits, a point somewhere, an exponent over the whole range */
+        int nd = 1 + (int)(next_u64() % 20), point = (int)(next_u64() % (uint64_t)(nd + 1));
+        char *p = buf;
+        if (next_u64() & 1)
+            *p++ = '-';
+        for (int d = 0; d < nd; d++) {
+            if (d == point && (k & 2))
+                *p++ = '.';
+            *p++ = (char)('0' + next_u64() % 10);
+        }
+        int e = (int)(next_u64() % 700) - 350;
+        sprintf(p, "e%d", e);
+        check_parse(buf);
+    }
+    /* the tool's own output of random doubles, and that output one digit off */
+    for (long k = 0; k < 300000; k++) {
+        double x = from_bits(next_u64());
+        if (!isfinite(x))
+            continue;
+        snprintf(buf, sizeof buf, "%.17g", x);
+        check_parse(buf);
+        snprintf(buf, sizeof buf, "%.*e", (int)(next_u64() % 20), x);
+        check_parse(buf);
+    }
+}
+
+static void test_parse_ties_and_edges(void **state)
+{
+    (void)state;
+    char buf[128];
+    /* exact midpoints between neighbouring doubles above 2^53: odd integers */
+    for (int k = 0; k < 50000; k++) {
+        uint64_t w = (1ull << 53) + (next_u64() % (1ull << 53));
+        snprintf(buf, sizeof buf, "%llu", (unsigned long long)(w | 1));
+        check_parse(buf);
+        snprintf(buf, sizeof buf, "%llu", (unsigned long long)((w << (next_u64() % 11)) | 1));
+        check_parse(buf);
+    }
+    /* midpoints of small doubles, written exactly (x + ulp/2 has few enough digits) */
+    for (int k = 0; k < 20000; k++) {
+        double x = (double)(next_u64() % 100000) / 1024.0;
+        long double mid = ((long double)x + (long double)nextafter(x, INFINITY)) / 2;
+        snprintf(buf, sizeof buf, "%.40Lg", mid);
+        check_parse(buf);
+    }
+    static const char *const texts[] = {
+        "0", "-0", "+1", "00012", "1.", ".5", "-.5", "1e5", "1E-5", "1e+05", "0.000e10",
+        "4.9406564584124654e-324", "2.4703282292062327e-324", "2.4703282292062328e-324",
+        "2.2250738585072011e-308", "2.2250738585072014e-308", "1.7976931348623157e308",
+        "1.7976931348623158e308", "1.7976931348623159e308", "1e309", "1e-400", "9e-325",
+        "123456789012345678901234567890", "0.1234567890123456789012", "1e99999999999",
+        "1e-99999999999", "0x1p3", "-0x1.8p-1", "inf", "-inf", "nan", "infinity", "",
+        "-", "+", ".", "e5", "1e", "1e+", "1x", "--1", "1 ", " 1", "1.2.3", "1e5.5",
+        "9007199254740993", "9007199254740992.5", "18446744073709551615",
+        "18446744073709551616", "1844674407370955161.5",
+    };
+    for (size_t k = 0; k < sizeof texts / sizeof texts[0]; k++)
+        check_parse(texts[k]);
+    /* a field need not be NUL-terminated */
+    double x;
+    assert_int_equal(num_parse("2.5,7", 3, &x), 0);
+    assert_true(x == 2.5);
+    assert_int_equal(num_parse("2.5,7", 4, &x), -1);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_format_cases),
+        cmocka_unit_test(test_format_random_bits),
+        cmocka_unit_test(test_parse_random_texts),
+        cmocka_unit_test(test_parse_ties_and_edges),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
