@@ -82,7 +82,7 @@ $(BUILD)/tests/%: tests/%.c $(TEST_COMMON) $(EXLIB) $(STATIC)
 	$(CC) $(CPPFLAGS_ALL) -Iexamples -Itests $(CFLAGS_ALL) $< $(TEST_COMMON) $(TEST_LINK) $(EXLIB) $(STATIC) -lcmocka $(LIBS) -o $@
 $(BUILD)/bench/%: bench/%.c $(BENCH_COMMON) $(EXLIB) $(STATIC)
 	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS_ALL) -Iexamples -Ibench $(CFLAGS_ALL) $< $(BENCH_COMMON) $(EXLIB) $(STATIC) $(LIBS) -o $@
+	$(CC) $(CPPFLAGS_ALL) -Iexamples -Ibench $(CFLAGS_ALL) $< $(BENCH_COMMON) $(BENCH_LINK) $(EXLIB) $(STATIC) $(LIBS) -o $@
 # bench_mujoco builds as a stub where MuJoCo's header is missing: a stamp that changes when
 # the header comes or goes rebuilds it (the package's files keep their old dates)
 MUJOCO_H := $(wildcard /usr/include/mujoco/mujoco.h)
@@ -120,7 +120,7 @@ BENCH_OPT ?= -O3 $(if $(filter x86_64,$(shell uname -m)),-march=x86-64-v3,-march
 bench:
 	@$(DEPS) bench
 	@$(MAKE) --no-print-directory BUILD=$(BUILD)/native OPT="$(BENCH_OPT)" bench-run
-bench-run: lib $(BENCH_BIN)
+bench-run: lib $(BENCH_BIN) $(CLI_BIN)
 	@for b in $(BENCH_BIN); do echo "== $$b"; MBD_BUILD=$(BUILD) $$b || exit 1; done
 	@if command -v gnuplot >/dev/null; then gnuplot -e "dir='$(BUILD)/bench'" bench/scaling.gp 2>/dev/null && \
 	  echo "plots: $(BUILD)/bench/scaling_chain.png $(BUILD)/bench/scaling_tree.png $(BUILD)/bench/scaling_ratio.png"; fi
@@ -240,6 +240,9 @@ $(BUILD)/obj/tests/fuzz/replay_%.o: tests/fuzz/fuzz_%.c
 	$(CC) $(CPPFLAGS_ALL) $(HAVE_FLAGS) -DLLVMFuzzerTestOneInput=fuzz_$*_one $(CFLAGS_ALL) -MMD -MP -c $< -o $@
 $(BUILD)/tests/test_fuzz_regressions: $(FUZZ_REPLAY_OBJ) $(CSV_OBJ)
 $(BUILD)/tests/test_fuzz_regressions: private TEST_LINK += $(FUZZ_REPLAY_OBJ) $(CSV_OBJ)
+# the tool's number conversions, timed against the library with the tool itself
+$(BUILD)/bench/bench_cli: $(CSV_OBJ)
+$(BUILD)/bench/bench_cli: private BENCH_LINK += $(CSV_OBJ)
 # the tool's number conversions, tested on their own
 $(BUILD)/tests/test_numfmt: $(CSV_OBJ)
 $(BUILD)/tests/test_numfmt: private TEST_LINK += $(CSV_OBJ)

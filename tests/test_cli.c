@@ -1309,6 +1309,79 @@ static void test_unmatched_columns(void **state)
     free(expect);
 }
 
+/* A 20,000-link chain through info, id and fd: the output of info stays linear in the
+ * model (no padding to the deepest level), headers of 80,000 columns are matched, and the
+ * numbers are the library's. */
+static void test_long_chain(void **state)
+{
+    (void)state;
+    enum { N = 20000 };
+    char urdf[64], in[64];
+    FILE *f = temp_file(urdf);
+    fprintf(f, "<?xml version=\"1.0\"?>\n<robot name=\"chain\">\n");
+    for (int i = 0; i <= N; i++)
+        fprintf(f, "<link name=\"l%d\"><inertial><origin xyz=\"0.05 0 0\"/><mass value=\"1\"/>"
+                   "<inertia ixx=\"1e-3\" ixy=\"0\" ixz=\"0\" iyy=\"1e-3\" iyz=\"0\" izz=\"1e-3\"/>"
+                   "</inertial></link>\n", i);
+    for (int i = 0; i < N; i++)
+        fprintf(f, "<joint name=\"j%d\" type=\"revolute\"><parent link=\"l%d\"/><child "
+                   "link=\"l%d\"/><origin xyz=\"0.1 0 0\"/><axis xyz=\"0 %d 1\"/><limit "
+                   "lower=\"-3\" upper=\"3\" effort=\"1\" velocity=\"1\"/></joint>\n",
+                i, i, i + 1, i % 2);
+    fprintf(f, "</robot>\n");
+    fclose(f);
+    mbd_model *m = load(urdf, 0);
+    int nv = mbd_model_nv(m);
+    assert_int_equal(nv, N);
+    char *out;
+    assert_int_equal(run_tool(&out, NULL, "info %s", urdf), 0);
+    assert_true(strlen(out) < (size_t)N * 200);
+    assert_non_null(strstr(out, "\nnv:         20000\n"));
+    free(out);
+
+    double *q = tu_alloc(nv), *qd = tu_alloc(nv), *qdd = tu_alloc(nv), *tau = tu_alloc(nv);
+    unsigned seed = 5;
+    tu_uniform_vec(&seed, q, nv, -0.1, 0.1);
+    tu_uniform_vec(&seed, qd, nv, -0.1, 0.1);
+    tu_uniform_vec(&seed, qdd, nv, -0.1, 0.1);
+    f = temp_file(in);
+    const char *prefix[4] = {"q.", "qd.", "qdd.", "tau."};
+    for (int g = 0; g < 4; g++)
+        for (int i = 0; i < nv; i++)
+            fprintf(f, "%s%s%s", g || i ? "," : "", prefix[g], mbd_model_dof_name(m, i));
+    fputc('\n', f);
+    const double *vals[4] = {q, qd, qdd, qdd};
+    for (int g = 0; g < 4; g++)
+        for (int i = 0; i < nv; i++)
+            fprintf(f, "%s%.17g", g || i ? "," : "", vals[g][i]);
+    fputc('\n', f);
+    fclose(f);
+    mbd_data *d = mbd_data_create(m);
+    assert_non_null(d);
+    for (int fd = 0; fd < 2; fd++) {
+        assert_int_equal(run_tool(&out, NULL, "%s %s -i %s", fd ? "fd" : "id", urdf, in), 0);
+        table t;
+        table_parse(out, &t);
+        free(out);
+        assert_int_equal(t.nrow, 1);
+        assert_int_equal(t.ncol, fd ? nv : nv + 6);
+        if (fd)
+            TU_OK(mbd_forward_dynamics(m, d, q, qd, qdd, NULL, 0, tau));
+        else
+            TU_OK(mbd_inverse_dynamics(m, d, q, qd, qdd, NULL, 0, tau));
+        assert_memory_equal(t.v, tau, (size_t)nv * sizeof(double));
+        table_free(&t);
+    }
+    mbd_data_free(d);
+    free(q);
+    free(qd);
+    free(qdd);
+    free(tau);
+    mbd_model_free(m);
+    unlink(in);
+    unlink(urdf);
+}
+
 /* every long option of every command's help is in the man page (groff writes '-' as
  * "\-") */
 static void test_man_page_covers_help(void **state)
@@ -1825,6 +1898,7 @@ int main(void)
         cmocka_unit_test(test_unmatched_columns),
         cmocka_unit_test(test_version_and_help),
         cmocka_unit_test(test_man_page_covers_help),
+        cmocka_unit_test(test_long_chain),
     };
     int fails = cmocka_run_group_tests(tests, NULL, NULL);
     tu_print_margins();
