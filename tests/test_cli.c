@@ -1382,6 +1382,68 @@ static void test_long_chain(void **state)
     unlink(urdf);
 }
 
+/* Many rows over several threads: the output is the same for any thread count and in input
+ * order, and of two bad rows in different threads' parts the first is reported, after
+ * the rows before it. */
+static void test_threads_keep_order(void **state)
+{
+    (void)state;
+    enum { NROW = 3000 };
+    char in[64], bad[64];
+    FILE *f = temp_file(in), *g = temp_file(bad);
+    fprintf(f, "t,%s", good_header);
+    fprintf(g, "t,%s", good_header);
+    unsigned seed = 77;
+    for (int r = 0; r < NROW; r++) {
+        double v[6];
+        tu_uniform_vec(&seed, v, 6, -2.0, 2.0);
+        fprintf(f, "%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", r, v[0], v[1], v[2], v[3], v[4],
+                v[5]);
+        if (r == 1700 || r == 2600)
+            fprintf(g, "%d,%.17g,x,%.17g,%.17g,%.17g,%.17g\n", r, v[0], v[2], v[3], v[4], v[5]);
+        else
+            fprintf(g, "%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", r, v[0], v[1], v[2], v[3],
+                    v[4], v[5]);
+    }
+    fclose(f);
+    fclose(g);
+    char *one, *out, *err;
+    assert_int_equal(run_tool(&one, NULL, "id " PENDULUM " -i %s --threads 1", in), 0);
+    for (int th = 2; th <= 5; th += 3) {
+        assert_int_equal(run_tool(&out, NULL, "id " PENDULUM " -i %s --threads %d", in, th), 0);
+        assert_string_equal(out, one);
+        free(out);
+    }
+    table t;
+    table_parse(one, &t);
+    assert_int_equal(t.nrow, NROW);
+    for (int r = 0; r < NROW; r++) {
+        char tt[16];
+        snprintf(tt, sizeof tt, "%d", r);
+        assert_string_equal(t.first[r], tt);
+    }
+    table_free(&t);
+    for (int th = 1; th <= 4; th += 3) {
+        assert_int_equal(run_tool(&out, &err, "id " PENDULUM " -i %s --threads %d", bad, th), 1);
+        /* header line 1, row r on line r + 2 */
+        if (!strstr(err, ":1702: column 'q.joint2': 'x' is not a finite number"))
+            print_error("threads %d: %s\n", th, err);
+        assert_non_null(strstr(err, ":1702: column 'q.joint2'"));
+        assert_null(strstr(err, ":2602:"));
+        /* the stream has the rows before the bad one: the header and 1700 rows */
+        size_t lines = 0;
+        for (const char *c = out; *c; c++)
+            lines += *c == '\n';
+        assert_int_equal(lines, 1 + 1700);
+        assert_true(strncmp(out, one, strlen(out)) == 0);
+        free(out);
+        free(err);
+    }
+    free(one);
+    unlink(in);
+    unlink(bad);
+}
+
 /* every long option of every command's help is in the man page (groff writes '-' as
  * "\-") */
 static void test_man_page_covers_help(void **state)
@@ -1899,6 +1961,7 @@ int main(void)
         cmocka_unit_test(test_version_and_help),
         cmocka_unit_test(test_man_page_covers_help),
         cmocka_unit_test(test_long_chain),
+        cmocka_unit_test(test_threads_keep_order),
     };
     int fails = cmocka_run_group_tests(tests, NULL, NULL);
     tu_print_margins();

@@ -102,6 +102,26 @@ static inline int is_digit(char c)
     return (unsigned)(c - '0') < 10u;
 }
 
+/* Whether the 8 bytes at p are all digits, and their value (SWAR: the bytes as one
+ * little- or big-endian word are combined pairwise into 2-, 4- and 8-digit numbers). */
+static inline int eight_digits(const char *p, uint64_t *value)
+{
+    uint64_t v;
+    memcpy(&v, p, 8);
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_BIG_ENDIAN__
+    v = __builtin_bswap64(v);
+#endif
+    if (((v & 0xF0F0F0F0F0F0F0F0ull) | (((v + 0x0606060606060606ull) & 0xF0F0F0F0F0F0F0F0ull) >> 4)) !=
+        0x3333333333333333ull)
+        return 0;
+    v -= 0x3030303030303030ull;
+    v = (v * 10 + (v >> 8)) & 0x00FF00FF00FF00FFull;
+    v = (v * 100 + (v >> 16)) & 0x0000FFFF0000FFFFull;
+    v = (v * 10000 + (v >> 32)) & 0x00000000FFFFFFFFull;
+    *value = v;
+    return 1;
+}
+
 int num_parse(const char *s, size_t len, double *x)
 {
     if (len == 0)
@@ -121,6 +141,13 @@ int num_parse(const char *s, size_t len, double *x)
         p++;
         any = 1;
     }
+    uint64_t eight;
+    while (digits <= 11 && end - p >= 8 && eight_digits(p, &eight)) {
+        w = w * 100000000u + eight;
+        digits += 8;
+        p += 8;
+        any = 1;
+    }
     for (; p < end && is_digit(*p); p++, any = 1) {
         if (digits == 19)
             return parse_slow(s, len, x);
@@ -132,6 +159,13 @@ int num_parse(const char *s, size_t len, double *x)
         if (digits == 0)
             for (; p < end && *p == '0'; p++, any = 1)
                 exp10--;
+        while (digits <= 11 && end - p >= 8 && eight_digits(p, &eight)) {
+            w = w * 100000000u + eight;
+            digits += 8;
+            exp10 -= 8;
+            p += 8;
+            any = 1;
+        }
         for (; p < end && is_digit(*p); p++, any = 1) {
             if (digits == 19)
                 return parse_slow(s, len, x);
