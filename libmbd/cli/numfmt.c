@@ -426,9 +426,13 @@ size_t num_format(double v, char *out)
                         : last > 5 || (last == 5 && (rest || (V & 1)));
         uint64_t N = V + (uint64_t)up;
         N = N > H ? H : N <= Lm ? Lm + 1 : N;
-        int nd = 1;
-        while (nd < 19 && N >= pow10_u64[nd])
+        /* N has about as many digits as S(v) (17 or 18) less j; rounding and the clamp
+         * move that by at most one */
+        int nd = (iv >= pow10_u64[17] ? 18 : 17) - j;
+        if (nd < 19 && N >= pow10_u64[nd])
             nd++;
+        while (nd > 1 && N < pow10_u64[nd - 1])
+            nd--;
         while (N % 10 == 0)
             N /= 10;
         return write_decimal(out, neg, N, k10 - 16 + j + nd - 1);

@@ -38,6 +38,8 @@ static const char *const dof_prefix[] = {"q.", "qd.", "qdd.", "tau."};
 
 struct rows_job;
 
+enum { COL_SKIP = -1, COL_T = -2 };
+
 /* One worker's part of a block and its buffers (sized for a whole block). */
 typedef struct worker {
     struct rows_job *J;
@@ -46,9 +48,11 @@ typedef struct worker {
     double *in[3];             /* block rows x nq (q) or nv */
     double *out, *wrench;      /* block rows x nout (id: nv) and x 6 */
     const char **t;            /* the t field of each row, as written */
+    size_t *tlen;
     char **field;              /* ncol field pointers */
     size_t *flen;              /* and their lengths */
     char *text;                /* formatted rows */
+    size_t *mark, *mark_len;   /* mass: where each entry of the row's text is */
     size_t len, cap;
     int failed;                /* block row of the first error, or -1 */
     char message[MESSAGE_MAX];
@@ -60,13 +64,15 @@ typedef struct rows_job {
     int nq, nv, ngroups, nout;
     int *qidx;                 /* q index of DOF i (q columns are named after DOFs) */
     int *src;                  /* header column of input g * nv + i */
+    signed char *col_group;    /* per header column: its input group, COL_T or COL_SKIP */
+    int *col_at;               /* and where its value goes in the group's row */
     size_t ncol;               /* header fields */
     int tcol;
     mbd_wrench_frame frame;
     /* the block */
     char *arena;               /* the block's lines, NUL-terminated */
     size_t arena_len, arena_cap;
-    size_t *line_at;
+    size_t *line_at, *line_len;
     long *line_no;
     int block_rows;
     const char *input_name;
@@ -92,6 +98,41 @@ static void set_message(worker *W, int row, const char *fmt, ...)
     W->failed = row;
 }
 
+/* The common line (no quotes; fields need no trimming) parsed in one pass, without
+ * splitting it: 1 when done, 0 when the line needs the general path (which then also
+ * finds and reports any error). */
+static int parse_line_fast(worker *W, const char *line, size_t len, int r)
+{
+    rows_job *J = W->J;
+    if (memchr(line, '"', len))
+        return 0;
+    size_t k = (size_t)(r - W->begin);
+    double *row[3];
+    for (int g = 0; g < J->ngroups; g++)
+        row[g] = W->in[g] + k * (size_t)(g == 0 ? J->nq : J->nv);
+    const char *p = line;
+    for (size_t j = 0; j < J->ncol; j++) {
+        const char *f = p;
+        while (*p != ',' && *p != '\0')
+            p++;
+        int g = J->col_group[j];
+        if (g >= 0) {
+            if (num_parse(f, (size_t)(p - f), &row[g][J->col_at[j]]) != 0)
+                return 0;
+        } else if (g == COL_T) {
+            double t;
+            if (num_parse(f, (size_t)(p - f), &t) != 0)
+                return 0;
+            W->t[k] = f;
+            W->tlen[k] = (size_t)(p - f);
+        }
+        if (*p == '\0')
+            return j + 1 == J->ncol;
+        p++;
+    }
+    return 0;   /* more fields than the header */
+}
+
 /* Parses the rows of W's part into its input arrays; returns the first row not parsed. */
 static int parse_rows(worker *W)
 {
@@ -99,6 +140,8 @@ static int parse_rows(worker *W)
     int nv = J->nv, nq = J->nq, b = W->begin;
     for (int r = W->begin; r < W->end; r++) {
         char *line = J->arena + J->line_at[r];
+        if (parse_line_fast(W, line, J->line_len[r], r))
+            continue;
         size_t count = 0;
         const char *err = NULL;
         size_t bad = csv_split(line, W->field, W->flen, J->ncol, &count, &err);
@@ -131,6 +174,7 @@ static int parse_rows(worker *W)
                 return r;
             }
             W->t[r - b] = f;
+            W->tlen[r - b] = W->flen[J->tcol];
         }
     }
     return W->end;
@@ -226,7 +270,7 @@ static int format_rows(worker *W, int end)
     W->len = 0;
     for (int r = W->begin; r < end; r++) {
         size_t k = (size_t)(r - W->begin);
-        size_t tlen = J->tcol >= 0 ? strlen(W->t[k]) : 0;
+        size_t tlen = J->tcol >= 0 ? W->tlen[k] : 0;
         if (reserve(W, tlen + 2 + (size_t)(J->nout) * (NUM_FORMAT_MAX + 1)) != 0)
             return -1;
         char *p = W->text + W->len;
@@ -237,11 +281,34 @@ static int format_rows(worker *W, int end)
             sep = ",";
         }
         const double *o = W->out + k * (size_t)nout;
-        for (int i = 0; i < nout; i++) {
-            if (*sep)
-                *p++ = ',';
-            p += format(o[i], prec, p);
-            sep = ",";
+        if (J->opt->cmd == CMD_MASS) {
+            /* M is symmetric: an entry below the diagonal with the same bits as its mirror
+             * above gets the mirror's text, written earlier in the row */
+            int nv = J->nv;
+            for (int i = 0; i < nv; i++) {
+                for (int j = 0; j < nv; j++) {
+                    size_t at = (size_t)i * (size_t)nv + (size_t)j;
+                    if (*sep)
+                        *p++ = ',';
+                    sep = ",";
+                    size_t mirror = (size_t)j * (size_t)nv + (size_t)i;
+                    if (j < i && memcmp(&o[at], &o[mirror], sizeof o[at]) == 0) {
+                        memcpy(p, W->text + W->mark[mirror], W->mark_len[mirror]);
+                        p += W->mark_len[mirror];
+                        continue;
+                    }
+                    W->mark[at] = (size_t)(p - W->text);
+                    W->mark_len[at] = format(o[at], prec, p);
+                    p += W->mark_len[at];
+                }
+            }
+        } else {
+            for (int i = 0; i < nout; i++) {
+                if (*sep)
+                    *p++ = ',';
+                p += format(o[i], prec, p);
+                sep = ",";
+            }
         }
         for (int i = 0; id && i < 6; i++) {
             *p++ = ',';
@@ -278,15 +345,21 @@ static void job_free(rows_job *J)
         free(W->out);
         free(W->wrench);
         free(W->t);
+        free(W->tlen);
         free(W->field);
         free(W->flen);
         free(W->text);
+        free(W->mark);
+        free(W->mark_len);
         mbd_data_free(W->data);
     }
     free(J->qidx);
     free(J->src);
     free(J->arena);
     free(J->line_at);
+    free(J->line_len);
+    free(J->col_group);
+    free(J->col_at);
     free(J->line_no);
     mbd_model_free(J->model);
     memset(J, 0, sizeof *J);
@@ -458,6 +531,20 @@ static int read_header(rows_job *J, const csv_reader *r)
     if (missing > 8)
         cli_report(r, "... %d missing columns in all", missing);
     J->ncol = r->nfield;
+    J->col_group = malloc(r->nfield + 1);
+    J->col_at = malloc((r->nfield + 1) * sizeof *J->col_at);
+    if (!J->col_group || !J->col_at) {
+        fprintf(stderr, "mbd %s: out of memory\n", cli_command_name(J->opt->cmd));
+        goto done;
+    }
+    for (size_t j = 0; j < r->nfield; j++)
+        J->col_group[j] = (signed char)((int)j == J->tcol ? COL_T : COL_SKIP);
+    for (int g = 0; g < J->ngroups && !missing; g++)
+        for (int i = 0; i < nv; i++) {
+            int col = J->src[g * nv + i];
+            J->col_group[col] = (signed char)g;
+            J->col_at[col] = g == 0 ? J->qidx[i] : i;
+        }
     rc = missing ? -1 : 0;
 done:
     free(name);
@@ -515,8 +602,9 @@ static int workers_init(rows_job *J)
     J->block_rows = (int)rows;
     J->nworkers = threads;
     J->line_at = malloc(rows * sizeof *J->line_at);
+    J->line_len = malloc(rows * sizeof *J->line_len);
     J->line_no = malloc(rows * sizeof *J->line_no);
-    if (!J->line_at || !J->line_no)
+    if (!J->line_at || !J->line_len || !J->line_no)
         return -1;
     /* every worker can take a whole block (a short block goes to the first ones) */
     for (int t = 0; t < threads; t++) {
@@ -528,10 +616,17 @@ static int workers_init(rows_job *J)
         W->out = calloc(rows * (J->opt->cmd == CMD_ID ? nv : nout) + 1, sizeof(double));
         W->wrench = calloc(rows * 6, sizeof(double));
         W->t = calloc(rows, sizeof *W->t);
+        W->tlen = calloc(rows, sizeof *W->tlen);
         W->field = calloc(ncol + 1, sizeof *W->field);
         W->flen = calloc(ncol + 1, sizeof *W->flen);
+        if (J->opt->cmd == CMD_MASS) {
+            W->mark = calloc(nout + 1, sizeof *W->mark);
+            W->mark_len = calloc(nout + 1, sizeof *W->mark_len);
+            if (!W->mark || !W->mark_len)
+                return -1;
+        }
         if (!W->data || !W->in[0] || (J->ngroups == 3 && (!W->in[1] || !W->in[2])) ||
-            !W->out || !W->wrench || !W->t || !W->field || !W->flen)
+            !W->out || !W->wrench || !W->t || !W->tlen || !W->field || !W->flen)
             return -1;
     }
     return 0;
@@ -561,6 +656,7 @@ static int read_block(rows_job *J, csv_reader *r)
         }
         memcpy(J->arena + J->arena_len, line, len + 1);
         J->line_at[n] = J->arena_len;
+        J->line_len[n] = len;
         J->line_no[n] = r->line;
         J->arena_len += len + 1;
         n++;
