@@ -1,4 +1,4 @@
-/* names.c - the string hash set of names.h (FNV-1a, linear probing). */
+/* names.c - the string hash set of names.h (FNV-1a, mixed; linear probing). */
 #include "names.h"
 
 #include <stdint.h>
@@ -10,6 +10,11 @@ static uint64_t hash(const char *s, size_t len)
     uint64_t h = 1469598103934665603ull;
     for (size_t i = 0; i < len; i++)
         h = (h ^ (unsigned char)s[i]) * 1099511628211ull;
+    /* the low bits of a product depend only on the low bits of its factors: mix the high
+     * bits down, since the table indexes by the low ones */
+    h ^= h >> 32;
+    h *= 0xbf58476d1ce4e5b9ull;
+    h ^= h >> 29;
     return h;
 }
 
