@@ -1302,6 +1302,26 @@ static void test_unmatched_columns(void **state)
     free(out);
     free(err);
     unlink(in);
+    /* simulate's initial state and force table follow the same rule */
+    snprintf(text, sizeof text, "q.joint1,q.joint2,q.base.z\n0.1,0.2,1\n");
+    FILE *f = temp_file(in);
+    fputs(text, f);
+    fclose(f);
+    assert_int_equal(run_tool(NULL, &err, "simulate " PENDULUM " -i %s --t-end 0.01", in), 1);
+    assert_non_null(strstr(err, "1 column names no DOF of the model: 'q.base.z'"));
+    assert_non_null(strstr(err, "--floating-base"));
+    free(err);
+    assert_int_equal(run_tool(NULL, NULL, "simulate " PENDULUM " -i %s --t-end 0.01 "
+                              "--ignore-unmatched-columns", in), 0);
+    unlink(in);
+    f = temp_file(in);
+    fputs("t,tau.joint1,tau.joint2,tau.joint3\n0,0,0,0\n", f);
+    fclose(f);
+    assert_int_equal(run_tool(NULL, &err, "simulate " PENDULUM " --q0 0,0 --tau %s "
+                              "--t-end 0.01", in), 1);
+    assert_non_null(strstr(err, "'tau.joint3'"));
+    free(err);
+    unlink(in);
     snprintf(text, sizeof text, "notes,base.fx,%s", good_header);
     snprintf(text + strlen(text) - 1, sizeof text - strlen(text) + 1, "\nx,1,0,0,0,0,0,0\n");
     assert_int_equal(id_on_text(text, in, NULL, NULL), 0);

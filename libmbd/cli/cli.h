@@ -7,6 +7,7 @@
 #define MBD_CLI_H
 
 #include "csv.h"
+#include "names.h"
 #include "output.h"
 
 #include "mbd.h"
@@ -60,6 +61,12 @@ void cli_report(const csv_reader *r, const char *fmt, ...)
     __attribute__((format(printf, 2, 3)))
 #endif
     ;
+
+/* Reports the header's q., qd., qdd. and tau. columns that name no coordinate (q.) or DOF
+ * of the model, with a hint when they look like a floating base. Returns 0, or -1 if there
+ * are any and o does not accept them. */
+int cli_check_unmatched(const csv_reader *r, const name_table *coords, const name_table *dofs,
+                        const cli_options *o);
 
 /* n zeroed doubles (at least one), or NULL */
 double *cli_alloc_vec(int n);

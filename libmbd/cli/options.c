@@ -131,6 +131,9 @@ static const char help_simulate[] =
     "                    temporary file and renamed, so it is complete or absent\n"
     "  --precision N     significant digits of q and qd, 1..17 (default: the fewest\n"
     "                    that read back exactly); t is always written that way\n"
+    "  --ignore-unmatched-columns\n"
+    "                    accept q., qd., qdd. and tau. columns in -i and --tau files that\n"
+    "                    name no coordinate or DOF of the model (by default an error)\n"
     "  -h, --help        this help\n";
 
 /* ---- options ------------------------------------------------------------------------------ */
@@ -326,7 +329,8 @@ int cli_parse_options(command cmd, int argc, char **argv, cli_options *o)
             if (!v || end == v || *end != '\0' || errno || p < 1 || p > 256)
                 return usage_error(cmd, "--threads needs a whole number from 1 to 256");
             o->threads = (int)p;
-        } else if (rows && strcmp(a, "--ignore-unmatched-columns") == 0) {
+        } else if ((rows || cmd == CMD_SIMULATE) &&
+                   strcmp(a, "--ignore-unmatched-columns") == 0) {
             o->ignore_unmatched = 1;
         } else if (cmd == CMD_ID && long_option(a, "--wrench-axes")) {
             const char *v = option_value(argc, argv, &i, a, 13);

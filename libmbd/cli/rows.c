@@ -33,8 +33,6 @@ static const char *const group_prefix[][3] = {
     [CMD_MASS] = {"q.", NULL, NULL},
     [CMD_FD] = {"q.", "qd.", "tau."},
 };
-/* every prefix that names a DOF: a column with one of these must match a DOF */
-static const char *const dof_prefix[] = {"q.", "qd.", "qdd.", "tau."};
 
 struct rows_job;
 
@@ -427,51 +425,6 @@ static int job_init(rows_job *J, const cli_options *o)
     return 0;
 }
 
-/* Reports up to a few of the header's columns that name no DOF; -1 if there are any (and
- * they are not accepted). */
-static int check_unmatched(const rows_job *J, const csv_reader *r, const name_table *dofs)
-{
-    static const char *const floating[] = {"base.x", "base.y", "base.z",
-                                           "base.theta", "base.psi", "base.phi"};
-    enum { SHOWN = 8 };
-    size_t unmatched = 0;
-    int looks_floating = 0;
-    char list[1024];
-    size_t used = 0;
-    list[0] = '\0';
-    for (size_t j = 0; j < r->nfield; j++) {
-        const char *f = r->field[j];
-        for (size_t p = 0; p < sizeof dof_prefix / sizeof dof_prefix[0]; p++) {
-            size_t lp = strlen(dof_prefix[p]);
-            if (strncmp(f, dof_prefix[p], lp) != 0)
-                continue;
-            const char *dof = f + lp;
-            if (names_find(dofs, dof, strlen(dof)) >= 0)
-                break;
-            for (int k = 0; k < 6; k++)
-                looks_floating |= strcmp(dof, floating[k]) == 0;
-            if (unmatched++ < SHOWN) {
-                int n = snprintf(list + used, sizeof list - used, "%s'%s'",
-                                 unmatched > 1 ? ", " : "", f);
-                if (n > 0 && used + (size_t)n < sizeof list)
-                    used += (size_t)n;
-            }
-            break;
-        }
-    }
-    if (unmatched == 0 || J->opt->ignore_unmatched)
-        return 0;
-    cli_report(r, "%zu column%s name%s no DOF of the model: %s%s", unmatched,
-               unmatched > 1 ? "s" : "", unmatched > 1 ? "" : "s", list,
-               unmatched > SHOWN ? ", ..." : "");
-    if (looks_floating && !J->opt->urdf.floating_base)
-        fprintf(stderr, "hint: base.x .. base.phi are the DOFs of a floating base: add "
-                        "--floating-base\n");
-    fprintf(stderr, "(mbd %s lists the DOFs; --ignore-unmatched-columns accepts such "
-                    "columns)\n", "info MODEL");
-    return -1;
-}
-
 /* Matches the header against the needed columns, in time linear in their number. Returns
  * 0 or -1 after reporting. */
 static int read_header(rows_job *J, const csv_reader *r)
@@ -506,7 +459,7 @@ static int read_header(rows_job *J, const csv_reader *r)
         longest = n > longest ? n : longest;
         names_add(&dofs, d, n, i);
     }
-    if (check_unmatched(J, r, &dofs) != 0)
+    if (cli_check_unmatched(r, &dofs, &dofs, J->opt) != 0)
         goto done;
     name = malloc(longest + 8);
     if (!name) {

@@ -18,6 +18,7 @@ typedef struct sim_job {
     int tau_rows, tau_row;       /* rows; the row interval found last */
     out_file out;
     int prec;
+    const cli_options *opt;
 } sim_job;
 
 static void sim_job_free(sim_job *S)
@@ -149,6 +150,29 @@ static int require_columns(const csv_reader *r, const char *prefix, const int *c
     return 0;
 }
 
+/* Reports the header's columns that name no coordinate or DOF (see cli.h). 0 or -1. */
+static int check_unmatched(const sim_job *S, const csv_reader *r)
+{
+    name_table qn = {0}, dn = {0};
+    int rc = -1;
+    if (names_init(&qn, (size_t)S->nq) != 0 || names_init(&dn, (size_t)S->nv) != 0) {
+        fprintf(stderr, "mbd simulate: out of memory\n");
+    } else {
+        for (int i = 0; i < S->nq; i++) {
+            const char *n = mbd_model_q_name(S->model, i);
+            names_add(&qn, n, strlen(n), i);
+        }
+        for (int i = 0; i < S->nv; i++) {
+            const char *n = mbd_model_dof_name(S->model, i);
+            names_add(&dn, n, strlen(n), i);
+        }
+        rc = cli_check_unmatched(r, &qn, &dn, S->opt);
+    }
+    names_free(&qn);
+    names_free(&dn);
+    return rc;
+}
+
 /* Opens a CSV and reads its header. Returns 0, or EXIT_INPUT after reporting. */
 static int open_with_header(csv_reader *r, const char *path)
 {
@@ -181,7 +205,8 @@ static int read_initial(sim_job *S, const char *path)
         fprintf(stderr, "mbd simulate: out of memory\n");
         goto done;
     }
-    if (header_columns(&r, "q.", nq, mbd_model_q_name, S->model, cq) != 0 ||
+    if (check_unmatched(S, &r) != 0 ||
+        header_columns(&r, "q.", nq, mbd_model_q_name, S->model, cq) != 0 ||
         header_columns(&r, "qd.", nv, mbd_model_dof_name, S->model, cv) != 0 ||
         require_columns(&r, "q.", cq, nq, mbd_model_q_name, S->model) != 0)
         goto done;
@@ -247,7 +272,8 @@ static int read_tau_table(sim_job *S, const char *path)
         fprintf(stderr, "mbd simulate: out of memory\n");
         goto done;
     }
-    if (header_columns(&r, "tau.", nv, mbd_model_dof_name, S->model, col) != 0 ||
+    if (check_unmatched(S, &r) != 0 ||
+        header_columns(&r, "tau.", nv, mbd_model_dof_name, S->model, col) != 0 ||
         require_columns(&r, "tau.", col, nv, mbd_model_dof_name, S->model) != 0)
         goto done;
     int tcol = find_column(&r, "t");
@@ -379,6 +405,7 @@ int cmd_simulate(const cli_options *o)
     S.nq = mbd_model_nq(S.model);
     S.nv = mbd_model_nv(S.model);
     S.prec = o->precision;
+    S.opt = o;
     int nq = S.nq, nv = S.nv, opened = 0;
     mbd_sim *sim = NULL;
     rc = EXIT_INPUT;
