@@ -320,7 +320,7 @@ int mbd_base_wrench(const mbd_model *model, mbd_data *data, const double point[3
  * On failure: the status and message (prefixed "state K: ") of the first failing state,
  * whose index goes to batch->failed; the other states are still computed. */
 typedef struct mbd_batch {
-    int nthreads;          /* threads to use; 0 or 1: the calling thread only */
+    int nthreads;          /* threads to use, at most 256; 0 or 1: the calling thread only */
     mbd_data **data;       /* NULL, or max(nthreads, 1) workspaces of the model */
     int failed;            /* out: index of the first failed state, -1 if none */
 } mbd_batch;

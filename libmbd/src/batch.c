@@ -131,65 +131,66 @@ static int run_batch(const batch_call *c, mbd_batch *b, int n)
     int nt = b && b->nthreads > 1 ? b->nthreads : 1;
     if (nt > MAX_THREADS)
         return mbd__fail(MBD_ERR_ARGUMENT, "batch: %d threads (at most %d)", nt, MAX_THREADS);
+    if (b && b->data)
+        for (int t = 0; t < nt; t++)
+            if (!b->data[t])
+                return mbd__fail(MBD_ERR_NULL, "batch: workspace %d is NULL", t);
     if (n == 0)
         return MBD_OK;
     if (nt > n)
         nt = n;
-    batch_part part[MAX_THREADS];
-    mbd_data *own[MAX_THREADS];
-    int nown = 0, st = MBD_OK;
-    memset(part, 0, (size_t)nt * sizeof part[0]);
-    for (int t = 0; t < nt; t++) {
+    /* per call, not per state: the parts, their threads and any workspaces made here */
+    batch_part *part = mbd__calloc((size_t)nt, sizeof *part);
+    pthread_t *thread = mbd__calloc((size_t)nt, sizeof *thread);
+    if (!part || !thread) {
+        mbd__free(part);
+        mbd__free(thread);
+        return mbd__fail(MBD_ERR_NOMEM, "batch: out of memory for %d threads", nt);
+    }
+    int st = MBD_OK;
+    for (int t = 0; t < nt && st == MBD_OK; t++) {
         part[t].call = c;
         part[t].begin = (int)((long long)n * t / nt);
         part[t].end = (int)((long long)n * (t + 1) / nt);
-        part[t].data = b && b->data ? b->data[t] : NULL;
-        if (!part[t].data) {
-            if (b && b->data)
-                return mbd__fail(MBD_ERR_NULL, "batch: workspace %d is NULL", t);
-            part[t].data = own[nown] = mbd_data_create(c->model);
-            if (!own[nown]) {
-                st = MBD_ERR_NOMEM;
-                goto done;
-            }
-            nown++;
-        }
-    }
-    if (c->op == OP_WRENCH && !c->out) {
-        for (int t = 0; t < nt; t++) {
+        part[t].data = b && b->data ? b->data[t] : mbd_data_create(c->model);
+        if (!part[t].data)
+            st = MBD_ERR_NOMEM;
+        if (st == MBD_OK && c->op == OP_WRENCH && !c->out) {
             part[t].tau = mbd__calloc((size_t)(c->nv > 0 ? c->nv : 1), sizeof(double));
-            if (!part[t].tau) {
+            if (!part[t].tau)
                 st = MBD_ERR_NOMEM;
-                goto done;
+        }
+    }
+    if (st == MBD_OK) {
+        int started = 1;
+        for (int t = 1; t < nt; t++, started++)
+            if (pthread_create(&thread[t], NULL, run_part, &part[t]) != 0)
+                break;
+        /* parts that got no thread run here, after the first */
+        run_part(&part[0]);
+        for (int t = started; t < nt; t++)
+            run_part(&part[t]);
+        for (int t = 1; t < started; t++)
+            pthread_join(thread[t], NULL);
+        for (int t = 0; t < nt; t++) {
+            if (part[t].failed >= 0) {
+                if (b)
+                    b->failed = part[t].failed;
+                st = mbd__fail(part[t].status, "state %d: %s", part[t].failed,
+                               part[t].message);
+                break;
             }
         }
+    } else {
+        mbd__fail(st, "batch: out of memory for the workspaces");
     }
-    pthread_t thread[MAX_THREADS];
-    int started = 1;
-    for (int t = 1; t < nt; t++, started++)
-        if (pthread_create(&thread[t], NULL, run_part, &part[t]) != 0)
-            break;
-    /* parts that got no thread run here, after the first */
-    run_part(&part[0]);
-    for (int t = started; t < nt; t++)
-        run_part(&part[t]);
-    for (int t = 1; t < started; t++)
-        pthread_join(thread[t], NULL);
     for (int t = 0; t < nt; t++) {
-        if (part[t].failed >= 0) {
-            if (b)
-                b->failed = part[t].failed;
-            st = mbd__fail(part[t].status, "state %d: %s", part[t].failed, part[t].message);
-            break;
-        }
-    }
-done:
-    for (int i = 0; i < nown; i++)
-        mbd_data_free(own[i]);
-    for (int t = 0; t < nt && c->op == OP_WRENCH && !c->out; t++)
+        if (!(b && b->data))
+            mbd_data_free(part[t].data);
         mbd__free(part[t].tau);
-    if (st == MBD_ERR_NOMEM)
-        return mbd__fail(st, "batch: out of memory for the workspaces");
+    }
+    mbd__free(part);
+    mbd__free(thread);
     return st;
 }
 
