@@ -4,10 +4,9 @@
  *
  * The input is read as a file (fmemopen) record by record; every field goes through
  * csv_parse_double. Contract checked (abort = finding): csv_next returns 1, 0, -1 or -2;
- * a record has at least one field; fields have no surrounding blanks, no comma (unless the
- * input has a quote), and lie
- * inside the line buffer; the record's line number grows; a parsed number is finite; the
- * reader ends (no more records than input lines).
+ * a record has at least one field; fields lie inside the line buffer and, unless the input
+ * has a quote, have no surrounding blanks and no comma; the record's line number grows; a
+ * parsed number is finite; the reader ends (no more records than input lines).
  */
 #include <math.h>
 #include <stddef.h>
