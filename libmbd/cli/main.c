@@ -23,7 +23,7 @@ int main(int argc, char **argv)
         return EXIT_USAGE;
     }
     const char *a = argv[1];
-    if (strcmp(a, "--version") == 0 || strcmp(a, "-V") == 0) {
+    if (strcmp(a, "--version") == 0) {
         printf("mbd %s (libmbd %s)\n", MBD_CLI_VERSION, MBD_CLI_VERSION);
         return EXIT_OK;
     }
