@@ -122,18 +122,16 @@ static inline int eight_digits(const char *p, uint64_t *value)
     return 1;
 }
 
-int num_parse(const char *s, size_t len, double *x)
+int num_parse_prefix(const char *s, const char *end, double *x, const char **stop)
 {
-    if (len == 0)
-        return -1;
-    const char *p = s, *end = s + len;
+    const char *p = s;
     int neg = 0;
     if (*p == '-' || *p == '+') {
         neg = *p == '-';
         p++;
     }
     if (end - p >= 2 && p[0] == '0' && (p[1] == 'x' || p[1] == 'X'))
-        return parse_slow(s, len, x);   /* hexadecimal */
+        return 0;   /* hexadecimal */
     uint64_t w = 0;                     /* the first 19 significant digits */
     int digits = 0, any = 0;
     long long exp10 = 0;
@@ -150,7 +148,7 @@ int num_parse(const char *s, size_t len, double *x)
     }
     for (; p < end && is_digit(*p); p++, any = 1) {
         if (digits == 19)
-            return parse_slow(s, len, x);
+            return 0;
         w = 10 * w + (uint64_t)(*p - '0');
         digits++;
     }
@@ -168,44 +166,46 @@ int num_parse(const char *s, size_t len, double *x)
         }
         for (; p < end && is_digit(*p); p++, any = 1) {
             if (digits == 19)
-                return parse_slow(s, len, x);
+                return 0;
             w = 10 * w + (uint64_t)(*p - '0');
             digits++;
             exp10--;
         }
     }
     if (!any)
-        return parse_slow(s, len, x);   /* inf, nan, blanks, junk: strtod's rules */
+        return 0;   /* inf, nan, blanks, junk: strtod's rules */
     if (p < end && (*p == 'e' || *p == 'E')) {
+        const char *e_at = p;
         p++;
         int eneg = 0;
         if (p < end && (*p == '-' || *p == '+')) {
             eneg = *p == '-';
             p++;
         }
-        if (p == end || !is_digit(*p))
-            return -1;
+        if (p == end || !is_digit(*p)) {
+            *stop = e_at;   /* not an exponent: the number ends before it */
+            return 0;
+        }
         long long e = 0;
         for (; p < end && is_digit(*p); p++)
             if (e < 100000)
                 e = 10 * e + (*p - '0');
         exp10 += eneg ? -e : e;
     }
-    if (p != end)
-        return -1;
+    *stop = p;
     if (w == 0) {
         *x = neg ? -0.0 : 0.0;
-        return 0;
+        return 1;
     }
     /* both w and 10^|exp10| exact: one correctly rounded operation */
     if (w <= (1ull << 53) && exp10 >= -22 && exp10 <= 22) {
         double v = (double)w;
         v = exp10 < 0 ? v / exact_pow10[-exp10] : v * exact_pow10[exp10];
         *x = neg ? -v : v;
-        return 0;
+        return 1;
     }
     if (exp10 < POW10_QMIN || exp10 > 308)
-        return parse_slow(s, len, x);
+        return 0;
     int lz = clz64(w);
     const struct pow10_entry *t = &pow10_table[exp10 - POW10_QMIN];
     uint64_t P[3];
@@ -221,7 +221,7 @@ int num_parse(const char *s, size_t len, double *x)
     else if (rem + 1 < half || (rem + 1 == half && P[1] != UINT64_MAX))
         up = 0;
     else
-        return parse_slow(s, len, x);   /* within the error of a tie */
+        return 0;   /* within the error of a tie */
     mant += (uint64_t)up;
     long long e2 = 138 + top + (long long)t->e - lz;   /* value = mant 2^e2 */
     if (mant == (1ull << 53)) {
@@ -230,11 +230,26 @@ int num_parse(const char *s, size_t len, double *x)
     }
     long long field = e2 + 52 + 1023;
     if (field <= 0 || field >= 2047)
-        return parse_slow(s, len, x);   /* subnormal or overflow */
+        return 0;   /* subnormal or overflow */
     uint64_t bits = ((uint64_t)field << 52) | (mant & ((1ull << 52) - 1)) |
                     ((uint64_t)neg << 63);
     memcpy(x, &bits, sizeof bits);
-    return 0;
+    return 1;
+}
+
+int num_parse(const char *s, size_t len, double *x)
+{
+    if (len == 0)
+        return -1;
+    const char *stop = s;
+    double v;
+    if (num_parse_prefix(s, s + len, &v, &stop) == 1) {
+        if (stop != s + len)
+            return -1;   /* trailing text */
+        *x = v;
+        return 0;
+    }
+    return parse_slow(s, len, x);
 }
 
 /* ---- formatting ---- */

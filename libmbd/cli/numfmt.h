@@ -13,6 +13,13 @@
  * trailing text, NaN, Inf or a number too large for a double. */
 int num_parse(const char *s, size_t len, double *x);
 
+/* The fast path of num_parse, for a reader that finds a field's end as it goes: parses the
+ * plain decimal number at s (reading no further than end) and returns 1 with *x and *stop
+ * (the first character after it), or 0 when it cannot decide there: not a plain decimal
+ * (hexadecimal, inf, a blank), more than 19 digits, or a value whose rounding needs the
+ * exact slow path. On 0 call num_parse on the whole field, which decides every case. */
+int num_parse_prefix(const char *s, const char *end, double *x, const char **stop);
+
 /* Writes x in the fewest significant digits that parse back to exactly x (the one nearest
  * x among those), in plain notation for decimal exponents -5..15 and as d.ddde+XX
  * otherwise; "-0" for negative zero, "inf", "-inf" and "nan" for the non-finite. Returns

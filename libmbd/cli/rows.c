@@ -108,23 +108,26 @@ static int parse_line_fast(worker *W, const char *line, size_t len, int r)
     double *row[3];
     for (int g = 0; g < J->ngroups; g++)
         row[g] = W->in[g] + k * (size_t)(g == 0 ? J->nq : J->nv);
-    const char *p = line;
+    const char *p = line, *end = line + len;
     for (size_t j = 0; j < J->ncol; j++) {
-        const char *f = p;
-        while (*p != ',' && *p != '\0')
-            p++;
         int g = J->col_group[j];
-        if (g >= 0) {
-            if (num_parse(f, (size_t)(p - f), &row[g][J->col_at[j]]) != 0)
+        if (g == COL_SKIP) {
+            const char *comma = memchr(p, ',', (size_t)(end - p));
+            p = comma ? comma : end;
+        } else {
+            /* the number's own end must be the field's */
+            const char *f = p;
+            double v;
+            if (num_parse_prefix(f, end, &v, &p) != 1 || (p != end && *p != ','))
                 return 0;
-        } else if (g == COL_T) {
-            double t;
-            if (num_parse(f, (size_t)(p - f), &t) != 0)
-                return 0;
-            W->t[k] = f;
-            W->tlen[k] = (size_t)(p - f);
+            if (g >= 0) {
+                row[g][J->col_at[j]] = v;
+            } else {
+                W->t[k] = f;
+                W->tlen[k] = (size_t)(p - f);
+            }
         }
-        if (*p == '\0')
+        if (p == end)
             return j + 1 == J->ncol;
         p++;
     }
