@@ -14,7 +14,7 @@ CFLAGS  ?=
 WARN     = -std=c11 -Wall -Wextra -Werror -pedantic -Wmissing-prototypes -Wshadow
 CPPFLAGS_ALL = -D_POSIX_C_SOURCE=200809L -Ilibmbd/include -I/usr/include/suitesparse $(CPPFLAGS)
 CFLAGS_ALL   = $(WARN) $(OPT) -fPIC $(CFLAGS)
-LIBS     = -lexpat -lcholmod -lm
+LIBS     = -lexpat -lcholmod -lm -pthread
 VERSION  = 0.1.0
 
 LIB_SRC  = $(sort $(wildcard libmbd/src/*.c))
@@ -25,7 +25,10 @@ EX_OBJ   = $(EX_SRC:%.c=$(BUILD)/obj/%.o)
 EX_MAINS = $(sort $(wildcard examples/*/main.c))
 EX_BIN   = $(patsubst examples/%/main.c,$(BUILD)/examples/%,$(EX_MAINS))
 CLI_SRC  = $(sort $(wildcard libmbd/cli/*.c))
+CLI_OBJ  = $(CLI_SRC:%.c=$(BUILD)/obj/%.o)
 CLI_BIN  = $(if $(CLI_SRC),$(BUILD)/mbd)
+# the tool's CSV reader, linked by the tests and the fuzz harness too
+CSV_OBJ  = $(BUILD)/obj/libmbd/cli/csv.o $(BUILD)/obj/libmbd/cli/numfmt.o
 TEST_SRC = $(sort $(wildcard tests/test_*.c))
 TEST_BIN = $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
 TEST_COMMON = $(sort $(filter-out tests/test_%,$(wildcard tests/*.c)))
@@ -52,6 +55,7 @@ $(BUILD)/obj/%.o: %.c
 	$(CC) $(CPPFLAGS_ALL) $(CFLAGS_ALL) -MMD -MP -c $< -o $@
 
 $(EX_OBJ): CPPFLAGS_ALL += -Iexamples
+$(BUILD)/obj/libmbd/cli/main.o: CPPFLAGS_ALL += -DMBD_CLI_VERSION='"$(VERSION)"'
 # the library's scalar kernels are written to stay in registers; the SLP vectoriser packs
 # their 3-vectors into pairs, then shuffles and spills them (callgrind: 3 % more instructions
 # on RNEA). Where vectors pay, spatial.h and trig.h write them out.
@@ -71,14 +75,14 @@ $(EXLIB): $(EX_OBJ)
 $(BUILD)/examples/%: examples/%/main.c $(EXLIB) $(STATIC)
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS_ALL) -Iexamples $(CFLAGS_ALL) $< $(EXLIB) $(STATIC) $(LIBS) -o $@
-$(BUILD)/mbd: $(CLI_SRC) $(STATIC)
-	$(CC) $(CPPFLAGS_ALL) $(CFLAGS_ALL) $(CLI_SRC) $(STATIC) $(LIBS) -o $@
+$(BUILD)/mbd: $(CLI_OBJ) $(STATIC)
+	$(CC) $(CFLAGS_ALL) $(CLI_OBJ) $(STATIC) $(LIBS) -o $@
 $(BUILD)/tests/%: tests/%.c $(TEST_COMMON) $(EXLIB) $(STATIC)
 	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS_ALL) -Iexamples -Itests $(CFLAGS_ALL) $< $(TEST_COMMON) $(EXLIB) $(STATIC) -lcmocka $(LIBS) -o $@
+	$(CC) $(CPPFLAGS_ALL) -Iexamples -Itests $(CFLAGS_ALL) $< $(TEST_COMMON) $(TEST_LINK) $(EXLIB) $(STATIC) -lcmocka $(LIBS) -o $@
 $(BUILD)/bench/%: bench/%.c $(BENCH_COMMON) $(EXLIB) $(STATIC)
 	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS_ALL) -Iexamples -Ibench $(CFLAGS_ALL) $< $(BENCH_COMMON) $(EXLIB) $(STATIC) $(LIBS) -o $@
+	$(CC) $(CPPFLAGS_ALL) -Iexamples -Ibench $(CFLAGS_ALL) $< $(BENCH_COMMON) $(BENCH_LINK) $(EXLIB) $(STATIC) $(LIBS) -o $@
 # bench_mujoco builds as a stub where MuJoCo's header is missing: a stamp that changes when
 # the header comes or goes rebuilds it (the package's files keep their old dates)
 MUJOCO_H := $(wildcard /usr/include/mujoco/mujoco.h)
@@ -120,7 +124,7 @@ bench:
 	@$(DEPS) bench
 	@$(MAKE) --no-print-directory BUILD=$(BUILD)/native OPT="$(BENCH_OPT)" bench-run
 	@sh bench/instructions.sh $(BUILD)/bench/instructions.csv
-bench-run: lib $(BENCH_BIN)
+bench-run: lib $(BENCH_BIN) $(CLI_BIN)
 	@for b in $(BENCH_BIN); do echo "== $$b"; MBD_BUILD=$(BUILD) $$b || exit 1; done
 	@if command -v gnuplot >/dev/null; then gnuplot -e "dir='$(BUILD)/bench'" bench/scaling.gp 2>/dev/null && \
 	  echo "plots: $(BUILD)/bench/scaling_chain.png $(BUILD)/bench/scaling_tree.png $(BUILD)/bench/scaling_ratio.png"; fi
@@ -135,9 +139,15 @@ install: lib $(CLI_BIN)
 	sed -e 's|@PREFIX@|$(PREFIX)|' -e 's|@VERSION@|$(VERSION)|' libmbd/tools/libmbd.pc.in \
 	  > $(DESTDIR)$(PREFIX)/lib/pkgconfig/libmbd.pc
 	$(if $(CLI_BIN),install -m 755 $(CLI_BIN) $(DESTDIR)$(PREFIX)/bin/mbd)
+	install -d $(DESTDIR)$(PREFIX)/share/man/man1 $(DESTDIR)$(PREFIX)/share/doc/libmbd/img
+	install -m 644 libmbd/cli/mbd.1 $(DESTDIR)$(PREFIX)/share/man/man1/mbd.1
+	install -m 644 docs/*.md $(DESTDIR)$(PREFIX)/share/doc/libmbd/
+	$(if $(wildcard docs/img/*),install -m 644 docs/img/* $(DESTDIR)$(PREFIX)/share/doc/libmbd/img/)
 uninstall:
 	rm -f $(DESTDIR)$(PREFIX)/include/mbd*.h $(DESTDIR)$(PREFIX)/lib/libmbd.* \
-	  $(DESTDIR)$(PREFIX)/lib/pkgconfig/libmbd.pc $(DESTDIR)$(PREFIX)/bin/mbd
+	  $(DESTDIR)$(PREFIX)/lib/pkgconfig/libmbd.pc $(DESTDIR)$(PREFIX)/bin/mbd \
+	  $(DESTDIR)$(PREFIX)/share/man/man1/mbd.1
+	rm -rf $(DESTDIR)$(PREFIX)/share/doc/libmbd
 clean:
 	rm -rf build build-san build-san-x86-64-v3 build-clang build-avx2
 
@@ -194,7 +204,8 @@ fuzz-link: $(STATIC) $(FUZZ_NAMES:%=$(BUILD)/fuzz/fuzz_%)
 $(BUILD)/fuzz/fuzz_%: tests/fuzz/fuzz_%.c $(STATIC)
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS_ALL) $(HAVE_FLAGS) $(WARN) -O1 -g -fsanitize=fuzzer $(FUZZ_SAN) $< \
-	  $(if $(filter csv,$*),libmbd/cli/csv.c) $(STATIC) $(LIBS) -o $@
+	  $(if $(filter csv,$*),$(CSV_OBJ)) $(STATIC) $(LIBS) -o $@
+$(BUILD)/fuzz/fuzz_csv: $(CSV_OBJ)
 
 # Tests run under memcheck; MBD_BUILD points them at wrappers that start the mbd tool and the
 # examples under memcheck as well, each process logging to build-valgrind/vg/logs/ (a
@@ -225,8 +236,20 @@ tsan:
 clean: clean-reliability
 clean-reliability:
 	rm -rf build-fuzz build-valgrind build-tsan
-# the regression replay compiles the harnesses and the tool's CSV reader in
-$(BUILD)/tests/test_fuzz_regressions: $(wildcard tests/fuzz/*.c) libmbd/cli/csv.c libmbd/cli/csv.h
+# the regression replay links the three harnesses (each entry point renamed) and the tool's
+# CSV reader
+FUZZ_REPLAY_OBJ = $(FUZZ_NAMES:%=$(BUILD)/obj/tests/fuzz/replay_%.o)
+$(BUILD)/obj/tests/fuzz/replay_%.o: tests/fuzz/fuzz_%.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS_ALL) $(HAVE_FLAGS) -DLLVMFuzzerTestOneInput=fuzz_$*_one $(CFLAGS_ALL) -MMD -MP -c $< -o $@
+$(BUILD)/tests/test_fuzz_regressions: $(FUZZ_REPLAY_OBJ) $(CSV_OBJ)
+$(BUILD)/tests/test_fuzz_regressions: private TEST_LINK += $(FUZZ_REPLAY_OBJ) $(CSV_OBJ)
+# the tool's number conversions, timed against the library with the tool itself
+$(BUILD)/bench/bench_cli: $(CSV_OBJ)
+$(BUILD)/bench/bench_cli: private BENCH_LINK += $(CSV_OBJ)
+# the tool's number conversions, tested on their own
+$(BUILD)/tests/test_numfmt: $(CSV_OBJ)
+$(BUILD)/tests/test_numfmt: private TEST_LINK += $(CSV_OBJ)
 
 # Python package (python/, docs/python.md)
 #   make python         the extension and the package in $(BUILD)/python/mbd

@@ -1,9 +1,9 @@
-/* csv.c - CSV records in, all-or-nothing output files out (see csv.h). */
+/* csv.c - CSV records in (see csv.h). */
 #include "csv.h"
+#include "numfmt.h"
 
 #include <errno.h>
 #include <math.h>
-#include <signal.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -48,33 +48,81 @@ static int is_blank(char c)
     return c == ' ' || c == '\t';
 }
 
-/* strips spaces and tabs at both ends, in place */
-static char *trim(char *s)
+/* A field in double quotes (RFC 4180): commas and blanks inside are kept, "" is one quote.
+ * Unquotes in place from q (the opening quote); *end gets the text after the closing quote.
+ * Returns the field, or NULL if the closing quote is missing. */
+static char *unquote(char *q, char **end, size_t *len)
 {
-    while (is_blank(*s))
-        s++;
-    char *e = s + strlen(s);
-    while (e > s && is_blank(e[-1]))
-        e--;
-    *e = '\0';
-    return s;
-}
-
-static int push_field(csv_reader *r, char *f)
-{
-    if (r->nfield == r->cap_field) {
-        size_t cap = r->cap_field ? 2 * r->cap_field : 16;
-        char **p = realloc(r->field, cap * sizeof *p);
-        if (!p)
-            return -1;
-        r->field = p;
-        r->cap_field = cap;
+    char *out = q, *in = q + 1;
+    for (;;) {
+        if (*in == '\0')
+            return NULL;
+        if (*in == '"') {
+            if (in[1] != '"')
+                break;
+            in++;
+        }
+        *out++ = *in++;
     }
-    r->field[r->nfield++] = f;
-    return 0;
+    *end = in + 1;
+    *out = '\0';
+    *len = (size_t)(out - q);
+    return q;
 }
 
-int csv_next(csv_reader *r)
+size_t csv_split(char *line, char **field, size_t *length, size_t cap, size_t *count,
+                 const char **error)
+{
+    size_t n = 0, len = 0;
+    for (char *p = line;; n++) {
+        while (is_blank(*p))
+            p++;
+        char *f, *rest;
+        int quoted = *p == '"';
+        if (quoted) {
+            f = unquote(p, &rest, &len);
+            if (!f) {
+                *error = "no closing quote (a quoted field must end on its line)";
+                *count = n + 1;
+                return n + 1;
+            }
+            while (is_blank(*rest))
+                rest++;
+            if (*rest != ',' && *rest != '\0') {
+                *error = "text after the closing quote";
+                *count = n + 1;
+                return n + 1;
+            }
+        } else {
+            f = p;
+            rest = p;
+            while (*rest != ',' && *rest != '\0')
+                rest++;
+        }
+        int last = *rest == '\0';
+        if (!quoted) {
+            /* a quoted field keeps its blanks; others lose the trailing ones */
+            char *e = rest;
+            while (e > p && is_blank(e[-1]))
+                e--;
+            *e = '\0';
+            len = (size_t)(e - p);
+        }
+        if (n < cap) {
+            field[n] = f;
+            if (length)
+                length[n] = len;
+        }
+        if (last) {
+            *count = n + 1;
+            return 0;
+        }
+        *rest = '\0';
+        p = rest + 1;
+    }
+}
+
+int csv_next_line(csv_reader *r, char **line, size_t *len)
 {
     for (;;) {
         errno = 0;
@@ -100,166 +148,51 @@ int csv_next(csv_reader *r)
         if (n > 0 && r->buf[n - 1] == '\r')
             r->buf[--n] = '\0';
         char *s = r->buf;
-        while (is_blank(*s))
-            s++;
-        if (*s == '\0' || *s == '#')
-            continue;
-
-        /* split at commas, in place */
-        r->nfield = 0;
-        for (char *f = r->buf;;) {
-            char *comma = strchr(f, ',');
-            if (comma)
-                *comma = '\0';
-            if (push_field(r, trim(f)) != 0)
-                return -2;
-            if (!comma)
-                break;
-            f = comma + 1;
+        /* a UTF-8 byte-order mark (spreadsheets write one) is not part of the first field */
+        if (r->line == 1 && n >= 3 && (unsigned char)s[0] == 0xEF &&
+            (unsigned char)s[1] == 0xBB && (unsigned char)s[2] == 0xBF) {
+            s += 3;
+            n -= 3;
         }
+        char *first = s;
+        while (is_blank(*first))
+            first++;
+        if (*first == '\0' || *first == '#')
+            continue;
+        *line = s;
+        *len = (size_t)n;
         return 1;
     }
 }
 
+int csv_next(csv_reader *r)
+{
+    char *line;
+    size_t len;
+    int k = csv_next_line(r, &line, &len);
+    if (k != 1)
+        return k;
+    /* at most one field more than commas */
+    size_t need = 1;
+    for (const char *c = line; (c = strchr(c, ',')) != NULL; c++)
+        need++;
+    if (need > r->cap_field) {
+        char **p = realloc(r->field, need * sizeof *p);
+        if (!p)
+            return -2;
+        r->field = p;
+        r->cap_field = need;
+    }
+    const char *error = NULL;
+    size_t bad = csv_split(line, r->field, NULL, r->cap_field, &r->nfield, &error);
+    if (bad) {
+        fprintf(stderr, "%s:%ld: field %zu: %s\n", r->name, r->line, bad, error);
+        return -1;
+    }
+    return 1;
+}
+
 int csv_parse_double(const char *s, double *x)
 {
-    if (*s == '\0')
-        return -1;
-    char *end;
-    errno = 0;
-    double v = strtod(s, &end);
-    if (end == s || *end != '\0')
-        return -1;
-    /* ERANGE on underflow still gives a usable (subnormal or zero) value; overflow is Inf */
-    if (!isfinite(v))
-        return -1;
-    *x = v;
-    return 0;
-}
-
-/* An interrupted run (Ctrl-C, kill) removes its temporary file too: the handler only calls
- * async-signal-safe functions, then dies of the signal as it would have. */
-static char *volatile pending_tmp;
-
-static void remove_tmp_and_die(int sig)
-{
-    char *tmp = pending_tmp;
-    if (tmp)
-        unlink(tmp);
-    signal(sig, SIG_DFL);
-    raise(sig);
-}
-
-static void watch_signals(void)
-{
-    static const int sigs[] = {SIGINT, SIGTERM, SIGHUP};
-    for (size_t k = 0; k < sizeof sigs / sizeof sigs[0]; k++) {
-        struct sigaction old, sa;
-        if (sigaction(sigs[k], NULL, &old) != 0 || old.sa_handler == SIG_IGN)
-            continue;  /* keep nohup's choice */
-        memset(&sa, 0, sizeof sa);
-        sa.sa_handler = remove_tmp_and_die;
-        sigemptyset(&sa.sa_mask);
-        sigaction(sigs[k], &sa, NULL);
-    }
-}
-
-int out_open(out_file *o, const char *path)
-{
-    memset(o, 0, sizeof *o);
-    if (!path || strcmp(path, "-") == 0) {
-        o->fp = stdout;
-        return 0;
-    }
-    size_t len = strlen(path);
-    if (len == 0 || path[len - 1] == '/') {
-        fprintf(stderr, "mbd: '%s': not a file name\n", path);
-        return -1;
-    }
-    o->path = malloc(len + 1);
-    /* ".NAME.XXXXXX" beside the target, so that rename stays within one file system */
-    o->tmp = malloc(len + 10);
-    if (!o->path || !o->tmp) {
-        fprintf(stderr, "mbd: out of memory\n");
-        goto fail;
-    }
-    memcpy(o->path, path, len + 1);
-    const char *slash = strrchr(path, '/');
-    size_t dirlen = slash ? (size_t)(slash - path) + 1 : 0;
-    memcpy(o->tmp, path, dirlen);
-    sprintf(o->tmp + dirlen, ".%s.XXXXXX", path + dirlen);
-    int fd = mkstemp(o->tmp);
-    if (fd < 0) {
-        fprintf(stderr, "mbd: cannot create a temporary file for '%s': %s\n", path,
-                strerror(errno));
-        goto fail;
-    }
-    /* mkstemp makes the file 0600: give it the permissions a plain fopen would */
-    mode_t mask = umask(0);
-    umask(mask);
-    (void)fchmod(fd, 0666 & ~mask);
-    pending_tmp = o->tmp;
-    watch_signals();
-    o->fp = fdopen(fd, "w");
-    if (!o->fp) {
-        fprintf(stderr, "mbd: '%s': %s\n", o->tmp, strerror(errno));
-        close(fd);
-        remove(o->tmp);
-        pending_tmp = NULL;
-        goto fail;
-    }
-    return 0;
-fail:
-    free(o->path);
-    free(o->tmp);
-    memset(o, 0, sizeof *o);
-    return -1;
-}
-
-int out_commit(out_file *o)
-{
-    if (!o->fp)
-        return -1;
-    if (o->fp == stdout) {
-        o->fp = NULL;
-        if (fflush(stdout) != 0 || ferror(stdout)) {
-            fprintf(stderr, "mbd: error writing to standard output: %s\n", strerror(errno));
-            return -1;
-        }
-        return 0;
-    }
-    int err = 0;
-    if (fflush(o->fp) != 0 || ferror(o->fp))
-        err = errno ? errno : EIO;
-    /* the data must be on disk before the name points at it */
-    if (!err && fsync(fileno(o->fp)) != 0 && errno != EINVAL && errno != EROFS)
-        err = errno;
-    if (fclose(o->fp) != 0 && !err)
-        err = errno ? errno : EIO;
-    o->fp = NULL;
-    if (!err && rename(o->tmp, o->path) != 0)
-        err = errno;
-    if (err) {
-        fprintf(stderr, "mbd: error writing '%s': %s\n", o->path, strerror(err));
-        remove(o->tmp);
-    }
-    pending_tmp = NULL;
-    free(o->path);
-    free(o->tmp);
-    o->path = o->tmp = NULL;
-    return err ? -1 : 0;
-}
-
-void out_abort(out_file *o)
-{
-    if (o->fp && o->fp != stdout) {
-        fclose(o->fp);
-        remove(o->tmp);
-        pending_tmp = NULL;
-    } else if (o->fp == stdout) {
-        fflush(stdout);
-    }
-    free(o->path);
-    free(o->tmp);
-    memset(o, 0, sizeof *o);
+    return num_parse(s, strlen(s), x);
 }
