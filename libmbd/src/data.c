@@ -90,6 +90,7 @@ void mbd_data_free(mbd_data *d)
     mbd__free(d->fd_h);
     mbd__free(d->zero_rates);
     mbd__free(d->trig);
+    mbd__deriv_free(d->deriv);
     mbd__free(d);
 }
 

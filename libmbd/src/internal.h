@@ -185,7 +185,11 @@ struct mbd_data {
     double *Mdiag, *Mdiag0;  /* M's diagonal, then D; M's diagonal kept for the pivot test */
     double *fd_h;            /* h - J^T F for the CRBA path */
     int factor_valid;        /* Mrow, Mdiag hold a factorisation */
+    /* derivatives and regressor (derivatives.c): allocated on their first call */
+    struct mbd__deriv_ws *deriv;
 };
+/* Frees the derivatives' workspace (NULL is fine). */
+void mbd__deriv_free(struct mbd__deriv_ws *w);
 
 /* ---- shared steps of the algorithms ---- */
 #include "joint.h"

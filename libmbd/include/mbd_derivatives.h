@@ -1,0 +1,62 @@
+/*
+ * mbd_derivatives.h - derivatives of the dynamics, the inertial-parameter regressor and
+ * identification of the inertial parameters from measurements.
+ *
+ * Matrices are row-major. Derivatives with respect to q are taken in the velocity space:
+ * column j is d/dt of the function along q (+) t e_j (mbd_integrate_configuration), which for
+ * every joint but the free joint is the partial derivative with respect to q_j; for a free
+ * joint the columns are its translation in parent axes and its rotation about the body's
+ * own axes (the same as its velocity coordinates). The angular entries of tau of a
+ * spherical, floating or free joint are those of mbd_inverse_dynamics (Tait-Bryan joints:
+ * E^T n, conjugate to the angle rates, not torques).
+ */
+#ifndef MBD_DERIVATIVES_H
+#define MBD_DERIVATIVES_H
+
+#include "mbd.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ---- derivatives of inverse and forward dynamics ---------------------------------------- */
+
+/* dtau/dq and dtau/dqd (each nv x nv; either may be NULL) of
+ * tau = mbd_inverse_dynamics(q, qd, qdd, loads) by a recursive algorithm, O(n d) for n DOFs
+ * at tree depth d (dtau/dqdd is the mass matrix). Loads are held as given: a world-axes
+ * point or vector stays fixed in the world while q moves, a body-axes one moves with its
+ * body. qd, qdd may be NULL (zero). */
+MBD_API int mbd_inverse_dynamics_derivatives(const mbd_model *model, mbd_data *data,
+                                             const double *q, const double *qd,
+                                             const double *qdd, const mbd_load *loads,
+                                             int nloads, double *dtau_dq, double *dtau_dqd);
+
+/* The same for the base wrench (mbd_base_wrench: world axes about the world origin,
+ * [torque; force]): dw/dq and dw/dqd, each 6 x nv (either may be NULL). */
+MBD_API int mbd_base_wrench_derivatives(const mbd_model *model, mbd_data *data,
+                                        const double *q, const double *qd, const double *qdd,
+                                        const mbd_load *loads, int nloads, double *dw_dq,
+                                        double *dw_dqd);
+
+/* Derivatives with respect to the loads' vectors at q: dtau/dload (nv x 6 nloads) and the
+ * base wrench's dw/dload (6 x 6 nloads; either may be NULL). Load l's six columns are its
+ * torque (x, y, z) then its force (x, y, z), in the load's vector_axes; the point is held. */
+MBD_API int mbd_load_derivatives(const mbd_model *model, mbd_data *data, const double *q,
+                                 const mbd_load *loads, int nloads, double *dtau_dload,
+                                 double *dw_dload);
+
+/* Forward dynamics qdd = M^-1 (tau + J^T loads - h) (into qdd, which may be NULL) and its
+ * derivatives: dqdd/dq = -M^-1 dtau/dq, dqdd/dqd = -M^-1 dtau/dqd (at that qdd) and
+ * dqdd/dtau = M^-1 (each nv x nv, any may be NULL), through the tree-sparse factorisation of
+ * mbd_mass_factor (whose limit on the factor's size applies). */
+MBD_API int mbd_forward_dynamics_derivatives(const mbd_model *model, mbd_data *data,
+                                             const double *q, const double *qd,
+                                             const double *tau, const mbd_load *loads,
+                                             int nloads, double *qdd, double *dqdd_dq,
+                                             double *dqdd_dqd, double *dqdd_dtau);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* MBD_DERIVATIVES_H */

@@ -1,0 +1,333 @@
+/*
+ * test_derivatives.c - the analytic derivatives of inverse dynamics, of the base wrench,
+ * with respect to the loads and of forward dynamics, against central differences of the
+ * library's own RNEA, ABA and base wrench (independent code paths: body-axes recursions),
+ * and against each other (dqdd/dtau M = I, dqdd/dq = -M^-1 dtau/dq).
+ *
+ * Models: the standard random trees (every joint type but free, fixed and floating roots),
+ * random trees with free joints (quaternions: derivatives along q (+) t e_j), the 7-DOF arm
+ * and the H-drive.
+ */
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <setjmp.h>
+#include <cmocka.h>
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "mbd.h"
+#include "mbd_derivatives.h"
+#include "models/models.h"
+#include "hdrive/hdrive.h"
+#include "testutil.h"
+
+/* 6th-order central differences: truncation ~ h^6, rounding ~ 1e-16 / h */
+#define H_FD 1e-3
+#define RTOL_FD 1e-6
+#define RTOL_EXACT 1e-12
+
+/* ---- the functions differentiated ---- */
+
+typedef struct fd_ctx {
+    const mbd_model *m;
+    mbd_data *d;
+    const double *q, *qd, *qdd, *tau;
+    const mbd_load *loads;
+    int nloads;
+    int dir;          /* the coordinate moved */
+    int what;         /* 0: q, 1: qd, 2: a load's component (dir = 6 l + c) */
+    int output;       /* 0: tau, 1: base wrench, 2: forward dynamics qdd */
+    double *qt, *vt;  /* scratch */
+    mbd_load *lt;
+} fd_ctx;
+
+static void eval(void *vctx, double t, double *out)
+{
+    fd_ctx *c = vctx;
+    const int nv = mbd_model_nv(c->m), nq = mbd_model_nq(c->m);
+    const double *q = c->q, *qd = c->qd;
+    const mbd_load *loads = c->loads;
+    if (c->what == 0) {
+        memset(c->vt, 0, (size_t)nv * sizeof *c->vt);
+        c->vt[c->dir] = 1.0;
+        assert_int_equal(mbd_integrate_configuration(c->m, c->q, c->vt, t, c->qt), MBD_OK);
+        q = c->qt;
+    } else if (c->what == 1) {
+        memcpy(c->vt, c->qd, (size_t)nv * sizeof *c->vt);
+        c->vt[c->dir] += t;
+        qd = c->vt;
+    } else {
+        memcpy(c->lt, c->loads, (size_t)c->nloads * sizeof *c->lt);
+        mbd_load *L = &c->lt[c->dir / 6];
+        int k = c->dir % 6;
+        if (k < 3)
+            L->torque[k] += t;
+        else
+            L->force[k - 3] += t;
+        loads = c->lt;
+    }
+    (void)nq;
+    if (c->output == 2) {
+        assert_int_equal(mbd_forward_dynamics(c->m, c->d, q, qd, c->tau, loads, c->nloads, out),
+                         MBD_OK);
+        return;
+    }
+    double *tau = tu_alloc(nv ? nv : 1);
+    assert_true(mbd_inverse_dynamics(c->m, c->d, q, qd, c->qdd, loads, c->nloads, tau) >= 0);
+    if (c->output == 0)
+        memcpy(out, tau, (size_t)nv * sizeof *out);
+    else
+        assert_int_equal(mbd_base_wrench(c->m, c->d, NULL, out), MBD_OK);
+    free(tau);
+}
+
+/* the numeric Jacobian (rows x ncols, row-major) of the output along each direction */
+static void fd_jacobian(fd_ctx *c, int rows, int ncols, double *J)
+{
+    double *col = tu_alloc(rows);
+    for (int j = 0; j < ncols; j++) {
+        c->dir = j;
+        tu_fd_derivative(eval, c, rows, H_FD, 6, col);
+        for (int r = 0; r < rows; r++)
+            J[(size_t)r * ncols + j] = col[r];
+    }
+    free(col);
+}
+
+/* random loads of every kind of axes on random bodies */
+static void random_loads(const mbd_model *m, unsigned *seed, mbd_load *loads, int n)
+{
+    for (int l = 0; l < n; l++) {
+        mbd_load *L = &loads[l];
+        memset(L, 0, sizeof *L);
+        L->body = tu_uniform_int(seed, mbd_model_body_count(m));
+        L->point_axes = (l & 1) ? MBD_AXES_WORLD : MBD_AXES_BODY;
+        L->vector_axes = (l & 2) ? MBD_AXES_WORLD : MBD_AXES_BODY;
+        tu_uniform_vec(seed, L->point, 3, -0.5, 0.5);
+        tu_uniform_vec(seed, L->force, 3, -3.0, 3.0);
+        tu_uniform_vec(seed, L->torque, 3, -1.0, 1.0);
+    }
+}
+
+/* All the derivatives of one model at one random state against differences. */
+static void check_model(const mbd_model *m, mbd_data *d, unsigned seed, int nloads,
+                        const char *label)
+{
+    const int nv = mbd_model_nv(m), nq = mbd_model_nq(m);
+    const size_t nn = (size_t)nv * (size_t)nv;
+    double *q = tu_alloc(nq), *qd = tu_alloc(nv), *qdd = tu_alloc(nv), *tau = tu_alloc(nv);
+    double *A = tu_alloc((int)nn), *B = tu_alloc((int)nn), *N = tu_alloc((int)nn);
+    double *Wq = tu_alloc(6 * nv), *Wv = tu_alloc(6 * nv), *Nw = tu_alloc(6 * nv);
+    mbd_load loads[4], lt[4];
+    char what[160];
+    models_random_state(m, &seed, q, qd, qdd);
+    random_loads(m, &seed, loads, nloads);
+    fd_ctx c = { m, d, q, qd, qdd, tau, loads, nloads, 0, 0, 0, tu_alloc(nq), tu_alloc(nv), lt };
+
+    TU_OK(mbd_inverse_dynamics_derivatives(m, d, q, qd, qdd, loads, nloads, A, B));
+    TU_OK(mbd_base_wrench_derivatives(m, d, q, qd, qdd, loads, nloads, Wq, Wv));
+
+    c.what = 0; c.output = 0;
+    fd_jacobian(&c, nv, nv, N);
+    snprintf(what, sizeof what, "dtau/dq %s", label);
+    TU_ASSERT_CLOSE(what, A, N, (int)nn, RTOL_FD, 1.0);
+    c.what = 1;
+    fd_jacobian(&c, nv, nv, N);
+    snprintf(what, sizeof what, "dtau/dqd %s", label);
+    TU_ASSERT_CLOSE(what, B, N, (int)nn, RTOL_FD, 1.0);
+    c.what = 0; c.output = 1;
+    fd_jacobian(&c, 6, nv, Nw);
+    snprintf(what, sizeof what, "dbase/dq %s", label);
+    TU_ASSERT_CLOSE(what, Wq, Nw, 6 * nv, RTOL_FD, 1.0);
+    c.what = 1;
+    fd_jacobian(&c, 6, nv, Nw);
+    snprintf(what, sizeof what, "dbase/dqd %s", label);
+    TU_ASSERT_CLOSE(what, Wv, Nw, 6 * nv, RTOL_FD, 1.0);
+
+    if (nloads) {   /* linear in the loads: the differences are exact up to rounding */
+        double *Tl = tu_alloc(nv * 6 * nloads), *Wl = tu_alloc(36 * nloads);
+        double *Nl = tu_alloc(nv * 6 * nloads), *Nwl = tu_alloc(36 * nloads);
+        TU_OK(mbd_load_derivatives(m, d, q, loads, nloads, Tl, Wl));
+        c.what = 2; c.output = 0;
+        fd_jacobian(&c, nv, 6 * nloads, Nl);
+        snprintf(what, sizeof what, "dtau/dload %s", label);
+        TU_ASSERT_CLOSE(what, Tl, Nl, nv * 6 * nloads, 1e-9, 1.0);
+        c.output = 1;
+        fd_jacobian(&c, 6, 6 * nloads, Nwl);
+        snprintf(what, sizeof what, "dbase/dload %s", label);
+        TU_ASSERT_CLOSE(what, Wl, Nwl, 36 * nloads, 1e-9, 1.0);
+        free(Tl); free(Wl); free(Nl); free(Nwl);
+    }
+
+    /* forward dynamics at tau = RNEA(q, qd, qdd): qdd comes back */
+    double *Fq = tu_alloc((int)nn), *Fv = tu_alloc((int)nn), *Mi = tu_alloc((int)nn);
+    double *M = tu_alloc((int)nn), *P = tu_alloc((int)nn), *acc = tu_alloc(nv);
+    assert_true(mbd_inverse_dynamics(m, d, q, qd, qdd, loads, nloads, tau) >= 0);
+    int rc = mbd_forward_dynamics_derivatives(m, d, q, qd, tau, loads, nloads, acc, Fq, Fv, Mi);
+    if (rc == MBD_ERR_SINGULAR) {   /* a massless leaf: M is singular, nothing to compare */
+        goto done;
+    }
+    TU_OK(rc);
+    snprintf(what, sizeof what, "fd qdd %s", label);
+    TU_ASSERT_CLOSE(what, acc, qdd, nv, 1e-9, 1.0);
+    TU_OK(mbd_mass_matrix(m, d, q, M));
+
+    for (int r = 0; r < nv; r++)
+        for (int k = 0; k < nv; k++) {
+            double s = 0.0;
+            for (int l = 0; l < nv; l++)
+                s += Mi[(size_t)r * nv + l] * M[(size_t)l * nv + k];
+            P[(size_t)r * nv + k] = s - (r == k);
+        }
+    for (size_t k = 0; k < nn; k++)
+        assert_true(fabs(P[k]) < RTOL_EXACT * 100);
+    /* -M dqdd/dq = dtau/dq exactly (same algebra), and against differences of ABA */
+    for (int r = 0; r < nv; r++)
+        for (int k = 0; k < nv; k++) {
+            double s = 0.0, t = 0.0;
+            for (int l = 0; l < nv; l++) {
+                s += M[(size_t)r * nv + l] * Fq[(size_t)l * nv + k];
+                t += M[(size_t)r * nv + l] * Fv[(size_t)l * nv + k];
+            }
+            P[(size_t)r * nv + k] = -s;
+            N[(size_t)r * nv + k] = -t;
+        }
+    snprintf(what, sizeof what, "-M dqdd/dq = dtau/dq %s", label);
+    TU_ASSERT_CLOSE(what, P, A, (int)nn, 1e-9, 1.0);
+    snprintf(what, sizeof what, "-M dqdd/dqd = dtau/dqd %s", label);
+    TU_ASSERT_CLOSE(what, N, B, (int)nn, 1e-9, 1.0);
+    c.output = 2; c.what = 0;
+    fd_jacobian(&c, nv, nv, N);
+    snprintf(what, sizeof what, "dqdd/dq %s", label);
+    TU_ASSERT_CLOSE(what, Fq, N, (int)nn, RTOL_FD, 1.0);
+    c.what = 1;
+    fd_jacobian(&c, nv, nv, N);
+    snprintf(what, sizeof what, "dqdd/dqd %s", label);
+    TU_ASSERT_CLOSE(what, Fv, N, (int)nn, RTOL_FD, 1.0);
+done:
+    free(Fq); free(Fv); free(Mi); free(M); free(P); free(acc);
+    free(q); free(qd); free(qdd); free(tau); free(A); free(B); free(N);
+    free(Wq); free(Wv); free(Nw); free(c.qt); free(c.vt);
+}
+
+static void test_random_trees(void **state)
+{
+    (void)state;
+    for (int k = 0; k < tu_case_count(); k++) {
+        tu_case c;
+        mbd_model *m;
+        mbd_data *d;
+        tu_case_build(k, &c, &m, &d);
+        if (c.n <= 24)   /* the 40-body trees take long at O(n^3) differences */
+            check_model(m, d, c.seed ^ 0x2545f491u, (k % 3 == 0) ? 4 : 0, c.label);
+        mbd_data_free(d);
+        mbd_model_free(m);
+    }
+}
+
+/* a copy of a model with its spherical and floating joints made free joints (the random
+ * tree builder draws no free joints) */
+static mbd_model *with_free_joints(const mbd_model *src)
+{
+    mbd_model *m = mbd_model_create();
+    assert_non_null(m);
+    double g[3];
+    mbd_model_gravity(src, g);
+    TU_OK(mbd_model_set_gravity(m, g));
+    for (int i = 0; i < mbd_model_body_count(src); i++) {
+        mbd_body_def def;
+        TU_OK(mbd_body_def_get(src, i, &def));
+        if (def.joint == MBD_JOINT_SPHERICAL || def.joint == MBD_JOINT_FLOATING)
+            def.joint = MBD_JOINT_FREE;
+        TU_OK(mbd_model_add_body(m, &def, NULL));
+    }
+    TU_OK(mbd_model_finalize(m));
+    return m;
+}
+
+static void test_free_joints(void **state)
+{
+    (void)state;
+    const int masks[2] = { 1 << MBD_JOINT_FLOATING,
+                           (1 << MBD_JOINT_REVOLUTE) | (1 << MBD_JOINT_PRISMATIC) |
+                           (1 << MBD_JOINT_HELICAL) | (1 << MBD_JOINT_SPHERICAL) |
+                           (1 << MBD_JOINT_FLOATING) | (1 << MBD_JOINT_FIXED) };
+    const int sizes[4] = { 1, 2, 5, 12 };
+    for (int mi = 0; mi < 2; mi++)
+        for (int s = 0; s < 4; s++)
+            for (int fl = 0; fl < 2; fl++) {
+                mbd_model *src = NULL;
+                unsigned seed = 1000u + 37u * (unsigned)(mi * 8 + s * 2 + fl);
+                assert_true(models_random_tree(sizes[s], seed, masks[mi], fl, &src) >= 0);
+                mbd_model *m = with_free_joints(src);
+                mbd_model_free(src);
+                mbd_data *d = mbd_data_create(m);
+                assert_non_null(d);
+                char label[64];
+                snprintf(label, sizeof label, "free mask %d n %d %s", mi, sizes[s],
+                         fl ? "free root" : "fixed");
+                check_model(m, d, seed, s % 2 ? 4 : 0, label);
+                mbd_data_free(d);
+                mbd_model_free(m);
+            }
+}
+
+static void test_arm_and_hdrive(void **state)
+{
+    (void)state;
+    mbd_model *m = NULL;
+    TU_OK(models_arm7(&m));
+    mbd_data *d = mbd_data_create(m);
+    check_model(m, d, 7u, 0, "arm7");
+    check_model(m, d, 8u, 4, "arm7 loads");
+    mbd_data_free(d);
+    mbd_model_free(m);
+    hdrive_params p;
+    hdrive_default_params(&p);
+    TU_OK(hdrive_build_model(&p, &m));
+    d = mbd_data_create(m);
+    check_model(m, d, 9u, 0, "hdrive");
+    check_model(m, d, 10u, 4, "hdrive loads");
+    mbd_data_free(d);
+    mbd_model_free(m);
+}
+
+/* dtau/dqd is linear in qd and vanishes at rest; at rest dtau/dq is the gravity term's
+ * derivative alone, which qdd changes only through M(q) */
+static void test_rest_and_errors(void **state)
+{
+    (void)state;
+    mbd_model *m = NULL;
+    TU_OK(models_arm7(&m));
+    mbd_data *d = mbd_data_create(m);
+    double q[7] = { 0.1, -0.2, 0.3, -1.2, 0.2, 1.0, -0.4 }, B[49], A[49];
+    TU_OK(mbd_inverse_dynamics_derivatives(m, d, q, NULL, NULL, NULL, 0, A, B));
+    assert_true(tu_max_abs(B, 49) == 0.0);
+    assert_true(tu_max_abs(A, 49) > 0.1);
+    assert_int_equal(mbd_inverse_dynamics_derivatives(m, d, NULL, NULL, NULL, NULL, 0, A, B),
+                     MBD_ERR_NULL);
+    q[3] = NAN;
+    assert_int_equal(mbd_inverse_dynamics_derivatives(m, d, q, NULL, NULL, NULL, 0, A, B),
+                     MBD_ERR_NONFINITE);
+    assert_int_equal(mbd_base_wrench_derivatives(NULL, d, q, NULL, NULL, NULL, 0, A, B),
+                     MBD_ERR_NULL);
+    mbd_data_free(d);
+    mbd_model_free(m);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_random_trees),
+        cmocka_unit_test(test_free_joints),
+        cmocka_unit_test(test_arm_and_hdrive),
+        cmocka_unit_test(test_rest_and_errors),
+    };
+    int rc = cmocka_run_group_tests(tests, NULL, NULL);
+    tu_print_margins();
+    return rc;
+}
