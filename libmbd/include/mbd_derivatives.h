@@ -55,6 +55,30 @@ MBD_API int mbd_forward_dynamics_derivatives(const mbd_model *model, mbd_data *d
                                              int nloads, double *qdd, double *dqdd_dq,
                                              double *dqdd_dqd, double *dqdd_dtau);
 
+/* ---- the inertial-parameter regressor ----------------------------------------------------- *
+ * Body i's ten inertial parameters, at pi + 10 i, in this order: m, m c_x, m c_y, m c_z,
+ * then the inertia about the body origin in body axes, I_xx, I_xy, I_xz, I_yy, I_yz, I_zz
+ * (the model's c and inertia are about the centre of mass: I_o = I_c + m (|c|^2 1 - c c^T)).
+ * tau and the base wrench are linear in them. */
+
+/* Y (nv x 10 nbody) with tau = Y pi = mbd_inverse_dynamics(q, qd, qdd) without loads, and
+ * Y_base (6 x 10 nbody) with Y_base pi = mbd_base_wrench (world axes about the world origin,
+ * [torque; force]); either may be NULL; qd, qdd may be NULL (zero). Loads, which do not
+ * depend on the parameters, add -J^T F to tau and -F to the base wrench. */
+MBD_API int mbd_regressor(const mbd_model *model, mbd_data *data, const double *q,
+                          const double *qd, const double *qdd, double *Y, double *Y_base);
+
+/* The model's parameter vector (10 nbody). */
+MBD_API int mbd_model_parameters(const mbd_model *model, double *pi);
+
+/* A new finalised model, the same as model but with the inertial parameters pi (its bodies'
+ * mass, centre of mass and inertia about it), in *out (free with mbd_model_free). The
+ * library's inertia checks apply: MBD_ERR_INERTIA for a negative mass, a first moment
+ * without mass or an indefinite inertia (the message names the body), MBD_WARNING when a
+ * body was added with a warning (triangle inequality; the model is built). */
+MBD_API int mbd_model_with_parameters(const mbd_model *model, const double *pi,
+                                      mbd_model **out);
+
 #ifdef __cplusplus
 }
 #endif

@@ -1,0 +1,164 @@
+/*
+ * test_regressor.c - the inertial-parameter regressor against RNEA and the base wrench
+ * (Y pi = tau, Y_base pi = w to 1e-12 on random trees of every joint type, free joints
+ * included, the arm and the H-drive), the parameter vector and its round trip through a
+ * model, and the regressor's structure (a body's columns vanish in the rows of DOFs that
+ * do not carry it).
+ */
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <setjmp.h>
+#include <cmocka.h>
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "mbd.h"
+#include "mbd_derivatives.h"
+#include "models/models.h"
+#include "hdrive/hdrive.h"
+#include "testutil.h"
+
+#define RTOL_EXACT 1e-12
+
+static void check_model(const mbd_model *m, unsigned seed, const char *label)
+{
+    mbd_data *d = mbd_data_create(m);
+    assert_non_null(d);
+    const int nv = mbd_model_nv(m), nq = mbd_model_nq(m), nb = mbd_model_body_count(m);
+    const int np = 10 * nb;
+    double *q = tu_alloc(nq), *qd = tu_alloc(nv), *qdd = tu_alloc(nv), *tau = tu_alloc(nv);
+    double *Y = tu_alloc(nv * np), *Yb = tu_alloc(6 * np), *pi = tu_alloc(np);
+    double *t2 = tu_alloc(nv), w[6], w2[6];
+    char what[160];
+    TU_OK(mbd_model_parameters(m, pi));
+    for (int rep = 0; rep < 3; rep++) {
+        models_random_state(m, &seed, q, qd, qdd);
+        TU_OK(mbd_regressor(m, d, q, qd, qdd, Y, Yb));
+        assert_true(mbd_inverse_dynamics(m, d, q, qd, qdd, NULL, 0, tau) >= 0);
+        TU_OK(mbd_base_wrench(m, d, NULL, w));
+        tu_matvec(t2, Y, pi, nv, np);
+        tu_matvec(w2, Yb, pi, 6, np);
+        snprintf(what, sizeof what, "Y pi = tau %s", label);
+        TU_ASSERT_CLOSE(what, t2, tau, nv, RTOL_EXACT, 1.0);
+        snprintf(what, sizeof what, "Y_base pi = w %s", label);
+        TU_ASSERT_CLOSE(what, w2, w, 6, RTOL_EXACT, 1.0);
+        /* rows of DOFs that do not carry body i are zero in its columns */
+        for (int i = 0; i < nb; i++)
+            for (int j = 0; j < nb; j++) {
+                int carries = 0;
+                for (int b = i; b >= 0; b = mbd_body_parent(m, b))
+                    carries |= b == j;
+                if (carries)
+                    continue;
+                for (int k = 0; k < mbd_body_dof_count(m, j); k++)
+                    for (int c = 0; c < 10; c++)
+                        assert_true(Y[(size_t)(mbd_body_dof_address(m, j) + k) * np + 10 * i + c] == 0.0);
+            }
+    }
+    /* the round trip: the same parameters from the rebuilt model, the same tau */
+    mbd_model *m2 = NULL;
+    assert_true(mbd_model_with_parameters(m, pi, &m2) >= 0);
+    double *pi2 = tu_alloc(np);
+    TU_OK(mbd_model_parameters(m2, pi2));
+    snprintf(what, sizeof what, "parameters round trip %s", label);
+    TU_ASSERT_CLOSE(what, pi2, pi, np, 1e-14, 1.0);
+    mbd_data *d2 = mbd_data_create(m2);
+    assert_true(mbd_inverse_dynamics(m2, d2, q, qd, qdd, NULL, 0, t2) >= 0);
+    snprintf(what, sizeof what, "rebuilt model tau %s", label);
+    TU_ASSERT_CLOSE(what, t2, tau, nv, RTOL_EXACT, 1.0);
+    mbd_data_free(d2);
+    mbd_model_free(m2);
+    free(pi2);
+    free(q); free(qd); free(qdd); free(tau); free(Y); free(Yb); free(pi); free(t2);
+    mbd_data_free(d);
+}
+
+static void test_random_trees(void **state)
+{
+    (void)state;
+    for (int k = 0; k < tu_case_count(); k++) {
+        tu_case c;
+        mbd_model *m;
+        mbd_data *d;
+        tu_case_build(k, &c, &m, &d);
+        mbd_data_free(d);
+        check_model(m, c.seed, c.label);
+        mbd_model_free(m);
+    }
+}
+
+static void test_free_joint(void **state)
+{
+    (void)state;
+    mbd_model *m = mbd_model_create();
+    mbd_body_def b = mbd_body_default();
+    b.joint = MBD_JOINT_FREE;
+    b.mass = 2.0;
+    b.com[0] = 0.1; b.com[1] = -0.05; b.com[2] = 0.2;
+    double I[9] = { 0.05, 0.001, 0.002, 0.001, 0.06, -0.003, 0.002, -0.003, 0.07 };
+    memcpy(b.inertia, I, sizeof I);
+    TU_OK(mbd_model_add_body(m, &b, NULL));
+    b.parent = 0;
+    b.joint = MBD_JOINT_REVOLUTE;
+    b.pos[0] = 0.3;
+    b.axis[0] = 0.0; b.axis[1] = 1.0; b.axis[2] = 0.0;
+    TU_OK(mbd_model_add_body(m, &b, NULL));
+    b.parent = 1;
+    b.joint = MBD_JOINT_FREE;
+    TU_OK(mbd_model_add_body(m, &b, NULL));
+    TU_OK(mbd_model_finalize(m));
+    check_model(m, 77u, "free joints");
+    mbd_model_free(m);
+}
+
+static void test_arm_and_hdrive(void **state)
+{
+    (void)state;
+    mbd_model *m = NULL;
+    TU_OK(models_arm7(&m));
+    check_model(m, 5u, "arm7");
+    mbd_model_free(m);
+    hdrive_params p;
+    hdrive_default_params(&p);
+    TU_OK(hdrive_build_model(&p, &m));
+    check_model(m, 6u, "hdrive");
+    mbd_model_free(m);
+}
+
+static void test_bad_parameters(void **state)
+{
+    (void)state;
+    mbd_model *m = NULL, *m2 = NULL;
+    TU_OK(models_arm7(&m));
+    double pi[70];
+    TU_OK(mbd_model_parameters(m, pi));
+    pi[20] = -1.0;   /* body 2's mass */
+    assert_int_equal(mbd_model_with_parameters(m, pi, &m2), MBD_ERR_INERTIA);
+    assert_null(m2);
+    assert_non_null(strstr(mbd_last_message(), "mass"));
+    TU_OK(mbd_model_parameters(m, pi));
+    pi[14] = -5.0;   /* body 1's I_xx: indefinite */
+    assert_true(mbd_model_with_parameters(m, pi, &m2) < 0);
+    assert_null(m2);
+    pi[14] = NAN;
+    assert_int_equal(mbd_model_with_parameters(m, pi, &m2), MBD_ERR_NONFINITE);
+    assert_int_equal(mbd_regressor(m, NULL, pi, NULL, NULL, pi, NULL), MBD_ERR_NULL);
+    mbd_model_free(m);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_random_trees),
+        cmocka_unit_test(test_free_joint),
+        cmocka_unit_test(test_arm_and_hdrive),
+        cmocka_unit_test(test_bad_parameters),
+    };
+    int rc = cmocka_run_group_tests(tests, NULL, NULL);
+    tu_print_margins();
+    return rc;
+}
