@@ -79,6 +79,47 @@ MBD_API int mbd_model_parameters(const mbd_model *model, double *pi);
 MBD_API int mbd_model_with_parameters(const mbd_model *model, const double *pi,
                                       mbd_model **out);
 
+/* ---- base parameters and identification ------------------------------------------------- *
+ * A stacked regressor W (rows x cols, row-major) is the rows of Y or Y_base over many
+ * samples, for the columns of the parameters to identify (10 per body, the order above).
+ * These functions are not for control loops: they allocate their scratch. */
+
+/* The base parameters of W: QR with column pivoting finds its rank r (columns whose pivot is
+ * above tol times the first; tol <= 0: 1e-9) and r independent columns (independent, r
+ * entries of cols); K (r x cols, row-major; room for cols x cols) maps parameters to base
+ * parameters, beta = K pi, with W pi = W[:, independent] beta for every pi. */
+MBD_API int mbd_base_parameters(const double *W, int rows, int cols, double tol, int *rank,
+                                int *independent, double *K);
+
+typedef struct mbd_identification {
+    int rank;              /* number of base parameters */
+    double condition;      /* 2-norm condition number of the weighted base regressor */
+    double residual_rms;   /* weighted RMS of W_B beta - y */
+    int physical;          /* 1 if the least-squares parameters (nearest the prior) are physical */
+    double min_eigenvalue; /* their smallest pseudo-inertia eigenvalue (kg m^2): < 0 not physical */
+    int worst_body;        /* the body (column block) where it is, or -1 */
+    int iterations;        /* projections used when not physical (0 otherwise) */
+    double base_mismatch;  /* |K pi - beta| / |beta| for the returned pi */
+} mbd_identification;
+
+/* Weighted least squares for the base parameters: beta (rank entries) minimises
+ * sum_i weights_i (W_B beta - y)_i^2 (weights NULL: all 1), W_B = W[:, independent], then,
+ * if pi is not NULL (cols a multiple of 10), full parameters pi (cols) that are physical:
+ * each body's pseudo-inertia [tr(I)/2 1 - I, m c; (m c)^T, m] positive semi-definite
+ * (mass >= 0, inertia PSD with the triangle inequality). Among the parameters with K pi =
+ * beta, the one nearest pi_prior (NULL: zero) in the pseudo-inertias' Frobenius norm; if it
+ * is not physical, the nearest physical one (Dykstra's alternating projections), and
+ * MBD_WARNING with the report saying by how much (min_eigenvalue, base_mismatch). The
+ * report may be NULL. */
+MBD_API int mbd_identify(const double *W, const double *y, const double *weights, int rows,
+                         int cols, const double *K, const int *independent, int rank,
+                         const double *pi_prior, double *beta, double *pi,
+                         mbd_identification *report);
+
+/* Smallest eigenvalue of the pseudo-inertias of nbody bodies' parameters (body: where). */
+MBD_API int mbd_pseudo_inertia_min_eigenvalue(const double *pi, int nbody, double *min_eig,
+                                              int *body);
+
 #ifdef __cplusplus
 }
 #endif

@@ -1,0 +1,256 @@
+/*
+ * test_identify.c - base parameters and identification: the planar two-link arm's base
+ * parameters against the textbook closed form, the H-drive's base parameters recovered from
+ * noise-free platform wrenches and from noise-free motor forces (1e-9 relative), and the
+ * physical projection of a fit that is not physical.
+ */
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <setjmp.h>
+#include <cmocka.h>
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "mbd.h"
+#include "mbd_derivatives.h"
+#include "models/models.h"
+#include "hdrive/hdrive.h"
+#include "testutil.h"
+
+/* the rank of a row-major matrix by the library's pivoted QR */
+static int rank_of(const double *A, int rows, int cols)
+{
+    int rank = 0, *ind = calloc((size_t)cols, sizeof *ind);
+    double *K = tu_alloc(cols * cols);
+    TU_OK(mbd_base_parameters(A, rows, cols, 1e-9, &rank, ind, K));
+    free(ind);
+    free(K);
+    return rank;
+}
+
+/* Planar 2R arm in the x-y plane (joints about z, link 1 of length l along x), gravity in
+ * the plane. The base parameters (Khalil and Dombre, "Modeling, identification and control
+ * of robots", the planar 2R example) are ZZ1 + m2 l^2, MX1 + m2 l, MY1, ZZ2, MX2, MY2. */
+static void test_planar_two_link(void **state)
+{
+    (void)state;
+    const double l = 0.7;
+    mbd_model *m = mbd_model_create();
+    double g[3] = { 0.0, -9.81, 0.0 };
+    TU_OK(mbd_model_set_gravity(m, g));
+    mbd_body_def b = mbd_body_default();
+    b.joint = MBD_JOINT_REVOLUTE;
+    b.mass = 2.0;
+    b.com[0] = 0.3; b.com[1] = 0.02;
+    double I[9] = { 0.01, 0, 0, 0, 0.08, 0, 0, 0, 0.085 };
+    memcpy(b.inertia, I, sizeof I);
+    TU_OK(mbd_model_add_body(m, &b, NULL));
+    b.parent = 0;
+    b.pos[0] = l;
+    b.mass = 1.2;
+    b.com[0] = 0.25; b.com[1] = -0.03;
+    TU_OK(mbd_model_add_body(m, &b, NULL));
+    TU_OK(mbd_model_finalize(m));
+    mbd_data *d = mbd_data_create(m);
+    const int ns = 40, rows = 2 * ns, cols = 20;
+    double *W = tu_alloc(rows * cols);
+    unsigned seed = 3u;
+    for (int s = 0; s < ns; s++) {
+        double q[2], qd[2], qdd[2];
+        models_random_state(m, &seed, q, qd, qdd);
+        TU_OK(mbd_regressor(m, d, q, qd, qdd, W + (size_t)2 * s * cols, NULL));
+    }
+    int rank, ind[20];
+    double K[400];
+    TU_OK(mbd_base_parameters(W, rows, cols, 0.0, &rank, ind, K));
+    assert_int_equal(rank, 6);
+    /* the closed form's six functionals (parameter order m, mcx, mcy, mcz, Ixx, Ixy, Ixz,
+       Iyy, Iyz, Izz per body) span the same rows as K: stacked, the rank stays 6 */
+    double C[6 * 20] = { 0 };
+    C[0 * 20 + 9] = 1.0;  C[0 * 20 + 10] = l * l;   /* ZZ1 + m2 l^2 */
+    C[1 * 20 + 1] = 1.0;  C[1 * 20 + 10] = l;       /* MX1 + m2 l */
+    C[2 * 20 + 2] = 1.0;                            /* MY1 */
+    C[3 * 20 + 19] = 1.0;                           /* ZZ2 */
+    C[4 * 20 + 11] = 1.0;                           /* MX2 */
+    C[5 * 20 + 12] = 1.0;                           /* MY2 */
+    assert_int_equal(rank_of(C, 6, 20), 6);
+    double KC[12 * 20];
+    memcpy(KC, K, sizeof(double) * 6 * 20);
+    memcpy(KC + 6 * 20, C, sizeof C);
+    assert_int_equal(rank_of(KC, 12, 20), 6);
+    /* and W pi = W_B (K pi) for a random pi */
+    double pi[20], beta[6], y1[80], y2[80];
+    tu_uniform_vec(&seed, pi, 20, -1.0, 1.0);
+    for (int i = 0; i < 6; i++) {
+        beta[i] = 0.0;
+        for (int j = 0; j < 20; j++)
+            beta[i] += K[i * 20 + j] * pi[j];
+    }
+    for (int r = 0; r < rows; r++) {
+        y1[r] = y2[r] = 0.0;
+        for (int j = 0; j < 20; j++)
+            y1[r] += W[r * 20 + j] * pi[j];
+        for (int i = 0; i < 6; i++)
+            y2[r] += W[r * 20 + ind[i]] * beta[i];
+    }
+    TU_ASSERT_CLOSE("W pi = W_B K pi", y2, y1, rows, 1e-12, 1.0);
+    free(W);
+    mbd_data_free(d);
+    mbd_model_free(m);
+}
+
+/* The H-drive's manipulator (beam and arm, bodies 1 and 2) from noise-free data on random
+ * states: the wrench it takes from the platform (the beam's joint wrench, world axes about
+ * the world origin), and separately the motor forces (tau of y_LM and phi_RM). */
+static void hdrive_case(int from_wrench)
+{
+    hdrive_params hp;
+    hdrive_default_params(&hp);
+    mbd_model *m = NULL;
+    TU_OK(hdrive_build_model(&hp, &m));
+    mbd_data *d = mbd_data_create(m);
+    const int nb = 3, np = 10 * nb, cols = 20, per = from_wrench ? 6 : 2, ns = 200;
+    const int rows = per * ns;
+    double *W = tu_alloc(rows * cols), *y = tu_alloc(rows), *Y = tu_alloc(8 * np);
+    double *Yb = tu_alloc(6 * np), pi[30];
+    TU_OK(mbd_model_parameters(m, pi));
+    unsigned seed = 11u;
+    for (int s = 0; s < ns; s++) {
+        double q[8], qd[8], qdd[8], tau[8], w[6];
+        static const double origin[3] = { 0, 0, 0 };
+        models_random_state(m, &seed, q, qd, qdd);
+        TU_OK(mbd_regressor(m, d, q, qd, qdd, Y, Yb));
+        assert_true(mbd_inverse_dynamics(m, d, q, qd, qdd, NULL, 0, tau) >= 0);
+        TU_OK(mbd_joint_wrench(m, d, HDRIVE_BEAM, MBD_AXES_WORLD, origin, w));
+        for (int r = 0; r < per; r++) {
+            const double *src = from_wrench ? Yb + (size_t)r * np : Y + (size_t)(6 + r) * np;
+            memcpy(W + (size_t)(per * s + r) * cols, src + 10, cols * sizeof *W);
+            y[per * s + r] = from_wrench ? w[r] : tau[6 + r];
+        }
+    }
+    int rank, ind[20];
+    double K[400], beta[20], truth[20], pi_id[20];
+    TU_OK(mbd_base_parameters(W, rows, cols, 0.0, &rank, ind, K));
+    mbd_identification rep;
+    double prior[20];
+    for (int j = 0; j < 20; j++)   /* a prior 30 % off */
+        prior[j] = 1.3 * pi[10 + j];
+    int rc = mbd_identify(W, y, NULL, rows, cols, K, ind, rank, prior, beta, pi_id, &rep);
+    assert_true(rc >= 0);
+    for (int i = 0; i < rank; i++) {
+        truth[i] = 0.0;
+        for (int j = 0; j < cols; j++)
+            truth[i] += K[i * cols + j] * pi[10 + j];
+    }
+    printf("H-drive from %s: rank %d, condition %.3g, residual %.3g, physical %d\n",
+           from_wrench ? "the platform wrench" : "the motor forces", rank, rep.condition,
+           rep.residual_rms, rep.physical);
+    TU_ASSERT_CLOSE(from_wrench ? "H-drive beta from wrench" : "H-drive beta from motors", beta,
+                    truth, rank, 1e-9, 0.0);
+    for (int i = 0; i < rank; i++)
+        assert_true(fabs(beta[i] - truth[i]) <= 1e-9 * fabs(truth[i]) + 1e-13);
+    /* the physical parameters reproduce beta and build a model */
+    assert_true(rep.base_mismatch < 1e-9);
+    double lo;
+    TU_OK(mbd_pseudo_inertia_min_eigenvalue(pi_id, 2, &lo, NULL));
+    assert_true(lo >= -1e-12);
+    free(W); free(y); free(Y); free(Yb);
+    mbd_data_free(d);
+    mbd_model_free(m);
+}
+
+static void test_hdrive_from_wrench(void **state)
+{
+    (void)state;
+    hdrive_case(1);
+}
+
+static void test_hdrive_from_motors(void **state)
+{
+    (void)state;
+    hdrive_case(0);
+}
+
+/* One free-floating body: its base wrench identifies all ten parameters. Data from
+ * parameters that break the triangle inequality give an unphysical fit, which is projected
+ * and reported; physical data give MBD_OK and the parameters back. */
+static void test_physical_projection(void **state)
+{
+    (void)state;
+    mbd_model *m = mbd_model_create();
+    mbd_body_def b = mbd_body_default();
+    b.joint = MBD_JOINT_FLOATING;
+    b.mass = 1.5;
+    b.com[0] = 0.05;
+    double I[9] = { 0.02, 0, 0, 0, 0.03, 0, 0, 0, 0.04 };
+    memcpy(b.inertia, I, sizeof I);
+    TU_OK(mbd_model_add_body(m, &b, NULL));
+    TU_OK(mbd_model_finalize(m));
+    mbd_data *d = mbd_data_create(m);
+    const int ns = 30, rows = 6 * ns;
+    double *W = tu_alloc(rows * 10), *y = tu_alloc(rows), pi[10], bad[10];
+    TU_OK(mbd_model_parameters(m, pi));
+    memcpy(bad, pi, sizeof bad);
+    bad[9] += 0.1;   /* I_zz > I_xx + I_yy about the centre of mass: not physical */
+    unsigned seed = 5u;
+    for (int s = 0; s < ns; s++) {
+        double q[6], qd[6], qdd[6];
+        models_random_state(m, &seed, q, qd, qdd);
+        TU_OK(mbd_regressor(m, d, q, qd, qdd, NULL, W + (size_t)6 * s * 10));
+    }
+    int rank, ind[10];
+    double K[100], beta[10], out[10];
+    TU_OK(mbd_base_parameters(W, rows, 10, 0.0, &rank, ind, K));
+    assert_int_equal(rank, 10);
+    mbd_identification rep;
+    for (int r = 0; r < rows; r++) {
+        y[r] = 0.0;
+        for (int j = 0; j < 10; j++)
+            y[r] += W[r * 10 + j] * pi[j];
+    }
+    TU_OK(mbd_identify(W, y, NULL, rows, 10, K, ind, rank, NULL, beta, out, &rep));
+    assert_true(rep.physical);
+    TU_ASSERT_CLOSE("physical fit returns pi", out, pi, 10, 1e-10, 0.0);
+    for (int r = 0; r < rows; r++) {
+        y[r] = 0.0;
+        for (int j = 0; j < 10; j++)
+            y[r] += W[r * 10 + j] * bad[j];
+    }
+    assert_int_equal(mbd_identify(W, y, NULL, rows, 10, K, ind, rank, NULL, beta, out, &rep),
+                     MBD_WARNING);
+    printf("unphysical fit: min eigenvalue %.3g, projected in %d iterations, base mismatch "
+           "%.3g\n", rep.min_eigenvalue, rep.iterations, rep.base_mismatch);
+    assert_false(rep.physical);
+    assert_true(rep.min_eigenvalue < -1e-3);
+    assert_true(rep.base_mismatch > 1e-3);
+    double lo;
+    TU_OK(mbd_pseudo_inertia_min_eigenvalue(out, 1, &lo, NULL));
+    assert_true(lo >= -1e-12);
+    mbd_model *m2 = NULL;
+    assert_true(mbd_model_with_parameters(m, out, &m2) >= 0);
+    mbd_model_free(m2);
+    /* bad input */
+    assert_int_equal(mbd_base_parameters(NULL, rows, 10, 0.0, &rank, ind, K), MBD_ERR_NULL);
+    assert_int_equal(mbd_identify(W, y, NULL, rows, 7, K, ind, rank, NULL, beta, out, &rep),
+                     MBD_ERR_ARGUMENT);
+    free(W); free(y);
+    mbd_data_free(d);
+    mbd_model_free(m);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_planar_two_link),
+        cmocka_unit_test(test_hdrive_from_wrench),
+        cmocka_unit_test(test_hdrive_from_motors),
+        cmocka_unit_test(test_physical_projection),
+    };
+    int rc = cmocka_run_group_tests(tests, NULL, NULL);
+    tu_print_margins();
+    return rc;
+}
