@@ -41,6 +41,8 @@ void mbd__deriv_free(struct mbd__deriv_ws *w)
     mbd__free(w->dof_body);
     mbd__free(w->rot_first);
     mbd__free(w->scratch);
+    mbd__free(w->R);
+    mbd__free(w->P);
     mbd__free(w);
 }
 
@@ -69,10 +71,12 @@ struct mbd__deriv_ws *mbd__deriv_workspace(const mbd_model *m, mbd_data *d)
         w->dof_body = mbd__calloc(nv, sizeof *w->dof_body);
         w->rot_first = mbd__calloc(nv, sizeof *w->rot_first);
         w->scratch = mbd__calloc(nv, sizeof *w->scratch);
+        w->R = mbd__calloc(9 * nv, sizeof *w->R);
+        w->P = mbd__calloc(18 * nv, sizeof *w->P);
     }
     if (!w || !w->v || !w->a || !w->f || !w->Ic || !w->B || !w->L || !w->S || !w->psi ||
         !w->chi || !w->phi || !w->G || !w->H || !w->IS || !w->BS || !w->LS || !w->dof_body ||
-        !w->rot_first || !w->scratch) {
+        !w->rot_first || !w->scratch || !w->R || !w->P) {
         mbd__deriv_free(w);
         mbd__fail(MBD_ERR_NOMEM, "derivatives: out of memory for the workspace");
         return NULL;
@@ -207,6 +211,8 @@ void mbd__deriv_forward(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w
         }
         memcpy(w->v[i], vc, sizeof vc);
         memcpy(w->a[i], ac, sizeof ac);
+        if (!want_psi)
+            continue;   /* the regressor needs only the motion */
         /* the body's inertia about the world origin in world axes: X^T I X with X the
            world -> body transform {R0^T, p0} */
         mbd_xform X0;
@@ -417,24 +423,45 @@ static void derivative_passes(const mbd_model *m, mbd_data *d, struct mbd__deriv
     }
 }
 
-/* the entries of row k for a column j that moves S_k (j an ancestor of k, or k itself) */
-static inline void descendant_entry(const struct mbd__deriv_ws *w, int k, int j, int use_L,
-                                    double *dq, double *dqd)
+/* The entries, packed per DOF so that each is one short dot product:
+ * row k of a column j that moves S_k (j = k, an ancestor, a free joint's other turn):
+ *   dq = R_k . Pq_j, dqd = R_k . Pd_j with R_k = [Ic S_k; (Bc^T S_k)_w],
+ *   Pq_j = [chi_j; psi_j,w], Pd_j = [phi_j; S_j,w] (minus Lc^T S_k . S_j with world loads);
+ * row k of a column j that leaves S_k alone (k an ancestor of j): S_k . G_j, S_k . H_j. */
+static void pack(const mbd_model *m, struct mbd__deriv_ws *w)
 {
-    const double *IS = w->IS + 6 * k, *BS = w->BS + 6 * k;
-    const double *S = w->S + 6 * j, *psi = w->psi + 6 * j;
-    if (dq) {
-        double x = dot6(IS, w->chi + 6 * j)
-                 + (BS[0] * psi[0] + BS[1] * psi[1] + BS[2] * psi[2]);
-        if (use_L)
-            x -= dot6(w->LS + 6 * k, S);
-        *dq = x;
+    for (int j = 0; j < m->nv; j++) {
+        double *R = w->R + 9 * j, *P = w->P + 18 * j;
+        memcpy(R, w->IS + 6 * j, 6 * sizeof *R);
+        memcpy(R + 6, w->BS + 6 * j, 3 * sizeof *R);
+        memcpy(P, w->chi + 6 * j, 6 * sizeof *P);
+        memcpy(P + 6, w->psi + 6 * j, 3 * sizeof *P);
+        memcpy(P + 9, w->phi + 6 * j, 6 * sizeof *P);
+        memcpy(P + 15, w->S + 6 * j, 3 * sizeof *P);
     }
-    if (dqd)
-        *dqd = (BS[0] * S[0] + BS[1] * S[1] + BS[2] * S[2]) + dot6(IS, w->phi + 6 * j);
 }
 
-static void fill_matrices(const mbd_model *m, const struct mbd__deriv_ws *w, double *dq,
+static inline double dot9(const double *a, const double *b)
+{
+    return (a[0] * b[0] + a[1] * b[1] + a[2] * b[2]) + (a[3] * b[3] + a[4] * b[4] + a[5] * b[5])
+         + (a[6] * b[6] + a[7] * b[7] + a[8] * b[8]);
+}
+
+static inline void descendant_entry(const struct mbd__deriv_ws *w, const double *R, int k,
+                                    int j, int use_L, double *rq, double *rqd)
+{
+    const double *P = w->P + 18 * j;
+    if (rq) {
+        double x = dot9(R, P);
+        if (use_L)
+            x -= dot6(w->LS + 6 * k, w->S + 6 * j);
+        rq[j] = x;
+    }
+    if (rqd)
+        rqd[j] = dot9(R, P + 9);
+}
+
+static void fill_matrices(const mbd_model *m, struct mbd__deriv_ws *w, double *dq,
                           double *dqd)
 {
     const int nv = m->nv;
@@ -444,17 +471,18 @@ static void fill_matrices(const mbd_model *m, const struct mbd__deriv_ws *w, dou
         memset(dq, 0, nn * sizeof *dq);
     if (dqd)
         memset(dqd, 0, nn * sizeof *dqd);
+    pack(m, w);
     for (int k = 0; k < nv; k++) {
         double *rq = dq ? dq + (size_t)k * nv : NULL, *rqd = dqd ? dqd + (size_t)k * nv : NULL;
+        const double *R = w->R + 9 * k;
         /* columns that move S_k: k, its ancestors, and the rest of a free joint's turns */
         for (int j = k; j >= 0; j = m->dof_parent[j])
-            descendant_entry(w, k, j, use_L, rq ? rq + j : NULL, rqd ? rqd + j : NULL);
+            descendant_entry(w, R, k, j, use_L, rq, rqd);
         if (w->rot_first[k] >= 0)
             for (int j = k + 1; j < w->rot_first[k] + 3; j++)
-                descendant_entry(w, k, j, use_L, rq ? rq + j : NULL, rqd ? rqd + j : NULL);
-        /* columns below k that leave S_k alone: S_k . G_j, S_k . H_j, filled from the column
-           side below */
+                descendant_entry(w, R, k, j, use_L, rq, rqd);
     }
+    /* columns below k that leave S_k alone */
     for (int j = 0; j < nv; j++) {
         const double *G = w->G + 6 * j, *H = w->H + 6 * j;
         const int block = w->rot_first[j];
@@ -483,13 +511,11 @@ static void fill_base(const mbd_model *m, const struct mbd__deriv_ws *w, double 
         }
 }
 
-static int finish(const mbd_model *m, mbd_data *d, const double *x, size_t n, const char *fn)
+static int finish(mbd_data *d, const double *x, size_t n, const char *fn)
 {
-    (void)m;
     d->wrench_valid = 0;
-    for (size_t k = 0; x && k < n; k++)
-        if (!isfinite(x[k]))
-            return mbd__fail(MBD_ERR_NONFINITE, "%s: a derivative overflowed", fn);
+    if (x && !mbd__all_finite(x, (int)n))
+        return mbd__fail(MBD_ERR_NONFINITE, "%s: a derivative overflowed", fn);
     return MBD_OK;
 }
 
@@ -508,8 +534,8 @@ int mbd_inverse_dynamics_derivatives(const mbd_model *m, mbd_data *d, const doub
     derivative_passes(m, d, w, q, qd, qdd, loads, nloads);
     fill_matrices(m, w, dtau_dq, dtau_dqd);
     const size_t nn = (size_t)m->nv * (size_t)m->nv;
-    rc = finish(m, d, dtau_dq, nn, fn);
-    return rc ? rc : finish(m, d, dtau_dqd, nn, fn);
+    rc = finish(d, dtau_dq, nn, fn);
+    return rc ? rc : finish(d, dtau_dqd, nn, fn);
 }
 
 int mbd_base_wrench_derivatives(const mbd_model *m, mbd_data *d, const double *q,
@@ -526,8 +552,8 @@ int mbd_base_wrench_derivatives(const mbd_model *m, mbd_data *d, const double *q
     derivative_passes(m, d, w, q, qd, qdd, loads, nloads);
     fill_base(m, w, dw_dq, dw_dqd);
     const size_t n6 = 6 * (size_t)m->nv;
-    rc = finish(m, d, dw_dq, n6, fn);
-    return rc ? rc : finish(m, d, dw_dqd, n6, fn);
+    rc = finish(d, dw_dq, n6, fn);
+    return rc ? rc : finish(d, dw_dqd, n6, fn);
 }
 
 int mbd_load_derivatives(const mbd_model *m, mbd_data *d, const double *q,

@@ -22,13 +22,15 @@ struct mbd__deriv_ws {
     int *dof_body;            /* per DOF: its body */
     int *rot_first;           /* per DOF: first DOF of its free joint's turns, or -1 */
     double *scratch;          /* nv doubles */
+    double *R, *P;            /* packed rows (9 per DOF) and columns (18) (derivatives.c) */
     int has_world_loads;
 };
 
 /* The workspace, allocated on first use (NULL and a message when out of memory). */
 struct mbd__deriv_ws *mbd__deriv_workspace(const mbd_model *m, mbd_data *d);
-/* World-axes forward pass at (q, qd, qdd): X, S, poses; world S, v, a (with gravity), world
- * inertias Ic (not yet composite) and body wrenches f (without loads). qd, qdd may be NULL. */
+/* World-axes forward pass at (q, qd, qdd): X, S, poses; world S, v, a (with gravity), and
+ * with want_psi psi, chi, phi, world inertias Ic (not yet composite) and body wrenches f
+ * (without loads). qd, qdd may be NULL. */
 void mbd__deriv_forward(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w,
                         const double *q, const double *qd, const double *qdd, int want_psi);
 

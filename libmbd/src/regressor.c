@@ -79,27 +79,33 @@ int mbd_regressor(const mbd_model *m, mbd_data *d, const double *q, const double
         mbd__xform_motion(vb, &X0, w->v[i]);
         mbd__xform_motion(ab, &X0, w->a[i]);
         body_columns(vb, ab, col);
+        /* the columns in world axes about the world origin, [R0 n + p0 x R0 f; R0 f],
+           stored by component: cw[r][c] is component r of column c */
+        double cw[6][10];
         for (int c = 0; c < 10; c++) {
-            /* to world axes about the world origin: [R0 n + p0 x R0 f; R0 f] */
-            double cw[6], t[3];
-            mbd__mat3_vec(cw, R0, col[c]);
-            mbd__mat3_vec(cw + 3, R0, col[c] + 3);
-            mbd__cross3(t, p0, cw + 3);
-            cw[0] += t[0]; cw[1] += t[1]; cw[2] += t[2];
-            const int pc = 10 * i + c;
-            if (Y_base)
-                for (int r = 0; r < 6; r++)
-                    Y_base[(size_t)r * np + pc] = cw[r];
-            if (!Y)
-                continue;
-            for (int b = i; b >= 0; b = m->body[b].parent)
-                for (int k = 0; k < m->body[b].nv; k++) {
-                    const int j = m->body[b].vadr + k;
-                    const double *S = w->S + 6 * j;
-                    Y[(size_t)j * np + pc] = S[0] * cw[0] + S[1] * cw[1] + S[2] * cw[2]
-                                           + S[3] * cw[3] + S[4] * cw[4] + S[5] * cw[5];
-                }
+            double x[6], t[3];
+            mbd__mat3_vec(x, R0, col[c]);
+            mbd__mat3_vec(x + 3, R0, col[c] + 3);
+            mbd__cross3(t, p0, x + 3);
+            cw[0][c] = x[0] + t[0]; cw[1][c] = x[1] + t[1]; cw[2][c] = x[2] + t[2];
+            cw[3][c] = x[3]; cw[4][c] = x[4]; cw[5][c] = x[5];
         }
+        if (Y_base)
+            for (int r = 0; r < 6; r++)
+                memcpy(Y_base + (size_t)r * np + 10 * i, cw[r], sizeof cw[r]);
+        if (!Y)
+            continue;
+        /* rows of the DOFs that carry the body: S^T times the columns, ten at a time */
+        for (int b = i; b >= 0; b = m->body[b].parent)
+            for (int k = 0; k < m->body[b].nv; k++) {
+                const int j = m->body[b].vadr + k;
+                const double *S = w->S + 6 * j;
+                const double s0 = S[0], s1 = S[1], s2 = S[2], s3 = S[3], s4 = S[4], s5 = S[5];
+                double *y = Y + (size_t)j * np + 10 * i;
+                for (int c = 0; c < 10; c++)
+                    y[c] = s0 * cw[0][c] + s1 * cw[1][c] + s2 * cw[2][c] + s3 * cw[3][c]
+                         + s4 * cw[4][c] + s5 * cw[5][c];
+            }
     }
     d->wrench_valid = 0;
     if (Y && !mbd__all_finite(Y, nv * np))
