@@ -14,6 +14,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include "mbd.h"
 #include "mbd_derivatives.h"
@@ -135,7 +137,7 @@ static void hdrive_case(int from_wrench)
     int rank, ind[20];
     double K[400], beta[20], truth[20], pi_id[20];
     TU_OK(mbd_base_parameters(W, rows, cols, 0.0, &rank, ind, K));
-    mbd_identification rep;
+    mbd_identification rep = { 0 };
     double prior[20];
     for (int j = 0; j < 20; j++)   /* a prior 30 % off */
         prior[j] = 1.3 * pi[10 + j];
@@ -206,7 +208,7 @@ static void test_physical_projection(void **state)
     double K[100], beta[10], out[10];
     TU_OK(mbd_base_parameters(W, rows, 10, 0.0, &rank, ind, K));
     assert_int_equal(rank, 10);
-    mbd_identification rep;
+    mbd_identification rep = { 0 };
     for (int r = 0; r < rows; r++) {
         y[r] = 0.0;
         for (int j = 0; j < 10; j++)
@@ -242,6 +244,37 @@ static void test_physical_projection(void **state)
     mbd_model_free(m);
 }
 
+/* The example program runs, writes its files and recovers the base parameters from exact
+ * data (the first row of its noise table: median relative errors below 1e-9). */
+static void test_example_runs(void **state)
+{
+    (void)state;
+    const char *build = getenv("MBD_BUILD");
+    char exe[1024], cmd[2600], path[1200];
+    snprintf(exe, sizeof exe, "%s/examples/identify", build && *build ? build : "build");
+    assert_int_equal(access(exe, X_OK), 0);
+    snprintf(path, sizeof path, "%s/identify_test_out", build && *build ? build : "build");
+    snprintf(cmd, sizeof cmd, "%s --no-plots --out %s", exe, path);
+    FILE *p = popen(cmd, "r");
+    assert_non_null(p);
+    static char out[65536];
+    size_t n = fread(out, 1, sizeof out - 1, p);
+    out[n] = '\0';
+    int status = pclose(p);
+    assert_true(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+    const char *row = strstr(out, "\n         0 ");
+    assert_non_null(row);
+    double lvl, wmed, mmed;
+    char dash1[8], dash2[8];
+    assert_int_equal(sscanf(row, "%lf %lf %7s %lf %7s", &lvl, &wmed, dash1, &mmed, dash2), 5);
+    assert_true(wmed < 1e-9 && mmed < 1e-9);
+    char f[1300];
+    snprintf(f, sizeof f, "%s/prediction.csv", path);
+    assert_int_equal(access(f, R_OK), 0);
+    snprintf(f, sizeof f, "%s/noise.csv", path);
+    assert_int_equal(access(f, R_OK), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -249,6 +282,7 @@ int main(void)
         cmocka_unit_test(test_hdrive_from_wrench),
         cmocka_unit_test(test_hdrive_from_motors),
         cmocka_unit_test(test_physical_projection),
+        cmocka_unit_test(test_example_runs),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     tu_print_margins();

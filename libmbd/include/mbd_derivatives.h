@@ -93,13 +93,20 @@ MBD_API int mbd_base_parameters(const double *W, int rows, int cols, double tol,
 
 typedef struct mbd_identification {
     int rank;              /* number of base parameters */
-    double condition;      /* 2-norm condition number of the weighted base regressor */
+    double condition;      /* 2-norm condition number of the weighted base regressor with
+                              its columns scaled to unit norm */
     double residual_rms;   /* weighted RMS of W_B beta - y */
     int physical;          /* 1 if the least-squares parameters (nearest the prior) are physical */
     double min_eigenvalue; /* their smallest pseudo-inertia eigenvalue (kg m^2): < 0 not physical */
     int worst_body;        /* the body (column block) where it is, or -1 */
     int iterations;        /* projections used when not physical (0 otherwise) */
     double base_mismatch;  /* |K pi - beta| / |beta| for the returned pi */
+    /* set by the caller (mbd_identify reads these two and fills the rest): */
+    double *std_dev;       /* NULL, or rank doubles for the standard deviations of beta, from
+                              the weighted residual (a posteriori) */
+    double prior_std;      /* > 0 (with pi_prior): each base parameter has a Gaussian prior,
+                              mean (K pi_prior)_i, standard deviation prior_std times its
+                              magnitude (a maximum a posteriori fit); 0: no prior */
 } mbd_identification;
 
 /* Weighted least squares for the base parameters: beta (rank entries) minimises
@@ -110,7 +117,7 @@ typedef struct mbd_identification {
  * beta, the one nearest pi_prior (NULL: zero) in the pseudo-inertias' Frobenius norm; if it
  * is not physical, the nearest physical one (Dykstra's alternating projections), and
  * MBD_WARNING with the report saying by how much (min_eigenvalue, base_mismatch). The
- * report may be NULL. */
+ * report may be NULL; its std_dev and prior_std are read (zero them for neither). */
 MBD_API int mbd_identify(const double *W, const double *y, const double *weights, int rows,
                          int cols, const double *K, const int *independent, int rank,
                          const double *pi_prior, double *beta, double *pi,

@@ -387,11 +387,20 @@ int mbd_identify(const double *W, const double *y, const double *weights, int ro
     mbd_identification local;
     if (!rep)
         rep = &local;
+    double *std_dev = rep == &local ? NULL : rep->std_dev;
+    double prior_std = rep == &local ? 0.0 : rep->prior_std;
     memset(rep, 0, sizeof *rep);
+    rep->std_dev = std_dev;
+    rep->prior_std = prior_std;
+    if (!(prior_std >= 0.0) || !isfinite(prior_std))
+        return mbd__fail(MBD_ERR_ARGUMENT, "%s: prior_std is %g", fn, prior_std);
     rep->rank = r;
     rep->worst_body = -1;
-    /* weighted least squares: QR of [sqrt(w) W_B | sqrt(w) y] */
-    double *A = mbd__alloc((size_t)rows * (size_t)(r + 1) * sizeof *A);
+    /* weighted least squares: QR of [sqrt(w) W_B | sqrt(w) y], with a Gaussian prior on
+       beta as r more rows (beta_i - (K pi_prior)_i) / (prior_std |(K pi_prior)_i|) */
+    const int use_prior = pi_prior && prior_std > 0.0;
+    const int nr = rows + (use_prior ? r : 0);
+    double *A = mbd__alloc((size_t)nr * (size_t)(r + 1) * sizeof *A);
     double *work = mbd__alloc((size_t)r * (size_t)r * sizeof *work + sizeof(double));
     if (!A || !work) {
         mbd__free(A);
@@ -403,36 +412,84 @@ int mbd_identify(const double *W, const double *y, const double *weights, int ro
         double s = weights ? sqrt(weights[i]) : 1.0;
         wsum += s * s;
         for (int j = 0; j < r; j++)
-            A[i + (size_t)rows * j] = s * W[(size_t)i * cols + independent[j]];
-        A[i + (size_t)rows * r] = s * y[i];
+            A[i + (size_t)nr * j] = s * W[(size_t)i * cols + independent[j]];
+        A[i + (size_t)nr * r] = s * y[i];
+    }
+    for (int i = 0; use_prior && i < r; i++) {
+        double b0 = 0.0;
+        for (int j = 0; j < cols; j++)
+            b0 += K[(size_t)i * cols + j] * pi_prior[j];
+        double s = fabs(b0) > 0.0 ? 1.0 / (prior_std * fabs(b0)) : 0.0;
+        for (int j = 0; j < r; j++)
+            A[rows + i + (size_t)nr * j] = j == i ? s : 0.0;
+        A[rows + i + (size_t)nr * r] = s * b0;
+    }
+    /* the condition number is that of the columns scaled to unit norm (parameters of
+       different units): scale, factorise, and undo the scale on beta */
+    double *cscale = mbd__alloc((size_t)r * sizeof *cscale);
+    if (!cscale) {
+        mbd__free(A);
+        mbd__free(work);
+        return mbd__fail(MBD_ERR_NOMEM, "%s: out of memory", fn);
     }
     for (int j = 0; j < r; j++) {
-        double *col = A + (size_t)rows * j + j, alpha;
-        double b = householder(col, rows - j, &alpha);
+        double s = 0.0, *c = A + (size_t)nr * j;
+        for (int i = 0; i < nr; i++)
+            s += c[i] * c[i];
+        cscale[j] = s > 0.0 ? 1.0 / sqrt(s) : 1.0;
+        for (int i = 0; i < nr; i++)
+            c[i] *= cscale[j];
+    }
+    for (int j = 0; j < r; j++) {
+        double *col = A + (size_t)nr * j + j, alpha;
+        double b = householder(col, nr - j, &alpha);
         if (b != 0.0)
             for (int l = j + 1; l <= r; l++)
-                reflect(col, b, A + (size_t)rows * l + j, rows - j);
+                reflect(col, b, A + (size_t)nr * l + j, nr - j);
         col[0] = alpha;
     }
     for (int i = r - 1; i >= 0; i--) {
-        double s = A[i + (size_t)rows * r];
+        double s = A[i + (size_t)nr * r];
         for (int l = i + 1; l < r; l++)
-            s -= A[i + (size_t)rows * l] * beta[l];
-        double d = A[i + (size_t)rows * i];
+            s -= A[i + (size_t)nr * l] * beta[l];
+        double d = A[i + (size_t)nr * i];
         if (d == 0.0) {
             mbd__free(A);
             mbd__free(work);
+            mbd__free(cscale);
             return mbd__fail(MBD_ERR_SINGULAR, "%s: the base regressor is rank deficient", fn);
         }
         beta[i] = s / d;
     }
     double res = 0.0;
-    for (int i = r; i < rows; i++)
-        res += A[i + (size_t)rows * r] * A[i + (size_t)rows * r];
+    for (int i = r; i < nr; i++)
+        res += A[i + (size_t)nr * r] * A[i + (size_t)nr * r];
     rep->residual_rms = wsum > 0.0 ? sqrt(res / wsum) : 0.0;
-    rep->condition = condition_number(A, r, rows, work);
+    rep->condition = condition_number(A, r, nr, work);
+    if (std_dev) {
+        /* covariance s^2 (R^T R)^-1 with the a posteriori variance factor s^2 = weighted
+           residual / (rows - r), the prior's rows counted as data: std_i = s |row i of R^-1| (scaled back) */
+        double s2 = nr > r ? res / (nr - r) : 0.0;
+        double *Ri = work;   /* R^-1, upper triangular, column-major r x r */
+        for (int j = 0; j < r; j++)
+            for (int i = j; i >= 0; i--) {
+                double x = i == j ? 1.0 : 0.0;
+                for (int l = i + 1; l <= j; l++)
+                    x -= A[i + (size_t)nr * l] * Ri[l + (size_t)r * j];
+                Ri[i + (size_t)r * j] = x / A[i + (size_t)nr * i];
+            }
+        for (int i = 0; i < r; i++) {
+            double n2 = 0.0;
+            for (int j = i; j < r; j++)
+                n2 += Ri[i + (size_t)r * j] * Ri[i + (size_t)r * j];
+            std_dev[i] = sqrt(s2 * n2) * cscale[i];
+        }
+    }
+    for (int i = 0; i < r; i++)
+        beta[i] *= cscale[i];
     mbd__free(A);
     mbd__free(work);
+    mbd__free(cscale);
     if (!mbd__all_finite(beta, r))
         return mbd__fail(MBD_ERR_NONFINITE, "%s: the fit overflowed", fn);
     if (!pi)
