@@ -183,8 +183,18 @@ static void check_model(const mbd_model *m, mbd_data *d, unsigned seed, int nloa
                 s += Mi[(size_t)r * nv + l] * M[(size_t)l * nv + k];
             P[(size_t)r * nv + k] = s - (r == k);
         }
-    for (size_t k = 0; k < nn; k++)
-        assert_true(fabs(P[k]) < RTOL_EXACT * 100);
+    {
+        /* rounding grows with M's condition, bounded by kappa = nv max|M| max|M^-1|:
+           1e-12 for a well-conditioned M (the arm, the H-drive), 1e-15 kappa in general */
+        double worst = 0.0, kappa = nv * tu_max_abs(M, (int)nn) * tu_max_abs(Mi, (int)nn);
+        for (size_t k = 0; k < nn; k++)
+            worst = fabs(P[k]) > worst ? fabs(P[k]) : worst;
+        snprintf(what, sizeof what, "M^-1 M = I (/ kappa) %s", label);
+        double zero = 0.0, scaled = kappa > 0.0 ? worst / kappa : 0.0;
+        TU_ASSERT_CLOSE(what, &scaled, &zero, 1, 1e-15, 1.0);
+        if (kappa < 1e3)
+            assert_true(worst <= RTOL_EXACT);
+    }
     /* -M dqdd/dq = dtau/dq exactly (same algebra), and against differences of ABA */
     for (int r = 0; r < nv; r++)
         for (int k = 0; k < nv; k++) {
