@@ -43,6 +43,8 @@ void mbd__deriv_free(struct mbd__deriv_ws *w)
     mbd__free(w->scratch);
     mbd__free(w->R);
     mbd__free(w->P);
+    mbd__free(w->Sp);
+    mbd__free(w->GH);
     mbd__free(w);
 }
 
@@ -71,12 +73,14 @@ struct mbd__deriv_ws *mbd__deriv_workspace(const mbd_model *m, mbd_data *d)
         w->dof_body = mbd__calloc(nv, sizeof *w->dof_body);
         w->rot_first = mbd__calloc(nv, sizeof *w->rot_first);
         w->scratch = mbd__calloc(nv, sizeof *w->scratch);
-        w->R = mbd__calloc(9 * nv, sizeof *w->R);
-        w->P = mbd__calloc(18 * nv, sizeof *w->P);
+        w->R = mbd__calloc(12 * nv, sizeof *w->R);   /* zero padding stays zero */
+        w->P = mbd__calloc(24 * nv, sizeof *w->P);
+        w->Sp = mbd__calloc(8 * nv, sizeof *w->Sp);
+        w->GH = mbd__calloc(16 * nv, sizeof *w->GH);
     }
     if (!w || !w->v || !w->a || !w->f || !w->Ic || !w->B || !w->L || !w->S || !w->psi ||
         !w->chi || !w->phi || !w->G || !w->H || !w->IS || !w->BS || !w->LS || !w->dof_body ||
-        !w->rot_first || !w->scratch || !w->R || !w->P) {
+        !w->rot_first || !w->scratch || !w->R || !w->P || !w->Sp || !w->GH) {
         mbd__deriv_free(w);
         mbd__fail(MBD_ERR_NOMEM, "derivatives: out of memory for the workspace");
         return NULL;
@@ -427,38 +431,72 @@ static void derivative_passes(const mbd_model *m, mbd_data *d, struct mbd__deriv
  * row k of a column j that moves S_k (j = k, an ancestor, a free joint's other turn):
  *   dq = R_k . Pq_j, dqd = R_k . Pd_j with R_k = [Ic S_k; (Bc^T S_k)_w],
  *   Pq_j = [chi_j; psi_j,w], Pd_j = [phi_j; S_j,w] (minus Lc^T S_k . S_j with world loads);
- * row k of a column j that leaves S_k alone (k an ancestor of j): S_k . G_j, S_k . H_j. */
+ * row k of a column j that leaves S_k alone (k an ancestor of j): S_k . G_j, S_k . H_j.
+ * Rows of 12 (R, Pq, Pd) and 8 (S, G, H) doubles, zero-padded, four at a time. */
+#define ROW 12
+#define SROW 8
 static void pack(const mbd_model *m, struct mbd__deriv_ws *w)
 {
     for (int j = 0; j < m->nv; j++) {
-        double *R = w->R + 9 * j, *P = w->P + 18 * j;
+        double *R = w->R + ROW * j, *P = w->P + 2 * ROW * j, *Sp = w->Sp + SROW * j;
+        double *GH = w->GH + 2 * SROW * j;
         memcpy(R, w->IS + 6 * j, 6 * sizeof *R);
         memcpy(R + 6, w->BS + 6 * j, 3 * sizeof *R);
         memcpy(P, w->chi + 6 * j, 6 * sizeof *P);
         memcpy(P + 6, w->psi + 6 * j, 3 * sizeof *P);
-        memcpy(P + 9, w->phi + 6 * j, 6 * sizeof *P);
-        memcpy(P + 15, w->S + 6 * j, 3 * sizeof *P);
+        memcpy(P + ROW, w->phi + 6 * j, 6 * sizeof *P);
+        memcpy(P + ROW + 6, w->S + 6 * j, 3 * sizeof *P);
+        memcpy(Sp, w->S + 6 * j, 6 * sizeof *Sp);
+        memcpy(GH, w->G + 6 * j, 6 * sizeof *GH);
+        memcpy(GH + SROW, w->H + 6 * j, 6 * sizeof *GH);
     }
 }
 
-static inline double dot9(const double *a, const double *b)
+#if defined(__GNUC__) && defined(__AVX__)
+typedef double dv4 __attribute__((vector_size(32)));
+static inline dv4 ld4(const double *p)
 {
-    return (a[0] * b[0] + a[1] * b[1] + a[2] * b[2]) + (a[3] * b[3] + a[4] * b[4] + a[5] * b[5])
-         + (a[6] * b[6] + a[7] * b[7] + a[8] * b[8]);
+    dv4 x;
+    memcpy(&x, p, sizeof x);
+    return x;
 }
+#define HSUM(x) (((x)[0] + (x)[1]) + ((x)[2] + (x)[3]))
+#endif
 
+/* rq[j] = R . Pq_j, rqd[j] = R . Pd_j (either may be NULL) */
 static inline void descendant_entry(const struct mbd__deriv_ws *w, const double *R, int k,
                                     int j, int use_L, double *rq, double *rqd)
 {
-    const double *P = w->P + 18 * j;
+    const double *P = w->P + 2 * ROW * j;
+#if defined(__GNUC__) && defined(__AVX__)
+    const dv4 r0 = ld4(R), r1 = ld4(R + 4), r2 = ld4(R + 8);
     if (rq) {
-        double x = dot9(R, P);
+        dv4 x = r0 * ld4(P) + r1 * ld4(P + 4) + r2 * ld4(P + 8);
+        double v = HSUM(x);
         if (use_L)
-            x -= dot6(w->LS + 6 * k, w->S + 6 * j);
-        rq[j] = x;
+            v -= dot6(w->LS + 6 * k, w->S + 6 * j);
+        rq[j] = v;
     }
-    if (rqd)
-        rqd[j] = dot9(R, P + 9);
+    if (rqd) {
+        dv4 x = r0 * ld4(P + ROW) + r1 * ld4(P + ROW + 4) + r2 * ld4(P + ROW + 8);
+        rqd[j] = HSUM(x);
+    }
+#else
+    if (rq) {
+        double v = 0.0;
+        for (int i = 0; i < ROW; i++)
+            v += R[i] * P[i];
+        if (use_L)
+            v -= dot6(w->LS + 6 * k, w->S + 6 * j);
+        rq[j] = v;
+    }
+    if (rqd) {
+        double v = 0.0;
+        for (int i = 0; i < ROW; i++)
+            v += R[i] * P[ROW + i];
+        rqd[j] = v;
+    }
+#endif
 }
 
 static void fill_matrices(const mbd_model *m, struct mbd__deriv_ws *w, double *dq,
@@ -474,7 +512,7 @@ static void fill_matrices(const mbd_model *m, struct mbd__deriv_ws *w, double *d
     pack(m, w);
     for (int k = 0; k < nv; k++) {
         double *rq = dq ? dq + (size_t)k * nv : NULL, *rqd = dqd ? dqd + (size_t)k * nv : NULL;
-        const double *R = w->R + 9 * k;
+        const double *R = w->R + ROW * k;
         /* columns that move S_k: k, its ancestors, and the rest of a free joint's turns */
         for (int j = k; j >= 0; j = m->dof_parent[j])
             descendant_entry(w, R, k, j, use_L, rq, rqd);
@@ -484,16 +522,31 @@ static void fill_matrices(const mbd_model *m, struct mbd__deriv_ws *w, double *d
     }
     /* columns below k that leave S_k alone */
     for (int j = 0; j < nv; j++) {
-        const double *G = w->G + 6 * j, *H = w->H + 6 * j;
+        const double *GH = w->GH + 2 * SROW * j;
         const int block = w->rot_first[j];
+#if defined(__GNUC__) && defined(__AVX__)
+        const dv4 g0 = ld4(GH), g1 = ld4(GH + 4), h0 = ld4(GH + SROW), h1 = ld4(GH + SROW + 4);
+#endif
         for (int k = m->dof_parent[j]; k >= 0; k = m->dof_parent[k]) {
             if (block >= 0 && w->rot_first[k] == block)
                 continue;   /* the same free joint's turns: done above */
-            const double *Sk = w->S + 6 * k;
+            const double *Sk = w->Sp + SROW * k;
+#if defined(__GNUC__) && defined(__AVX__)
+            const dv4 s0 = ld4(Sk), s1 = ld4(Sk + 4);
+            if (dq) {
+                dv4 x = s0 * g0 + s1 * g1;
+                dq[(size_t)k * nv + j] = HSUM(x);
+            }
+            if (dqd) {
+                dv4 x = s0 * h0 + s1 * h1;
+                dqd[(size_t)k * nv + j] = HSUM(x);
+            }
+#else
             if (dq)
-                dq[(size_t)k * nv + j] = dot6(Sk, G);
+                dq[(size_t)k * nv + j] = dot6(Sk, GH);
             if (dqd)
-                dqd[(size_t)k * nv + j] = dot6(Sk, H);
+                dqd[(size_t)k * nv + j] = dot6(Sk, GH + SROW);
+#endif
         }
     }
 }

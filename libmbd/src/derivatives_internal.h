@@ -22,7 +22,7 @@ struct mbd__deriv_ws {
     int *dof_body;            /* per DOF: its body */
     int *rot_first;           /* per DOF: first DOF of its free joint's turns, or -1 */
     double *scratch;          /* nv doubles */
-    double *R, *P;            /* packed rows (9 per DOF) and columns (18) (derivatives.c) */
+    double *R, *P, *Sp, *GH;  /* the same packed for the entries: 12, 24, 8, 16 per DOF */
     int has_world_loads;
 };
 
