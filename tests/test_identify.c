@@ -21,6 +21,7 @@
 #include "mbd_derivatives.h"
 #include "models/models.h"
 #include "hdrive/hdrive.h"
+#include "identify/hdrive_identify.h"
 #include "testutil.h"
 
 /* the rank of a row-major matrix by the library's pivoted QR */
@@ -275,6 +276,34 @@ static void test_example_runs(void **state)
     assert_int_equal(access(f, R_OK), 0);
 }
 
+/* The one-call pipeline other examples use: from exact data the identified model's
+ * disturbance wrench is the true one on states it was not identified on. */
+static void test_identified_model(void **state)
+{
+    (void)state;
+    hdrive_params hp;
+    hdrive_default_params(&hp);
+    mbd_model *truth = NULL, *id = NULL;
+    TU_OK(hdrive_build_model(&hp, &truth));
+    TU_OK(hid_identified_model(&hp, 0.0, 1, 1u, &id));
+    mbd_data *d1 = mbd_data_create(truth), *d2 = mbd_data_create(id);
+    unsigned seed = 21u;
+    static const double origin[3] = { 0, 0, 0 };
+    for (int s = 0; s < 5; s++) {
+        double q[8], qd[8], qdd[8], tau[8], w1[6], w2[6];
+        models_random_state(truth, &seed, q, qd, qdd);
+        assert_true(mbd_inverse_dynamics(truth, d1, q, qd, qdd, NULL, 0, tau) >= 0);
+        TU_OK(mbd_joint_wrench(truth, d1, HDRIVE_BEAM, MBD_AXES_WORLD, origin, w1));
+        assert_true(mbd_inverse_dynamics(id, d2, q, qd, qdd, NULL, 0, tau) >= 0);
+        TU_OK(mbd_joint_wrench(id, d2, HDRIVE_BEAM, MBD_AXES_WORLD, origin, w2));
+        TU_ASSERT_CLOSE("identified model's wrench", w2, w1, 6, 1e-8, 1.0);
+    }
+    mbd_data_free(d1);
+    mbd_data_free(d2);
+    mbd_model_free(truth);
+    mbd_model_free(id);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -283,6 +312,7 @@ int main(void)
         cmocka_unit_test(test_hdrive_from_motors),
         cmocka_unit_test(test_physical_projection),
         cmocka_unit_test(test_example_runs),
+        cmocka_unit_test(test_identified_model),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     tu_print_margins();
