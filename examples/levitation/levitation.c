@@ -9,6 +9,7 @@
 
 #include <mbd_sim.h>
 
+#include "identify/hdrive_identify.h"
 #include "levitation.h"
 
 static const double pi = 3.14159265358979323846;
@@ -19,6 +20,7 @@ const char *lev_case_name(lev_case c)
     case LEV_CASE_NO_FF: return "no_ff";
     case LEV_CASE_FF_EXACT: return "ff_exact";
     case LEV_CASE_FF_MODEL: return "ff_model";
+    case LEV_CASE_FF_IDENTIFIED: return "ff_identified";
     default: return "?";
     }
 }
@@ -49,6 +51,7 @@ void lev_settings_default(lev_settings *s)
     /* RK4 is stable to w dt = 2.8; the fastest pole here, 200 Hz critically damped, has
      * w dt = 0.13 at 1e-4 s, where RK4's error is ~ (w dt)^4 / 120 per unit of motion */
     s->dt = 1e-4;
+    s->id_noise = 0.01;
     s->model_error = 0.1;
     s->error_seed = 0;
 }
@@ -413,6 +416,8 @@ int lev_run_hdrive(const hdrive_params *p, const hdrive_profile *prof, const lev
         hdrive_params pe;
         lev_perturb_params(p, s->model_error, s->error_seed, &pe);
         st = hdrive_build_model(&pe, &ff);
+    } else if (which == LEV_CASE_FF_IDENTIFIED) {
+        st = hid_identified_model(p, s->id_noise, 1, 1u, &ff);
     }
     if (st < 0) {
         mbd_model_free(plant);

@@ -23,15 +23,18 @@
 #include "hdrive/hdrive.h"
 #include "hdrive/hdrive_demo.h"
 
-/* The three cases of the demonstration. */
+/* The four cases of the demonstration. */
 typedef enum lev_case {
     LEV_CASE_NO_FF = 0,   /* bearings: static wrench + PD only */
     LEV_CASE_FF_EXACT,    /* + feed-forward from the plant's own model */
     LEV_CASE_FF_MODEL,    /* + feed-forward from a model with parameters off by model_error */
+    LEV_CASE_FF_IDENTIFIED, /* + feed-forward from the manipulator identified from a noisy
+                               platform wrench (examples/identify, noise id_noise) */
     LEV_NCASES
 } lev_case;
 
-const char *lev_case_name(lev_case c);   /* "no_ff", "ff_exact", "ff_model" */
+/* "no_ff", "ff_exact", "ff_model", "ff_identified" */
+const char *lev_case_name(lev_case c);
 
 typedef enum lev_gain_mode {
     /* Kp = w^2 M_pp, Kd = 2 zeta w M_pp with M_pp the 6x6 platform block of the mass matrix
@@ -53,6 +56,8 @@ typedef struct lev_settings {
     double model_error;     /* case 3: relative parameter error; default 0.1 */
     unsigned error_seed;    /* case 3: 0 every parameter off by +model_error; otherwise each
                                parameter group off by +-model_error, signs from this seed */
+    double id_noise;        /* case 4: the identification's measurement noise, a fraction of
+                               each wrench channel's range; default 0.01 */
 } lev_settings;
 
 void lev_settings_default(lev_settings *s);

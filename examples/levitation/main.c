@@ -32,7 +32,7 @@ static void usage(FILE *f)
 {
     fputs("usage: levitation [options]\n"
           "The H-drive on a levitated platform: bearings as a PD on the platform's six\n"
-          "coordinates, the manipulator on its movement profile, three cases of feed-forward.\n"
+          "coordinates, the manipulator on its movement profile, four cases of feed-forward.\n"
           "\n"
           "  --bandwidth HZ       bearing loop natural frequency (default 80)\n"
           "  --zeta Z             its damping ratio (default 0.7)\n"
@@ -43,6 +43,8 @@ static void usage(FILE *f)
           "  --dt S               RK4 step (default 1e-4)\n"
           "  --model-error F      case 3: relative parameter error (default 0.1)\n"
           "  --error-seed N       case 3: 0 (default) every parameter +F; N > 0 random signs\n"
+          "  --id-noise F         case 4: noise of the identification's wrench record, a\n"
+          "                       fraction of each channel's range (default 0.01)\n"
           "  --profile KIND       quintic (default) or jerk\n"
           "  --reps N             back-and-forth cycles (default 2)\n"
           "  --csv-rate HZ        rows per second in levitation.csv (default 1000)\n"
@@ -84,7 +86,8 @@ static int parse_args(int argc, char **argv, options *o)
         }
         static const char *const with_value[] = {
             "--bandwidth", "--zeta", "--gains", "--servo", "--servo-zeta", "--dt",
-            "--model-error", "--error-seed", "--profile", "--reps", "--csv-rate", "--out"};
+            "--model-error", "--error-seed", "--profile", "--reps", "--csv-rate", "--out",
+            "--id-noise"};
         int known = 0;
         for (size_t k = 0; k < sizeof with_value / sizeof with_value[0]; k++)
             known |= strcmp(a, with_value[k]) == 0;
@@ -143,6 +146,9 @@ static int parse_args(int argc, char **argv, options *o)
         } else if (strcmp(a, "--model-error") == 0) {
             bad = !(x >= 0.0 && x < 0.9);
             o->s.model_error = x;
+        } else if (strcmp(a, "--id-noise") == 0) {
+            bad = !(x >= 0.0 && x < 1.0);
+            o->s.id_noise = x;
         } else if (strcmp(a, "--csv-rate") == 0) {
             bad = !(x > 0.0);
             o->csv_rate = x;
@@ -191,43 +197,47 @@ static void print_table(const lev_stats st[LEV_NCASES])
 {
     printf("Platform error (q_p - nominal): peak |.| and RMS per axis; reduction = case 1 / "
            "case k\n");
-    printf("  %-6s %-5s %11s %11s %11s  %9s %9s   %11s %11s %11s  %9s %9s\n", "axis", "unit",
-           "peak no_ff", "ff_exact", "ff_model", "red. 1/2", "red. 1/3", "RMS no_ff",
-           "ff_exact", "ff_model", "red. 1/2", "red. 1/3");
-    for (int i = 0; i < 6; i++) {
-        printf("  %-6s %-5s %11.4g %11.4g %11.4g  %9.3g %9.3g   %11.4g %11.4g %11.4g  %9.3g "
-               "%9.3g%s\n",
+    printf("  %-6s %-5s %11s %11s %11s %11s  %9s %9s %9s\n", "axis", "unit", "peak no_ff",
+           "ff_exact", "ff_model", "ff_ident.", "red. 1/2", "red. 1/3", "red. 1/4");
+    for (int i = 0; i < 6; i++)
+        printf("  %-6s %-5s %11.4g %11.4g %11.4g %11.4g  %9.3g %9.3g %9.3g%s\n",
                lev_axis_name(i), micro_unit(i), st[0].peak[i] * micro, st[1].peak[i] * micro,
-               st[2].peak[i] * micro, ratio(st[0].peak[i], st[1].peak[i]),
-               ratio(st[0].peak[i], st[2].peak[i]), st[0].rms[i] * micro,
-               st[1].rms[i] * micro, st[2].rms[i] * micro, ratio(st[0].rms[i], st[1].rms[i]),
-               ratio(st[0].rms[i], st[2].rms[i]),
+               st[2].peak[i] * micro, st[3].peak[i] * micro, ratio(st[0].peak[i], st[1].peak[i]),
+               ratio(st[0].peak[i], st[2].peak[i]), ratio(st[0].peak[i], st[3].peak[i]),
                disturbed(&st[0], i) ? "" : "  (no disturbance on this axis)");
-    }
+    printf("  %-6s %-5s %11s %11s %11s %11s  %9s %9s %9s\n", "axis", "unit", "RMS no_ff",
+           "ff_exact", "ff_model", "ff_ident.", "red. 1/2", "red. 1/3", "red. 1/4");
+    for (int i = 0; i < 6; i++)
+        printf("  %-6s %-5s %11.4g %11.4g %11.4g %11.4g  %9.3g %9.3g %9.3g\n",
+               lev_axis_name(i), micro_unit(i), st[0].rms[i] * micro, st[1].rms[i] * micro,
+               st[2].rms[i] * micro, st[3].rms[i] * micro, ratio(st[0].rms[i], st[1].rms[i]),
+               ratio(st[0].rms[i], st[2].rms[i]), ratio(st[0].rms[i], st[3].rms[i]));
 }
 
 static int write_summary(const char *path, const lev_stats st[LEV_NCASES])
 {
     static const char *const names[] = {
         "axis", "unit_is_rad", "peak_no_ff", "peak_ff_exact", "peak_ff_model",
-        "rms_no_ff", "rms_ff_exact", "rms_ff_model", "peak_reduction_exact",
-        "peak_reduction_model", "rms_reduction_exact", "rms_reduction_model", "disturbed"};
-    double rows[6 * 13];
+        "peak_ff_identified", "rms_no_ff", "rms_ff_exact", "rms_ff_model", "rms_ff_identified",
+        "peak_reduction_exact", "peak_reduction_model", "peak_reduction_identified",
+        "rms_reduction_exact", "rms_reduction_model", "rms_reduction_identified", "disturbed"};
+    enum { NCOL = 17 };
+    double rows[6 * NCOL];
     for (int i = 0; i < 6; i++) {
-        double *r = rows + 13 * i;
+        double *r = rows + NCOL * i;
         r[0] = i;
         r[1] = i >= 3;
-        for (int c = 0; c < 3; c++) {
+        for (int c = 0; c < 4; c++) {
             r[2 + c] = st[c].peak[i];
-            r[5 + c] = st[c].rms[i];
+            r[6 + c] = st[c].rms[i];
         }
-        r[8] = ratio(st[0].peak[i], st[1].peak[i]);
-        r[9] = ratio(st[0].peak[i], st[2].peak[i]);
-        r[10] = ratio(st[0].rms[i], st[1].rms[i]);
-        r[11] = ratio(st[0].rms[i], st[2].rms[i]);
-        r[12] = disturbed(&st[0], i);
+        for (int c = 1; c < 4; c++) {
+            r[9 + c] = ratio(st[0].peak[i], st[c].peak[i]);
+            r[12 + c] = ratio(st[0].rms[i], st[c].rms[i]);
+        }
+        r[16] = disturbed(&st[0], i);
     }
-    return hdrive_write_csv(path, names, 13, rows, 6);
+    return hdrive_write_csv(path, names, NCOL, rows, 6);
 }
 
 /* time series: t, then per case the six errors, the two servo errors, the six bearing
@@ -298,7 +308,8 @@ static void plot_page(FILE *f, const char *file, const char *title,
                       const int *cases, int ncases)
 {
     static const char *const case_title[LEV_NCASES] = {
-        "no feed-forward", "exact feed-forward", "feed-forward, model off by 10%"};
+        "no feed-forward", "exact feed-forward", "feed-forward, model off by 10%",
+        "feed-forward, identified model"};
     fprintf(f, "set output '%s'\n", file);
     if (logy)
         fputs("set logscale y\nset format y '10^{%L}'\n", f);
@@ -347,21 +358,21 @@ static int write_plot_script(const char *path)
                                           "{/Symbol t}_{/Symbol q} [N m]",
                                           "{/Symbol t}_{/Symbol y} [N m]",
                                           "{/Symbol t}_{/Symbol f} [N m]"};
-    static const int all[3] = {0, 1, 2}, exact[1] = {1};
+    static const int all[4] = {0, 1, 2, 3}, exact[1] = {1};
     plot_page(f, "levitation_errors.png",
               "platform error q_p - nominal (case 2 is the flat line)", elabel, 0, "1e6", 0,
-              all, 3);
+              all, 4);
     fputs("set offsets 0, 0, 0, 0\n", f);
     plot_page(f, "levitation_errors_log.png",
               "|platform error|, log scale: the reduction factors are vertical distances",
-              elabel, 0, "1e6", 1, all, 3);
+              elabel, 0, "1e6", 1, all, 4);
     fputs("set offsets 0, 0, graph 0.3, graph 0.05\n", f);
     plot_page(f, "levitation_feedforward.png",
               "disturbance wrench fed forward (case 2, minus the static wrench; world axes, "
               "E^T n for the angles)",
               flabel, 8, "1", 0, exact, 1);
     plot_page(f, "levitation_feedback.png",
-              "what the PD feedback supplies (generalised forces)", flabel, 14, "1", 0, all, 3);
+              "what the PD feedback supplies (generalised forces)", flabel, 14, "1", 0, all, 4);
     const int bad = ferror(f);
     if (fclose(f) != 0 || bad)
         return -1;
@@ -418,6 +429,8 @@ int main(int argc, char **argv)
     printf("  case 3 model: masses, inertias and offsets %s%.3g%%%s\n",
            o.s.error_seed ? "+-" : "+", 100.0 * o.s.model_error,
            o.s.error_seed ? " (random signs)" : "");
+    printf("  case 4 model: the manipulator identified from a platform wrench record with "
+           "%.3g%% noise (examples/identify)\n", 100.0 * o.s.id_noise);
 
     lev_series runs[LEV_NCASES];
     lev_stats stats[LEV_NCASES];
