@@ -61,7 +61,9 @@ int main(void)
            s.dt, lround(T / s.dt));
     printf("  %-9s %10s %14s %12s\n", "case", "wall [s]", "sim s / wall s", "ns / step");
     int rc = 0;
-    for (int which = 0; which < LEV_NCASES; which++) {
+    /* the cases up to the perturbed model's: the identified model's feed-forward costs the
+       same per step */
+    for (int which = 0; which <= LEV_CASE_FF_MODEL; which++) {
         mbd_model *plant = NULL, *ff = NULL;
         hdrive_params pe = p;
         if (which == LEV_CASE_FF_MODEL)
