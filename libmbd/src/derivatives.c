@@ -239,8 +239,12 @@ static void apply_loads(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w
                         const mbd_load *loads, int nloads)
 {
     w->has_world_loads = 0;
-    for (int i = 0; i < m->nbody; i++)
-        memset(w->L[i], 0, sizeof w->L[i]);
+    for (int l = 0; l < nloads; l++)
+        if (loads[l].point_axes == MBD_AXES_WORLD || loads[l].vector_axes == MBD_AXES_WORLD) {
+            for (int i = 0; i < m->nbody; i++)   /* L is read only when some load needs it */
+                memset(w->L[i], 0, sizeof w->L[i]);
+            break;
+        }
     for (int l = 0; l < nloads; l++) {
         const mbd_load *L = &loads[l];
         const int i = L->body;
@@ -453,6 +457,7 @@ static void pack(const mbd_model *m, struct mbd__deriv_ws *w)
 }
 
 #if defined(__GNUC__) && defined(__AVX__)
+#include <immintrin.h>
 typedef double dv4 __attribute__((vector_size(32)));
 static inline dv4 ld4(const double *p)
 {
@@ -460,7 +465,14 @@ static inline dv4 ld4(const double *p)
     memcpy(&x, p, sizeof x);
     return x;
 }
-#define HSUM(x) (((x)[0] + (x)[1]) + ((x)[2] + (x)[3]))
+/* the sums of the lanes of x and of y, into *a and *b */
+static inline void hsum2(dv4 x, dv4 y, double *a, double *b)
+{
+    __m256d t = _mm256_hadd_pd((__m256d)x, (__m256d)y);   /* x01 y01 x23 y23 */
+    __m128d s = _mm_add_pd(_mm256_castpd256_pd128(t), _mm256_extractf128_pd(t, 1));
+    *a = _mm_cvtsd_f64(s);
+    *b = _mm_cvtsd_f64(_mm_unpackhi_pd(s, s));
+}
 #endif
 
 /* rq[j] = R . Pq_j, rqd[j] = R . Pd_j (either may be NULL) */
@@ -470,17 +482,17 @@ static inline void descendant_entry(const struct mbd__deriv_ws *w, const double 
     const double *P = w->P + 2 * ROW * j;
 #if defined(__GNUC__) && defined(__AVX__)
     const dv4 r0 = ld4(R), r1 = ld4(R + 4), r2 = ld4(R + 8);
+    dv4 x = r0 * ld4(P) + r1 * ld4(P + 4) + r2 * ld4(P + 8);
+    dv4 y = r0 * ld4(P + ROW) + r1 * ld4(P + ROW + 4) + r2 * ld4(P + ROW + 8);
+    double vq, vd;
+    hsum2(x, y, &vq, &vd);
     if (rq) {
-        dv4 x = r0 * ld4(P) + r1 * ld4(P + 4) + r2 * ld4(P + 8);
-        double v = HSUM(x);
         if (use_L)
-            v -= dot6(w->LS + 6 * k, w->S + 6 * j);
-        rq[j] = v;
+            vq -= dot6(w->LS + 6 * k, w->S + 6 * j);
+        rq[j] = vq;
     }
-    if (rqd) {
-        dv4 x = r0 * ld4(P + ROW) + r1 * ld4(P + ROW + 4) + r2 * ld4(P + ROW + 8);
-        rqd[j] = HSUM(x);
-    }
+    if (rqd)
+        rqd[j] = vd;
 #else
     if (rq) {
         double v = 0.0;
@@ -533,14 +545,12 @@ static void fill_matrices(const mbd_model *m, struct mbd__deriv_ws *w, double *d
             const double *Sk = w->Sp + SROW * k;
 #if defined(__GNUC__) && defined(__AVX__)
             const dv4 s0 = ld4(Sk), s1 = ld4(Sk + 4);
-            if (dq) {
-                dv4 x = s0 * g0 + s1 * g1;
-                dq[(size_t)k * nv + j] = HSUM(x);
-            }
-            if (dqd) {
-                dv4 x = s0 * h0 + s1 * h1;
-                dqd[(size_t)k * nv + j] = HSUM(x);
-            }
+            double vq, vd;
+            hsum2(s0 * g0 + s1 * g1, s0 * h0 + s1 * h1, &vq, &vd);
+            if (dq)
+                dq[(size_t)k * nv + j] = vq;
+            if (dqd)
+                dqd[(size_t)k * nv + j] = vd;
 #else
             if (dq)
                 dq[(size_t)k * nv + j] = dot6(Sk, GH);
