@@ -9,7 +9,9 @@
  * Conventions (docs/conventions.md): SI units; z up, gravity (0, 0, -9.81) by default;
  * Tait-Bryan angles (theta, psi, phi) are intrinsic x-y'-z'' rotations, the active rotation
  * of a frame in its parent being R = Rx(theta) Ry(psi) Rz(phi); matrices are row-major;
- * spatial vectors are [angular; linear]; a wrench is [torque; force].
+ * spatial vectors are [angular; linear]; a wrench is [torque; force]. "Eq N" and "the
+ * paper" in these headers are the equations of the paper libmbd started from, restated
+ * under the same numbers in docs/paper.md.
  *
  * Status codes: zero is success, positive is a warning (the call did its work), negative an
  * error (the call changed nothing the caller can see, except output arrays). The library
@@ -128,7 +130,13 @@ typedef struct mbd_body_def {
     /* joint data kept for users (URDF <limit>, <dynamics>); the algorithms do not use it */
     int has_limits;            /* nonzero: lower..upper (rad or m), effort, velocity are set */
     double lower, upper, effort, velocity;
-    double damping, friction;  /* viscous (N m s/rad or N s/m) and Coulomb (N m or N) */
+    double damping, friction;  /* viscous (N m s/rad or N s/m) and Coulomb (N m or N); the
+                                  opt-in friction term of mbd_toolkit.h takes them
+                                  (mbd_friction_params_from_model) */
+    /* rotor inertia reflected onto each DOF of the joint (kg m^2 for a rotation, kg for a
+       translation; a gear of ratio n on a rotor of inertia J gives n^2 J): M gains it on
+       its diagonal, and every algorithm uses it (RNEA, CRBA, ABA, energy, constraints) */
+    double armature;
 } mbd_body_def;
 
 /* A fixed, massless body at the parent's origin, axis z; parent MBD_WORLD. */
@@ -298,7 +306,8 @@ int mbd_point_acceleration(const mbd_model *model, mbd_data *data, int body,
  * root body) applies to the body and its subtree, after mbd_inverse_dynamics (or
  * mbd_bias_forces, which gives the wrenches at qdd = 0). Written in
  * `axes` about `point`, which is given in the same axes (body coordinates or world
- * coordinates); point NULL is the body origin. A force-torque sensor in the joint reads
+ * coordinates); point NULL is the origin of those axes: the body origin in body axes, the
+ * world origin in world axes, as for mbd_base_wrench. A force-torque sensor in the joint reads
  * the negative. Any other algorithm call on the same workspace invalidates the wrenches
  * (MBD_ERR_MISUSE until the next mbd_inverse_dynamics or mbd_bias_forces). */
 int mbd_joint_wrench(const mbd_model *model, mbd_data *data, int body, mbd_axes axes,

@@ -61,7 +61,8 @@ MBD_API int mbd_forward_dynamics_derivatives(const mbd_model *model, mbd_data *d
  * (the model's c and inertia are about the centre of mass: I_o = I_c + m (|c|^2 1 - c c^T)).
  * tau and the base wrench are linear in them. */
 
-/* Y (nv x 10 nbody) with tau = Y pi = mbd_inverse_dynamics(q, qd, qdd) without loads, and
+/* Y (nv x 10 nbody) with tau = Y pi = mbd_inverse_dynamics(q, qd, qdd) without loads (and
+ * without the joints' armature, which adds armature_k qdd_k to tau_k: not a body's), and
  * Y_base (6 x 10 nbody) with Y_base pi = mbd_base_wrench (world axes about the world origin,
  * [torque; force]); either may be NULL; qd, qdd may be NULL (zero). Loads, which do not
  * depend on the parameters, add -J^T F to tau and -F to the base wrench. */
