@@ -126,6 +126,8 @@ static void test_api_examples(void **state)
     check_section(doc, "## Jacobians (`mbd_toolkit.h`)", "jacobians");
     check_section(doc, "## Joint friction (`mbd_toolkit.h`)", "friction");
     check_section(doc, "## Motors and transmissions (`mbd_toolkit.h`)", "motors");
+    check_section(doc, "## Derivatives, regressor and identification (`mbd_derivatives.h`)",
+                  "derivatives");
     free(doc);
 }
 

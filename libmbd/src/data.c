@@ -91,6 +91,7 @@ void mbd_data_free(mbd_data *d)
     mbd__free(d->zero_rates);
     mbd__free(d->trig);
     mbd__toolkit_work_free(d->toolkit);
+    mbd__deriv_free(d->deriv);
     mbd__free(d);
 }
 

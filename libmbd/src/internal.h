@@ -35,6 +35,8 @@ int mbd__model_warn(mbd_model *m, const char *fmt, ...)
 void mbd__frames_free(struct mbd__frame_set *frames);
 struct mbd__toolkit_work *mbd__toolkit_work_create(const mbd_model *m);
 void mbd__toolkit_work_free(struct mbd__toolkit_work *w);
+/* Frees the derivatives' workspace (derivatives.c; NULL is fine). */
+void mbd__deriv_free(struct mbd__deriv_ws *w);
 /* Index of the first non-finite entry of x[0..n), or -1. */
 int mbd__find_nonfinite(const double *x, int n);
 /* MBD_OK if the n outputs are finite, else MBD_ERR_NONFINITE: finite but huge inputs can

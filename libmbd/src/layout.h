@@ -102,6 +102,8 @@ struct mbd_data {
     double *fd_h;            /* h - J^T F for the CRBA path */
     int factor_valid;        /* Mrow, Mdiag hold a factorisation */
     struct mbd__toolkit_work *toolkit;   /* Jacobians' work arrays (jacobian.c) */
+    struct mbd__deriv_ws *deriv;  /* derivatives and regressor (derivatives.c): allocated on
+                                     their first call */
 };
 
 #endif
