@@ -448,26 +448,22 @@ MBD__INLINE int mbd__body_step4(const mbd_model *m, mbd_data *d, int i, const do
     mbd_xform *X = &d->X[i];
     mbd__v4 mo[4];
     if (b->axis_k >= 0) {
-        const int k = b->axis_k, revolute = b->type == MBD_JOINT_REVOLUTE;
+        const int revolute = b->type == MBD_JOINT_REVOLUTE;
         const int turn = b->tree_rotates - 1;   /* -1 none, 0-2 about e_0..e_2, 3 general */
         const mbd__rot4 *T = m->tree_rot4 + i;
-        double sg = b->axis[k], x = sg * q[b->qadr], c, s;
-        double xd = sg * qd[b->vadr], xdd = sg * qdd[b->vadr];
-        const double *pv = vp ? vp : rest;
-        switch (k) {
-        case 0:
-            mbd__aligned_transform_k(0, b, x, sc, X, &c, &s);
-            mbd__aligned_motion4_k(0, revolute, x, c, s, xd, xdd, turn, T, b->tree_r, pv, ap, mo);
-            break;
-        case 1:
-            mbd__aligned_transform_k(1, b, x, sc, X, &c, &s);
-            mbd__aligned_motion4_k(1, revolute, x, c, s, xd, xdd, turn, T, b->tree_r, pv, ap, mo);
-            break;
-        default:
-            mbd__aligned_transform_k(2, b, x, sc, X, &c, &s);
-            mbd__aligned_motion4_k(2, revolute, x, c, s, xd, xdd, turn, T, b->tree_r, pv, ap, mo);
-            break;
+        const double *pv = vp ? vp : rest, qi = q[b->qadr], qdi = qd[b->vadr], qddi = qdd[b->vadr];
+#define MBD__STEP4(k) do { \
+            double sg = b->axis[k], x = sg * qi, c, s; \
+            mbd__aligned_transform_k(k, b, x, sc, X, &c, &s); \
+            mbd__aligned_motion4_k(k, revolute, x, c, s, sg * qdi, sg * qddi, turn, T, b->tree_r, \
+                                   pv, ap, mo); \
+        } while (0)
+        switch (b->axis_k) {
+        case 0: MBD__STEP4(0); break;
+        case 1: MBD__STEP4(1); break;
+        default: MBD__STEP4(2); break;
         }
+#undef MBD__STEP4
     } else if (b->type == MBD_JOINT_FLOATING && !vp && !b->tree_rotates) {
         const double *qi = q + b->qadr, *qdi = qd + b->vadr, *qddi = qdd + b->vadr;
         double Sw[5], w[3], dw[3], *S = d->S + 6 * b->vadr;
