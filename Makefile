@@ -3,6 +3,7 @@
 #   make demo     run the H-drive example           make test      run the test suite
 #   make bench    run the benchmarks                make sanitize  tests under ASan + UBSan
 #   make install  PREFIX=/usr/local                 make CC=clang  any of the above with clang
+#   make DEV=1    any of the above with warnings as errors (CI and developers)
 # Sources are found by wildcard: a new libmbd/src/*.c, tests/test_*.c or bench/bench_*.c
 # needs no change here.
 
@@ -11,10 +12,24 @@ PREFIX  ?= /usr/local
 BUILD   ?= build
 OPT     ?= -O2
 CFLAGS  ?=
-WARN     = -std=c11 -Wall -Wextra -Werror -pedantic -Wmissing-prototypes -Wshadow
-CPPFLAGS_ALL = -D_POSIX_C_SOURCE=200809L -Ilibmbd/include -I/usr/include/suitesparse $(CPPFLAGS)
+# -Werror only where we fix the warnings (CI, developers): a newer compiler's new warning must
+# not break a user's build
+DEV     ?=
+WERROR   = $(if $(filter 1,$(DEV)),-Werror)
+WARN     = -std=c11 -Wall -Wextra -pedantic -Wmissing-prototypes -Wshadow $(WERROR)
+# flags of the dependencies from pkg-config where they ship a .pc file (Debian 12's
+# SuiteSparse does not: its headers are in /usr/include/suitesparse)
+PKG_CONFIG ?= pkg-config
+pkg = $(shell $(PKG_CONFIG) $(1) cholmod 2>/dev/null || $(PKG_CONFIG) $(1) CHOLMOD 2>/dev/null || echo $(2))
+CHOLMOD_CFLAGS := $(call pkg,--cflags,-I/usr/include/suitesparse)
+CHOLMOD_LIBS   := $(call pkg,--libs,-lcholmod)
+EXPAT_CFLAGS   := $(shell $(PKG_CONFIG) --cflags expat 2>/dev/null)
+EXPAT_LIBS     := $(shell $(PKG_CONFIG) --libs expat 2>/dev/null || echo -lexpat)
+CMOCKA_LIBS    := $(shell $(PKG_CONFIG) --libs cmocka 2>/dev/null || echo -lcmocka)
+DEP_LIBS = $(EXPAT_LIBS) $(CHOLMOD_LIBS) -lm
+CPPFLAGS_ALL = -D_POSIX_C_SOURCE=200809L -Ilibmbd/include $(CHOLMOD_CFLAGS) $(EXPAT_CFLAGS) $(CPPFLAGS)
 CFLAGS_ALL   = $(WARN) $(OPT) -fPIC $(CFLAGS)
-LIBS     = -lexpat -lcholmod -lm
+LIBS     = $(DEP_LIBS)
 VERSION  = 0.1.0
 
 LIB_SRC  = $(sort $(wildcard libmbd/src/*.c))
@@ -42,9 +57,10 @@ DEPS     = sh libmbd/tools/ensure-deps.sh
 all: lib $(EX_BIN) $(CLI_BIN)
 lib: deps $(STATIC) $(SHARED)
 
+# one installer at a time: two apt-get runs (make -j) would collide on dpkg's lock
 deps:
 	@$(DEPS) build
-deps-test:
+deps-test: deps
 	@$(DEPS) test
 
 $(BUILD)/obj/%.o: %.c
@@ -56,6 +72,8 @@ $(EX_OBJ): CPPFLAGS_ALL += -Iexamples
 # their 3-vectors into pairs, then shuffles and spills them (callgrind: 3 % more instructions
 # on RNEA). Where vectors pay, spatial.h and trig.h write them out.
 $(LIB_OBJ): CFLAGS_ALL += -fno-tree-slp-vectorize
+# libmbd.so exports what the public headers mark MBD_API and nothing else
+$(LIB_OBJ): CFLAGS_ALL += -fvisibility=hidden
 
 $(STATIC): $(LIB_OBJ)
 	@rm -f $@
@@ -75,7 +93,10 @@ $(BUILD)/mbd: $(CLI_SRC) $(STATIC)
 	$(CC) $(CPPFLAGS_ALL) $(CFLAGS_ALL) $(CLI_SRC) $(STATIC) $(LIBS) -o $@
 $(BUILD)/tests/%: tests/%.c $(TEST_COMMON) $(EXLIB) $(STATIC)
 	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS_ALL) -Iexamples -Itests $(CFLAGS_ALL) $< $(TEST_COMMON) $(EXLIB) $(STATIC) -lcmocka $(LIBS) -o $@
+	$(CC) $(CPPFLAGS_ALL) -Iexamples -Itests $(CFLAGS_ALL) $< $(TEST_COMMON) $(EXLIB) $(STATIC) $(CMOCKA_LIBS) $(LIBS) -o $@
+# the exports test reads the symbol table of the shared library this build made
+$(BUILD)/tests/test_exports: CPPFLAGS_ALL += -DMBD_SHARED_LIB='"$(BUILD)/libmbd.so"'
+$(BUILD)/tests/test_exports: $(SHARED)
 $(BUILD)/bench/%: bench/%.c $(BENCH_COMMON) $(EXLIB) $(STATIC)
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS_ALL) -Iexamples -Ibench $(CFLAGS_ALL) $< $(BENCH_COMMON) $(EXLIB) $(STATIC) $(LIBS) -o $@
@@ -108,7 +129,7 @@ check: test
 sanitize:
 	$(MAKE) test BUILD=build-san$(patsubst -march=%,-%,$(SAN_ARCH)) \
 	  OPT="-O1 -g $(SAN_ARCH) -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=all" \
-	  LIBS="-fsanitize=address,undefined -lexpat -lcholmod -lm"
+	  LIBS="-fsanitize=address,undefined $(DEP_LIBS)"
 
 # benchmarks build in their own folder with the flags a user tuning for speed would pick
 # (x86-64-v3 = AVX2 + FMA, which valgrind can still run for instruction counts)
@@ -154,14 +175,6 @@ FUZZ_LIMIT ?= -max_total_time=$(FUZZ_SECONDS)
 FUZZ_NAMES = urdf csv build
 FUZZ_SAN = -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
 
-# Optional parts of the API (forward dynamics, mass factorisation, constraint solver,
-# simulator) are called by these
-# tests only when the library defines them: looked up in the built archive when linking.
-HAVE_FLAGS = $(shell nm -g --defined-only $(STATIC) 2>/dev/null | awk '$$2 == "T" && \
-  $$3 ~ /^mbd_(forward_dynamics|forward_dynamics_crba|mass_factor|mass_solve|constraints_create|sim_create)$$/ { print "-DHAVE_" $$3 }')
-$(BUILD)/tests/test_alloc_failure $(BUILD)/tests/test_edge_cases $(BUILD)/tests/test_threads \
-  $(BUILD)/tests/test_fuzz_regressions: private CPPFLAGS_ALL += $(HAVE_FLAGS)
-
 fuzz: fuzz-bins
 	@mkdir -p build-fuzz/crashes
 	@for n in $(FUZZ_NAMES); do \
@@ -189,7 +202,7 @@ fuzz-bins:
 fuzz-link: $(STATIC) $(FUZZ_NAMES:%=$(BUILD)/fuzz/fuzz_%)
 $(BUILD)/fuzz/fuzz_%: tests/fuzz/fuzz_%.c $(STATIC)
 	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS_ALL) $(HAVE_FLAGS) $(WARN) -O1 -g -fsanitize=fuzzer $(FUZZ_SAN) $< \
+	$(CC) $(CPPFLAGS_ALL) $(WARN) -O1 -g -fsanitize=fuzzer $(FUZZ_SAN) $< \
 	  $(if $(filter csv,$*),libmbd/cli/csv.c) $(STATIC) $(LIBS) -o $@
 
 # Tests run under memcheck; MBD_BUILD points them at wrappers that start the mbd tool and the
@@ -215,7 +228,7 @@ valgrind-run: deps-test lib $(EX_BIN) $(TEST_BIN) $(CLI_BIN)
 tsan:
 	@$(DEPS) fuzz
 	@$(MAKE) --no-print-directory BUILD=build-tsan CC=clang OPT="-O1 -g -fsanitize=thread" \
-	  LIBS="-fsanitize=thread -lexpat -lcholmod -lm" build-tsan/tests/test_threads
+	  LIBS="-fsanitize=thread $(DEP_LIBS)" build-tsan/tests/test_threads
 	TSAN_OPTIONS="halt_on_error=1 exitcode=66" build-tsan/tests/test_threads
 .PHONY: clean-reliability
 clean: clean-reliability

@@ -11,8 +11,7 @@
  *   - nothing crashes (the sanitizer and valgrind builds check the memory accesses).
  * Operations: model building (by hand and a random tree), URDF loading (every model in
  * tests/models, from a file and from memory, several option sets), workspace creation,
- * constraint sets (dense and sparse solver, prepared) and simulators (every integrator),
- * where the library has them (the Makefile defines HAVE_mbd_constraints_create etc.).
+ * constraint sets (dense and sparse solver, prepared) and simulators (every integrator).
  * CHOLMOD's own allocations (sparse solver) do not go through the hook and are not counted.
  * Finally the algorithms are checked never to allocate, and to succeed with an allocator
  * that refuses everything.
@@ -30,12 +29,8 @@
 
 #include "mbd.h"
 #include "models/models.h"
-#ifdef HAVE_mbd_constraints_create
 #include "mbd_constraints.h"
-#endif
-#ifdef HAVE_mbd_sim_create
 #include "mbd_sim.h"
-#endif
 
 /* ---- the counting, failing allocator ------------------------------------------------------- */
 
@@ -485,7 +480,6 @@ static void test_workspace_creation(void **state)
 
 /* ---- operations: constraint sets and simulators -------------------------------------------- */
 
-#ifdef HAVE_mbd_constraints_create
 typedef struct cs_case {
     const mbd_model *model;
     mbd_data *data;
@@ -565,9 +559,7 @@ static void test_constraint_sets(void **state)
     free(q), free(qd);
     assert_int_equal(g.live, 0);
 }
-#endif
 
-#ifdef HAVE_mbd_sim_create
 typedef struct sim_case {
     const mbd_model *model;
     mbd_integrator integrator;
@@ -616,7 +608,6 @@ static void test_simulators(void **state)
     mbd_model_free(m);
     assert_int_equal(g.live, 0);
 }
-#endif
 
 /* ---- the algorithms never allocate -------------------------------------------------------- */
 
@@ -654,19 +645,13 @@ static void call_everything(const mbd_model *m, mbd_data *d, const double *q, co
     assert_true(mbd_neutral_configuration(m, q2) >= 0);
     assert_true(mbd_integrate_configuration(m, q, qd, 0.01, q2) >= 0);
     assert_true(mbd_configuration_difference(m, q, q2, 0.01, v2) >= 0);
-#ifdef HAVE_mbd_forward_dynamics
     /* the hand-built model has massless leaves and point masses: singular is fine here */
     int rc = mbd_forward_dynamics(m, d, q, qd, out, loads, 2, v2);
     assert_true(rc >= 0 || rc == MBD_ERR_SINGULAR);
-#endif
-#ifdef HAVE_mbd_forward_dynamics_crba
     rc = mbd_forward_dynamics_crba(m, d, q, qd, out, loads, 2, v2);
     assert_true(rc >= 0 || rc == MBD_ERR_SINGULAR);
-#endif
-#if defined(HAVE_mbd_mass_factor) && defined(HAVE_mbd_mass_solve)
     if (mbd_mass_factor(m, d, q) >= 0)
         assert_true(mbd_mass_solve(m, d, v2, 1) >= 0);
-#endif
     for (int j = 0; j < nv; j++)
         assert_non_null(mbd_model_dof_name(m, j));
     for (int j = 0; j < nq; j++)
@@ -722,12 +707,8 @@ int main(void)
         cmocka_unit_test(test_failed_calls_leave_the_model_usable),
         cmocka_unit_test(test_workspace_creation),
         cmocka_unit_test(test_urdf_loading),
-#ifdef HAVE_mbd_constraints_create
         cmocka_unit_test(test_constraint_sets),
-#endif
-#ifdef HAVE_mbd_sim_create
         cmocka_unit_test(test_simulators),
-#endif
         cmocka_unit_test(test_algorithms_never_allocate),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);

@@ -212,7 +212,6 @@ static void test_floating_base_tree_at_gimbal_lock(void **state)
     mbd_model_free(m);
 }
 
-#ifdef HAVE_mbd_forward_dynamics
 static void test_forward_dynamics_at_gimbal_lock_is_singular(void **state)
 {
     (void)state;
@@ -231,14 +230,12 @@ static void test_forward_dynamics_at_gimbal_lock_is_singular(void **state)
         assert_int_equal(mbd_forward_dynamics(m, d, q, qd, tau, NULL, 0, qdd), MBD_ERR_SINGULAR);
         for (int k = 0; k < nv; k++)
             assert_false(isnan(qdd[k]));
-#ifdef HAVE_mbd_forward_dynamics_crba
         for (int k = 0; k < 6; k++)
             qdd[k] = 7.0;
         assert_int_equal(mbd_forward_dynamics_crba(m, d, q, qd, tau, NULL, 0, qdd),
                          MBD_ERR_SINGULAR);
         for (int k = 0; k < nv; k++)
             assert_false(isnan(qdd[k]));
-#endif
         /* away from the lock it solves M qdd = tau - h */
         q[pa] = PI / 2 - 0.1;
         TU_OK(mbd_forward_dynamics(m, d, q, qd, tau, NULL, 0, qdd));
@@ -249,7 +246,6 @@ static void test_forward_dynamics_at_gimbal_lock_is_singular(void **state)
         mbd_model_free(m);
     }
 }
-#endif
 
 /* ---- massless bodies ------------------------------------------------------------------------- */
 
@@ -296,13 +292,11 @@ static void test_massless_body_with_massive_child(void **state)
         TU_OK(mbd_energy(m, w, q, qd, &ek, NULL));
         double tk = 0.5 * (a * qd[1] * qd[1] + want[0] * qd[0] * qd[0]);
         TU_ASSERT_CLOSE("universal joint T", &ek, &tk, 1, 1e-12, 1.0);
-#ifdef HAVE_mbd_forward_dynamics
         double tau[2], back[2];
         tu_uniform_vec(&seed, tau, 2, -1.0, 1.0);
         TU_OK(mbd_forward_dynamics(m, w, q, qd, tau, NULL, 0, qdd));
         TU_OK(mbd_inverse_dynamics(m, w, q, qd, qdd, NULL, 0, back));
         TU_ASSERT_CLOSE("universal joint FD", back, tau, 2, 1e-10, 1.0);
-#endif
     }
     mbd_data_free(w);
     mbd_model_free(m);
@@ -346,16 +340,12 @@ static void test_massless_leaf_on_moving_joint(void **state)
                 assert_true(M[i * nv + j] == 0.0 && M[j * nv + i] == 0.0);
         }
         assert_true(M[0] > 0.0);
-#ifdef HAVE_mbd_forward_dynamics
         for (int k = 0; k < 4; k++)
             qdd[k] = 7.0;
         assert_int_equal(mbd_forward_dynamics(m, w, q, qd, tau, NULL, 0, qdd), MBD_ERR_SINGULAR);
         for (int k = 0; k < nv; k++)
             assert_false(isnan(qdd[k]));
-#endif
-#ifdef HAVE_mbd_mass_factor
         assert_int_equal(mbd_mass_factor(m, w, q), MBD_ERR_SINGULAR);
-#endif
         mbd_data_free(w);
         mbd_model_free(m);
     }
@@ -552,11 +542,9 @@ static void *chain_body(void *arg)
         wtip[2] -= L * sin(j * a);
     }
     TU_ASSERT_CLOSE("long chain tip", p, wtip, 3, 1e-10, long_n * L);
-#ifdef HAVE_mbd_forward_dynamics
     /* ABA is O(n) and iterative too: it runs, and its answer is finite */
     TU_OK(mbd_forward_dynamics(m, d, q, NULL, want, NULL, 0, tau));
     assert_true(all_finite(tau, long_n));
-#endif
     double h0, ek, ep;
     TU_OK(mbd_bias_forces(m, d, q, NULL, tau));
     h0 = tau[0];
@@ -697,12 +685,8 @@ static int do_call(int call, const mbd_model *m, mbd_data *d, state_in *s, doubl
     case CALL_POINT_ACC: return mbd_point_acceleration(m, d, 2, s->point, MBD_AXES_BODY, out);
     case CALL_JOINT_WRENCH: return mbd_joint_wrench(m, d, 1, MBD_AXES_WORLD, s->point, out);
     case CALL_BASE_WRENCH: return mbd_base_wrench(m, d, s->point, out);
-#ifdef HAVE_mbd_forward_dynamics
     case CALL_FD: return mbd_forward_dynamics(m, d, s->q, s->qd, s->tau, s->load, 2, out);
-#endif
-#ifdef HAVE_mbd_forward_dynamics_crba
     case CALL_FD_CRBA: return mbd_forward_dynamics_crba(m, d, s->q, s->qd, s->tau, s->load, 2, out);
-#endif
     default: return 1000;
     }
 }
@@ -945,9 +929,7 @@ static void test_workspace_of_another_model_is_misuse(void **state)
     assert_int_equal(mbd_body_pose(a, db, 0, R, NULL), MBD_ERR_MISUSE);
     assert_int_equal(mbd_body_velocity(a, db, 0, MBD_AXES_BODY, v), MBD_ERR_MISUSE);
     assert_int_equal(mbd_body_acceleration(a, db, 0, MBD_AXES_BODY, v), MBD_ERR_MISUSE);
-#ifdef HAVE_mbd_mass_factor
     assert_int_equal(mbd_mass_factor(a, db, s.q), MBD_ERR_MISUSE);
-#endif
     /* and the right pairs still work */
     TU_OK(mbd_inverse_dynamics(a, da, s.q, s.qd, s.qdd, NULL, 0, out));
     TU_OK(mbd_inverse_dynamics(b, db, s.q, s.qd, s.qdd, NULL, 0, out));
@@ -966,9 +948,7 @@ int main(void)
         cmocka_unit_test(test_tait_bryan_rates_at_gimbal_lock_are_singular),
         cmocka_unit_test(test_spherical_inverse_dynamics_at_gimbal_lock),
         cmocka_unit_test(test_floating_base_tree_at_gimbal_lock),
-#ifdef HAVE_mbd_forward_dynamics
         cmocka_unit_test(test_forward_dynamics_at_gimbal_lock_is_singular),
-#endif
         cmocka_unit_test(test_massless_body_with_massive_child),
         cmocka_unit_test(test_massless_leaf_on_moving_joint),
         cmocka_unit_test(test_micro_stage_next_to_crane),

@@ -34,9 +34,7 @@ typedef struct results {
     double pose[12];          /* last body: R and p */
     double pointv[3];
     double energy[2];
-#ifdef HAVE_mbd_forward_dynamics
     double *qdd_fd;
-#endif
 } results;
 
 typedef struct job {
@@ -63,9 +61,7 @@ static void results_alloc(results *r, int nv)
     r->tau = alloc_doubles((size_t)nv);
     r->h = alloc_doubles((size_t)nv);
     r->M = alloc_doubles((size_t)nv * (size_t)nv);
-#ifdef HAVE_mbd_forward_dynamics
     r->qdd_fd = alloc_doubles((size_t)nv);
-#endif
 }
 
 static void results_free(results *r)
@@ -73,9 +69,7 @@ static void results_free(results *r)
     free(r->tau);
     free(r->h);
     free(r->M);
-#ifdef HAVE_mbd_forward_dynamics
     free(r->qdd_fd);
-#endif
 }
 
 static int results_equal(const results *a, const results *b, int nv)
@@ -85,9 +79,7 @@ static int results_equal(const results *a, const results *b, int nv)
            memcmp(a->M, b->M, n * (size_t)nv) == 0 &&
            memcmp(a->pose, b->pose, sizeof a->pose) == 0 &&
            memcmp(a->pointv, b->pointv, sizeof a->pointv) == 0 &&
-#ifdef HAVE_mbd_forward_dynamics
            memcmp(a->qdd_fd, b->qdd_fd, n) == 0 &&
-#endif
            memcmp(a->energy, b->energy, sizeof a->energy) == 0;
 }
 
@@ -104,9 +96,7 @@ static int compute(const mbd_model *m, mbd_data *d, const double *q, const doubl
     bad += mbd_body_pose(m, d, last, r->pose, r->pose + 9) < 0;
     bad += mbd_point_velocity(m, d, last, pt, MBD_AXES_WORLD, r->pointv) < 0;
     bad += mbd_energy(m, d, q, qd, &r->energy[0], &r->energy[1]) < 0;
-#ifdef HAVE_mbd_forward_dynamics
     bad += mbd_forward_dynamics(m, d, q, qd, r->tau, NULL, 0, r->qdd_fd) < 0;
-#endif
     return bad;
 }
 

@@ -49,10 +49,10 @@ enum mbd_status {
 };
 
 /* Short constant name of a status code, e.g. "MBD_ERR_INERTIA". */
-const char *mbd_status_name(int status);
+MBD_API const char *mbd_status_name(int status);
 
 /* Message of the most recent failure or warning of a libmbd call in this thread ("" if none). */
-const char *mbd_last_message(void);
+MBD_API const char *mbd_last_message(void);
 
 /* ---- memory -------------------------------------------------------------------------- */
 
@@ -66,28 +66,28 @@ typedef struct mbd_allocator {
     void (*free)(void *ptr, void *ctx);
     void *ctx;
 } mbd_allocator;
-void mbd_set_allocator(const mbd_allocator *allocator);
+MBD_API void mbd_set_allocator(const mbd_allocator *allocator);
 
 /* ---- rotations (the paper's Tait-Bryan convention and URDF's rpy) --------------------- */
 
 /* R = Rx(theta) Ry(psi) Rz(phi): the active rotation of a frame turned by theta about its
  * e1, then psi about the new e2, then phi about the newest e3 (the paper's A^10 is R^T). */
-void mbd_rotation_from_tait_bryan(double R[9], const double tb[3]);
+MBD_API void mbd_rotation_from_tait_bryan(double R[9], const double tb[3]);
 /* Angles (theta, psi, phi) of a rotation matrix; psi in [-pi/2, pi/2]. At gimbal lock
  * (cos psi < 1e-12) phi is set to 0 and theta carries the whole remaining angle. Returns
  * MBD_ERR_ARGUMENT if R is not a rotation (to 1e-9). */
-int mbd_tait_bryan_from_rotation(double tb[3], const double R[9]);
+MBD_API int mbd_tait_bryan_from_rotation(double tb[3], const double R[9]);
 /* URDF's fixed-axis roll-pitch-yaw: R = Rz(yaw) Ry(pitch) Rx(roll). */
-void mbd_rotation_from_rpy(double R[9], const double rpy[3]);
+MBD_API void mbd_rotation_from_rpy(double R[9], const double rpy[3]);
 /* Unit quaternion (w, x, y, z) <-> rotation matrix (active, row-major). The quaternion
  * is normalised first; MBD_ERR_ARGUMENT for a zero quaternion or a non-rotation. */
-int mbd_rotation_from_quaternion(double R[9], const double quat[4]);
-int mbd_quaternion_from_rotation(double quat[4], const double R[9]);
+MBD_API int mbd_rotation_from_quaternion(double R[9], const double quat[4]);
+MBD_API int mbd_quaternion_from_rotation(double quat[4], const double R[9]);
 /* E(theta, psi) of eq 30: omega_parent = E [theta_dot psi_dot phi_dot]. */
-void mbd_tait_bryan_rate_matrix(double E[9], const double tb[3]);
+MBD_API void mbd_tait_bryan_rate_matrix(double E[9], const double tb[3]);
 /* Inverse of eq 30: rates from an angular velocity in parent axes.
  * MBD_ERR_SINGULAR at gimbal lock (|cos psi| < 1e-12); rates are then left untouched. */
-int mbd_tait_bryan_rates(double rates[3], const double tb[3], const double omega[3]);
+MBD_API int mbd_tait_bryan_rates(double rates[3], const double tb[3], const double omega[3]);
 
 /* ---- model building ------------------------------------------------------------------ */
 
@@ -132,69 +132,70 @@ typedef struct mbd_body_def {
 } mbd_body_def;
 
 /* A fixed, massless body at the parent's origin, axis z; parent MBD_WORLD. */
-mbd_body_def mbd_body_default(void);
+MBD_API mbd_body_def mbd_body_default(void);
 
 /* A new empty model (NULL when out of memory). */
-mbd_model *mbd_model_create(void);
-void mbd_model_free(mbd_model *model);
+MBD_API mbd_model *mbd_model_create(void);
+MBD_API void mbd_model_free(mbd_model *model);
 
 /* Gravity acceleration in world axes; default (0, 0, -9.81). Any time before finalising. */
-int mbd_model_set_gravity(mbd_model *model, const double gravity[3]);
+MBD_API int mbd_model_set_gravity(mbd_model *model, const double gravity[3]);
 /* Strict mode turns inertia warnings (triangle inequality, point mass, massless body) into
  * MBD_ERR_INERTIA. Set it before adding bodies (MBD_ERR_MISUSE afterwards). */
-int mbd_model_set_strict(mbd_model *model, int strict);
+MBD_API int mbd_model_set_strict(mbd_model *model, int strict);
 
 /* Adds a body; its id (0, 1, 2, ... in order of addition) goes to *id (may be NULL).
  * Returns MBD_WARNING if the body was added with a warning (see mbd_model_warnings). */
-int mbd_model_add_body(mbd_model *model, const mbd_body_def *def, int *id);
+MBD_API int mbd_model_add_body(mbd_model *model, const mbd_body_def *def, int *id);
 
 /* Validates and freezes the model; afterwards it is read-only and can be shared. */
-int mbd_model_finalize(mbd_model *model);
+MBD_API int mbd_model_finalize(mbd_model *model);
 
 /* Warnings collected while building, one per line ("" if none), and their number. */
-const char *mbd_model_warnings(const mbd_model *model);
-int mbd_model_warning_count(const mbd_model *model);
+MBD_API const char *mbd_model_warnings(const mbd_model *model);
+MBD_API int mbd_model_warning_count(const mbd_model *model);
 
 /* ---- model queries (any time) --------------------------------------------------------- */
 
-int mbd_model_body_count(const mbd_model *model);
-int mbd_model_nq(const mbd_model *model);     /* number of position coordinates */
-int mbd_model_nv(const mbd_model *model);     /* number of velocity coordinates (DOF) */
-double mbd_model_total_mass(const mbd_model *model);
-void mbd_model_gravity(const mbd_model *model, double gravity[3]);
+MBD_API int mbd_model_body_count(const mbd_model *model);
+MBD_API int mbd_model_nq(const mbd_model *model);     /* number of position coordinates */
+MBD_API int mbd_model_nv(const mbd_model *model);     /* number of velocity coordinates (DOF) */
+MBD_API double mbd_model_total_mass(const mbd_model *model);
+MBD_API void mbd_model_gravity(const mbd_model *model, double gravity[3]);
 /* Body id by name, or -1. */
-int mbd_model_find_body(const mbd_model *model, const char *name);
+MBD_API int mbd_model_find_body(const mbd_model *model, const char *name);
 /* Body properties. For a bad id: NULL, parent -2 (MBD_WORLD is -1), counts and
  * addresses -1, and mbd_body_def_get returns MBD_ERR_ARGUMENT. */
-const char *mbd_body_name(const mbd_model *model, int body);
-int mbd_body_parent(const mbd_model *model, int body);
-int mbd_body_def_get(const mbd_model *model, int body, mbd_body_def *def);  /* names borrowed */
-int mbd_body_dof_address(const mbd_model *model, int body);  /* first DOF in qd, qdd, tau */
-int mbd_body_dof_count(const mbd_model *model, int body);
-int mbd_body_q_address(const mbd_model *model, int body);    /* first coordinate in q */
+MBD_API const char *mbd_body_name(const mbd_model *model, int body);
+MBD_API int mbd_body_parent(const mbd_model *model, int body);
+/* The body's definition; its name pointers are borrowed from the model. */
+MBD_API int mbd_body_def_get(const mbd_model *model, int body, mbd_body_def *def);
+MBD_API int mbd_body_dof_address(const mbd_model *model, int body);  /* first DOF in qd, qdd, tau */
+MBD_API int mbd_body_dof_count(const mbd_model *model, int body);
+MBD_API int mbd_body_q_address(const mbd_model *model, int body);    /* first coordinate in q */
 /* DOF name: the joint's name for 1-DOF joints, JOINT.x/.y/.z/.theta/.psi/.phi otherwise
  * (free joints: JOINT.vx/.vy/.vz/.wx/.wy/.wz). Valid after finalising; NULL for a bad index. */
-const char *mbd_model_dof_name(const mbd_model *model, int dof);
+MBD_API const char *mbd_model_dof_name(const mbd_model *model, int dof);
 /* Coordinate name: the DOF name, except for free joints: JOINT.x/.y/.z/.qw/.qx/.qy/.qz. */
-const char *mbd_model_q_name(const mbd_model *model, int index);
+MBD_API const char *mbd_model_q_name(const mbd_model *model, int index);
 
 /* ---- configurations (any time after finalising; no workspace) --------------------------- */
 
 /* The zero configuration: all coordinates 0, free-joint quaternions (1, 0, 0, 0). */
-int mbd_neutral_configuration(const mbd_model *model, double *q);
+MBD_API int mbd_neutral_configuration(const mbd_model *model, double *q);
 /* q_out = q (+) v dt: coordinates moved along the velocity v for time dt (q_out may be q).
  * Exact for free joints with constant body angular velocity; quaternions renormalised. */
-int mbd_integrate_configuration(const mbd_model *model, const double *q, const double *v,
-                                double dt, double *q_out);
+MBD_API int mbd_integrate_configuration(const mbd_model *model, const double *q, const double *v,
+                                        double dt, double *q_out);
 /* v = (q1 (-) q0) / dt, the inverse of mbd_integrate_configuration (dt != 0). */
-int mbd_configuration_difference(const mbd_model *model, const double *q0, const double *q1,
-                                 double dt, double *v);
+MBD_API int mbd_configuration_difference(const mbd_model *model, const double *q0, const double *q1,
+                                         double dt, double *v);
 
 /* ---- workspace --------------------------------------------------------------------------- */
 
 /* Workspace for one finalised model. Any number per model; one per thread. */
-mbd_data *mbd_data_create(const mbd_model *model);
-void mbd_data_free(mbd_data *data);
+MBD_API mbd_data *mbd_data_create(const mbd_model *model);
+MBD_API void mbd_data_free(mbd_data *data);
 
 /* ---- loads: external forces and torques (the paper's eq 7) ------------------------------- */
 
@@ -222,77 +223,78 @@ typedef struct mbd_load {
 
 /* Forward kinematics: body poses, velocities (qd may be NULL: zero) and accelerations
  * (qdd may be NULL: zero). Fills the workspace for the body and point queries below. */
-int mbd_kinematics(const mbd_model *model, mbd_data *data,
-                   const double *q, const double *qd, const double *qdd);
+MBD_API int mbd_kinematics(const mbd_model *model, mbd_data *data,
+                           const double *q, const double *qd, const double *qdd);
 
 /* Recursive Newton-Euler inverse dynamics: tau = M(q) qdd + h(q, qd) - sum J^T loads.
  * qd or qdd may be NULL (zero); loads may be NULL when nloads is 0.
  * Afterwards the joint wrenches below are available. */
-int mbd_inverse_dynamics(const mbd_model *model, mbd_data *data,
-                         const double *q, const double *qd, const double *qdd,
-                         const mbd_load *loads, int nloads, double *tau);
+MBD_API int mbd_inverse_dynamics(const mbd_model *model, mbd_data *data,
+                                 const double *q, const double *qd, const double *qdd,
+                                 const mbd_load *loads, int nloads, double *tau);
 
 /* Bias forces h(q, qd) (Coriolis, centrifugal and gravity; the paper's H). qd may be NULL. */
-int mbd_bias_forces(const mbd_model *model, mbd_data *data,
-                    const double *q, const double *qd, double *h);
+MBD_API int mbd_bias_forces(const mbd_model *model, mbd_data *data,
+                            const double *q, const double *qd, double *h);
 
 /* Composite-rigid-body mass matrix M(q), nv x nv, row-major, both triangles filled. */
-int mbd_mass_matrix(const mbd_model *model, mbd_data *data, const double *q, double *M);
+MBD_API int mbd_mass_matrix(const mbd_model *model, mbd_data *data, const double *q, double *M);
 
 /* Forward dynamics qdd = M^-1 (tau + sum J^T loads - h) by the articulated-body algorithm
  * (O(n)). MBD_ERR_SINGULAR where an articulated inertia is singular (e.g. a massless leaf
  * on a moving joint) or at the gimbal lock of a Tait-Bryan joint. */
-int mbd_forward_dynamics(const mbd_model *model, mbd_data *data,
-                         const double *q, const double *qd, const double *tau,
-                         const mbd_load *loads, int nloads, double *qdd);
+MBD_API int mbd_forward_dynamics(const mbd_model *model, mbd_data *data,
+                                 const double *q, const double *qd, const double *tau,
+                                 const mbd_load *loads, int nloads, double *qdd);
 /* The same through CRBA and the tree-sparse factorisation M = L^T D L (no fill-in).
  * MBD_ERR_NOMEM (and this for mbd_mass_factor too) when the factor, the sum of the DOFs'
  * depths (n^2/2 for a serial chain), exceeds the 2^24 entries a workspace reserves:
  * mbd_forward_dynamics has no such limit. */
-int mbd_forward_dynamics_crba(const mbd_model *model, mbd_data *data,
-                              const double *q, const double *qd, const double *tau,
-                              const mbd_load *loads, int nloads, double *qdd);
+MBD_API int mbd_forward_dynamics_crba(const mbd_model *model, mbd_data *data,
+                                      const double *q, const double *qd, const double *tau,
+                                      const mbd_load *loads, int nloads, double *qdd);
 /* Factorises M(q) = L^T D L in the workspace, exploiting the tree's sparsity (RBDA 6.5);
  * MBD_ERR_SINGULAR if M is not positive definite. */
-int mbd_mass_factor(const mbd_model *model, mbd_data *data, const double *q);
+MBD_API int mbd_mass_factor(const mbd_model *model, mbd_data *data, const double *q);
 /* Solves M x = b in place with the last factorisation, for ncols right-hand sides stored
  * one after another (each nv long). */
-int mbd_mass_solve(const mbd_model *model, mbd_data *data, double *x, int ncols);
+MBD_API int mbd_mass_solve(const mbd_model *model, mbd_data *data, double *x, int ncols);
 
 /* Kinetic and potential energy, V = -sum m_i g . c_i (either output may be NULL). */
-int mbd_energy(const mbd_model *model, mbd_data *data, const double *q, const double *qd,
-               double *kinetic, double *potential);
+MBD_API int mbd_energy(const mbd_model *model, mbd_data *data, const double *q, const double *qd,
+                       double *kinetic, double *potential);
 
 /* Total mass and centre of mass in world coordinates (mass may be NULL). */
-int mbd_center_of_mass(const mbd_model *model, mbd_data *data, const double *q,
-                       double com[3], double *mass);
+MBD_API int mbd_center_of_mass(const mbd_model *model, mbd_data *data, const double *q,
+                               double com[3], double *mass);
 
 /* Spatial momentum of the whole system [angular about point; linear], world axes;
  * point in world coordinates, NULL for the world origin. */
-int mbd_momentum(const mbd_model *model, mbd_data *data, const double *q, const double *qd,
-                 const double point[3], double momentum[6]);
+MBD_API int mbd_momentum(const mbd_model *model, mbd_data *data, const double *q, const double *qd,
+                         const double point[3], double momentum[6]);
 
 /* ---- results held in the workspace -------------------------------------------------------- */
 
 /* Pose of a body frame: R (body axes in world coordinates, row-major) and origin p.
  * Valid after any algorithm call with q. Either output may be NULL. */
-int mbd_body_pose(const mbd_model *model, mbd_data *data, int body, double R[9], double p[3]);
+MBD_API int mbd_body_pose(const mbd_model *model, mbd_data *data, int body,
+                          double R[9], double p[3]);
 
 /* Velocity [omega; velocity of the body origin] in world or body axes (after mbd_kinematics). */
-int mbd_body_velocity(const mbd_model *model, mbd_data *data, int body, mbd_axes axes,
-                      double v[6]);
+MBD_API int mbd_body_velocity(const mbd_model *model, mbd_data *data, int body, mbd_axes axes,
+                              double v[6]);
 /* Acceleration [angular acceleration; acceleration of the body origin] (after mbd_kinematics). */
-int mbd_body_acceleration(const mbd_model *model, mbd_data *data, int body, mbd_axes axes,
-                          double a[6]);
+MBD_API int mbd_body_acceleration(const mbd_model *model, mbd_data *data, int body, mbd_axes axes,
+                                  double a[6]);
 
 /* Position (world coordinates), velocity and acceleration of a body-fixed point given in
  * body coordinates; velocity and acceleration in the requested axes (after mbd_kinematics). */
-int mbd_point_position(const mbd_model *model, mbd_data *data, int body,
-                       const double point[3], double p[3]);
-int mbd_point_velocity(const mbd_model *model, mbd_data *data, int body,
-                       const double point[3], mbd_axes axes, double v[3]);
-int mbd_point_acceleration(const mbd_model *model, mbd_data *data, int body,
-                           const double point[3], mbd_axes axes, double a[3]);
+MBD_API int mbd_point_position(const mbd_model *model, mbd_data *data, int body,
+                               const double point[3], double p[3]);
+MBD_API int mbd_point_velocity(const mbd_model *model, mbd_data *data, int body,
+                               const double point[3], mbd_axes axes, double v[3]);
+MBD_API int mbd_point_acceleration(const mbd_model *model, mbd_data *data, int body,
+                                   const double point[3], mbd_axes axes, double a[3]);
 
 /* The wrench [torque; force] that body's joint transmits: what the parent (the world, for a
  * root body) applies to the body and its subtree, after mbd_inverse_dynamics (or
@@ -301,15 +303,15 @@ int mbd_point_acceleration(const mbd_model *model, mbd_data *data, int body,
  * coordinates); point NULL is the body origin. A force-torque sensor in the joint reads
  * the negative. Any other algorithm call on the same workspace invalidates the wrenches
  * (MBD_ERR_MISUSE until the next mbd_inverse_dynamics or mbd_bias_forces). */
-int mbd_joint_wrench(const mbd_model *model, mbd_data *data, int body, mbd_axes axes,
-                     const double point[3], double wrench[6]);
+MBD_API int mbd_joint_wrench(const mbd_model *model, mbd_data *data, int body, mbd_axes axes,
+                             const double point[3], double wrench[6]);
 
 /* The wrench the world applies to the whole mechanism (sum over the joints of all root
  * bodies), world axes, about a point in world coordinates (NULL: world origin). For a
  * floating base it is what the bearings must supply; it equals the rate of change of the
  * system's momentum minus gravity and the loads. */
-int mbd_base_wrench(const mbd_model *model, mbd_data *data, const double point[3],
-                    double wrench[6]);
+MBD_API int mbd_base_wrench(const mbd_model *model, mbd_data *data, const double point[3],
+                            double wrench[6]);
 
 #ifdef __cplusplus
 }

@@ -42,11 +42,11 @@ typedef struct mbd_constraints mbd_constraints;
 
 /* A new empty constraint set for a finalised model (NULL: not finalised or out of memory;
  * mbd_last_message says which). The model must outlive the set. */
-mbd_constraints *mbd_constraints_create(const mbd_model *model);
-void mbd_constraints_free(mbd_constraints *cs);
+MBD_API mbd_constraints *mbd_constraints_create(const mbd_model *model);
+MBD_API void mbd_constraints_free(mbd_constraints *cs);
 
 /* Number of rows m. */
-int mbd_constraints_row_count(const mbd_constraints *cs);
+MBD_API int mbd_constraints_row_count(const mbd_constraints *cs);
 
 /* ---- prescribed coordinates (the paper's eqs 33-34 and 42) ------------------------------ */
 
@@ -58,8 +58,8 @@ typedef void (*mbd_time_function)(double t, void *ctx, double u[3]);
  * position-level error q - u(t) used for stabilisation needs a coordinate whose rate is qd[dof]:
  * any joint except the free joint's, whose rows have zero position error.
  * Hybrid dynamics: prescribe any subset; the others move under the given tau. */
-int mbd_constraints_add_prescribed(mbd_constraints *cs, int dof, mbd_time_function fn,
-                                   void *ctx, int *row);
+MBD_API int mbd_constraints_add_prescribed(mbd_constraints *cs, int dof, mbd_time_function fn,
+                                           void *ctx, int *row);
 
 /* ---- loop closures --------------------------------------------------------------------- */
 
@@ -87,8 +87,8 @@ typedef struct mbd_loop_def {
 } mbd_loop_def;
 
 /* A point-on-point closure (3 rows) of body_a's frame at its origin and body_b's origin. */
-mbd_loop_def mbd_loop_default(void);
-int mbd_constraints_add_loop(mbd_constraints *cs, const mbd_loop_def *def, int *row);
+MBD_API mbd_loop_def mbd_loop_default(void);
+MBD_API int mbd_constraints_add_loop(mbd_constraints *cs, const mbd_loop_def *def, int *row);
 
 /* ---- user rows ------------------------------------------------------------------------- */
 
@@ -98,14 +98,14 @@ int mbd_constraints_add_loop(mbd_constraints *cs, const mbd_loop_def *def, int *
 typedef int (*mbd_row_function)(const mbd_model *model, double t, const double *q,
                                 const double *qd, void *ctx, double *w, double *w_tilde,
                                 double *w_bar, double *c);
-int mbd_constraints_add_row_function(mbd_constraints *cs, mbd_row_function fn, void *ctx,
-                                     int *row);
+MBD_API int mbd_constraints_add_row_function(mbd_constraints *cs, mbd_row_function fn, void *ctx,
+                                             int *row);
 /* A constant row: W column w (nv, copied), w~ and w_bar; c = 0. */
-int mbd_constraints_add_row(mbd_constraints *cs, const double *w, double w_tilde,
-                            double w_bar, int *row);
+MBD_API int mbd_constraints_add_row(mbd_constraints *cs, const double *w, double w_tilde,
+                                    double w_bar, int *row);
 /* Changes a constant row's values (MBD_ERR_ARGUMENT for a row of another kind). */
-int mbd_constraints_set_row(mbd_constraints *cs, int row, const double *w, double w_tilde,
-                            double w_bar);
+MBD_API int mbd_constraints_set_row(mbd_constraints *cs, int row, const double *w, double w_tilde,
+                                    double w_bar);
 
 /* ---- options ----------------------------------------------------------------------------- */
 
@@ -114,21 +114,21 @@ typedef enum mbd_solver {
     MBD_SOLVER_DENSE = 1,
     MBD_SOLVER_SPARSE = 2
 } mbd_solver;
-int mbd_constraints_set_solver(mbd_constraints *cs, mbd_solver solver);
+MBD_API int mbd_constraints_set_solver(mbd_constraints *cs, mbd_solver solver);
 /* The solver that the set uses (AUTO resolved; valid after prepare). */
-mbd_solver mbd_constraints_solver(const mbd_constraints *cs);
+MBD_API mbd_solver mbd_constraints_solver(const mbd_constraints *cs);
 
 /* Baumgarte stabilisation: each row is solved as  c'' + 2 alpha c' + beta^2 c = 0  instead of
  * c'' = 0, where c' = W^T qd + w~ is the velocity error and c the position error. alpha and
  * beta are rates in 1/s (>= 0; both 0 by default: the exact eq 12). beta = alpha gives
  * critical damping of the drift; pick alpha below about 1 / (10 dt) for a step dt. */
-int mbd_constraints_set_baumgarte(mbd_constraints *cs, double alpha, double beta);
+MBD_API int mbd_constraints_set_baumgarte(mbd_constraints *cs, double alpha, double beta);
 
 /* Relative tolerance of the rank test on the scaled Schur complement (default 1e-10). */
-int mbd_constraints_set_rank_tolerance(mbd_constraints *cs, double tol);
+MBD_API int mbd_constraints_set_rank_tolerance(mbd_constraints *cs, double tol);
 
 /* Allocates the workspace and, for the sparse solver, runs CHOLMOD's symbolic analysis. */
-int mbd_constraints_prepare(mbd_constraints *cs);
+MBD_API int mbd_constraints_prepare(mbd_constraints *cs);
 
 /* ---- solving eq 14 ---------------------------------------------------------------------- */
 
@@ -136,25 +136,25 @@ int mbd_constraints_prepare(mbd_constraints *cs);
  * generalised forces tau (nv; NULL: zero) and loads. Returns MBD_OK; MBD_WARNING when rows are
  * redundant but consistent (their lambda is set to 0, qdd satisfies every row; see
  * mbd_constraints_rank); MBD_ERR_SINGULAR when rows conflict or M is not positive definite. */
-int mbd_constraints_solve(mbd_constraints *cs, mbd_data *data, double t, const double *q,
-                          const double *qd, const double *tau, const mbd_load *loads,
-                          int nloads, double *qdd, double *lambda);
+MBD_API int mbd_constraints_solve(mbd_constraints *cs, mbd_data *data, double t, const double *q,
+                                  const double *qd, const double *tau, const mbd_load *loads,
+                                  int nloads, double *qdd, double *lambda);
 
 /* After a solve: the rank of the rows, and the rows found dependent on the others (up to
  * max of them written to rows; returns how many there are). */
-int mbd_constraints_rank(const mbd_constraints *cs, int *rank, int *rows, int max);
+MBD_API int mbd_constraints_rank(const mbd_constraints *cs, int *rank, int *rows, int max);
 /* After a solve that found dependent rows: the rows taking part in the dependency of one
  * of them (itself first), up to max; returns how many (MBD_ERR_ARGUMENT if row is not one). */
-int mbd_constraints_dependency(mbd_constraints *cs, int row, int *rows, int max);
+MBD_API int mbd_constraints_dependency(mbd_constraints *cs, int row, int *rows, int max);
 
 /* ---- evaluation ------------------------------------------------------------------------- */
 
 /* The rows at (t, q, qd): W^T (m x nv, row-major; may be NULL), the velocity error
  * c' = W^T qd + w~ (m; may be NULL; qd NULL means zero), and the position error c (m; may be
  * NULL). Uses the workspace of data (runs mbd_kinematics). */
-int mbd_constraints_evaluate(mbd_constraints *cs, mbd_data *data, double t, const double *q,
-                             const double *qd, double *Wt, double *velocity_error,
-                             double *position_error);
+MBD_API int mbd_constraints_evaluate(mbd_constraints *cs, mbd_data *data, double t, const double *q,
+                                     const double *qd, double *Wt, double *velocity_error,
+                                     double *position_error);
 
 #ifdef __cplusplus
 }

@@ -51,15 +51,15 @@ typedef struct mbd_sim_options {
     void *user;                  /* passed to control and log */
 } mbd_sim_options;
 
-mbd_sim_options mbd_sim_default_options(void);
+MBD_API mbd_sim_options mbd_sim_default_options(void);
 
 /* Integrator workspace: owns an mbd_data and the stage buffers. One per thread. */
 typedef struct mbd_sim mbd_sim;
 
 /* NULL (and mbd_last_message) on error: NULL or unfinalised model, bad options. The model
  * must outlive the simulation. */
-mbd_sim *mbd_sim_create(const mbd_model *model, const mbd_sim_options *options);
-void mbd_sim_free(mbd_sim *sim);
+MBD_API mbd_sim *mbd_sim_create(const mbd_model *model, const mbd_sim_options *options);
+MBD_API void mbd_sim_free(mbd_sim *sim);
 
 /* One step (DOPRI5: one accepted step) from (t, q, qd), updated in place; the step length
  * goes to *dt_used (may be NULL). Returns MBD_OK; MBD_SIM_STOPPED when a callback asked to
@@ -67,24 +67,26 @@ void mbd_sim_free(mbd_sim *sim);
  * the state unchanged: bad input (NULL, non-finite, a quaternion not of unit norm), forward
  * dynamics failed (e.g. MBD_ERR_SINGULAR at gimbal lock), the state became non-finite
  * (MBD_ERR_NONFINITE), or DOPRI5 needed a step below dt_min (MBD_ERR_SINGULAR). */
-int mbd_sim_step(mbd_sim *sim, double *t, double *q, double *qd, double *dt_used);
+MBD_API int mbd_sim_step(mbd_sim *sim, double *t, double *q, double *qd, double *dt_used);
 
 /* Steps until t_end (the last step shortened to land exactly on t_end); calls log after
  * every step. Returns as mbd_sim_step; on a stop or an error *t, q, qd hold the last state
  * reached. */
-int mbd_sim_run(mbd_sim *sim, double *t, double t_end, double *q, double *qd);
+MBD_API int mbd_sim_run(mbd_sim *sim, double *t, double t_end, double *q, double *qd);
 
 /* Steps taken (accepted), rejected (DOPRI5), and forward-dynamics evaluations so far
  * (any output may be NULL). */
-void mbd_sim_stats(const mbd_sim *sim, long *steps, long *rejected, long *evaluations);
+MBD_API void mbd_sim_stats(const mbd_sim *sim, long *steps, long *rejected, long *evaluations);
 
 /* Conversions between a Tait-Bryan floating joint's state and a free joint's (same pose and
  * motion): q (x, y, z, theta, psi, phi vs x, y, z, qw, qx, qy, qz) and qd (x, y, z and
  * angle rates vs the origin velocity in parent axes and the angular velocity in body
  * axes). The velocities may both be NULL (positions only). MBD_ERR_SINGULAR at gimbal lock
  * for free->floating rates (q6 is then still written, qd6 not). */
-int mbd_floating_to_free(const double q6[6], const double qd6[6], double q7[7], double v6[6]);
-int mbd_free_to_floating(const double q7[7], const double v6[6], double q6[6], double qd6[6]);
+MBD_API int mbd_floating_to_free(const double q6[6], const double qd6[6],
+                                 double q7[7], double v6[6]);
+MBD_API int mbd_free_to_floating(const double q7[7], const double v6[6],
+                                 double q6[6], double qd6[6]);
 
 #ifdef __cplusplus
 }

@@ -31,16 +31,16 @@ typedef struct mbd_urdf_options {
 } mbd_urdf_options;
 
 /* floating_base 0, merge_fixed 1, strict 0 */
-mbd_urdf_options mbd_urdf_default_options(void);
+MBD_API mbd_urdf_options mbd_urdf_default_options(void);
 
 /* Loads a URDF into a new finalised model (options NULL: the defaults); *out is NULL on error.
  * Returns MBD_OK, MBD_WARNING (loaded with warnings, see mbd_model_warnings; each names its
  * link), or an error (MBD_ERR_PARSE, MBD_ERR_IO, MBD_ERR_INERTIA, MBD_ERR_NOMEM, MBD_ERR_NULL)
  * with mbd_last_message() naming the element and its line as "SOURCE:LINE: ...". */
-int mbd_urdf_load_file(const char *path, const mbd_urdf_options *options, mbd_model **out);
+MBD_API int mbd_urdf_load_file(const char *path, const mbd_urdf_options *options, mbd_model **out);
 /* The same from memory: xml need not be NUL-terminated; messages name the source "<string>". */
-int mbd_urdf_load_string(const char *xml, size_t length, const mbd_urdf_options *options,
-                         mbd_model **out);
+MBD_API int mbd_urdf_load_string(const char *xml, size_t length, const mbd_urdf_options *options,
+                                 mbd_model **out);
 
 #ifdef __cplusplus
 }

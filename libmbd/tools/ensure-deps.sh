@@ -3,12 +3,16 @@
 # provides, installs the missing Debian packages with apt-get when run as root, and
 # otherwise prints the exact command and fails.
 # usage: ensure-deps.sh build|test|demo|bench|closed-form|fuzz|valgrind
+# Runs are serialised by a lock: make -j starts several, and two apt-get runs at once
+# collide on dpkg's lock.
 set -u
-need=""
+target=${1:-build}
 check() { # check FILE PACKAGE
   [ -e "$1" ] || need="$need $2"
 }
-case "${1:-build}" in
+missing() { # sets need to the packages that target lacks
+need=""
+case "$target" in
   build) check /usr/include/expat.h libexpat1-dev
          check /usr/include/suitesparse/cholmod.h libsuitesparse-dev ;;
   test)  check /usr/include/expat.h libexpat1-dev
@@ -24,9 +28,17 @@ case "${1:-build}" in
            [ -e "$rt/libclang_rt.tsan-$(uname -m).a" ] || need="$need libclang-rt-14-dev" ;;
   valgrind) command -v valgrind >/dev/null 2>&1 || need="$need valgrind" ;;
 esac
+}
+missing
 [ -z "$need" ] && exit 0
 cmd="apt-get install -y --no-install-recommends$need"
 if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+  if command -v flock >/dev/null 2>&1; then
+    exec 9>"${TMPDIR:-/tmp}/libmbd-ensure-deps.lock"
+    flock 9
+    missing    # a run that held the lock may have installed them
+    [ -z "$need" ] && exit 0
+  fi
   echo "libmbd: installing$need"
   export DEBIAN_FRONTEND=noninteractive
   { apt-get update -qq && apt-get install -y -qq --no-install-recommends $need; } >/dev/null ||
@@ -34,6 +46,6 @@ if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
 else
   echo "libmbd: missing packages:$need" >&2
   echo "libmbd: install them with: sudo $cmd" >&2
-  case "${1:-build}" in demo|bench) exit 0 ;; esac   # plots and MuJoCo are optional
+  case "$target" in demo|bench) exit 0 ;; esac   # plots and MuJoCo are optional
   exit 1
 fi

@@ -284,11 +284,9 @@ static void build_run(const mbd_model *m, build_src *s)
     BUILD_EXPECT(mbd_joint_wrench(m, d, b, MBD_AXES_WORLD, pt, h),
                  good_b && build_finite(pt, 3) && id_ok);
     BUILD_EXPECT(mbd_base_wrench(m, d, NULL, h), fin && id_ok);
-#ifdef HAVE_mbd_forward_dynamics
     rc = mbd_forward_dynamics(m, d, q, qd, qdd, NULL, 0, out);
     build_check(build_known(rc) &&
                 (fin ? rc >= 0 || rc == MBD_ERR_SINGULAR || rc == MBD_ERR_NONFINITE : rc < 0));
-#endif
     for (int i = 0; i < nv; i++)
         build_check(mbd_model_dof_name(m, i) != NULL);
 done:
