@@ -43,7 +43,8 @@ CLI_SRC  = $(sort $(wildcard libmbd/cli/*.c))
 CLI_BIN  = $(if $(CLI_SRC),$(BUILD)/mbd)
 TEST_SRC = $(sort $(wildcard tests/test_*.c))
 TEST_BIN = $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
-TEST_COMMON = $(sort $(filter-out tests/test_%,$(wildcard tests/*.c)))
+# the shared harness: tests/support (and any helper file beside the tests)
+TEST_COMMON = $(sort $(wildcard tests/support/*.c) $(filter-out tests/test_%,$(wildcard tests/*.c)))
 BENCH_SRC = $(sort $(wildcard bench/bench_*.c))
 BENCH_BIN = $(BENCH_SRC:bench/%.c=$(BUILD)/bench/%)
 BENCH_COMMON = $(sort $(filter-out bench/bench_%,$(wildcard bench/*.c)))
@@ -91,9 +92,9 @@ $(BUILD)/examples/%: examples/%/main.c $(EXLIB) $(STATIC)
 	$(CC) $(CPPFLAGS_ALL) -Iexamples $(CFLAGS_ALL) $< $(EXLIB) $(STATIC) $(LIBS) -o $@
 $(BUILD)/mbd: $(CLI_SRC) $(STATIC)
 	$(CC) $(CPPFLAGS_ALL) $(CFLAGS_ALL) $(CLI_SRC) $(STATIC) $(LIBS) -o $@
-$(BUILD)/tests/%: tests/%.c $(TEST_COMMON) $(EXLIB) $(STATIC)
+$(BUILD)/tests/%: tests/%.c $(TEST_COMMON) $(wildcard tests/support/*.h) $(EXLIB) $(STATIC)
 	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS_ALL) -Iexamples -Itests $(CFLAGS_ALL) $< $(TEST_COMMON) $(EXLIB) $(STATIC) $(CMOCKA_LIBS) $(LIBS) -o $@
+	$(CC) $(CPPFLAGS_ALL) -Iexamples -Itests -Itests/support $(CFLAGS_ALL) $< $(TEST_COMMON) $(EXLIB) $(STATIC) $(CMOCKA_LIBS) $(LIBS) -o $@
 # the exports test reads the symbol table of the shared library this build made
 $(BUILD)/tests/test_exports: CPPFLAGS_ALL += -DMBD_SHARED_LIB='"$(BUILD)/libmbd.so"'
 $(BUILD)/tests/test_exports: $(SHARED)

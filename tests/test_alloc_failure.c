@@ -29,6 +29,7 @@
 
 #include "mbd.h"
 #include "models/models.h"
+#include "testutil.h"
 #include "mbd_constraints.h"
 #include "mbd_sim.h"
 
@@ -193,7 +194,7 @@ static void random_configuration(const mbd_model *m, unsigned *seed, double *q, 
 {
     int nv = mbd_model_nv(m);
     for (int j = 0; j < nv; j++)
-        qd[j] = models_uniform(seed, -1.0, 1.0);
+        qd[j] = tu_uniform(seed, -1.0, 1.0);
     assert_int_equal(mbd_neutral_configuration(m, q), MBD_OK);
     assert_int_equal(mbd_integrate_configuration(m, q, qd, 1.0, q), MBD_OK);
 }

@@ -28,48 +28,12 @@ static uint64_t rng_state = 0x853c49e6748fea9bull;
 
 static double uniform(double lo, double hi)
 {
-    rng_state ^= rng_state >> 12;
-    rng_state ^= rng_state << 25;
-    rng_state ^= rng_state >> 27;
-    uint64_t r = rng_state * 0x2545f4914f6cdd1dull;
-    return lo + (hi - lo) * ((double)(r >> 11) / 9007199254740992.0);
-}
-
-static void cross(double c[3], const double a[3], const double b[3])
-{
-    double t[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                   a[0] * b[1] - a[1] * b[0]};
-    memcpy(c, t, sizeof t);
+    return tu_xorshift_uniform(&rng_state, lo, hi);
 }
 
 static double dot(const double a[3], const double b[3])
 {
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-
-static void matmul3(double C[9], const double A[9], const double B[9])
-{
-    double T[9];
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++)
-            T[3 * i + j] = A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j];
-    memcpy(C, T, sizeof T);
-}
-
-static void matvec3(double y[3], const double A[9], const double x[3])
-{
-    double t[3];
-    for (int i = 0; i < 3; i++)
-        t[i] = A[3 * i] * x[0] + A[3 * i + 1] * x[1] + A[3 * i + 2] * x[2];
-    memcpy(y, t, sizeof t);
-}
-
-static void mattvec3(double y[3], const double A[9], const double x[3])
-{
-    double t[3];
-    for (int i = 0; i < 3; i++)
-        t[i] = A[i] * x[0] + A[3 + i] * x[1] + A[6 + i] * x[2];
-    memcpy(y, t, sizeof t);
 }
 
 /* B = R A R^T */
@@ -79,8 +43,8 @@ static void rotate_tensor(double B[9], const double R[9], const double A[9])
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++)
             Rt[3 * j + i] = R[3 * i + j];
-    matmul3(T, R, A);
-    matmul3(B, T, Rt);
+    tu_mat3_mul(T, R, A);
+    tu_mat3_mul(B, T, Rt);
 }
 
 /* R = Rx(theta) Ry(psi) Rz(phi), from the elementary active rotations */
@@ -91,8 +55,8 @@ static void rot_tb(double R[9], const double tb[3])
     double X[9] = {1, 0, 0, 0, ct, -st, 0, st, ct};
     double Y[9] = {cs, 0, ss, 0, 1, 0, -ss, 0, cs};
     double Z[9] = {cp, -sp, 0, sp, cp, 0, 0, 0, 1};
-    matmul3(R, Y, Z);
-    matmul3(R, X, R);
+    tu_mat3_mul(R, Y, Z);
+    tu_mat3_mul(R, X, R);
 }
 
 /* a random inertia about the centre of mass that a real body could have: principal
@@ -108,29 +72,6 @@ static void random_inertia(double I[9], double scale)
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < i; j++)
             I[3 * i + j] = I[3 * j + i] = 0.5 * (I[3 * i + j] + I[3 * j + i]);
-}
-
-static double max_abs(const double *x, int n)
-{
-    double m = 0.0;
-    for (int i = 0; i < n; i++)
-        m = fmax(m, fabs(x[i]));
-    return m;
-}
-
-/* |got - want| <= tol * max(max|want|, floor) */
-static void assert_rel_close(const double *got, const double *want, int n, double tol,
-                             double floor, const char *what)
-{
-    double scale = fmax(max_abs(want, n), floor);
-    for (int i = 0; i < n; i++) {
-        double d = fabs(got[i] - want[i]);
-        if (!(d <= tol * scale)) {
-            print_error("%s: entry %d got % .17e want % .17e (rel %.2e)\n", what, i, got[i],
-                        want[i], d / scale);
-            fail();
-        }
-    }
 }
 
 static void set3(double v[3], double x, double y, double z)
@@ -191,7 +132,7 @@ static void test_point_mass_pendulum_tau_is_ml2_qdd_plus_mgl_sin_q(void **state)
         assert_int_equal(mbd_inverse_dynamics(s.model, s.data, &q, &qd, &qdd, NULL, 0, &tau),
                          MBD_OK);
         double want = m * l * l * qdd + m * G0 * l * sin(q);
-        assert_rel_close(&tau, &want, 1, 1e-12, m * G0 * l, "pendulum tau");
+        tu_assert_rel_close(&tau, &want, 1, 1e-12, m * G0 * l, "pendulum tau");
         destroy(&s);
     }
 }
@@ -209,14 +150,14 @@ static void test_pendulum_with_inertia_adds_parallel_axis_term(void **state)
         assert_int_equal(mbd_inverse_dynamics(s.model, s.data, &q, &qd, &qdd, NULL, 0, &tau),
                          MBD_OK);
         double want = (J + m * l * l) * qdd + m * G0 * l * sin(q);
-        assert_rel_close(&tau, &want, 1, 1e-12, m * G0 * l, "pendulum tau");
+        tu_assert_rel_close(&tau, &want, 1, 1e-12, m * G0 * l, "pendulum tau");
         assert_int_equal(mbd_mass_matrix(s.model, s.data, &q, &M), MBD_OK);
         double wantM = J + m * l * l;
-        assert_rel_close(&M, &wantM, 1, 1e-13, 0.0, "pendulum M");
+        tu_assert_rel_close(&M, &wantM, 1, 1e-13, 0.0, "pendulum M");
         /* no velocity-dependent term for one revolute joint */
         assert_int_equal(mbd_bias_forces(s.model, s.data, &q, &qd, &h), MBD_OK);
         double wanth = m * G0 * l * sin(q);
-        assert_rel_close(&h, &wanth, 1, 1e-12, m * G0 * l, "pendulum h");
+        tu_assert_rel_close(&h, &wanth, 1, 1e-12, m * G0 * l, "pendulum h");
         destroy(&s);
     }
 }
@@ -239,10 +180,10 @@ static void test_pendulum_joint_wrench_is_newton_on_the_bob(void **state)
         double a[3] = {0, l * (c * qdd - sn * qd * qd), l * (sn * qdd + c * qd * qd)};
         double want[6];
         set3(want + 3, m * a[0], m * a[1], m * (a[2] + G0));
-        cross(want, r, want + 3);
-        assert_rel_close(w, want, 6, 1e-12, m * G0 * l, "pendulum joint wrench");
+        tu_cross(want, r, want + 3);
+        tu_assert_rel_close(w, want, 6, 1e-12, m * G0 * l, "pendulum joint wrench");
         /* the actuator torque is the wrench's component along the axis */
-        assert_rel_close(&tau, &want[0], 1, 1e-12, m * G0 * l, "tau vs wrench x");
+        tu_assert_rel_close(&tau, &want[0], 1, 1e-12, m * G0 * l, "tau vs wrench x");
         destroy(&s);
     }
 }
@@ -258,8 +199,8 @@ static void test_pendulum_energy_is_half_ml2_qd2_and_minus_mgl_cos_q(void **stat
         double q = uniform(-PI, PI), qd = uniform(-5, 5), T, V;
         assert_int_equal(mbd_energy(s.model, s.data, &q, &qd, &T, &V), MBD_OK);
         double Tw = 0.5 * (J + m * l * l) * qd * qd, Vw = -m * G0 * l * cos(q);
-        assert_rel_close(&T, &Tw, 1, 1e-12, 1e-300, "pendulum T");
-        assert_rel_close(&V, &Vw, 1, 1e-12, m * G0 * l, "pendulum V");
+        tu_assert_rel_close(&T, &Tw, 1, 1e-12, 1e-300, "pendulum T");
+        tu_assert_rel_close(&V, &Vw, 1, 1e-12, m * G0 * l, "pendulum V");
         destroy(&s);
     }
 }
@@ -291,17 +232,17 @@ static void test_inclined_slider_tau_is_m_qdd_plus_m_g_axis_z(void **state)
 
         double n = sqrt(dot(u, u)), un[3] = {u[0] / n, u[1] / n, u[2] / n};
         rot_tb(Rj, tbj);
-        matvec3(a, Rj, un);
+        tu_mat3_vec(a, Rj, un);
         double q = uniform(-2, 2), qd = uniform(-5, 5), qdd = uniform(-20, 20), tau, M, h;
         assert_int_equal(mbd_inverse_dynamics(s.model, s.data, &q, &qd, &qdd, NULL, 0, &tau),
                          MBD_OK);
         double want = m * qdd + m * G0 * a[2];
-        assert_rel_close(&tau, &want, 1, 1e-12, m * G0, "slider tau");
+        tu_assert_rel_close(&tau, &want, 1, 1e-12, m * G0, "slider tau");
         assert_int_equal(mbd_mass_matrix(s.model, s.data, &q, &M), MBD_OK);
-        assert_rel_close(&M, &m, 1, 1e-13, 0.0, "slider M");
+        tu_assert_rel_close(&M, &m, 1, 1e-13, 0.0, "slider M");
         assert_int_equal(mbd_bias_forces(s.model, s.data, &q, &qd, &h), MBD_OK);
         double wanth = m * G0 * a[2];
-        assert_rel_close(&h, &wanth, 1, 1e-12, m * G0, "slider h");
+        tu_assert_rel_close(&h, &wanth, 1, 1e-12, m * G0, "slider h");
         destroy(&s);
     }
 }
@@ -341,23 +282,23 @@ static void test_helical_tau_is_J_plus_m_p2_qdd_plus_gravity(void **state)
 
         double q = uniform(-PI, PI), qd = uniform(-5, 5), qdd = uniform(-20, 20), tau;
         double Ia[3], ar, rperp[3], rq[3], axr[3], axrq[3];
-        matvec3(Ia, I, a);
+        tu_mat3_vec(Ia, I, a);
         ar = dot(a, r);
         for (int i = 0; i < 3; i++)
             rperp[i] = r[i] - ar * a[i];
         double J = dot(a, Ia) + m * (p * p + dot(rperp, rperp));
         /* Rodrigues: r_q = r cos q + (a x r) sin q + a (a.r)(1 - cos q) */
-        cross(axr, a, r);
+        tu_cross(axr, a, r);
         for (int i = 0; i < 3; i++)
             rq[i] = r[i] * cos(q) + axr[i] * sin(q) + a[i] * ar * (1.0 - cos(q));
-        cross(axrq, a, rq);
+        tu_cross(axrq, a, rq);
         double want = J * qdd + m * G0 * (p * a[2] + axrq[2]);
         assert_int_equal(mbd_inverse_dynamics(s.model, s.data, &q, &qd, &qdd, NULL, 0, &tau),
                          MBD_OK);
-        assert_rel_close(&tau, &want, 1, 1e-12, m * G0 * 0.5, "helical tau");
+        tu_assert_rel_close(&tau, &want, 1, 1e-12, m * G0 * 0.5, "helical tau");
         double M;
         assert_int_equal(mbd_mass_matrix(s.model, s.data, &q, &M), MBD_OK);
-        assert_rel_close(&M, &J, 1, 1e-13, 0.0, "helical M");
+        tu_assert_rel_close(&M, &J, 1, 1e-13, 0.0, "helical M");
         destroy(&s);
     }
 }
@@ -397,7 +338,7 @@ static void test_top_steady_precession_needs_only_psi_torque(void **state)
         assert_int_equal(mbd_inverse_dynamics(s.model, s.data, q, qd, qdd, NULL, 0, tau),
                          MBD_OK);
         double want[3] = {0.0, m * G0 * h - C * sg * Om, 0.0};
-        assert_rel_close(tau, want, 3, 1e-11, m * G0 * h, "top tau");
+        tu_assert_rel_close(tau, want, 3, 1e-11, m * G0 * h, "top tau");
 
         /* the pivot's wrench in world axes about the pivot (world origin) */
         double kx = -cos(q[0]), ky = -sin(q[0]), K = C * sg * Om - m * G0 * h, w[6];
@@ -406,7 +347,7 @@ static void test_top_steady_precession_needs_only_psi_torque(void **state)
         double origin[3] = {0, 0, 0};
         assert_int_equal(mbd_joint_wrench(s.model, s.data, 0, MBD_AXES_WORLD, origin, w),
                          MBD_OK);
-        assert_rel_close(w, wantw, 6, 1e-11, m * G0 * h, "top joint wrench");
+        tu_assert_rel_close(w, wantw, 6, 1e-11, m * G0 * h, "top joint wrench");
         destroy(&s);
     }
 }
@@ -456,9 +397,9 @@ static void test_spherical_joint_matches_euler_equations_about_pivot(void **stat
         rot_tb(R, q);
         tu_rate_matrix(E, q[0], q[1]);
         tu_rate_matrix_dot(Ed, q[0], q[1], qd[0], qd[1]);
-        matvec3(w, E, qd);
-        matvec3(al, E, qdd);
-        matvec3(t3, Ed, qd);
+        tu_mat3_vec(w, E, qd);
+        tu_mat3_vec(al, E, qdd);
+        tu_mat3_vec(t3, Ed, qd);
         for (int i = 0; i < 3; i++)
             al[i] += t3[i];
         double IO[9], IOw[9], cc = dot(c, c);
@@ -467,31 +408,31 @@ static void test_spherical_joint_matches_euler_equations_about_pivot(void **stat
                 IO[3 * i + j] = Ic[3 * i + j] + m * ((i == j ? cc : 0.0) - c[i] * c[j]);
         rotate_tensor(IOw, R, IO);
         double n[3], Iw[3], wxIw[3], rc[3], grav[3] = {0, 0, -m * G0}, rxg[3];
-        matvec3(n, IOw, al);
-        matvec3(Iw, IOw, w);
-        cross(wxIw, w, Iw);
-        matvec3(rc, R, c);
-        cross(rxg, rc, grav);
+        tu_mat3_vec(n, IOw, al);
+        tu_mat3_vec(Iw, IOw, w);
+        tu_cross(wxIw, w, Iw);
+        tu_mat3_vec(rc, R, c);
+        tu_cross(rxg, rc, grav);
         for (int i = 0; i < 3; i++)
             n[i] += wxIw[i] - rxg[i];
         double want[3], tau[3];
-        mattvec3(want, E, n);
+        tu_mat3t_vec(want, E, n);
         assert_int_equal(mbd_inverse_dynamics(s.model, s.data, q, qd, qdd, NULL, 0, tau),
                          MBD_OK);
-        assert_rel_close(tau, want, 3, 1e-12, m * G0 * 0.1, "spherical tau");
+        tu_assert_rel_close(tau, want, 3, 1e-12, m * G0 * 0.1, "spherical tau");
 
         /* pivot wrench: [n; m (alpha x rc + w x (w x rc) + G0 z)] about the pivot */
         double axr[3], wxr[3], wxwxr[3], wrench[6], wantw[6];
-        cross(axr, al, rc);
-        cross(wxr, w, rc);
-        cross(wxwxr, w, wxr);
+        tu_cross(axr, al, rc);
+        tu_cross(wxr, w, rc);
+        tu_cross(wxwxr, w, wxr);
         memcpy(wantw, n, sizeof n);
         for (int i = 0; i < 3; i++)
             wantw[3 + i] = m * (axr[i] + wxwxr[i]);
         wantw[5] += m * G0;
         assert_int_equal(mbd_joint_wrench(s.model, s.data, 0, MBD_AXES_WORLD, NULL, wrench),
                          MBD_OK);
-        assert_rel_close(wrench, wantw, 6, 1e-12, m * G0 * 0.1, "spherical joint wrench");
+        tu_assert_rel_close(wrench, wantw, 6, 1e-12, m * G0 * 0.1, "spherical joint wrench");
         destroy(&s);
     }
 }
@@ -537,11 +478,11 @@ static void test_floating_body_at_rest_joint_holds_the_weight(void **state)
         double R[9], E[9], rc[3], F[3] = {0, 0, m * G0}, n[3], want[6];
         rot_tb(R, q + 3);
         tu_rate_matrix(E, q[3], q[4]);
-        matvec3(rc, R, c);
-        cross(n, rc, F);
+        tu_mat3_vec(rc, R, c);
+        tu_cross(n, rc, F);
         memcpy(want, F, sizeof F);
-        mattvec3(want + 3, E, n);
-        assert_rel_close(tau, want, 6, 1e-12, 0.0, "floating tau at rest");
+        tu_mat3t_vec(want + 3, E, n);
+        tu_assert_rel_close(tau, want, 6, 1e-12, 0.0, "floating tau at rest");
         destroy(&s);
     }
 }
@@ -560,20 +501,20 @@ static void test_floating_body_at_rest_base_wrench_is_weight_through_com(void **
                          MBD_OK);
         double R[9], cw[3], F[3] = {0, 0, m * G0}, want[6], w[6];
         rot_tb(R, q + 3);
-        matvec3(cw, R, c);
+        tu_mat3_vec(cw, R, c);
         for (int i = 0; i < 3; i++)
             cw[i] += q[i];
-        cross(want, cw, F);
+        tu_cross(want, cw, F);
         memcpy(want + 3, F, sizeof F);
         assert_int_equal(mbd_base_wrench(s.model, s.data, NULL, w), MBD_OK);
-        assert_rel_close(w, want, 6, 1e-12, 0.0, "base wrench about origin");
+        tu_assert_rel_close(w, want, 6, 1e-12, 0.0, "base wrench about origin");
         assert_true(fabs(w[5] - m * G0) <= 1e-13 * m * G0);
 
         double wantc[6] = {0, 0, 0, 0, 0, m * G0};
         assert_int_equal(mbd_base_wrench(s.model, s.data, cw, w), MBD_OK);
-        assert_rel_close(w, wantc, 6, 1e-12, 0.0, "base wrench about com");
+        tu_assert_rel_close(w, wantc, 6, 1e-12, 0.0, "base wrench about com");
         assert_int_equal(mbd_joint_wrench(s.model, s.data, 0, MBD_AXES_WORLD, cw, w), MBD_OK);
-        assert_rel_close(w, wantc, 6, 1e-12, 0.0, "joint wrench about com");
+        tu_assert_rel_close(w, wantc, 6, 1e-12, 0.0, "joint wrench about com");
         destroy(&s);
     }
 }
@@ -598,30 +539,30 @@ static void test_floating_body_in_motion_matches_newton_euler(void **state)
         rot_tb(R, q + 3);
         tu_rate_matrix(E, q[3], q[4]);
         tu_rate_matrix_dot(Ed, q[3], q[4], qd[3], qd[4]);
-        matvec3(w, E, qd + 3);
-        matvec3(al, E, qdd + 3);
-        matvec3(t3, Ed, qd + 3);
+        tu_mat3_vec(w, E, qd + 3);
+        tu_mat3_vec(al, E, qdd + 3);
+        tu_mat3_vec(t3, Ed, qd + 3);
         for (int i = 0; i < 3; i++)
             al[i] += t3[i];
-        matvec3(rc, R, c);
+        tu_mat3_vec(rc, R, c);
         rotate_tensor(Icw, R, Ic);
         double axr[3], wxr[3], wxwxr[3], F[3], nc[3], Iw[3], wxIw[3], rxF[3], nO[3];
-        cross(axr, al, rc);
-        cross(wxr, w, rc);
-        cross(wxwxr, w, wxr);
+        tu_cross(axr, al, rc);
+        tu_cross(wxr, w, rc);
+        tu_cross(wxwxr, w, wxr);
         for (int i = 0; i < 3; i++)
             F[i] = m * (qdd[i] + axr[i] + wxwxr[i]);
         F[2] += m * G0;
-        matvec3(nc, Icw, al);
-        matvec3(Iw, Icw, w);
-        cross(wxIw, w, Iw);
-        cross(rxF, rc, F);
+        tu_mat3_vec(nc, Icw, al);
+        tu_mat3_vec(Iw, Icw, w);
+        tu_cross(wxIw, w, Iw);
+        tu_cross(rxF, rc, F);
         for (int i = 0; i < 3; i++)
             nO[i] = nc[i] + wxIw[i] + rxF[i];
         double want[6];
         memcpy(want, F, sizeof F);
-        mattvec3(want + 3, E, nO);
-        assert_rel_close(tau, want, 6, 1e-12, m * G0, "floating tau in motion");
+        tu_mat3t_vec(want + 3, E, nO);
+        tu_assert_rel_close(tau, want, 6, 1e-12, m * G0, "floating tau in motion");
         destroy(&s);
     }
 }
@@ -640,18 +581,18 @@ static void test_floating_body_energy_by_hand(void **state)
         double R[9], E[9], w[3], rc[3], Icw[9], wxr[3], vc[3], Iw[3], T, V;
         rot_tb(R, q + 3);
         tu_rate_matrix(E, q[3], q[4]);
-        matvec3(w, E, qd + 3);
-        matvec3(rc, R, c);
+        tu_mat3_vec(w, E, qd + 3);
+        tu_mat3_vec(rc, R, c);
         rotate_tensor(Icw, R, Ic);
-        cross(wxr, w, rc);
+        tu_cross(wxr, w, rc);
         for (int i = 0; i < 3; i++)
             vc[i] = qd[i] + wxr[i];
-        matvec3(Iw, Icw, w);
+        tu_mat3_vec(Iw, Icw, w);
         double Tw = 0.5 * m * dot(vc, vc) + 0.5 * dot(w, Iw);
         double Vw = m * G0 * (q[2] + rc[2]);
         assert_int_equal(mbd_energy(s.model, s.data, q, qd, &T, &V), MBD_OK);
-        assert_rel_close(&T, &Tw, 1, 1e-12, 0.0, "floating T");
-        assert_rel_close(&V, &Vw, 1, 1e-12, m * G0, "floating V");
+        tu_assert_rel_close(&T, &Tw, 1, 1e-12, 0.0, "floating T");
+        tu_assert_rel_close(&V, &Vw, 1, 1e-12, m * G0, "floating V");
         /* each output may be NULL */
         double T2 = 0.0, V2 = 0.0;
         assert_int_equal(mbd_energy(s.model, s.data, q, qd, &T2, NULL), MBD_OK);
@@ -697,11 +638,11 @@ static void test_two_free_bodies_com_and_momentum_by_hand(void **state)
             double R[9], E[9], w[3], rc[3], cw[3], wxr[3], vc[3], Icw[9], Iw[3], d[3], dxp[3];
             rot_tb(R, qb + 3);
             tu_rate_matrix(E, qb[3], qb[4]);
-            matvec3(w, E, vb + 3);
-            matvec3(rc, R, c[b]);
-            cross(wxr, w, rc);
+            tu_mat3_vec(w, E, vb + 3);
+            tu_mat3_vec(rc, R, c[b]);
+            tu_cross(wxr, w, rc);
             rotate_tensor(Icw, R, Ic[b]);
-            matvec3(Iw, Icw, w);
+            tu_mat3_vec(Iw, Icw, w);
             for (int i = 0; i < 3; i++) {
                 cw[i] = qb[i] + rc[i];
                 vc[i] = vb[i] + wxr[i];
@@ -709,18 +650,18 @@ static void test_two_free_bodies_com_and_momentum_by_hand(void **state)
                 d[i] = cw[i] - P[i];
                 hw[3 + i] += m[b] * vc[i];
             }
-            cross(dxp, d, vc);
+            tu_cross(dxp, d, vc);
             for (int i = 0; i < 3; i++)
                 hw[i] += Iw[i] + m[b] * dxp[i];
         }
         double com[3], mass, h[6];
         assert_int_equal(mbd_center_of_mass(s.model, s.data, qe, com, &mass), MBD_OK);
-        assert_rel_close(&mass, &Mt, 1, 1e-15, 0.0, "total mass");
-        assert_rel_close(com, comw, 3, 1e-13, 1.0, "centre of mass");
+        tu_assert_rel_close(&mass, &Mt, 1, 1e-15, 0.0, "total mass");
+        tu_assert_rel_close(com, comw, 3, 1e-13, 1.0, "centre of mass");
         double Mq = mbd_model_total_mass(s.model);
-        assert_rel_close(&Mq, &Mt, 1, 1e-15, 0.0, "model total mass");
+        tu_assert_rel_close(&Mq, &Mt, 1, 1e-15, 0.0, "model total mass");
         assert_int_equal(mbd_momentum(s.model, s.data, qe, qde, P, h), MBD_OK);
-        assert_rel_close(h, hw, 6, 1e-12, 0.0, "momentum about P");
+        tu_assert_rel_close(h, hw, 6, 1e-12, 0.0, "momentum about P");
         destroy(&s);
     }
 }
@@ -771,8 +712,8 @@ static void test_slider_with_rotor_com_and_momentum_by_hand(void **state)
         double Rz[9] = {cos(phi), -sin(phi), 0, sin(phi), cos(phi), 0, 0, 0, 1};
         double c1[3] = {x + r1[0], r1[1], r1[2]}, v1[3] = {xd, 0, 0};
         double rr[3], z[3] = {0, 0, 1}, zxr[3], c2[3], v2[3], w2[3] = {0, 0, phid};
-        matvec3(rr, Rz, r2);
-        cross(zxr, z, rr);
+        tu_mat3_vec(rr, Rz, r2);
+        tu_cross(zxr, z, rr);
         for (int i = 0; i < 3; i++) {
             c2[i] = (i == 0 ? x : i == 1 ? dy : 0.0) + rr[i];
             v2[i] = v1[i] + phid * zxr[i];
@@ -784,17 +725,17 @@ static void test_slider_with_rotor_com_and_momentum_by_hand(void **state)
         }
         /* about the world origin */
         rotate_tensor(I2w, Rz, I2);
-        matvec3(I2wv, I2w, w2);
-        cross(a1, c1, v1);
-        cross(a2, c2, v2);
+        tu_mat3_vec(I2wv, I2w, w2);
+        tu_cross(a1, c1, v1);
+        tu_cross(a2, c2, v2);
         for (int i = 0; i < 3; i++)
             hw[i] = m1 * a1[i] + m2 * a2[i] + I2wv[i];
 
         double com[3], h[6];
         assert_int_equal(mbd_center_of_mass(s.model, s.data, q, com, NULL), MBD_OK);
-        assert_rel_close(com, comw, 3, 1e-13, 1.0, "chain centre of mass");
+        tu_assert_rel_close(com, comw, 3, 1e-13, 1.0, "chain centre of mass");
         assert_int_equal(mbd_momentum(s.model, s.data, q, qd, NULL, h), MBD_OK);
-        assert_rel_close(h, hw, 6, 1e-12, 0.0, "chain momentum about origin");
+        tu_assert_rel_close(h, hw, 6, 1e-12, 0.0, "chain momentum about origin");
         destroy(&s);
     }
 }

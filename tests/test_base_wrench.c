@@ -27,9 +27,6 @@
 #define H_TIME 2e-3
 #define MAX_LOADS 3
 
-typedef int (*model_check)(const mbd_model *m, mbd_data *d, unsigned *seed,
-                           const char *label);
-
 /* three roots (revolute, floating, spherical) with children: the base wrench sums them */
 static int build_multi_root(unsigned seed, mbd_model **out)
 {
@@ -49,14 +46,14 @@ static int build_multi_root(unsigned seed, mbd_model **out)
             b.parent = k == 0 ? MBD_WORLD : id;
             b.joint = k == 0 ? roots[r] : kids[r];
             for (i = 0; i < 3; i++) {
-                b.axis[i] = models_uniform(&seed, -1.0, 1.0);
-                b.pos[i] = models_uniform(&seed, -0.4, 0.4);
-                b.tait_bryan[i] = models_uniform(&seed, -1.0, 1.0);
-                b.com[i] = models_uniform(&seed, -0.1, 0.1);
+                b.axis[i] = tu_uniform(&seed, -1.0, 1.0);
+                b.pos[i] = tu_uniform(&seed, -0.4, 0.4);
+                b.tait_bryan[i] = tu_uniform(&seed, -1.0, 1.0);
+                b.com[i] = tu_uniform(&seed, -0.1, 0.1);
             }
             b.axis[2] += 2.0; /* keep it away from zero */
             b.pitch = 0.04;
-            b.mass = models_uniform(&seed, 0.5, 2.0);
+            b.mass = tu_uniform(&seed, 0.5, 2.0);
             b.inertia[0] = 0.02, b.inertia[4] = 0.03, b.inertia[8] = 0.04;
             b.inertia[1] = b.inertia[3] = 0.004;
             b.inertia[5] = b.inertia[7] = -0.003;
@@ -73,66 +70,20 @@ static int build_multi_root(unsigned seed, mbd_model **out)
     return 0;
 }
 
-static void run_all(model_check check)
+static void run_all(tu_check_fn check)
 {
-    int k, t, fails = 0;
-    for (k = 0; k < tu_case_count(); k++) {
-        tu_case c;
-        mbd_model *m;
-        mbd_data *d;
-        unsigned seed;
-        tu_case_build(k, &c, &m, &d);
-        seed = c.seed ^ 0x68e31da4u;
-        fails += check(m, d, &seed, c.label);
-        mbd_data_free(d);
-        mbd_model_free(m);
-    }
+    static const int size4[1] = {4};
+    int fails = tu_check_cases(check, 0x68e31da4u);
     /* fixed bases: the arm and revolute chains (root joint revolute to the world), other
      * chains, and three roots at once */
-    for (t = -2; t <= (int)MBD_JOINT_FLOATING; t++) {
-        mbd_model *m = NULL;
-        mbd_data *d;
-        unsigned seed = 31u + (unsigned)(t + 2);
-        char label[64];
-        if (t == -2)
-            TU_OK(build_multi_root(seed, &m));
-        else if (t == -1)
-            TU_OK(models_arm7(&m));
-        else
-            TU_OK(models_chain(4, (mbd_joint_type)t, &m));
-        snprintf(label, sizeof label, "[%s %d]",
-                 t == -2 ? "three roots" : t == -1 ? "arm7" : "chain type", t);
-        d = mbd_data_create(m);
-        assert_non_null(d);
-        fails += check(m, d, &seed, label);
-        mbd_data_free(d);
-        mbd_model_free(m);
-    }
+    fails += tu_check_shared_models(check, size4, 1, 31u, 1u);
+    mbd_model *m = NULL;
+    TU_OK(build_multi_root(31u, &m));
+    fails += tu_check_model(m, check, 31u, "[three roots]");
     assert_int_equal(fails, 0);
 }
 
 /* ---- helpers ------------------------------------------------------------------------------ */
-
-typedef struct state {
-    int nv;
-    double *q, *qd, *qdd, *tau;
-} state;
-
-static void state_new(state *s, const mbd_model *m, unsigned *seed)
-{
-    assert_int_equal(mbd_model_nq(m), mbd_model_nv(m));
-    s->nv = mbd_model_nv(m);
-    s->q = tu_alloc(s->nv);
-    s->qd = tu_alloc(s->nv);
-    s->qdd = tu_alloc(s->nv);
-    s->tau = tu_alloc(s->nv);
-    models_random_state(m, seed, s->q, s->qd, s->qdd);
-}
-
-static void state_free(state *s)
-{
-    free(s->q), free(s->qd), free(s->qdd), free(s->tau);
-}
 
 /* random loads: body-fixed points in body coordinates, vectors in world axes */
 static int random_loads(const mbd_model *m, unsigned *seed, mbd_load *loads)
@@ -174,14 +125,14 @@ static void momentum_along(void *ctx, double t, double *out)
 
 static int check_momentum(const mbd_model *m, mbd_data *d, unsigned *seed, const char *label)
 {
-    state s;
+    tu_state s;
     traj c;
     mbd_load loads[MAX_LOADS];
     int nl, k, i, b, nb = mbd_model_body_count(m), fails = 0;
     double P[3], W[6], Wsum[6] = {0}, dh[6], G[6], L[6] = {0}, ref[6], com[3], mass, g[3];
     char what[160];
 
-    state_new(&s, m, seed);
+    tu_state_new(&s, m, seed);
     nl = random_loads(m, seed, loads);
     tu_uniform_vec(seed, P, 3, -1.0, 1.0);
     TU_OK(mbd_inverse_dynamics(m, d, s.q, s.qd, s.qdd, loads, nl, s.tau));
@@ -238,7 +189,7 @@ static int check_momentum(const mbd_model *m, mbd_data *d, unsigned *seed, const
     fails += !tu_close(what, W, ref, 6, RTOL_FD,
                        max3(tu_max_abs(dh, 6), tu_max_abs(G, 6), tu_max_abs(L, 6)));
     free(c.qt), free(c.qdt);
-    state_free(&s);
+    tu_state_free(&s);
     return fails;
 }
 
@@ -255,11 +206,11 @@ static void test_base_wrench_is_momentum_rate(void **st)
 static int check_momentum_by_hand(const mbd_model *m, mbd_data *d, unsigned *seed,
                                   const char *label)
 {
-    state s;
+    tu_state s;
     int fails = 0, b, i, nb = mbd_model_body_count(m);
     double P[3], h[6], ref[6] = {0}, mc[4] = {0}, com[4];
     char what[160];
-    state_new(&s, m, seed);
+    tu_state_new(&s, m, seed);
     tu_uniform_vec(seed, P, 3, -1.0, 1.0);
     TU_OK(mbd_kinematics(m, d, s.q, s.qd, NULL));
     for (b = 0; b < nb; b++) {
@@ -292,7 +243,7 @@ static int check_momentum_by_hand(const mbd_model *m, mbd_data *d, unsigned *see
         mc[i] /= mc[3];
     snprintf(what, sizeof what, "centre of mass and mass == by hand%s", label);
     fails += !tu_close(what, com, mc, 4, RTOL_EXACT, 1.0);
-    state_free(&s);
+    tu_state_free(&s);
     return fails;
 }
 
@@ -307,14 +258,14 @@ static void test_momentum_by_hand(void **st)
 static int check_internal_pair(const mbd_model *m, mbd_data *d, unsigned *seed,
                                const char *label)
 {
-    state s;
+    tu_state s;
     mbd_load pair[2];
     int nb = mbd_model_body_count(m), fails = 0, i;
     double P[3], W0[6], W1[6], *tau1, sc;
     char what[160];
     if (nb < 2)
         return 0;
-    state_new(&s, m, seed);
+    tu_state_new(&s, m, seed);
     tau1 = tu_alloc(s.nv);
     tu_uniform_vec(seed, P, 3, -1.0, 1.0);
     /* equal and opposite force and torque on two bodies along one line of action */
@@ -339,7 +290,7 @@ static int check_internal_pair(const mbd_model *m, mbd_data *d, unsigned *seed,
     snprintf(what, sizeof what, "base wrench unchanged by an internal pair%s", label);
     fails += !tu_close(what, W1, W0, 6, RTOL_EXACT, sc);
     free(tau1);
-    state_free(&s);
+    tu_state_free(&s);
     return fails;
 }
 
@@ -354,12 +305,12 @@ static void test_internal_pairs_cancel(void **st)
 static int check_joint_wrench(const mbd_model *m, mbd_data *d, unsigned *seed,
                               const char *label)
 {
-    state s;
+    tu_state s;
     mbd_load loads[MAX_LOADS];
     int nl, b, i, nb = mbd_model_body_count(m), fails = 0;
     double *proj;
     char what[160];
-    state_new(&s, m, seed);
+    tu_state_new(&s, m, seed);
     proj = tu_alloc(s.nv);
     nl = random_loads(m, seed, loads);
     TU_OK(mbd_inverse_dynamics(m, d, s.q, s.qd, s.qdd, loads, nl, s.tau));
@@ -442,7 +393,7 @@ static int check_joint_wrench(const mbd_model *m, mbd_data *d, unsigned *seed,
     snprintf(what, sizeof what, "tau == joint wrench projected on joint motion%s", label);
     fails += !tu_close(what, proj, s.tau, s.nv, RTOL_EXACT, 1e-9);
     free(proj);
-    state_free(&s);
+    tu_state_free(&s);
     return fails;
 }
 
@@ -463,7 +414,7 @@ static void test_floating_root_tau_is_world_wrench(void **st)
         mbd_model *m;
         mbd_data *d;
         unsigned seed;
-        state s;
+        tu_state s;
         mbd_load loads[MAX_LOADS];
         double w[6], E[9], ref[6];
         char what[160];
@@ -473,7 +424,7 @@ static void test_floating_root_tau_is_world_wrench(void **st)
             continue;
         tu_case_build(k, &c, &m, &d);
         seed = c.seed ^ 0x1b873593u;
-        state_new(&s, m, &seed);
+        tu_state_new(&s, m, &seed);
         nl = random_loads(m, &seed, loads);
         TU_OK(mbd_inverse_dynamics(m, d, s.q, s.qd, s.qdd, loads, nl, s.tau));
         TU_OK(mbd_joint_wrench(m, d, 0, MBD_AXES_WORLD, NULL, w));
@@ -484,7 +435,7 @@ static void test_floating_root_tau_is_world_wrench(void **st)
         snprintf(what, sizeof what, "floating root tau == [F; E^T n]%s", c.label);
         fails += !tu_close(what, s.tau, ref, 6, RTOL_EXACT, 1e-9);
         cases++;
-        state_free(&s);
+        tu_state_free(&s);
         mbd_data_free(d);
         mbd_model_free(m);
     }
@@ -496,11 +447,11 @@ static void test_floating_root_tau_is_world_wrench(void **st)
 
 static int check_rest(const mbd_model *m, mbd_data *d, unsigned *seed, const char *label)
 {
-    state s;
+    tu_state s;
     int fails = 0, i;
     double com[3], mass, W[6], ref[6] = {0}, g[3], Wo[6], x[3];
     char what[160];
-    state_new(&s, m, seed);
+    tu_state_new(&s, m, seed);
     TU_OK(mbd_inverse_dynamics(m, d, s.q, NULL, NULL, NULL, 0, s.tau));
     TU_OK(mbd_center_of_mass(m, d, s.q, com, &mass));
     /* com call may overwrite the workspace: run ID again before reading the wrench */
@@ -537,7 +488,7 @@ static int check_rest(const mbd_model *m, mbd_data *d, unsigned *seed, const cha
             }
         }
     }
-    state_free(&s);
+    tu_state_free(&s);
     return fails;
 }
 

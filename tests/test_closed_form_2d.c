@@ -14,9 +14,11 @@
 #include <cmocka.h>
 
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "mbd.h"
+#include "testutil.h"
 
 #define PI 3.14159265358979323846
 #define NSTATE 400
@@ -27,11 +29,7 @@ static uint64_t rng_state = 0x2545f4914f6cdd1dull;
 
 static double uniform(double lo, double hi)
 {
-    rng_state ^= rng_state >> 12;
-    rng_state ^= rng_state << 25;
-    rng_state ^= rng_state >> 27;
-    uint64_t r = rng_state * 0x2545f4914f6cdd1dull;
-    return lo + (hi - lo) * ((double)(r >> 11) / 9007199254740992.0);
+    return tu_xorshift_uniform(&rng_state, lo, hi);
 }
 
 typedef struct params {
@@ -184,27 +182,13 @@ static void paper_energy(double *T, double *V, const params *p, const double q[4
     *V = -p->g * (p->m1 * q[P_ZP] + p->m2 * (q[P_ZP] + y * sn + z * c));
 }
 
-static double max_abs(const double *x, int n)
+/* |got - want| <= tol * max|want| entrywise, the sample named on failure */
+static void assert_sample_close(const double *got, const double *want, int n, double tol,
+                                const char *what, int sample)
 {
-    double m = 0.0;
-    for (int i = 0; i < n; i++)
-        m = fmax(m, fabs(x[i]));
-    return m;
-}
-
-/* |got - want| <= tol * max|want| entrywise, with a report on failure */
-static void assert_rel_close(const double *got, const double *want, int n, double tol,
-                             const char *what, int sample)
-{
-    double scale = max_abs(want, n);
-    for (int i = 0; i < n; i++) {
-        double d = fabs(got[i] - want[i]);
-        if (!(d <= tol * scale)) {
-            print_error("%s (sample %d): entry %d got % .17e want % .17e (rel %.2e)\n", what,
-                        sample, i, got[i], want[i], d / scale);
-            fail();
-        }
-    }
+    char label[160];
+    snprintf(label, sizeof label, "%s (sample %d)", what, sample);
+    tu_assert_rel_close(got, want, n, tol, 0.0, label);
 }
 
 /* ---- tests ---------------------------------------------------------------------------- */
@@ -261,7 +245,7 @@ static void test_mass_matrix_matches_eq44(void **state)
             for (int j = 0; j < 4; j++)
                 Mp[4 * i + j] = Me[4 * s.perm[i] + s.perm[j]];
         paper_M(Mw, &p, q);
-        assert_rel_close(Mp, Mw, 16, 1e-12, "M vs eq 44", k);
+        assert_sample_close(Mp, Mw, 16, 1e-12, "M vs eq 44", k);
         destroy(&s);
     }
 }
@@ -282,7 +266,7 @@ static void test_bias_forces_match_eq45(void **state)
         for (int i = 0; i < 4; i++)
             hp[i] = he[s.perm[i]];
         paper_H(hw, &p, q, qd);
-        assert_rel_close(hp, hw, 4, 1e-12, "H vs eq 45", k);
+        assert_sample_close(hp, hw, 4, 1e-12, "H vs eq 45", k);
         destroy(&s);
     }
 }
@@ -303,7 +287,7 @@ static void test_bias_forces_at_rest_are_eq45_gravity_terms(void **state)
         for (int i = 0; i < 4; i++)
             hp[i] = he[s.perm[i]];
         paper_H(hw, &p, q, zero);
-        assert_rel_close(hp, hw, 4, 1e-12, "H(qd = NULL) vs eq 45 at rest", k);
+        assert_sample_close(hp, hw, 4, 1e-12, "H(qd = NULL) vs eq 45 at rest", k);
         assert_true(fabs(hp[P_ZP] - 9.81 * (p.m1 + p.m2)) <= 1e-12 * 9.81 * (p.m1 + p.m2));
         destroy(&s);
     }
@@ -328,7 +312,7 @@ static void test_bias_forces_match_eq45_for_other_gravity(void **state)
         for (int i = 0; i < 4; i++)
             hp[i] = he[s.perm[i]];
         paper_H(hw, &p, q, qd);
-        assert_rel_close(hp, hw, 4, 1e-12, "H vs eq 45, other g", k);
+        assert_sample_close(hp, hw, 4, 1e-12, "H vs eq 45, other g", k);
         destroy(&s);
     }
 }
@@ -359,7 +343,7 @@ static void test_inverse_dynamics_equals_eq44_times_qdd_plus_eq45(void **state)
             for (int j = 0; j < 4; j++)
                 tw[i] += Mw[4 * i + j] * qdd[j];
         }
-        assert_rel_close(tp, tw, 4, 1e-12, "tau vs M qdd + H", k);
+        assert_sample_close(tp, tw, 4, 1e-12, "tau vs M qdd + H", k);
         destroy(&s);
     }
 }
@@ -379,7 +363,7 @@ static void test_energy_matches_eq40_and_eq41(void **state)
         to_engine_v(&s, qde, qd);
         assert_int_equal(mbd_energy(s.model, s.data, qe, qde, &T, &V), MBD_OK);
         paper_energy(&Tw, &Vw, &p, q, qd);
-        assert_rel_close(&T, &Tw, 1, 1e-12, "T vs eq 40", k);
+        assert_sample_close(&T, &Tw, 1, 1e-12, "T vs eq 40", k);
         /* V can cross zero: scale by the size of its terms */
         double scale = 9.81 * (p.m1 + p.m2) * (fabs(q[P_ZP]) + 1.0);
         if (!(fabs(V - Vw) <= 1e-12 * scale)) {

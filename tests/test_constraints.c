@@ -15,7 +15,7 @@
 #include <string.h>
 
 #include "mbd.h"
-#include "../libmbd/src/constraints_internal.h"   /* only to read CHOLMOD's malloc count */
+#include "internal_access.h"   /* only to read CHOLMOD's malloc count */
 #include "hdrive/hdrive.h"
 #include "hdrive/hdrive_demo.h"
 #include "models/models.h"
@@ -632,9 +632,9 @@ static void test_scale_sparse_vs_dense(void **state)
         TU_ASSERT_CLOSE("1000 bodies: lambda sparse vs dense", lam[1], lam[0], m, 1e-10, 1.0);
     }
     /* no allocation in later solves: neither libmbd's allocator nor CHOLMOD's */
-    size_t mc = cs[1]->cc.malloc_count;
+    size_t mc = tu_internal_cholmod_malloc_count(cs[1]);
     TU_OK(mbd_constraints_solve(cs[1], data, 0.0, q, qd, tau, NULL, 0, qdd[1], lam[1]));
-    assert_true(cs[1]->cc.malloc_count == mc);
+    assert_true(tu_internal_cholmod_malloc_count(cs[1]) == mc);
     printf("1000-body tree: nv %d, %d constraint rows\n", nv, m);
     for (int s = 0; s < 2; s++) {
         free(qdd[s]);
@@ -674,13 +674,13 @@ static void test_no_allocation_per_solve(void **state)
         unsigned st = 1;
         models_random_state(model, &st, q, qd, NULL);
         long before = n_alloc;
-        size_t mc = s == 1 ? cs->cc.malloc_count : 0;
+        size_t mc = s == 1 ? tu_internal_cholmod_malloc_count(cs) : 0;
         for (int k = 0; k < 3; k++)
             assert_true(mbd_constraints_solve(cs, data, 0.1 * k, q, qd, NULL, NULL, 0, qdd, lam)
                         >= 0);
         assert_int_equal(n_alloc, before);
         if (s == 1)
-            assert_true(cs->cc.malloc_count == mc);
+            assert_true(tu_internal_cholmod_malloc_count(cs) == mc);
         free(q); free(qd); free(qdd);
         mbd_constraints_free(cs);
     }

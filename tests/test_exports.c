@@ -20,6 +20,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "testutil.h"
+
 #ifndef MBD_SHARED_LIB
 #define MBD_SHARED_LIB "build/libmbd.so"
 #endif
@@ -50,22 +52,6 @@ static void set_add(name_set *s, const char *name, size_t len)
         return;
     assert_true(s->n < MAX_NAMES);
     memcpy(s->name[s->n++], buf, len + 1);
-}
-
-static char *read_file(const char *path)
-{
-    FILE *f = fopen(path, "rb");
-    assert_non_null(f);
-    assert_int_equal(fseek(f, 0, SEEK_END), 0);
-    long size = ftell(f);
-    assert_true(size >= 0);
-    rewind(f);
-    char *text = malloc((size_t)size + 1);
-    assert_non_null(text);
-    assert_int_equal(fread(text, 1, (size_t)size, f), (size_t)size);
-    text[size] = '\0';
-    fclose(f);
-    return text;
 }
 
 /* Blanks comments and preprocessor lines (with their continuations) in place, so that what
@@ -109,7 +95,7 @@ static void strip(char *s)
 /* The functions a header declares; fails if one of them is not marked MBD_API. */
 static void header_declarations(const char *path, name_set *declared)
 {
-    char *text = read_file(path);
+    char *text = tu_read_file(path, NULL);
     strip(text);
     const char *decl_start = text;   /* after the last ';', '{' or '}' */
     for (const char *p = text; *p; p++) {

@@ -296,66 +296,29 @@ static int check_mass_solve(const mbd_model *m, mbd_data *d, unsigned *seed, con
     return fails;
 }
 
-typedef int (*model_check)(const mbd_model *m, mbd_data *d, unsigned *seed, const char *label);
-
 /* check_round_trips on a model of its own, which it frees */
 static void assert_round_trips(mbd_model *m, unsigned seed, const char *label)
 {
-    mbd_data *d = mbd_data_create(m);
-    assert_non_null(d);
-    assert_int_equal(check_round_trips(m, d, &seed, label), 0);
-    mbd_data_free(d);
-    mbd_model_free(m);
+    assert_int_equal(tu_check_model(m, check_round_trips, seed, label), 0);
 }
 
 /* a check over the standard random trees, chains of every type, the arm and free trees */
-static void run_all(model_check check)
+static void run_all(tu_check_fn check)
 {
-    int fails = 0;
+    static const int sizes[3] = { 1, 3, 7 };
+    int fails = tu_check_cases(check, 0x2545f491u);
+    fails += tu_check_shared_models(check, sizes, 3, 77u, 31u);
     char label[128];
-    for (int k = 0; k < tu_case_count(); k++) {
-        tu_case c;
-        mbd_model *m;
-        mbd_data *d;
-        tu_case_build(k, &c, &m, &d);
-        unsigned seed = c.seed ^ 0x2545f491u;
-        fails += check(m, d, &seed, c.label);
-        mbd_data_free(d);
-        mbd_model_free(m);
-    }
-    for (int t = -1; t <= (int)MBD_JOINT_FLOATING; t++) {
-        static const int sizes[3] = { 1, 3, 7 };
-        for (int s = 0; s < (t < 0 ? 1 : 3); s++) {
-            mbd_model *m = NULL;
-            unsigned seed = 77u + 31u * (unsigned)(t + 2) + (unsigned)s;
-            if (t < 0) {
-                TU_OK(models_arm7(&m));
-                snprintf(label, sizeof label, "[arm7]");
-            } else {
-                TU_OK(models_chain(sizes[s], (mbd_joint_type)t, &m));
-                snprintf(label, sizeof label, "[chain type %d, %d bodies]", t, sizes[s]);
-            }
-            mbd_data *d = mbd_data_create(m);
-            assert_non_null(d);
-            fails += check(m, d, &seed, label);
-            mbd_data_free(d);
-            mbd_model_free(m);
-        }
-    }
     static const int free_sizes[] = { 1, 2, 4, 9, 20, 40 };
     for (int k = 0; k < 6; k++)
         for (int root = 0; root < 3; root++) {
             static const mbd_joint_type roots[3] = { MBD_JOINT_FREE, MBD_JOINT_REVOLUTE,
                                                      MBD_JOINT_FIXED };
             unsigned seed = 4242u + 13u * (unsigned)k + (unsigned)root;
-            mbd_model *m = free_tree(free_sizes[k], seed, roots[root]);
-            mbd_data *d = mbd_data_create(m);
-            assert_non_null(d);
             snprintf(label, sizeof label, "[free tree, %d bodies, root joint %d, seed %u]",
                      free_sizes[k], (int)roots[root], seed);
-            fails += check(m, d, &seed, label);
-            mbd_data_free(d);
-            mbd_model_free(m);
+            fails += tu_check_model(free_tree(free_sizes[k], seed, roots[root]), check, seed,
+                                    label);
         }
     assert_int_equal(fails, 0);
 }

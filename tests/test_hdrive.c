@@ -21,6 +21,7 @@
 #include <string.h>
 
 #include "hdrive/hdrive.h"
+#include "testutil.h"
 
 #define NQ 8
 #define PI 3.14159265358979323846
@@ -39,30 +40,13 @@ static double urand(double lo, double hi)
     return lo + (hi - lo) * ((double)(z >> 11) / 9007199254740992.0);
 }
 
-static double max_abs(const double *a, int n)
-{
-    double m = 0.0;
-    for (int i = 0; i < n; i++)
-        m = fmax(m, fabs(a[i]));
-    return m;
-}
-
-/* max |a - b| relative to the largest entry of a or b (floor: absolute scale for zeros) */
-static double rel_diff(const double *a, const double *b, int n, double floor)
-{
-    double d = 0.0;
-    for (int i = 0; i < n; i++)
-        d = fmax(d, fabs(a[i] - b[i]));
-    return d / fmax(floor, fmax(max_abs(a, n), max_abs(b, n)));
-}
-
 static double worst[24];   /* worst relative difference per check, printed at the end */
 static const char *worst_name[24];
 
 static void expect_close(int slot, const char *what, const double *a, const double *b, int n,
                          double rtol, double floor)
 {
-    const double d = rel_diff(a, b, n, floor);
+    const double d = tu_rel_diff(a, b, n, floor);
     worst_name[slot] = what;
     if (d > worst[slot])
         worst[slot] = d;
@@ -72,72 +56,6 @@ static void expect_close(int slot, const char *what, const double *a, const doub
             printf("  [%d] %.17g  %.17g\n", i, a[i], b[i]);
     }
     assert_true(d <= rtol);
-}
-
-static void rot_x(double R[9], double a)
-{
-    const double c = cos(a), s = sin(a);
-    const double r[9] = {1, 0, 0, 0, c, -s, 0, s, c};
-    memcpy(R, r, sizeof r);
-}
-
-static void rot_y(double R[9], double a)
-{
-    const double c = cos(a), s = sin(a);
-    const double r[9] = {c, 0, s, 0, 1, 0, -s, 0, c};
-    memcpy(R, r, sizeof r);
-}
-
-static void rot_z(double R[9], double a)
-{
-    const double c = cos(a), s = sin(a);
-    const double r[9] = {c, -s, 0, s, c, 0, 0, 0, 1};
-    memcpy(R, r, sizeof r);
-}
-
-static void mat3_mul(double out[9], const double A[9], const double B[9])
-{
-    double t[9];
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++)
-            t[3 * i + j] = A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j];
-    memcpy(out, t, sizeof t);
-}
-
-static void cross(double out[3], const double a[3], const double b[3])
-{
-    const double t[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                         a[0] * b[1] - a[1] * b[0]};
-    memcpy(out, t, sizeof t);
-}
-
-/* active rotation body -> world, R = Rx(theta) Ry(psi) Rz(phi) (the transpose of eq 22) */
-static void tait_bryan(double R[9], double theta, double psi, double phi)
-{
-    double A[9], B[9];
-    rot_x(R, theta);
-    rot_y(A, psi);
-    rot_z(B, phi);
-    mat3_mul(R, R, A);
-    mat3_mul(R, R, B);
-}
-
-/* E of eq 30: omega_world = E [theta_dot psi_dot phi_dot] */
-static void rate_matrix(double E[9], double theta, double psi)
-{
-    const double e[9] = {1, 0, sin(psi), 0, cos(theta), -sin(theta) * cos(psi),
-                         0, sin(theta), cos(theta) * cos(psi)};
-    memcpy(E, e, sizeof e);
-}
-
-static void matvec(double *out, const double *A, const double *x, int n)
-{
-    for (int i = 0; i < n; i++) {
-        double s = 0.0;
-        for (int j = 0; j < n; j++)
-            s += A[n * i + j] * x[j];
-        out[i] = s;
-    }
 }
 
 /* ---- fixtures ------------------------------------------------------------------------- */
@@ -212,7 +130,7 @@ static void check_state(fixture *f, const hdrive_params *p, const double q[NQ],
                  1e-10, 1e-12);
 
     /* the generated lambda is M qdd + H of the same generated file */
-    matvec(Mq, M_c, qdd, NQ);
+    tu_matvec(Mq, M_c, qdd, NQ, NQ);
     for (int i = 0; i < NQ; i++)
         lam_mh[i] = Mq[i] + h_c[i];
     expect_close(3, "closed form: lambda vs M qdd + H", lam_mh, lam_c, NQ, 1e-12, 1e-12);
@@ -234,9 +152,9 @@ static void random_inertia(double J[9])
     const double a = urand(1e-4, 5e-3), b = urand(1e-4, 5e-3);
     const double c = urand(fabs(a - b) + 1e-5, a + b);
     double R[9], RD[9];
-    tait_bryan(R, urand(-PI, PI), urand(-1.5, 1.5), urand(-PI, PI));
+    tu_tait_bryan(R, urand(-PI, PI), urand(-1.5, 1.5), urand(-PI, PI));
     const double D[9] = {a, 0, 0, 0, b, 0, 0, 0, c};
-    mat3_mul(RD, R, D);
+    tu_mat3_mul(RD, R, D);
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++)
             J[3 * i + j] = RD[3 * i] * R[3 * j] + RD[3 * i + 1] * R[3 * j + 1]
@@ -290,7 +208,7 @@ static void test_platform_wrench(void **state)
         /* about the platform's geometric centre, world axes: [n ; F] */
         assert_true(mbd_joint_wrench(f->model, f->data, HDRIVE_PLATFORM, MBD_AXES_WORLD, q, w)
                     >= 0);
-        rate_matrix(E, q[3], q[4]);
+        tu_rate_matrix(E, q[3], q[4]);
         for (int i = 0; i < 3; i++) {
             mine[i] = w[3 + i];
             mine[3 + i] = E[i] * w[0] + E[3 + i] * w[1] + E[6 + i] * w[2];
@@ -364,7 +282,7 @@ static void test_rest_tilted(void **state)
         double q[NQ], qd[NQ], qdd[NQ], tau[NQ], R[9];
         random_state(q, qd, qdd);
         assert_true(mbd_inverse_dynamics(f->model, f->data, q, NULL, NULL, NULL, 0, tau) >= 0);
-        tait_bryan(R, q[3], q[4], q[5]);
+        tu_tait_bryan(R, q[3], q[4], q[5]);
         const double mtot = p->m1 + p->m2 + p->m3;
         const double force[3] = {0.0, 0.0, mtot * p->gravity};
         expect_close(7, "tilted at rest: force = weight", tau, force, 3, 1e-12, 1e-12);
@@ -452,7 +370,7 @@ static void test_arm_spinning(void **state)
     const double a3[3] = {-wr * wr * rho[0], -wr * wr * rho[1], 0.0};
     const double ma3[3] = {p->m3 * a3[0], p->m3 * a3[1], 0.0};
     double n[3];
-    cross(n, d3, ma3);
+    tu_cross(n, d3, ma3);
     /* gyroscopic part: Rz J3 e3 is the third column of J3 turned by phi */
     const double J3e3[3] = {p->J3[2], p->J3[5], p->J3[8]};
     const double L[3] = {c * J3e3[0] - s * J3e3[1], s * J3e3[0] + c * J3e3[1], J3e3[2]};
@@ -604,7 +522,7 @@ static void test_2d_lagrange_fd(void **state)
         }
         hdrive2d_M(&P2, q, M);
         hdrive2d_H(&P2, q, qd, H);
-        matvec(lhs, M, qdd, 4);
+        tu_matvec(lhs, M, qdd, 4, 4);
         for (int i = 0; i < 4; i++)
             lhs[i] += H[i];
         for (int i = 0; i < 4; i++) {

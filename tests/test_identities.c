@@ -33,45 +33,12 @@
 
 /* ---- running a check over every model ------------------------------------------------- */
 
-typedef int (*model_check)(const mbd_model *m, mbd_data *d, unsigned *seed,
-                           const char *label);
-
-static void run_all(model_check check)
+static void run_all(tu_check_fn check)
 {
-    int k, t, fails = 0;
-    char label[96];
-    for (k = 0; k < tu_case_count(); k++) {
-        tu_case c;
-        mbd_model *m;
-        mbd_data *d;
-        unsigned seed;
-        tu_case_build(k, &c, &m, &d);
-        seed = c.seed ^ 0x5bd1e995u;
-        fails += check(m, d, &seed, c.label);
-        mbd_data_free(d);
-        mbd_model_free(m);
-    }
+    static const int sizes[3] = {1, 3, 6};
+    int fails = tu_check_cases(check, 0x5bd1e995u);
     /* the shared hand-made models too */
-    for (t = -1; t <= (int)MBD_JOINT_FLOATING; t++) {
-        int sizes[3] = {1, 3, 6}, s;
-        for (s = 0; s < (t < 0 ? 1 : 3); s++) {
-            mbd_model *m = NULL;
-            mbd_data *d;
-            unsigned seed = 99u + 17u * (unsigned)(t + 2) + (unsigned)s;
-            if (t < 0) {
-                TU_OK(models_arm7(&m));
-                snprintf(label, sizeof label, "[arm7]");
-            } else {
-                TU_OK(models_chain(sizes[s], (mbd_joint_type)t, &m));
-                snprintf(label, sizeof label, "[chain type %d, %d bodies]", t, sizes[s]);
-            }
-            d = mbd_data_create(m);
-            assert_non_null(d);
-            fails += check(m, d, &seed, label);
-            mbd_data_free(d);
-            mbd_model_free(m);
-        }
-    }
+    fails += tu_check_shared_models(check, sizes, 3, 99u, 17u);
     assert_int_equal(fails, 0);
 }
 
@@ -95,37 +62,14 @@ static void label_with(char *buf, size_t size, const char *what, const char *lab
     snprintf(buf, size, "%s%s", what, label);
 }
 
-/* a random state; nq must equal nv for Tait-Bryan coordinates */
-typedef struct state {
-    int nv;
-    double *q, *qd, *qdd;
-} state;
-
-static void state_new(state *s, const mbd_model *m, unsigned *seed)
-{
-    assert_int_equal(mbd_model_nq(m), mbd_model_nv(m));
-    s->nv = mbd_model_nv(m);
-    s->q = tu_alloc(s->nv);
-    s->qd = tu_alloc(s->nv);
-    s->qdd = tu_alloc(s->nv);
-    models_random_state(m, seed, s->q, s->qd, s->qdd);
-}
-
-static void state_free(state *s)
-{
-    free(s->q);
-    free(s->qd);
-    free(s->qdd);
-}
-
 /* ---- RNEA against CRBA and bias forces -------------------------------------------------- */
 
 static int check_rnea_crba(const mbd_model *m, mbd_data *d, unsigned *seed, const char *label)
 {
-    state s;
+    tu_state s;
     int fails = 0, rep, j, n;
     char what[160];
-    state_new(&s, m, seed);
+    tu_state_new(&s, m, seed);
     n = s.nv;
     for (rep = 0; rep < 2; rep++) {
         double *tau = tu_alloc(n), *M = tu_alloc(n * n), *h = tu_alloc(n), *r = tu_alloc(n);
@@ -161,7 +105,7 @@ static int check_rnea_crba(const mbd_model *m, mbd_data *d, unsigned *seed, cons
         }
         free(tau), free(M), free(h), free(r), free(e), free(t0), free(col), free(Mcol);
     }
-    state_free(&s);
+    tu_state_free(&s);
     return fails;
 }
 
@@ -175,11 +119,11 @@ static void test_rnea_equals_crba_plus_bias(void **st)
 
 static int check_mass_spd(const mbd_model *m, mbd_data *d, unsigned *seed, const char *label)
 {
-    state s;
+    tu_state s;
     int fails = 0, i, j, n;
     double *M, *Mt;
     char what[160];
-    state_new(&s, m, seed);
+    tu_state_new(&s, m, seed);
     n = s.nv;
     M = tu_alloc(n * n);
     Mt = tu_alloc(n * n);
@@ -195,7 +139,7 @@ static int check_mass_spd(const mbd_model *m, mbd_data *d, unsigned *seed, const
     }
     free(M);
     free(Mt);
-    state_free(&s);
+    tu_state_free(&s);
     return fails;
 }
 
@@ -250,11 +194,11 @@ static void energy_gradients(const mbd_model *m, mbd_data *d, const double *q,
 
 static int check_gravity(const mbd_model *m, mbd_data *d, unsigned *seed, const char *label)
 {
-    state s;
+    tu_state s;
     int fails = 0, n;
     double *g_bias, *g_id, *g_zero, *zero, *h, *h_id, *dV, V, T, com[3], mass, grav[3];
     char what[160];
-    state_new(&s, m, seed);
+    tu_state_new(&s, m, seed);
     n = s.nv;
     g_bias = tu_alloc(n), g_id = tu_alloc(n), g_zero = tu_alloc(n), zero = tu_alloc(n);
     h = tu_alloc(n), h_id = tu_alloc(n), dV = tu_alloc(n);
@@ -294,7 +238,7 @@ static int check_gravity(const mbd_model *m, mbd_data *d, unsigned *seed, const 
         fails += !tu_close(what, &V, &v2, 1, 1e-12, sc);
     }
     free(g_bias), free(g_id), free(g_zero), free(zero), free(h), free(h_id), free(dV);
-    state_free(&s);
+    tu_state_free(&s);
     return fails;
 }
 
@@ -311,11 +255,11 @@ static void test_gravity_and_bias_terms(void **st)
 static int check_energy_by_hand(const mbd_model *m, mbd_data *d, unsigned *seed,
                                 const char *label)
 {
-    state s;
+    tu_state s;
     int fails = 0, b, i, nb = mbd_model_body_count(m);
     double T = 0.0, V = 0.0, e[2], ref[2], g[3];
     char what[160];
-    state_new(&s, m, seed);
+    tu_state_new(&s, m, seed);
     mbd_model_gravity(m, g);
     TU_OK(mbd_kinematics(m, d, s.q, s.qd, NULL));
     for (b = 0; b < nb; b++) {
@@ -336,7 +280,7 @@ static int check_energy_by_hand(const mbd_model *m, mbd_data *d, unsigned *seed,
     ref[1] = V;
     label_with(what, sizeof what, "T and V == by hand from velocities", label);
     fails += !tu_close(what, e, ref, 2, RTOL_EXACT, 1e-9);
-    state_free(&s);
+    tu_state_free(&s);
     return fails;
 }
 
@@ -351,11 +295,11 @@ static void test_energy_by_hand(void **st)
 static int check_mass_from_energy(const mbd_model *m, mbd_data *d, unsigned *seed,
                                   const char *label)
 {
-    state s;
+    tu_state s;
     int fails = 0, i, j, n;
     double *M, *Me, *Ti, *v, *Mv, T, T2;
     char what[160];
-    state_new(&s, m, seed);
+    tu_state_new(&s, m, seed);
     n = s.nv;
     M = tu_alloc(n * n), Me = tu_alloc(n * n), Ti = tu_alloc(n), v = tu_alloc(n);
     Mv = tu_alloc(n);
@@ -390,7 +334,7 @@ static int check_mass_from_energy(const mbd_model *m, mbd_data *d, unsigned *see
     label_with(what, sizeof what, "T == qd^T M qd / 2", label);
     fails += !tu_close(what, &T, &T2, 1, RTOL_EXACT, 0.0);
     free(M), free(Me), free(Ti), free(v), free(Mv);
-    state_free(&s);
+    tu_state_free(&s);
     return fails;
 }
 
@@ -410,7 +354,7 @@ typedef struct traj {
     double *qt, *qdt;
 } traj;
 
-static void traj_init(traj *c, const mbd_model *m, mbd_data *d, const state *s)
+static void traj_init(traj *c, const mbd_model *m, mbd_data *d, const tu_state *s)
 {
     c->m = m;
     c->d = d;
@@ -454,12 +398,12 @@ static void dT_dqd_along(void *ctx, double t, double *out)
 
 static int check_power(const mbd_model *m, mbd_data *d, unsigned *seed, const char *label)
 {
-    state s;
+    tu_state s;
     traj c;
     int fails = 0, i, n;
     double *tau, *g, dT, p = 0.0, sc = 0.0;
     char what[160];
-    state_new(&s, m, seed);
+    tu_state_new(&s, m, seed);
     n = s.nv;
     tau = tu_alloc(n), g = tu_alloc(n);
     id(m, d, s.q, s.qd, s.qdd, NULL, 0, tau);
@@ -474,7 +418,7 @@ static int check_power(const mbd_model *m, mbd_data *d, unsigned *seed, const ch
     fails += !tu_close(what, &dT, &p, 1, RTOL_FD, sc);
     traj_free(&c);
     free(tau), free(g);
-    state_free(&s);
+    tu_state_free(&s);
     return fails;
 }
 
@@ -486,12 +430,12 @@ static void test_power_balance(void **st)
 
 static int check_lagrange(const mbd_model *m, mbd_data *d, unsigned *seed, const char *label)
 {
-    state s;
+    tu_state s;
     traj c;
     int fails = 0, i, n;
     double *tau, *dp, *dT, *dV, *lhs, sc = 0.0;
     char what[160];
-    state_new(&s, m, seed);
+    tu_state_new(&s, m, seed);
     n = s.nv;
     tau = tu_alloc(n), dp = tu_alloc(n), dT = tu_alloc(n), dV = tu_alloc(n), lhs = tu_alloc(n);
     id(m, d, s.q, s.qd, s.qdd, NULL, 0, tau);
@@ -513,7 +457,7 @@ static int check_lagrange(const mbd_model *m, mbd_data *d, unsigned *seed, const
     fails += !tu_close(what, tau, lhs, n, RTOL_FD, sc);
     traj_free(&c);
     free(tau), free(dp), free(dT), free(dV), free(lhs);
-    state_free(&s);
+    tu_state_free(&s);
     return fails;
 }
 
@@ -584,12 +528,12 @@ static void add_torque_q(const mbd_model *m, mbd_data *d, const double *q, int b
 
 static int check_loads(const mbd_model *m, mbd_data *d, unsigned *seed, const char *label)
 {
-    state s;
+    tu_state s;
     int fails = 0, i, k, n, nb = mbd_model_body_count(m), nl;
     double *tau0, *tau, *Q, *ref, sc;
     mbd_load fl[MAX_LOADS], tl[MAX_LOADS], both[2 * MAX_LOADS], alt[2 * MAX_LOADS];
     char what[160];
-    state_new(&s, m, seed);
+    tu_state_new(&s, m, seed);
     n = s.nv;
     tau0 = tu_alloc(n), tau = tu_alloc(n), Q = tu_alloc(n), ref = tu_alloc(n);
     nl = 1 + tu_uniform_int(seed, MAX_LOADS);
@@ -667,7 +611,7 @@ static int check_loads(const mbd_model *m, mbd_data *d, unsigned *seed, const ch
     fails += !tu_close(what, tau, ref, n, RTOL_EXACT, tu_max_abs(tau0, n));
 
     free(tau0), free(tau), free(Q), free(ref);
-    state_free(&s);
+    tu_state_free(&s);
     return fails;
 }
 

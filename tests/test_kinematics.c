@@ -149,43 +149,15 @@ static int check_kinematics(const mbd_model *m, mbd_data *d, unsigned *seed,
 
 static void test_kinematics_random_trees(void **st)
 {
-    int k, fails = 0;
     (void)st;
-    for (k = 0; k < tu_case_count(); k++) {
-        tu_case c;
-        mbd_model *m;
-        mbd_data *d;
-        unsigned seed;
-        tu_case_build(k, &c, &m, &d);
-        seed = c.seed ^ 0x27d4eb2fu;
-        fails += check_kinematics(m, d, &seed, c.label);
-        mbd_data_free(d);
-        mbd_model_free(m);
-    }
-    assert_int_equal(fails, 0);
+    assert_int_equal(tu_check_cases(check_kinematics, 0x27d4eb2fu), 0);
 }
 
 static void test_kinematics_shared_models(void **st)
 {
-    int t, fails = 0;
+    static const int size5[1] = {5};
     (void)st;
-    for (t = -1; t <= (int)MBD_JOINT_FLOATING; t++) {
-        mbd_model *m = NULL;
-        mbd_data *d;
-        unsigned seed = 5u + (unsigned)t;
-        char label[64];
-        if (t < 0)
-            TU_OK(models_arm7(&m));
-        else
-            TU_OK(models_chain(5, (mbd_joint_type)t, &m));
-        snprintf(label, sizeof label, "[%s %d]", t < 0 ? "arm7" : "chain type", t);
-        d = mbd_data_create(m);
-        assert_non_null(d);
-        fails += check_kinematics(m, d, &seed, label);
-        mbd_data_free(d);
-        mbd_model_free(m);
-    }
-    assert_int_equal(fails, 0);
+    assert_int_equal(tu_check_shared_models(check_kinematics, size5, 1, 3u, 1u), 0);
 }
 
 /* ---- poses by hand: each body from its parent's pose, its placement and its joint ----- */
@@ -279,20 +251,8 @@ static int check_poses(const mbd_model *m, mbd_data *d, unsigned *seed, const ch
 
 static void test_poses_by_hand(void **st)
 {
-    int k, fails = 0;
     (void)st;
-    for (k = 0; k < tu_case_count(); k++) {
-        tu_case c;
-        mbd_model *m;
-        mbd_data *d;
-        unsigned seed;
-        tu_case_build(k, &c, &m, &d);
-        seed = c.seed ^ 0x9e3779b9u;
-        fails += check_poses(m, d, &seed, c.label);
-        mbd_data_free(d);
-        mbd_model_free(m);
-    }
-    assert_int_equal(fails, 0);
+    assert_int_equal(tu_check_cases(check_poses, 0x9e3779b9u), 0);
 }
 
 /* ---- Tait-Bryan rotations and the floating joint by hand ---------------------------------- */

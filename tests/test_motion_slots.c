@@ -18,7 +18,7 @@
 #include <stdlib.h>
 
 #include "mbd.h"
-#include "../libmbd/src/internal.h"
+#include "internal_access.h"
 #include "testutil.h"
 
 static mbd_model *build(int n, const int *parent)
@@ -40,33 +40,32 @@ static mbd_model *build(int n, const int *parent)
 /* the invariants above; returns the number of slots */
 static int check_slots(const mbd_model *m)
 {
-    const int n = m->nbody;
-    int *last = malloc((size_t)n * sizeof *last), *holder = malloc((size_t)m->nslot * sizeof *holder);
+    const int n = mbd_model_body_count(m), nslot = tu_internal_slot_count(m);
+    int *last = malloc((size_t)n * sizeof *last), *holder = malloc((size_t)nslot * sizeof *holder);
     assert_non_null(last);
     assert_non_null(holder);
     for (int i = 0; i < n; i++)
         last[i] = i;
     for (int i = 0; i < n; i++)
-        if (m->body[i].parent >= 0 && i > last[m->body[i].parent])
-            last[m->body[i].parent] = i;
-    for (int s = 0; s < m->nslot; s++)
+        if (mbd_body_parent(m, i) >= 0 && i > last[mbd_body_parent(m, i)])
+            last[mbd_body_parent(m, i)] = i;
+    for (int s = 0; s < nslot; s++)
         holder[s] = -1;
     for (int i = 0; i < n; i++) {
-        int s = m->motion_slot[i][0], p = m->body[i].parent;
-        assert_in_range(s, 0, m->nslot - 1);
+        int s = tu_internal_motion_slot(m, i), p = mbd_body_parent(m, i);
+        assert_in_range(s, 0, nslot - 1);
         /* whoever held the slot before is done with it: no later child will read it */
         if (holder[s] >= 0)
             assert_true(last[holder[s]] < i);
         if (p >= 0) {
-            assert_int_equal(m->motion_slot[i][1], m->motion_slot[p][0]);
-            assert_int_equal(holder[m->motion_slot[p][0]], p);   /* still the parent's */
-            assert_int_not_equal(s, m->motion_slot[p][0]);
+            assert_int_equal(tu_internal_parent_slot(m, i), tu_internal_motion_slot(m, p));
+            assert_int_equal(holder[tu_internal_motion_slot(m, p)], p);   /* still the parent's */
+            assert_int_not_equal(s, tu_internal_motion_slot(m, p));
         } else {
-            assert_int_equal(m->motion_slot[i][1], -1);
+            assert_int_equal(tu_internal_parent_slot(m, i), -1);
         }
         holder[s] = i;
     }
-    int nslot = m->nslot;
     free(last);
     free(holder);
     return nslot;

@@ -13,6 +13,7 @@
 #include <string.h>
 
 #include "mbd.h"
+#include "testutil.h"
 
 #define PI 3.14159265358979323846
 
@@ -23,11 +24,7 @@ static uint64_t rng_state = 0x9e3779b97f4a7c15ull;
 /* xorshift64*: deterministic, so a failure can be reproduced */
 static double uniform(double lo, double hi)
 {
-    rng_state ^= rng_state >> 12;
-    rng_state ^= rng_state << 25;
-    rng_state ^= rng_state >> 27;
-    uint64_t r = rng_state * 0x2545f4914f6cdd1dull;
-    return lo + (hi - lo) * ((double)(r >> 11) / 9007199254740992.0);
+    return tu_xorshift_uniform(&rng_state, lo, hi);
 }
 
 static void random_angles(double tb[3])

@@ -23,6 +23,7 @@
 
 #include "mbd.h"
 #include "models/models.h"
+#include "testutil.h"
 
 #define NTHREADS 4
 #define NSTATES 8     /* per thread */
@@ -158,7 +159,7 @@ static void run_shared(const mbd_model *m, unsigned seed)
             /* a valid configuration (unit quaternions too): neutral moved along a velocity;
                angles beyond pi/2 too, where cos < 0 and rounding differs most */
             for (int k = 0; k < nv; k++)
-                vs[k] = models_uniform(&seed, -3.0, 3.0);
+                vs[k] = tu_uniform(&seed, -3.0, 3.0);
             assert_int_equal(mbd_neutral_configuration(m, qs), MBD_OK);
             assert_int_equal(mbd_integrate_configuration(m, qs, vs, 1.0, qs), MBD_OK);
             models_random_state(m, &seed, NULL, NULL, qdd + (size_t)s * (size_t)nv);

@@ -8,7 +8,7 @@
 #include <setjmp.h>
 #include <cmocka.h>
 
-#include "../libmbd/src/trig.h"
+#include "internal_access.h"
 
 static double ulps(double got, double want)
 {
@@ -33,7 +33,7 @@ static void check_range(double half_width, long n, double max_ulp)
     for (long i = 0; i < n; i++) {
         double u = (double)(next(&st) >> 11) / 9007199254740992.0;
         double x = (2.0 * u - 1.0) * half_width, s, c;
-        mbd__sincos(x, &s, &c);
+        tu_internal_sincos(x, &s, &c);
         worst = fmax(worst, fmax(ulps(s, sin(x)), ulps(c, cos(x))));
     }
     if (worst > max_ulp)
@@ -49,18 +49,18 @@ static void test_quadrant_points_and_fallback(void **state)
 {
     (void)state;
     double s, c;
-    mbd__sincos(0.0, &s, &c);
+    tu_internal_sincos(0.0, &s, &c);
     assert_true(s == 0.0 && c == 1.0);
     for (int k = -8; k <= 8; k++) {
         double x = k * 1.5707963267948966;
-        mbd__sincos(x, &s, &c);
+        tu_internal_sincos(x, &s, &c);
         assert_true(ulps(s, sin(x)) <= 2.0 || fabs(s - sin(x)) < 1e-30);
         assert_true(ulps(c, cos(x)) <= 2.0 || fabs(c - cos(x)) < 1e-30);
     }
     /* beyond the fast range, and non-finite input, libm decides */
-    mbd__sincos(1e7 + 0.3, &s, &c);
+    tu_internal_sincos(1e7 + 0.3, &s, &c);
     assert_true(s == sin(1e7 + 0.3) && c == cos(1e7 + 0.3));
-    mbd__sincos(NAN, &s, &c);
+    tu_internal_sincos(NAN, &s, &c);
     assert_true(isnan(s) && isnan(c));
 }
 
@@ -79,7 +79,7 @@ static void test_four_angles_within_2_ulp(void **state)
             double u = (double)(next(&st) >> 11) / 9007199254740992.0;
             x[k] = (2.0 * u - 1.0) * width[next(&st) % 4];
         }
-        mbd__sincos4(x, s, c);
+        tu_internal_sincos4(x, s, c);
         for (int k = 0; k < 4; k++)
             worst = fmax(worst, fmax(ulps(s[k], sin(x[k])), ulps(c[k], cos(x[k]))));
     }
@@ -87,7 +87,7 @@ static void test_four_angles_within_2_ulp(void **state)
         print_error("worst error %.2f ulp\n", worst);
     assert_true(worst <= 2.0);
     double x[4] = { 0.5, NAN, -2.0, 3.0 }, s[4], c[4];
-    mbd__sincos4(x, s, c);
+    tu_internal_sincos4(x, s, c);
     assert_true(isnan(s[1]) && isnan(c[1]));
     assert_true(ulps(s[0], sin(0.5)) <= 2.0 && ulps(c[2], cos(-2.0)) <= 2.0);
     assert_true(ulps(s[3], sin(3.0)) <= 2.0);
@@ -95,7 +95,7 @@ static void test_four_angles_within_2_ulp(void **state)
        fast kernel would differ from it by an ulp (seen in the AVX2 build) */
     const double far[4] = { 137000.13700000002, -905825.21215774002, 257135.5571353001,
                             4371668.6795360437 };
-    mbd__sincos4(far, s, c);
+    tu_internal_sincos4(far, s, c);
     for (int k = 0; k < 4; k++) {
         if (fabs(far[k]) >= 1e5)
             assert_true(s[k] == sin(far[k]) && c[k] == cos(far[k]));
@@ -107,7 +107,7 @@ static void test_four_angles_within_2_ulp(void **state)
         { 0.5, -2.0, 1e300, 1.0 }, { 0.5, -2.0, 1.0, -1e300 }, { 1e300, NAN, 0.5, 1.0 },
         { NAN, 0.5, 1.0, -1e300 }, { 0.5, 1e300, NAN, 1.0 } };
     for (int t = 0; t < 7; t++) {
-        mbd__sincos4(lanes[t], s, c);
+        tu_internal_sincos4(lanes[t], s, c);
         for (int k = 0; k < 4; k++) {
             double y = lanes[t][k];
             if (isnan(y)) {

@@ -35,22 +35,6 @@ static void model_dir(char *dir, size_t size)
     snprintf(dir, size, "%.*smodels", (int)n, f);
 }
 
-static char *read_all(const char *path, size_t *len)
-{
-    FILE *f = fopen(path, "rb");
-    assert_non_null(f);
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *buf = malloc((size_t)n + 1);
-    assert_non_null(buf);
-    assert_int_equal(fread(buf, 1, (size_t)n, f), (size_t)n);
-    buf[n] = '\0';
-    fclose(f);
-    *len = (size_t)n;
-    return buf;
-}
-
 #define MAX_MODELS 32
 static char model_path[MAX_MODELS][1024];
 static int nmodels;
@@ -111,7 +95,7 @@ static int tag_attr(const char *tag, const char *name, char *out, size_t size)
 static void scan_model(const char *path, double *mass, int *dofs, int *movable)
 {
     size_t len;
-    char *s = read_all(path, &len);
+    char *s = tu_read_file(path, &len);
     strip_comments(s);
     char v[128];
     *mass = 0.0;
@@ -757,7 +741,7 @@ static void test_fuzz(void **state)
     unsigned seed = 12345u;
     for (int i = 0; i < nmodels; i++) {
         size_t len;
-        char *text = read_all(model_path[i], &len);
+        char *text = tu_read_file(model_path[i], &len);
         int failures = 0, cuts = 0;
         size_t end = (size_t)(strrchr(text, '>') - text);
         for (size_t cut = 0; cut <= end; cut += 97, cuts++)

@@ -21,7 +21,7 @@ static unsigned next_u32(unsigned *state)
     return (unsigned)z;
 }
 
-double models_uniform(unsigned *seed, double lo, double hi)
+static double uniform(unsigned *seed, double lo, double hi)
 {
     /* 32 random bits are plenty for test data; the result is in [0, 1) before scaling */
     double u = (double)next_u32(seed) / 4294967296.0;
@@ -30,7 +30,7 @@ double models_uniform(unsigned *seed, double lo, double hi)
 
 static int uniform_int(unsigned *seed, int n) /* 0 .. n-1 */
 {
-    int k = (int)(models_uniform(seed, 0.0, 1.0) * n);
+    int k = (int)(uniform(seed, 0.0, 1.0) * n);
     return k < n ? k : n - 1;
 }
 
@@ -189,9 +189,9 @@ static void random_unit(unsigned *seed, double v[3])
 {
     double n2;
     do {
-        v[0] = models_uniform(seed, -1.0, 1.0);
-        v[1] = models_uniform(seed, -1.0, 1.0);
-        v[2] = models_uniform(seed, -1.0, 1.0);
+        v[0] = uniform(seed, -1.0, 1.0);
+        v[1] = uniform(seed, -1.0, 1.0);
+        v[2] = uniform(seed, -1.0, 1.0);
         n2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
     } while (n2 < 0.04 || n2 > 1.0);
     n2 = sqrt(n2);
@@ -226,17 +226,17 @@ int models_random_tree(int n, unsigned seed, int joint_mask, int floating_base,
         b.parent = i == 0 ? MBD_WORLD : uniform_int(&s, i);
         b.joint = (mbd_joint_type)types[uniform_int(&s, ntypes)];
         random_unit(&s, b.axis);
-        b.pitch = models_uniform(&s, -0.1, 0.1);
+        b.pitch = uniform(&s, -0.1, 0.1);
         for (k = 0; k < 3; k++)
-            b.pos[k] = models_uniform(&s, -0.3, 0.3);
-        b.tait_bryan[0] = models_uniform(&s, -MODELS_PI, MODELS_PI);
-        b.tait_bryan[1] = models_uniform(&s, -1.2, 1.2);
-        b.tait_bryan[2] = models_uniform(&s, -MODELS_PI, MODELS_PI);
-        b.mass = models_uniform(&s, 0.5, 3.0);
+            b.pos[k] = uniform(&s, -0.3, 0.3);
+        b.tait_bryan[0] = uniform(&s, -MODELS_PI, MODELS_PI);
+        b.tait_bryan[1] = uniform(&s, -1.2, 1.2);
+        b.tait_bryan[2] = uniform(&s, -MODELS_PI, MODELS_PI);
+        b.mass = uniform(&s, 0.5, 3.0);
         for (k = 0; k < 3; k++) {
-            b.com[k] = models_uniform(&s, -0.1, 0.1);
-            edges[k] = models_uniform(&s, 0.04, 0.4);
-            tilt[k] = models_uniform(&s, -MODELS_PI, MODELS_PI);
+            b.com[k] = uniform(&s, -0.1, 0.1);
+            edges[k] = uniform(&s, 0.04, 0.4);
+            tilt[k] = uniform(&s, -MODELS_PI, MODELS_PI);
         }
         box_inertia(b.inertia, b.mass, edges, tilt);
         if (i == 0 && floating_base) {
@@ -271,13 +271,13 @@ void models_random_state(const mbd_model *model, unsigned *seed, double *q, doub
                 /* psi away from the gimbal lock at |psi| = pi/2 */
                 lim = ang < 0 ? 1.0 : ang == 1 ? 1.2 : MODELS_PI;
             }
-            x = models_uniform(seed, -lim, lim);
+            x = uniform(seed, -lim, lim);
             if (q != NULL)
                 q[qa + k] = x;
-            x = models_uniform(seed, -1.0, 1.0);
+            x = uniform(seed, -1.0, 1.0);
             if (qd != NULL)
                 qd[va + k] = x;
-            x = models_uniform(seed, -1.0, 1.0);
+            x = uniform(seed, -1.0, 1.0);
             if (qdd != NULL)
                 qdd[va + k] = x;
         }
@@ -285,7 +285,7 @@ void models_random_state(const mbd_model *model, unsigned *seed, double *q, doub
             /* free joint: 7 coordinates, the last four a random unit quaternion */
             double u[4], n = 0.0;
             for (k = 0; k < 4; k++) {
-                u[k] = models_uniform(seed, -1.0, 1.0);
+                u[k] = uniform(seed, -1.0, 1.0);
                 n += u[k] * u[k];
             }
             n = sqrt(n > 1e-12 ? n : 1.0);

@@ -42,9 +42,6 @@ int models_random_tree(int n, unsigned seed, int joint_mask, int floating_base,
 void models_random_state(const mbd_model *model, unsigned *seed, double *q, double *qd,
                          double *qdd);
 
-/* One uniform number in [lo, hi) from the builders' generator; *seed advances. */
-double models_uniform(unsigned *seed, double lo, double hi);
-
 #ifdef __cplusplus
 }
 #endif

@@ -41,6 +41,15 @@ int tu_uniform_int(unsigned *state, int n)
     return k < n ? k : n - 1;
 }
 
+double tu_xorshift_uniform(uint64_t *state, double lo, double hi)
+{
+    *state ^= *state >> 12;
+    *state ^= *state << 25;
+    *state ^= *state >> 27;
+    uint64_t r = *state * 0x2545f4914f6cdd1dull;
+    return lo + (hi - lo) * ((double)(r >> 11) / 9007199254740992.0);
+}
+
 /* ---- comparisons ------------------------------------------------------------------------ */
 
 double tu_max_abs(const double *a, int n)
@@ -367,4 +376,103 @@ void tu_case_build(int k, tu_case *c, mbd_model **model, mbd_data **data)
     assert_int_equal(rc, 0);
     *data = mbd_data_create(*model);
     assert_non_null(*data);
+}
+
+void tu_assert_rel_close(const double *got, const double *want, int n, double tol,
+                         double scale_floor, const char *what)
+{
+    double scale = fmax(tu_max_abs(want, n), scale_floor);
+    for (int i = 0; i < n; i++) {
+        double d = fabs(got[i] - want[i]);
+        if (!(d <= tol * scale)) {
+            print_error("%s: entry %d got % .17e want % .17e (rel %.2e)\n", what, i, got[i],
+                        want[i], d / scale);
+            fail();
+        }
+    }
+}
+
+int tu_check_cases(tu_check_fn check, unsigned salt)
+{
+    int fails = 0;
+    for (int k = 0; k < tu_case_count(); k++) {
+        tu_case c;
+        mbd_model *m;
+        mbd_data *d;
+        tu_case_build(k, &c, &m, &d);
+        unsigned seed = c.seed ^ salt;
+        fails += check(m, d, &seed, c.label);
+        mbd_data_free(d);
+        mbd_model_free(m);
+    }
+    return fails;
+}
+
+int tu_check_model(mbd_model *m, tu_check_fn check, unsigned seed, const char *label)
+{
+    assert_non_null(m);
+    mbd_data *d = mbd_data_create(m);
+    assert_non_null(d);
+    int fails = check(m, d, &seed, label);
+    mbd_data_free(d);
+    mbd_model_free(m);
+    return fails;
+}
+
+int tu_check_shared_models(tu_check_fn check, const int *sizes, int nsizes, unsigned seed0,
+                           unsigned step)
+{
+    int fails = 0;
+    char label[64];
+    for (int t = -1; t <= (int)MBD_JOINT_FLOATING; t++) {
+        for (int k = 0; k < (t < 0 ? 1 : nsizes); k++) {
+            mbd_model *m = NULL;
+            if (t < 0) {
+                TU_OK(models_arm7(&m));
+                snprintf(label, sizeof label, "[arm7]");
+            } else {
+                TU_OK(models_chain(sizes[k], (mbd_joint_type)t, &m));
+                snprintf(label, sizeof label, "[chain type %d, %d bodies]", t, sizes[k]);
+            }
+            fails += tu_check_model(m, check, seed0 + step * (unsigned)(t + 2) + (unsigned)k,
+                                    label);
+        }
+    }
+    return fails;
+}
+
+void tu_state_new(tu_state *s, const mbd_model *m, unsigned *seed)
+{
+    assert_int_equal(mbd_model_nq(m), mbd_model_nv(m));
+    s->nv = mbd_model_nv(m);
+    s->q = tu_alloc(s->nv);
+    s->qd = tu_alloc(s->nv);
+    s->qdd = tu_alloc(s->nv);
+    s->tau = tu_alloc(s->nv);
+    models_random_state(m, seed, s->q, s->qd, s->qdd);
+}
+
+void tu_state_free(tu_state *s)
+{
+    free(s->q), free(s->qd), free(s->qdd), free(s->tau);
+}
+
+char *tu_read_file(const char *path, size_t *length)
+{
+    FILE *f = fopen(path, "rb");
+    if (f == NULL)
+        printf("cannot open %s\n", path);
+    assert_non_null(f);
+    assert_int_equal(fseek(f, 0, SEEK_END), 0);
+    long n = ftell(f);
+    assert_true(n >= 0);
+    rewind(f);
+    char *text = malloc((size_t)n + 1);
+    assert_non_null(text);
+    assert_int_equal(fread(text, 1, (size_t)n, f), (size_t)n);
+    text[n] = '\0';
+    fclose(f);
+    if (length != NULL)
+        *length = (size_t)n;
+    return text;
 }

@@ -1,12 +1,16 @@
 /*
- * testutil.h - helpers shared by the test programs: a seeded random generator, relative
- * comparison of arrays, finite differences along a curve, small linear algebra and a
- * standard list of random-tree cases.
+ * testutil.h - the harness shared by the test programs (tests/support): seeded random
+ * generators, relative comparison of arrays, finite differences along a curve, small linear
+ * algebra, random states, and a standard list of random-tree cases with a runner that
+ * applies one check to each of them. Tests that must read the library's internals do so
+ * through internal_access.h, nowhere else.
  *
  * Include it after <cmocka.h>: TU_ASSERT_CLOSE expands to a cmocka assertion.
  */
 #ifndef TESTUTIL_H
 #define TESTUTIL_H
+
+#include <stdint.h>
 
 #include "mbd.h"
 
@@ -15,6 +19,8 @@
 double tu_uniform(unsigned *state, double lo, double hi);
 void tu_uniform_vec(unsigned *state, double *v, int n, double lo, double hi);
 int tu_uniform_int(unsigned *state, int n); /* 0 .. n-1 */
+/* xorshift64* on a 64-bit state (nonzero): uniform in [lo, hi) with 53 random bits */
+double tu_xorshift_uniform(uint64_t *state, double lo, double hi);
 
 /* ---- comparisons ------------------------------------------------------------------------ */
 
@@ -35,6 +41,16 @@ void tu_print_margins(void);
 int tu_ok(int status, const char *expr);
 /* failures reported by tu_close so far (all labels) */
 long tu_failure_count(void);
+/* Entrywise |got_i - want_i| <= tol * max(max |want|, scale_floor); fails the test on the
+ * first entry that is not, printing it. */
+void tu_assert_rel_close(const double *got, const double *want, int n, double tol,
+                         double scale_floor, const char *what);
+
+/* ---- files ------------------------------------------------------------------------------ */
+
+/* The whole file, NUL-terminated (asserts it can be read); its length (without the NUL) goes
+ * to *length unless length is NULL. Free it with free(). */
+char *tu_read_file(const char *path, size_t *length);
 
 /* ---- finite differences ----------------------------------------------------------------- */
 
@@ -86,5 +102,33 @@ int tu_case_count(void);
 void tu_case_get(int k, tu_case *c);
 /* Builds case k's model (asserts success) and its workspace. */
 void tu_case_build(int k, tu_case *c, mbd_model **model, mbd_data **data);
+
+/* ---- running a check over models ---------------------------------------------------------- */
+
+/* A check of one model with its workspace: draws its inputs from *seed and returns the
+ * number of failed comparisons (0: passed), label naming the model in its messages. */
+typedef int (*tu_check_fn)(const mbd_model *m, mbd_data *d, unsigned *seed, const char *label);
+
+/* check on every standard case, each with the seed case.seed ^ salt (a test's own salt
+ * keeps its random states apart from other tests'); returns the failures. */
+int tu_check_cases(tu_check_fn check, unsigned salt);
+/* check on a model (asserted non-NULL) with a new workspace; frees both. */
+int tu_check_model(mbd_model *m, tu_check_fn check, unsigned seed, const char *label);
+/* check on the hand-made models of examples/models: the arm (models_arm7) and a chain of
+ * every joint type in each of the nsizes sizes. The k-th chain of type t gets the seed
+ * seed0 + step * (t + 2) + k, the arm seed0 + step. Returns the failures. */
+int tu_check_shared_models(tu_check_fn check, const int *sizes, int nsizes, unsigned seed0,
+                           unsigned step);
+
+/* ---- random states ------------------------------------------------------------------------- */
+
+/* q, qd, qdd drawn by models_random_state and tau zeroed, each nv long; the model must have
+ * nq == nv (Tait-Bryan coordinates). */
+typedef struct tu_state {
+    int nv;
+    double *q, *qd, *qdd, *tau;
+} tu_state;
+void tu_state_new(tu_state *s, const mbd_model *m, unsigned *seed);
+void tu_state_free(tu_state *s);
 
 #endif /* TESTUTIL_H */

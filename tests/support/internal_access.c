@@ -1,0 +1,38 @@
+/*
+ * internal_access.c - reads the internals for the white-box tests (see internal_access.h).
+ */
+#include "internal_access.h"
+
+#include "../../libmbd/src/internal.h"
+#include "../../libmbd/src/trig.h"
+#include "../../libmbd/src/constraints_internal.h"
+
+int tu_internal_slot_count(const mbd_model *m)
+{
+    return m->nslot;
+}
+
+int tu_internal_motion_slot(const mbd_model *m, int body)
+{
+    return m->motion_slot[body][0];
+}
+
+int tu_internal_parent_slot(const mbd_model *m, int body)
+{
+    return m->motion_slot[body][1];
+}
+
+void tu_internal_sincos(double x, double *s, double *c)
+{
+    mbd__sincos(x, s, c);
+}
+
+void tu_internal_sincos4(const double x[4], double s[4], double c[4])
+{
+    mbd__sincos4(x, s, c);
+}
+
+size_t tu_internal_cholmod_malloc_count(const mbd_constraints *cs)
+{
+    return cs->cc.malloc_count;
+}

@@ -1,0 +1,32 @@
+/*
+ * internal_access.h - the one door through which white-box tests reach the library's
+ * internals. Everything a test needs of a private struct or an internal kernel is a
+ * function here, so that a change of the internal layouts is fixed in internal_access.c
+ * alone and no test reads a private field.
+ */
+#ifndef INTERNAL_ACCESS_H
+#define INTERNAL_ACCESS_H
+
+#include <stddef.h>
+
+#include "mbd.h"
+
+/* ---- RNEA's motion slots (model.c) ---------------------------------------------------- */
+
+/* number of slots the recursions keep body velocities and accelerations in */
+int tu_internal_slot_count(const mbd_model *m);
+/* the slot body writes its motion to, and the slot it reads its parent's from (-1: root) */
+int tu_internal_motion_slot(const mbd_model *m, int body);
+int tu_internal_parent_slot(const mbd_model *m, int body);
+
+/* ---- the joint transforms' sine and cosine (trig.h) ---------------------------------- */
+
+void tu_internal_sincos(double x, double *s, double *c);
+void tu_internal_sincos4(const double x[4], double s[4], double c[4]);
+
+/* ---- the sparse constraint solver (constraints_internal.h) --------------------------- */
+
+/* allocations CHOLMOD has made for the set so far (its own count, not the library's) */
+size_t tu_internal_cholmod_malloc_count(const mbd_constraints *cs);
+
+#endif /* INTERNAL_ACCESS_H */
