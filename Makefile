@@ -94,7 +94,10 @@ $(BUILD)/mbd: $(CLI_SRC) $(STATIC)
 	$(CC) $(CPPFLAGS_ALL) $(CFLAGS_ALL) $(CLI_SRC) $(STATIC) $(LIBS) -o $@
 $(BUILD)/tests/%: tests/%.c $(TEST_COMMON) $(wildcard tests/support/*.h) $(EXLIB) $(STATIC)
 	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS_ALL) -Iexamples -Itests -Itests/support $(CFLAGS_ALL) $< $(TEST_COMMON) $(EXLIB) $(STATIC) $(CMOCKA_LIBS) $(LIBS) -o $@
+	$(CC) $(CPPFLAGS_ALL) -Iexamples -Itests -Itests/support $(CFLAGS_ALL) $< $(TEST_COMMON) $(EXLIB) $(STATIC) $(TEST_LDFLAGS) $(CMOCKA_LIBS) $(LIBS) -o $@
+# the sparse-path test counts the library's calls into CHOLMOD through wrappers of its own
+$(BUILD)/tests/test_sparse_cholmod: TEST_LDFLAGS = -Wl,--wrap=cholmod_factorize \
+  -Wl,--wrap=cholmod_solve -Wl,--wrap=cholmod_solve2
 # the exports test reads the symbol table of the shared library this build made
 $(BUILD)/tests/test_exports: CPPFLAGS_ALL += -DMBD_SHARED_LIB='"$(BUILD)/libmbd.so"'
 $(BUILD)/tests/test_exports: $(SHARED)
