@@ -1,6 +1,7 @@
-/* constraints_internal.h - the constraint set's layout, shared by constraints.c (building,
- * rows, the Schur complement), constraints_dense.c and constraints_sparse.c (CHOLMOD). Not
- * installed. */
+/* constraints_internal.h - the constraint set's layout, shared by constraints_build.c
+ * (groups of rows, options), constraints_rows.c (evaluating the rows), constraints_solve.c
+ * (workspace, the Schur complement, rank), constraints_dense.c and constraints_sparse.c
+ * (CHOLMOD). Not installed. */
 #ifndef MBD_CONSTRAINTS_INTERNAL_H
 #define MBD_CONSTRAINTS_INTERNAL_H
 
@@ -56,7 +57,7 @@ struct mbd_constraints {
     double *zp;                    /* nv: permuted work vector */
 };
 
-/* constraints.c */
+/* constraints_rows.c */
 /* The stabilised right-hand side of one row: w_bar + 2 alpha (velocity error) + beta^2
  * (position error), Baumgarte's terms (docs/constraints.md). */
 static inline double mbd__cs_rhs(const mbd_constraints *cs, double wbar, double verr,
@@ -69,6 +70,11 @@ void mbd__cs_clear_rows(mbd_constraints *cs, const mbd__cgroup *g);
 int mbd__cs_eval_group(mbd_constraints *cs, mbd_data *data, const mbd__cgroup *g, double t,
                        const double *q, const double *qd, double *wrows, double *wbar,
                        double *verr, double *perr);
+/* constraints_solve.c */
+/* Frees the workspace prepare allocated (both solvers'); the set is unprepared again. */
+void mbd__cs_release_workspace(mbd_constraints *cs);
+/* tree-pattern size: number of nonzeros in M's upper triangle */
+long mbd__cs_tree_nnz(const mbd_model *model);
 /* constraints_dense.c */
 int mbd__csd_prepare(mbd_constraints *cs);
 void mbd__csd_release(mbd_constraints *cs);
@@ -81,7 +87,5 @@ void mbd__css_release(mbd_constraints *cs);
 int mbd__css_schur(mbd_constraints *cs, mbd_data *data, double t, const double *q,
                    const double *qd);
 void mbd__css_finish(mbd_constraints *cs, double *qdd);
-/* tree-pattern size: number of nonzeros in M's upper triangle */
-long mbd__cs_tree_nnz(const mbd_model *model);
 
 #endif
