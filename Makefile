@@ -45,6 +45,7 @@ TEST_SRC = $(sort $(wildcard tests/test_*.c))
 TEST_BIN = $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
 # the shared harness: tests/support (and any helper file beside the tests)
 TEST_COMMON = $(sort $(wildcard tests/support/*.c) $(filter-out tests/test_%,$(wildcard tests/*.c)))
+TEST_OBJ = $(TEST_COMMON:%.c=$(BUILD)/obj/%.o)
 BENCH_SRC = $(sort $(wildcard bench/bench_*.c))
 BENCH_BIN = $(BENCH_SRC:bench/%.c=$(BUILD)/bench/%)
 BENCH_COMMON = $(sort $(filter-out bench/bench_%,$(wildcard bench/*.c)))
@@ -92,14 +93,15 @@ $(BUILD)/examples/%: examples/%/main.c $(EXLIB) $(STATIC)
 	$(CC) $(CPPFLAGS_ALL) -Iexamples $(CFLAGS_ALL) $< $(EXLIB) $(STATIC) $(LIBS) -o $@
 $(BUILD)/mbd: $(CLI_SRC) $(STATIC)
 	$(CC) $(CPPFLAGS_ALL) $(CFLAGS_ALL) $(CLI_SRC) $(STATIC) $(LIBS) -o $@
-$(BUILD)/tests/%: tests/%.c $(TEST_COMMON) $(wildcard tests/support/*.h) $(EXLIB) $(STATIC)
+$(TEST_OBJ): CPPFLAGS_ALL += -Iexamples -Itests -Itests/support
+$(BUILD)/tests/%: tests/%.c $(TEST_OBJ) $(wildcard tests/support/*.h) $(EXLIB) $(STATIC)
 	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS_ALL) -Iexamples -Itests -Itests/support $(CFLAGS_ALL) $< $(TEST_COMMON) $(EXLIB) $(STATIC) $(TEST_LDFLAGS) $(CMOCKA_LIBS) $(LIBS) -o $@
+	$(CC) $(CPPFLAGS_ALL) -Iexamples -Itests -Itests/support $(CFLAGS_ALL) $< $(TEST_OBJ) $(EXLIB) $(STATIC) $(TEST_LDFLAGS) $(CMOCKA_LIBS) $(LIBS) -o $@
 # the sparse-path test counts the library's calls into CHOLMOD through wrappers of its own
-$(BUILD)/tests/test_sparse_cholmod: TEST_LDFLAGS = -Wl,--wrap=cholmod_factorize \
+$(BUILD)/tests/test_sparse_cholmod: private TEST_LDFLAGS = -Wl,--wrap=cholmod_factorize \
   -Wl,--wrap=cholmod_solve -Wl,--wrap=cholmod_solve2
 # the exports test reads the symbol table of the shared library this build made
-$(BUILD)/tests/test_exports: CPPFLAGS_ALL += -DMBD_SHARED_LIB='"$(BUILD)/libmbd.so"'
+$(BUILD)/tests/test_exports: private CPPFLAGS_ALL += -DMBD_SHARED_LIB='"$(BUILD)/libmbd.so"'
 $(BUILD)/tests/test_exports: $(SHARED)
 $(BUILD)/bench/%: bench/%.c $(BENCH_COMMON) $(EXLIB) $(STATIC)
 	@mkdir -p $(dir $@)
