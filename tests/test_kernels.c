@@ -18,18 +18,18 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "../libmbd/src/internal.h"
+#include "internal_access.h"
 #include "models/models.h"
 #include "testutil.h"
 
 #define TREES 40
 #define ROUNDING 1e-12
 
-static int run_all(mbd_model *m, mbd_data *d, int set, const double *q, const double *qd,
+static int run_rounded(mbd_model *m, mbd_data *d, int set, const double *q, const double *qd,
                    const double *qdd, double *out)
 {
-    int nv = m->nv;
-    m->kernels = set;
+    int nv = mbd_model_nv(m);
+    tu_internal_set_kernels(m, set);
     double *p = out;
     TU_OK(mbd_inverse_dynamics(m, d, q, qd, qdd, NULL, 0, p));
     p += nv;
@@ -47,13 +47,13 @@ static int run_all(mbd_model *m, mbd_data *d, int set, const double *q, const do
 static int run_exact(mbd_model *m, mbd_data *d, int set, const double *q, const double *qd,
                      const double *qdd, double *out)
 {
-    int nv = m->nv;
-    m->kernels = set;
+    int nv = mbd_model_nv(m);
+    tu_internal_set_kernels(m, set);
     double *p = out;
     TU_OK(mbd_mass_matrix(m, d, q, p));
     p += nv * nv;
     TU_OK(mbd_kinematics(m, d, q, qd, qdd));
-    for (int b = 0; b < m->nbody; b++, p += 12)
+    for (int b = 0; b < mbd_model_body_count(m); b++, p += 12)
         TU_OK(mbd_body_pose(m, d, b, p, p + 9));
     TU_OK(mbd_energy(m, d, q, qd, p, p + 1));
     p += 2;
@@ -63,11 +63,8 @@ static int run_exact(mbd_model *m, mbd_data *d, int set, const double *q, const 
 static void test_sets_agree(void **state)
 {
     (void)state;
-#if !defined(MBD__HAVE_AVX2_SET)
-    skip();
-#else
-    if (mbd__kernels_default() != MBD__KERNELS_AVX2 && !__builtin_cpu_supports("avx2"))
-        skip();   /* the CPU cannot run the AVX2 set */
+    if (!tu_internal_avx2_set_runs())
+        skip();   /* no AVX2 set in this build, or the CPU cannot run it */
     unsigned seed = 12345;
     for (int t = 0; t < TREES; t++) {
         mbd_model *m = NULL;
@@ -75,26 +72,25 @@ static void test_sets_agree(void **state)
         TU_OK(models_random_tree(5 + t, 77u + (unsigned)t, mask, t % 3 == 0, &m));
         mbd_data *d = mbd_data_create(m);
         assert_non_null(d);
-        int nq = m->nq, nv = m->nv, nb = m->nbody;
+        int nq = mbd_model_nq(m), nv = mbd_model_nv(m), nb = mbd_model_body_count(m);
         double *q = tu_alloc(nq), *qd = tu_alloc(nv), *qdd = tu_alloc(nv);
         int nout = 5 * nv + 6, nexact = nv * nv + 12 * nb + 2;
         double *a = tu_alloc(nout), *b = tu_alloc(nout);
         double *ea = tu_alloc(nexact), *eb = tu_alloc(nexact);
         for (int s = 0; s < 5; s++) {
             models_random_state(m, &seed, q, qd, qdd);
-            run_all(m, d, MBD__KERNELS_PORTABLE, q, qd, qdd, a);
-            run_all(m, d, MBD__KERNELS_AVX2, q, qd, qdd, b);
+            run_rounded(m, d, 0, q, qd, qdd, a);
+            run_rounded(m, d, 1, q, qd, qdd, b);
             assert_true(tu_close("RNEA, base wrench, bias, ABA: AVX2 vs portable", b, a, nout,
                                  ROUNDING, 1.0));
-            run_exact(m, d, MBD__KERNELS_PORTABLE, q, qd, qdd, ea);
-            run_exact(m, d, MBD__KERNELS_AVX2, q, qd, qdd, eb);
+            run_exact(m, d, 0, q, qd, qdd, ea);
+            run_exact(m, d, 1, q, qd, qdd, eb);
             assert_memory_equal(ea, eb, (size_t)nexact * sizeof(double));
         }
         free(q); free(qd); free(qdd); free(a); free(b); free(ea); free(eb);
         mbd_data_free(d);
         mbd_model_free(m);
     }
-#endif
 }
 
 /* the AVX2 set must not be the portable one under another name: on a model whose bodies are
@@ -102,29 +98,25 @@ static void test_sets_agree(void **state)
 static void test_sets_differ(void **state)
 {
     (void)state;
-#if !defined(MBD__HAVE_AVX2_SET)
-    skip();
-#else
-    if (!__builtin_cpu_supports("avx2") || !__builtin_cpu_supports("fma"))
+    if (!tu_internal_avx2_set_runs())
         skip();
     mbd_model *m = NULL;
     TU_OK(models_random_tree(200, 5, (1 << MBD_JOINT_REVOLUTE) | (1 << MBD_JOINT_PRISMATIC), 0, &m));
     mbd_data *d = mbd_data_create(m);
-    int nv = m->nv, differ = 0;
+    int nv = mbd_model_nv(m), differ = 0;
     double *q = tu_alloc(nv), *qd = tu_alloc(nv), *qdd = tu_alloc(nv);
     double *a = tu_alloc(5 * nv + 6), *b = tu_alloc(5 * nv + 6);
     unsigned seed = 3;
     for (int s = 0; s < 5 && !differ; s++) {
         models_random_state(m, &seed, q, qd, qdd);
-        run_all(m, d, MBD__KERNELS_PORTABLE, q, qd, qdd, a);
-        run_all(m, d, MBD__KERNELS_AVX2, q, qd, qdd, b);
+        run_rounded(m, d, 0, q, qd, qdd, a);
+        run_rounded(m, d, 1, q, qd, qdd, b);
         differ = memcmp(a, b, sizeof(double) * (size_t)nv) != 0;
     }
     assert_true(differ);
     free(q); free(qd); free(qdd); free(a); free(b);
     mbd_data_free(d);
     mbd_model_free(m);
-#endif
 }
 
 int main(void)

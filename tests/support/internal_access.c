@@ -1,0 +1,53 @@
+/*
+ * internal_access.c - reads the internals for the white-box tests (see internal_access.h).
+ */
+#include "internal_access.h"
+
+#include "../../libmbd/src/internal.h"
+#include "../../libmbd/src/kernels_trig.h"
+#include "../../libmbd/src/constraints_internal.h"
+
+int tu_internal_slot_count(const mbd_model *m)
+{
+    return m->nslot;
+}
+
+int tu_internal_motion_slot(const mbd_model *m, int body)
+{
+    return m->motion_slot[body][0];
+}
+
+int tu_internal_parent_slot(const mbd_model *m, int body)
+{
+    return m->motion_slot[body][1];
+}
+
+void tu_internal_sincos(double x, double *s, double *c)
+{
+    mbd__sincos(x, s, c);
+}
+
+void tu_internal_sincos4(const double x[4], double s[4], double c[4])
+{
+    mbd__sincos4(x, s, c);
+}
+
+size_t tu_internal_cholmod_malloc_count(const mbd_constraints *cs)
+{
+    return cs->cc.malloc_count;
+}
+
+int tu_internal_avx2_set_runs(void)
+{
+#if defined(MBD__HAVE_AVX2_SET)
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+#else
+    return 0;
+#endif
+}
+
+void tu_internal_set_kernels(mbd_model *m, int avx2)
+{
+    m->kernels = avx2 ? MBD__KERNELS_AVX2 : MBD__KERNELS_PORTABLE;
+}
