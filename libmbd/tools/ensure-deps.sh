@@ -36,7 +36,7 @@ case "$target" in
 sys.exit(not os.path.exists(os.path.join(sysconfig.get_paths()["include"], "Python.h")))' \
             2>/dev/null || need="$need python3-dev"
           [ -x $py ] && $py -c 'import numpy' 2>/dev/null || need="$need python3-numpy"
-          if [ "$1" = python-test ]; then
+          if [ "$target" = python-test ]; then
             [ -x $py ] && $py -c 'import pytest' 2>/dev/null || need="$need python3-pytest"
           fi ;;
 esac
