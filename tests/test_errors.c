@@ -459,6 +459,8 @@ static void test_indefinite_inertia_is_rejected(void **state)
 {
     (void)state;
     mbd_model *m = mbd_model_create();
+    /* strict mode (non-strict repairs them with a warning: test_inertia_repair.c) */
+    assert_int_equal(mbd_model_set_strict(m, 1), MBD_OK);
     /* positive diagonal, eigenvalues 3, -1, 1 */
     mbd_body_def d = good_def("indefinite", MBD_WORLD);
     double I[9] = {1, 2, 0, 2, 1, 0, 0, 0, 1};

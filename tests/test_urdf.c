@@ -675,9 +675,6 @@ static const bad_case bad_cases[] = {
     { "negative mass", MBD_ERR_INERTIA, "<string>:3:", "negative mass",
       "<robot name=\"x\">\n<link name=\"a\"><inertial>\n<mass value=\"-1\"/>"
       "<inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"1\"/></inertial></link>\n</robot>\n" },
-    { "indefinite", MBD_ERR_INERTIA, "<string>:4:", "indefinite",
-      "<robot name=\"x\">\n<link name=\"a\"><inertial>\n<mass value=\"1\"/>\n"
-      "<inertia ixx=\"1\" ixy=\"2\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"1\"/></inertial></link>\n</robot>\n" },
     { "bad number", MBD_ERR_PARSE, "<string>:4:", "1.0.0",
       "<robot name=\"x\">\n" LINK("a") LINK("b") "<joint name=\"j\" type=\"revolute\"><origin xyz=\"1.0.0 0 0\"/>"
       "<parent link=\"a\"/><child link=\"b\"/></joint>\n</robot>\n" },

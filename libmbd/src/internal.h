@@ -134,6 +134,7 @@ struct mbd_model {
     char **dof_name;         /* nv names, built by finalize */
     char **q_name;           /* nq names */
     int quaternion_count;    /* free joints, whose quaternions the state checks test */
+    double length_scale;     /* largest joint offset or body extent so far (inertia checks) */
     char *warnings;          /* newline-separated */
     size_t warnings_len;
     int warning_count;
@@ -373,9 +374,18 @@ void mbd__update_transforms(const mbd_model *m, mbd_data *d, const double *q);
 void mbd__update_poses(const mbd_model *m, mbd_data *d);
 /* Checks a body index. */
 int mbd__check_body(const mbd_model *m, int body, const char *fn);
-/* Inertia checks for add_body: MBD_OK, MBD_WARNING with text in warning, or an error. */
-int mbd__check_inertia(const char *body, double mass, const double I[9], int strict,
-                       char *warning, size_t warning_size);
+/* Inertia checks for add_body (inertia.c, docs/conventions.md): MBD_OK, MBD_WARNING with
+ * text in warning, or an error. length is the model's length scale; repaired receives the
+ * tensor to use: I, or its nearest PSD tensor when I is indefinite beyond the tolerance
+ * (non-strict mode; a warning says so). */
+int mbd__check_inertia(const char *body, double mass, const double I[9], double length,
+                       int strict, double repaired[9], char *warning, size_t warning_size);
+/* The tolerance of the PSD test: max(1e-12 max|I_ij|, (1e-5 length)^2 mass, 1e-18 kg m^2). */
+double mbd__inertia_tolerance(double mass, double length, const double I[9]);
+/* How far a body's mass reaches from its origin: |com| plus the largest radius of gyration. */
+double mbd__body_extent(double mass, const double com[3], const double I[9]);
+/* The nearest positive semi-definite tensor: negative principal moments clipped to zero. */
+void mbd__nearest_psd3(const double I[9], double out[9]);
 /* Spatial inertia about the body origin from mass, centre of mass and inertia about it. */
 void mbd__spatial_inertia(mbd_inertia *out, double mass, const double com[3], const double Ic[9]);
 /* 3x3 symmetric eigenvalues, ascending. */

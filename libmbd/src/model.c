@@ -283,8 +283,13 @@ int mbd_model_add_body(mbd_model *m, const mbd_body_def *d, int *id)
         if (b.axis[(k + 1) % 3] == 0.0 && b.axis[(k + 2) % 3] == 0.0)
             b.axis_k = (signed char)k;   /* the axis is then exactly +-e_k */
 
-    char warning[256];
-    int irc = mbd__check_inertia(name, d->mass, d->inertia, m->strict, warning, sizeof warning);
+    /* the inertia test's length scale: the largest joint offset or body extent so far */
+    double length = fmax(m->length_scale, fmax(sqrt(mbd__dot3(d->pos, d->pos)),
+                                               mbd__body_extent(d->mass, d->com, d->inertia)));
+    char warning[512];
+    double inertia[9];
+    int irc = mbd__check_inertia(name, d->mass, d->inertia, length, m->strict, inertia, warning,
+                                 sizeof warning);
     if (irc < 0)
         return irc;
 
@@ -321,6 +326,8 @@ int mbd_model_add_body(mbd_model *m, const mbd_body_def *d, int *id)
     *def = *d;
     def->name = bname;
     def->joint_name = jname;
+    memcpy(def->inertia, inertia, sizeof def->inertia);   /* repaired, with a warning */
+    m->length_scale = length;
     memcpy(def->axis, b.nv == 1 ? b.axis : d->axis, sizeof def->axis);
     m->body[m->nbody] = b;
     name_insert(m->name_slot, m->name_cap, bname, m->nbody);

@@ -214,6 +214,61 @@ static int check_tree(urdf *u, tree *t)
     return MBD_OK;
 }
 
+/* ---- inertias -------------------------------------------------------------------------------- */
+
+/* The core's text without its "body 'NAME': " prefix. */
+static const char *after_body_name(const char *text)
+{
+    const char *what = strstr(text, "': ");
+    return what ? what + 3 : text;
+}
+
+/* The file's length scale (its largest joint offset or link extent, the rule of
+ * mbd_model_add_body over the whole file), then each link's tensor tested against it: one
+ * indefinite beyond the tolerance is an error in strict mode, else repaired to the nearest
+ * PSD tensor, with a note that becomes a warning of the model. The other checks wait for the
+ * bodies (merging may absorb them). */
+static int check_link_inertias(urdf *u)
+{
+    double L = 0.0;
+    for (int i = 0; i < u->njoint; i++)
+        L = fmax(L, sqrt(mbd__dot3(u->joint[i].xyz, u->joint[i].xyz)));
+    for (int i = 0; i < u->nlink; i++)
+        L = fmax(L, mbd__body_extent(u->link[i].mass, u->link[i].com, u->link[i].I));
+    u->length_scale = L;
+    for (int i = 0; i < u->nlink; i++) {
+        ulink *l = &u->link[i];
+        if (!l->has_inertial)
+            continue;
+        char warning[512];
+        double rep[9];
+        unsigned long line = l->inertia_line ? l->inertia_line : l->line;
+        int rc = mbd__check_inertia(l->name, l->mass, l->I, L, 0, rep, warning, sizeof warning);
+        if (rc < 0)
+            return mbd__urdf_fail(u, rc, line, "<inertia> of link '%s': %s", l->name,
+                                  after_body_name(mbd_last_message()));
+        if (memcmp(rep, l->I, sizeof rep) == 0)
+            continue;
+        if (u->opt.strict) {
+            /* the strict message, with the tolerance */
+            mbd__check_inertia(l->name, l->mass, l->I, L, 1, rep, warning, sizeof warning);
+            return mbd__urdf_fail(u, MBD_ERR_INERTIA, line, "<inertia> of link '%s': %s", l->name,
+                                  after_body_name(mbd_last_message()));
+        }
+        char *then = strstr(warning, "; then: ");
+        if (then)
+            *then = '\0';   /* the body's own checks report what follows */
+        char text[640];
+        snprintf(text, sizeof text, "link '%s' (line %lu): %s", l->name, line,
+                 after_body_name(warning));
+        l->note = mbd__strdup(text);
+        if (!l->note)
+            return mbd__urdf_nomem(u);
+        memcpy(l->I, rep, sizeof rep);
+    }
+    return MBD_OK;
+}
+
 static int is_world_link(const ulink *l)
 {
     return strcmp(l->name, "world") == 0 && l->mass == 0.0;
@@ -407,6 +462,12 @@ static int build_model(urdf *u, tree *t, mbd_model **out)
     if (!m)
         return mbd__urdf_nomem(u);
     mbd_model_set_strict(m, u->opt.strict);
+    m->length_scale = u->length_scale;   /* the whole file's, for every body */
+    for (int l = 0; l < u->nlink; l++)
+        if (u->link[l].note && mbd__model_warn(m, "%s", u->link[l].note) != MBD_WARNING) {
+            mbd_model_free(m);
+            return mbd__urdf_nomem(u);
+        }
     for (int i = 0; i < t->nbody; i++) {
         const ubody *b = &t->body[i];
         mbd_body_def d = mbd_body_default();
@@ -466,7 +527,8 @@ static int build_model(urdf *u, tree *t, mbd_model **out)
             char msg[400];
             snprintf(msg, sizeof msg, "%s", mbd_last_message());
             mbd_model_free(m);
-            return mbd__urdf_fail(u, rc, body_line(u, b), "link '%s': %s", b->name, msg);
+            return mbd__urdf_fail(u, rc, body_line(u, b), "link '%s': %s", b->name,
+                                  after_body_name(msg));
         }
     }
     /* merged links' own inertia: the merged body's check cannot see it any more */
@@ -475,13 +537,13 @@ static int build_model(urdf *u, tree *t, mbd_model **out)
         if (bi == MBD_WORLD || t->body[bi].nlinks < 2 || u->link[l].mass == 0.0)
             continue;
         const ulink *lk = &u->link[l];
-        char warning[256];
-        if (mbd__check_inertia(lk->name, lk->mass, lk->I, 0, warning, sizeof warning) != MBD_WARNING)
+        char warning[512];
+        double rep[9];
+        if (mbd__check_inertia(lk->name, lk->mass, lk->I, m->length_scale, 0, rep, warning,
+                               sizeof warning) != MBD_WARNING)
             continue;
-        /* the core's text starts with "body 'NAME': " */
-        const char *what = strstr(warning, "': ");
-        what = what ? what + 3 : warning;
-        char text[400];
+        const char *what = after_body_name(warning);
+        char text[1024];
         if (t->body[bi].link == l)
             snprintf(text, sizeof text, "link '%s' (line %lu, its fixed children merged into it): %s",
                      lk->name, lk->inertia_line ? lk->inertia_line : lk->line, what);
@@ -519,6 +581,8 @@ int mbd__urdf_finish(urdf *u, mbd_model **out)
     int rc = u->status;
     if (rc == 0)
         rc = check_tree(u, &t);
+    if (rc == 0)
+        rc = check_link_inertias(u);
     if (rc == 0)
         rc = make_bodies(u, &t);
     if (rc == 0)

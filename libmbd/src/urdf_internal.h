@@ -19,6 +19,7 @@ typedef struct ulink {
     int has_inertial;
     double mass, com[3], I[9];     /* I about the centre of mass, link axes */
     int parent_joint;              /* the joint whose child this is, -1 */
+    char *note;                    /* the warning of a repaired inertia (owned), or NULL */
 } ulink;
 
 typedef struct ujoint {
@@ -46,6 +47,7 @@ typedef struct urdf {
     ujoint *joint;
     int nlink, caplink, njoint, capjoint;
     char saved_message[512];       /* mbd_last_message() on entry, given back on success */
+    double length_scale;           /* the model's length scale for the inertia checks */
 } urdf;
 
 /* Records the first failure as "SOURCE:LINE: message" (line 0: no line), stops the parser,

@@ -328,15 +328,7 @@ static void end_inertial(urdf *u)
             l->I[3 * k + i] = l->I[3 * i + k] = 0.5 * (l->I[3 * i + k] + l->I[3 * k + i]);
     memcpy(l->com, u->in_xyz, sizeof l->com);
     l->has_inertial = 1;
-    /* errors here, with the line; warnings wait for the bodies (merging may absorb them) */
-    char warning[256];
-    if (mbd__check_inertia(l->name, l->mass, l->I, 0, warning, sizeof warning) < 0) {
-        /* the core's text starts with "body 'NAME': " */
-        char msg[400];
-        const char *what = strstr(mbd_last_message(), "': ");
-        snprintf(msg, sizeof msg, "%s", what ? what + 3 : mbd_last_message());
-        mbd__urdf_fail(u, MBD_ERR_INERTIA, l->inertia_line, "<inertia> of link '%s': %s", l->name, msg);
-    }
+    /* the tensor's tests need the model's length scale: after parsing (urdf_build.c) */
 }
 
 static void XMLCALL on_start(void *ud, const XML_Char *name, const XML_Char **atts)
@@ -453,8 +445,10 @@ void mbd__urdf_free_records(urdf *u)
     if (u->xml)
         XML_ParserFree(u->xml);
     u->xml = NULL;
-    for (int i = 0; i < u->nlink; i++)
+    for (int i = 0; i < u->nlink; i++) {
         mbd__free(u->link[i].name);
+        mbd__free(u->link[i].note);
+    }
     for (int i = 0; i < u->njoint; i++) {
         mbd__free(u->joint[i].name);
         mbd__free(u->joint[i].parent_name);
