@@ -779,6 +779,93 @@ static void test_fuzz(void **state)
     }
 }
 
+/* ---- xacro files and the warnings mbd info lists ------------------------------------------ */
+
+/* tests/urdf next to this source file */
+static void hostile_path(char *out, size_t size, const char *name)
+{
+    const char *f = __FILE__, *slash = strrchr(f, '/');
+    int n = slash ? (int)(slash - f + 1) : 0;
+    snprintf(out, size, "%.*surdf/%s", n, f, name);
+}
+
+/* an unexpanded xacro file is refused at its first xacro construct, with the line */
+static void test_xacro(void **state)
+{
+    (void)state;
+    static const struct {
+        const char *file, *where, *what;
+    } cases[] = {
+        { "xacro_macro.urdf.xacro", "xacro_macro.urdf.xacro:4:", "<xacro:property> is a xacro element" },
+        { "xacro_expression.urdf", "xacro_expression.urdf:13:", "value=\"${upper_mass}\"" },
+    };
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        char path[600];
+        hostile_path(path, sizeof path, cases[k].file);
+        mbd_model *m = (mbd_model *)1;
+        assert_int_equal(mbd_urdf_load_file(path, NULL, &m), MBD_ERR_PARSE);
+        assert_null(m);
+        const char *msg = mbd_last_message();
+        if (!strstr(msg, cases[k].where) || !strstr(msg, "run xacro first"))
+            printf("%s\n", msg);
+        assert_non_null(strstr(msg, cases[k].where));
+        assert_non_null(strstr(msg, cases[k].what));
+        assert_non_null(strstr(msg, "run xacro first"));
+    }
+    /* in a part the loader skips, and as $(find ...) */
+    const char *xml = "<robot name=\"x\">\n" LINK("a")
+        "<link name=\"b\"><visual><geometry>\n<mesh filename=\"$(find pkg)/b.stl\"/></geometry>"
+        "</visual></link>\n" JOINT("j", "revolute", "a", "b") "</robot>\n";
+    mbd_model *m = (mbd_model *)1;
+    assert_int_equal(mbd_urdf_load_string(xml, strlen(xml), NULL, &m), MBD_ERR_PARSE);
+    assert_non_null(strstr(mbd_last_message(), "<string>:4:"));
+    assert_non_null(strstr(mbd_last_message(), "run xacro first"));
+}
+
+/* the mbd tool next to the test binaries (MBD_BUILD, default build) */
+static int tool_stderr(const char *args, char *err, size_t size)
+{
+    const char *b = getenv("MBD_BUILD");
+    char cmd[2048];
+    snprintf(cmd, sizeof cmd, "'%s/mbd' %s 2>&1 >/dev/null", b && *b ? b : "build", args);
+    FILE *p = popen(cmd, "r");
+    assert_non_null(p);
+    size_t n = fread(err, 1, size - 1, p);
+    err[n] = '\0';
+    return pclose(p);
+}
+
+/* mbd info lists every warning of the model, one per line */
+static void test_info_lists_warnings(void **state)
+{
+    (void)state;
+    static const char *files[] = { "inertia_indefinite_tiny_link.urdf",
+                                   "inertia_indefinite_merged.urdf",
+                                   "inertia_rounding_noise.urdf" };
+    for (size_t k = 0; k < sizeof files / sizeof files[0]; k++) {
+        char path[600], args[700];
+        static char err[1 << 16];
+        hostile_path(path, sizeof path, files[k]);
+        mbd_model *m;
+        assert_int_equal(mbd_urdf_load_file(path, NULL, &m), MBD_WARNING);
+        snprintf(args, sizeof args, "info '%s'", path);
+        assert_int_equal(tool_stderr(args, err, sizeof err), 0);
+        const char *w = mbd_model_warnings(m);
+        int lines = 0;
+        for (const char *e = w; *e; lines++) {
+            const char *nl = strchr(e, '\n');
+            char line[1024];
+            snprintf(line, sizeof line, "warning: %.*s\n", (int)(nl - e), e);
+            if (!strstr(err, line))
+                printf("not listed: %s", line);
+            assert_non_null(strstr(err, line));
+            e = nl + 1;
+        }
+        assert_int_equal(lines, mbd_model_warning_count(m));
+        mbd_model_free(m);
+    }
+}
+
 /* ---- allocation failures: every one reported cleanly ------------------------------------- */
 
 static long alloc_budget;
@@ -823,6 +910,8 @@ int main(void)
         cmocka_unit_test(test_planar_and_floating_joints),
         cmocka_unit_test(test_bad_files),
         cmocka_unit_test(test_fuzz),
+        cmocka_unit_test(test_xacro),
+        cmocka_unit_test(test_info_lists_warnings),
         cmocka_unit_test(test_allocation_failures),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);

@@ -97,7 +97,13 @@ static int check_tree(urdf *u, tree *t)
 {
     int nl = u->nlink, nj = u->njoint;
     if (nl == 0)
-        return mbd__urdf_fail(u, MBD_ERR_PARSE, u->robot_line, "<robot> has no <link>");
+    {
+        size_t n = strlen(u->source);
+        int xacro = n >= 6 && strcmp(u->source + n - 6, ".xacro") == 0;
+        return mbd__urdf_fail(u, MBD_ERR_PARSE, u->robot_line, "<robot> has no <link>%s",
+                              xacro ? " (a .xacro file: run xacro first, "
+                                      "xacro FILE.xacro > FILE.urdf)" : "");
+    }
     t->sorted = mbd__alloc((size_t)nl * sizeof *t->sorted);
     ujoint **js = mbd__alloc((size_t)(nj ? nj : 1) * sizeof *js);
     t->order = mbd__alloc((size_t)nl * sizeof *t->order);

@@ -331,11 +331,32 @@ static void end_inertial(urdf *u)
     /* the tensor's tests need the model's length scale: after parsing (urdf_build.c) */
 }
 
+/* A xacro file (macros, properties, ${...} expressions, $(find ...) substitutions) is not
+ * URDF until xacro has expanded it: refused at its first xacro construct, anywhere in the
+ * file (also in parts the loader skips), rather than as a robot without links. */
+static int xacro_construct(urdf *u, const XML_Char *name, const XML_Char **atts)
+{
+    unsigned long line = (unsigned long)XML_GetCurrentLineNumber(u->xml);
+    if (strncmp(name, "xacro:", 6) == 0) {
+        mbd__urdf_fail(u, MBD_ERR_PARSE, line, "<%.60s> is a xacro element: run xacro first "
+                       "(xacro FILE.xacro > FILE.urdf)", name);
+        return 1;
+    }
+    for (int i = 0; atts[i]; i += 2)
+        if (strstr(atts[i + 1], "${") || strstr(atts[i + 1], "$(")) {
+            mbd__urdf_fail(u, MBD_ERR_PARSE, line, "<%.40s %.40s=\"%.60s\"> is a xacro "
+                           "expression: run xacro first (xacro FILE.xacro > FILE.urdf)", name,
+                           atts[i], atts[i + 1]);
+            return 1;
+        }
+    return 0;
+}
+
 static void XMLCALL on_start(void *ud, const XML_Char *name, const XML_Char **atts)
 {
     urdf *u = ud;
     u->depth++;
-    if (u->status < 0 || u->skip)
+    if (u->status < 0 || xacro_construct(u, name, atts) || u->skip)
         return;
     int known = 0;
     if (u->depth == 1) {
