@@ -866,6 +866,112 @@ static void test_info_lists_warnings(void **state)
     }
 }
 
+/* ---- massless moving links --------------------------------------------------------------- */
+
+static int dof_index(const mbd_model *m, const char *name)
+{
+    for (int i = 0; i < mbd_model_nv(m); i++)
+        if (strcmp(mbd_model_dof_name(m, i), name) == 0)
+            return i;
+    return -1;
+}
+
+/* A hand with massless fingers: forward dynamics is singular, and says which DOF and what to
+ * do; freeze_massless fixes exactly the joints of massless leaf subtrees (a warning each), and
+ * the frozen model is the full one at those coordinates held at 0: its M and inverse dynamics
+ * are the full model's restricted to the DOFs left. */
+static void test_massless_fingers(void **state)
+{
+    (void)state;
+    char path[600];
+    hostile_path(path, sizeof path, "massless_fingers.urdf");
+    mbd_model *full;
+    TU_OK(mbd_urdf_load_file(path, NULL, &full));
+    int nv = mbd_model_nv(full);
+    assert_int_equal(nv, 7);
+    mbd_data *df = mbd_data_create(full);
+    double q[7] = { 0.1, 0.2, 0.3, 0.4, 0.01, 0.5, 0.6 }, qd[7] = { 0 }, tau[7] = { 0 }, qdd[7];
+    assert_int_equal(mbd_forward_dynamics(full, df, q, qd, tau, NULL, 0, qdd), MBD_ERR_SINGULAR);
+    const char *msg = mbd_last_message();
+    assert_non_null(strstr(msg, "singular along DOF '"));
+    assert_non_null(strstr(msg, "armature"));
+    assert_non_null(strstr(msg, "--freeze-massless"));
+    assert_int_equal(mbd_forward_dynamics_crba(full, df, q, qd, tau, NULL, 0, qdd),
+                     MBD_ERR_SINGULAR);
+    assert_non_null(strstr(mbd_last_message(), "freeze_massless"));
+
+    mbd_urdf_options o = mbd_urdf_default_options();
+    o.freeze_massless = 1;
+    mbd_model *frozen;
+    assert_int_equal(mbd_urdf_load_file(path, &o, &frozen), MBD_WARNING);
+    static const char *gone[] = { "index_mcp", "index_pip", "middle_mcp", "pointer_slide",
+                                  "thumb_ip" };
+    const char *w = mbd_model_warnings(frozen);
+    for (size_t k = 0; k < sizeof gone / sizeof gone[0]; k++) {
+        char text[96];
+        snprintf(text, sizeof text, "joint '%s' (line ", gone[k]);
+        if (!strstr(w, text))
+            printf("%s not frozen in:\n%s", gone[k], w);
+        assert_non_null(strstr(w, text));
+        assert_int_equal(dof_index(frozen, gone[k]), -1);
+    }
+    /* five frozen joints and the middle finger's point mass */
+    assert_int_equal(mbd_model_warning_count(frozen), 6);
+    int nr = mbd_model_nv(frozen);
+    assert_int_equal(nr, 2);
+    int keep[2] = { dof_index(full, mbd_model_dof_name(frozen, 0)),
+                    dof_index(full, mbd_model_dof_name(frozen, 1)) };
+    assert_true(keep[0] >= 0 && keep[1] >= 0);
+    mbd_data *dr = mbd_data_create(frozen);
+    unsigned seed = 4242u;
+    for (int t = 0; t < 10; t++) {
+        double qr[2], qdr[2], qddr[2], Mr[4], Mf[49], tr[2], tf[7], back[2];
+        tu_uniform_vec(&seed, qr, 2, -1.0, 1.0);
+        tu_uniform_vec(&seed, qdr, 2, -1.0, 1.0);
+        tu_uniform_vec(&seed, qddr, 2, -1.0, 1.0);
+        double qf[7] = { 0 }, qdf[7] = { 0 }, qddf[7] = { 0 };
+        for (int k = 0; k < 2; k++) {
+            qf[keep[k]] = qr[k];
+            qdf[keep[k]] = qdr[k];
+            qddf[keep[k]] = qddr[k];
+        }
+        TU_OK(mbd_mass_matrix(frozen, dr, qr, Mr));
+        TU_OK(mbd_mass_matrix(full, df, qf, Mf));
+        double sub[4] = { Mf[keep[0] * 7 + keep[0]], Mf[keep[0] * 7 + keep[1]],
+                          Mf[keep[1] * 7 + keep[0]], Mf[keep[1] * 7 + keep[1]] };
+        TU_ASSERT_CLOSE("frozen M = full M restricted", Mr, sub, 4, 1e-12, 1e-300);
+        TU_OK(mbd_inverse_dynamics(frozen, dr, qr, qdr, qddr, NULL, 0, tr));
+        TU_OK(mbd_inverse_dynamics(full, df, qf, qdf, qddf, NULL, 0, tf));
+        double tsub[2] = { tf[keep[0]], tf[keep[1]] };
+        TU_ASSERT_CLOSE("frozen ID = full ID restricted", tr, tsub, 2, 1e-12, 1e-300);
+        TU_OK(mbd_forward_dynamics(frozen, dr, qr, qdr, tr, NULL, 0, back));
+        TU_ASSERT_CLOSE("frozen FD(ID)", back, qddr, 2, 1e-10, 1.0);
+    }
+    mbd_data_free(dr);
+    mbd_model_free(frozen);
+
+    /* armature on every joint instead */
+    o = mbd_urdf_default_options();
+    o.armature_default = 1e-4;
+    mbd_model *arm = (mbd_model *)1;
+    int rc = mbd_urdf_load_file(path, &o, &arm);
+#ifdef MBD_HAVE_ARMATURE
+    assert_true(rc >= 0);
+    mbd_data *da = mbd_data_create(arm);
+    TU_OK(mbd_forward_dynamics(arm, da, q, qd, tau, NULL, 0, qdd));
+    mbd_data_free(da);
+    mbd_model_free(arm);
+#else
+    assert_int_equal(rc, MBD_ERR_ARGUMENT);
+    assert_null(arm);
+    assert_non_null(strstr(mbd_last_message(), "armature"));
+#endif
+    o.armature_default = -1.0;
+    assert_int_equal(mbd_urdf_load_file(path, &o, &arm), MBD_ERR_ARGUMENT);
+    mbd_data_free(df);
+    mbd_model_free(full);
+}
+
 /* ---- allocation failures: every one reported cleanly ------------------------------------- */
 
 static long alloc_budget;
@@ -912,6 +1018,7 @@ int main(void)
         cmocka_unit_test(test_fuzz),
         cmocka_unit_test(test_xacro),
         cmocka_unit_test(test_info_lists_warnings),
+        cmocka_unit_test(test_massless_fingers),
         cmocka_unit_test(test_allocation_failures),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);

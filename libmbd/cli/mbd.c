@@ -44,7 +44,9 @@ static const char help_top[] =
     "  --floating-base   attach the root link to the world by a 6-DOF floating joint\n"        \
     "                    (DOFs base.x base.y base.z base.theta base.psi base.phi)\n"          \
     "  --no-merge        keep bodies joined by fixed joints separate\n"                       \
-    "  --strict          reject suspicious inertias instead of warning\n"
+    "  --strict          reject suspicious inertias instead of warning\n"                    \
+    "  --freeze-massless fix the joints of massless leaf links (a warning each)\n"            \
+    "  --armature VALUE  rotor inertia on every 1-DOF joint's coordinate\n"
 
 #define IO_OPTIONS                                                                             \
     "  -i, --input FILE  input CSV (required; - for standard input)\n"                        \
@@ -267,6 +269,12 @@ static int parse_options(command cmd, int argc, char **argv, cli_options *o)
             o->urdf.merge_fixed = 0;
         } else if (strcmp(a, "--strict") == 0) {
             o->urdf.strict = 1;
+        } else if (strcmp(a, "--freeze-massless") == 0) {
+            o->urdf.freeze_massless = 1;
+        } else if (long_option(a, "--armature")) {
+            const char *v = option_value(argc, argv, &i, a, 10);
+            if (!v || csv_parse_double(v, &o->urdf.armature_default) || o->urdf.armature_default < 0)
+                return usage_error(cmd, "--armature needs a finite number >= 0");
         } else if (io && (strncmp(a, "-i", 2) == 0 || strncmp(a, "--input", 7) == 0) &&
                    (a[1] == 'i' || a[7] == '\0' || a[7] == '=')) {
             const char *v = option_value(argc, argv, &i, a, a[1] == 'i' ? 2 : 7);

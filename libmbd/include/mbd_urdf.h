@@ -28,9 +28,22 @@ typedef struct mbd_urdf_options {
     /* nonzero: reject triangle-inequality violations, point masses and massless bodies
        (MBD_ERR_INERTIA) instead of loading them with a warning */
     int strict;
+    /* nonzero: every revolute, continuous or prismatic joint whose child subtree is rigid
+       and has no inertia along the joint (no mass for a prismatic joint, no moment about
+       the axis for a revolute one: a massless finger link) becomes a fixed joint, with a
+       warning per frozen joint; such a DOF makes forward dynamics singular. Leaves first,
+       so a chain of massless links freezes whole. */
+    int freeze_massless;
+    /* > 0: the armature (rotor inertia on the joint coordinate, kg m^2 or kg) given to every
+       1-DOF joint that has none; needs mbd_body_def.armature (MBD_ERR_ARGUMENT without) */
+    double armature_default;
+    /* nonzero: <mimic> joints become independent DOFs, as if the element were absent
+       (a warning per mimic joint); zero (default): each mimic joint's coordinate is coupled
+       to its primary's, q = multiplier q_primary + offset, with no DOF of its own */
+    int no_mimic;
 } mbd_urdf_options;
 
-/* floating_base 0, merge_fixed 1, strict 0 */
+/* floating_base 0, merge_fixed 1, strict 0, freeze_massless 0, armature_default 0, no_mimic 0 */
 mbd_urdf_options mbd_urdf_default_options(void);
 
 /* Loads a URDF into a new finalised model (options NULL: the defaults); *out is NULL on error.

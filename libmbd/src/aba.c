@@ -155,7 +155,8 @@ static int singular(const mbd_model *m, int i, int j)
     return mbd__fail(MBD_ERR_SINGULAR,
                      "mbd_forward_dynamics: the articulated inertia of body '%s' is singular "
                      "along DOF '%s' (a massless subtree on a moving joint, or a Tait-Bryan "
-                     "joint at gimbal lock)", m->def[i].name, m->dof_name[m->body[i].vadr + j]);
+                     "joint at gimbal lock)" MBD__SINGULAR_REMEDIES, m->def[i].name,
+                     m->dof_name[m->body[i].vadr + j]);
 }
 
 static int aba(const mbd_model *m, mbd_data *d, const double *q, const double *qd,

@@ -374,6 +374,11 @@ void mbd__update_transforms(const mbd_model *m, mbd_data *d, const double *q);
 void mbd__update_poses(const mbd_model *m, mbd_data *d);
 /* Checks a body index. */
 int mbd__check_body(const mbd_model *m, int body, const char *fn);
+/* What a user can do about a DOF without inertia, appended to the singular messages of
+ * forward dynamics (aba.c, mass_factor.c) */
+#define MBD__SINGULAR_REMEDIES                                                                 \
+    "; remedies: joint armature (mbd_body_def.armature, mbd --armature VALUE) or frozen "     \
+    "joints of massless leaf links (mbd_urdf_options.freeze_massless, mbd --freeze-massless)"
 /* Inertia checks for add_body (inertia.c, docs/conventions.md): MBD_OK, MBD_WARNING with
  * text in warning, or an error. length is the model's length scale; repaired receives the
  * tensor to use: I, or its nearest PSD tensor when I is indefinite beyond the tolerance

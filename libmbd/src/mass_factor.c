@@ -103,7 +103,8 @@ static int factor(const mbd_model *m, mbd_data *d, const char *fn)
         return mbd__fail(MBD_ERR_SINGULAR,
                          "%s: the mass matrix is not positive definite (pivot of DOF '%s' "
                          "%.3g, diagonal %.3g): a massless subtree on a moving joint, or a "
-                         "Tait-Bryan joint at gimbal lock", fn, m->dof_name[k], d->Mdiag[k],
+                         "Tait-Bryan joint at gimbal lock" MBD__SINGULAR_REMEDIES, fn,
+                         m->dof_name[k], d->Mdiag[k],
                          d->Mdiag0[k]);
     d->factor_valid = 1;
     return MBD_OK;

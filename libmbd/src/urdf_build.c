@@ -280,36 +280,113 @@ static int is_world_link(const ulink *l)
     return strcmp(l->name, "world") == 0 && l->mass == 0.0;
 }
 
-/* adds the mass properties of a link, placed at (p, R) in the body, to the body: exact, with
-   the centres of mass shifted to the combined one (parallel axis theorem) */
-static void add_mass(ubody *b, const ulink *l, const double p[3], const double R[9])
+/* Adds mass properties (m2, c2, I2: inertia about c2), placed at (p, R), to (m, c, I):
+ * exact, with the centres of mass shifted to the combined one (parallel axis theorem). */
+static void combine(double *mass, double com[3], double I[9], double m2, const double c2_in[3],
+                    const double I2_in[9], const double p[3], const double R[9])
 {
     double c2[3], T[9], I2[9];
-    mbd__mat3_vec(c2, R, l->com);
+    mbd__mat3_vec(c2, R, c2_in);
     for (int k = 0; k < 3; k++)
         c2[k] += p[k];
-    mbd__mat3_mul(T, R, l->I);
+    mbd__mat3_mul(T, R, I2_in);
     mbd__mat3_mul_t(I2, T, R);
-    double m1 = b->mass, m2 = l->mass, m = m1 + m2;
+    double m1 = *mass, m = m1 + m2;
     double c[3], d1[3], d2[3];
     for (int k = 0; k < 3; k++) {
-        c[k] = m > 0.0 ? (m1 * b->com[k] + m2 * c2[k]) / m : b->com[k];
-        d1[k] = b->com[k] - c[k];
+        c[k] = m > 0.0 ? (m1 * com[k] + m2 * c2[k]) / m : com[k];
+        d1[k] = com[k] - c[k];
         d2[k] = c2[k] - c[k];
     }
     double s1 = mbd__dot3(d1, d1), s2 = mbd__dot3(d2, d2);
     for (int i = 0; i < 3; i++)
         for (int k = 0; k < 3; k++) {
             double e = i == k ? 1.0 : 0.0;
-            b->I[3 * i + k] += I2[3 * i + k] + m1 * (e * s1 - d1[i] * d1[k])
-                             + m2 * (e * s2 - d2[i] * d2[k]);
+            I[3 * i + k] += I2[3 * i + k] + m1 * (e * s1 - d1[i] * d1[k])
+                          + m2 * (e * s2 - d2[i] * d2[k]);
         }
     for (int i = 0; i < 3; i++)   /* exactly symmetric */
         for (int k = i + 1; k < 3; k++)
-            b->I[3 * k + i] = b->I[3 * i + k] = 0.5 * (b->I[3 * i + k] + b->I[3 * k + i]);
-    memcpy(b->com, c, sizeof c);
-    b->mass = m;
+            I[3 * k + i] = I[3 * i + k] = 0.5 * (I[3 * i + k] + I[3 * k + i]);
+    memcpy(com, c, sizeof c);
+    *mass = m;
+}
+
+/* adds the mass properties of a link, placed at (p, R) in the body, to the body */
+static void add_mass(ubody *b, const ulink *l, const double p[3], const double R[9])
+{
+    combine(&b->mass, b->com, b->I, l->mass, l->com, l->I, p, R);
     b->nlinks++;
+}
+
+/* ---- massless leaf links ------------------------------------------------------------------- */
+
+/* With freeze_massless: leaves to root, each link's rigid subtree (the link and what fixed
+ * joints hold to it) is summed in the link's frame; a revolute, continuous or prismatic joint
+ * whose child subtree is rigid and has no inertia along the joint (no mass for a prismatic
+ * joint; for a revolute one a moment about the axis within the inertia tolerance) becomes
+ * fixed, with a note for the model's warnings. Its parent's subtree can then freeze too. */
+static int freeze_massless_links(urdf *u, const tree *t)
+{
+    int nl = u->nlink;
+    double *mass = mbd__calloc((size_t)nl, sizeof *mass);
+    double (*com)[3] = mbd__calloc((size_t)nl, sizeof *com);
+    double (*I)[9] = mbd__calloc((size_t)nl, sizeof *I);
+    char *moving = mbd__calloc((size_t)nl, 1);   /* a moving joint below the link */
+    int rc = MBD_OK;
+    if (!mass || !com || !I || !moving)
+        rc = mbd__urdf_nomem(u);
+    for (int k = nl - 1; rc == MBD_OK && k >= 0; k--) {
+        int l = t->order[k], jl = u->link[l].parent_joint;
+        const ulink *lk = &u->link[l];
+        static const double zero[3] = { 0.0, 0.0, 0.0 }, one[9] = { 1, 0, 0, 0, 1, 0, 0, 0, 1 };
+        combine(&mass[l], com[l], I[l], lk->mass, lk->com, lk->I, zero, one);
+        if (jl < 0)
+            continue;
+        ujoint *j = &u->joint[jl];
+        int one_dof = j->type == U_REVOLUTE || j->type == U_CONTINUOUS || j->type == U_PRISMATIC;
+        if (one_dof && !moving[l] && !j->keep) {
+            /* inertia along the joint: the mass, or a^T I_O a about the joint origin */
+            double a[3], an = sqrt(mbd__dot3(j->axis, j->axis)), IO[9], ca = 0.0, along;
+            for (int c = 0; c < 3; c++)
+                a[c] = j->axis[c] / an;
+            double cc = mbd__dot3(com[l], com[l]);
+            for (int r = 0; r < 3; r++)
+                for (int c = 0; c < 3; c++)
+                    IO[3 * r + c] = I[l][3 * r + c]
+                                  + mass[l] * ((r == c ? cc : 0.0) - com[l][r] * com[l][c]);
+            for (int r = 0; r < 3; r++)
+                for (int c = 0; c < 3; c++)
+                    ca += a[r] * IO[3 * r + c] * a[c];
+            int prismatic = j->type == U_PRISMATIC;
+            along = prismatic ? mass[l] : ca;
+            if (prismatic ? mass[l] == 0.0
+                          : along <= mbd__inertia_tolerance(mass[l], u->length_scale, IO)) {
+                char text[512];
+                snprintf(text, sizeof text, "joint '%s' (line %lu) frozen (freeze_massless): "
+                         "link '%s' and the links it carries have %s", j->name, j->line,
+                         lk->name, prismatic ? "no mass" : "no moment of inertia about its axis");
+                j->type = U_FIXED;
+                j->note = mbd__strdup(text);
+                if (!j->note)
+                    rc = mbd__urdf_nomem(u);
+            }
+        }
+        if (j->type == U_FIXED) {
+            double R[9];
+            mbd_rotation_from_rpy(R, j->rpy);
+            combine(&mass[j->parent], com[j->parent], I[j->parent], mass[l], com[l], I[l],
+                    j->xyz, R);
+            moving[j->parent] |= moving[l];
+        } else {
+            moving[j->parent] = 1;
+        }
+    }
+    mbd__free(mass);
+    mbd__free(com);
+    mbd__free(I);
+    mbd__free(moving);
+    return rc;
 }
 
 /* two unit vectors spanning the plane perpendicular to unit n, (u, v, n) right-handed;
@@ -469,11 +546,13 @@ static int build_model(urdf *u, tree *t, mbd_model **out)
         return mbd__urdf_nomem(u);
     mbd_model_set_strict(m, u->opt.strict);
     m->length_scale = u->length_scale;   /* the whole file's, for every body */
-    for (int l = 0; l < u->nlink; l++)
-        if (u->link[l].note && mbd__model_warn(m, "%s", u->link[l].note) != MBD_WARNING) {
+    for (int l = 0; l < u->nlink + u->njoint; l++) {
+        const char *note = l < u->nlink ? u->link[l].note : u->joint[l - u->nlink].note;
+        if (note && mbd__model_warn(m, "%s", note) != MBD_WARNING) {
             mbd_model_free(m);
             return mbd__urdf_nomem(u);
         }
+    }
     for (int i = 0; i < t->nbody; i++) {
         const ubody *b = &t->body[i];
         mbd_body_def d = mbd_body_default();
@@ -514,6 +593,11 @@ static int build_model(urdf *u, tree *t, mbd_model **out)
             d.damping = j->damping;
             d.friction = j->friction;
         }
+#ifdef MBD_HAVE_ARMATURE
+        /* URDF has no armature: every 1-DOF joint gets the default */
+        if (d.armature == 0.0 && (d.joint == MBD_JOINT_REVOLUTE || d.joint == MBD_JOINT_PRISMATIC))
+            d.armature = u->opt.armature_default;
+#endif
         /* a planar joint's sliders are massless by design: no warning, even when strict */
         size_t wlen = m->warnings_len;
         int wcount = m->warning_count;
@@ -589,6 +673,8 @@ int mbd__urdf_finish(urdf *u, mbd_model **out)
         rc = check_tree(u, &t);
     if (rc == 0)
         rc = check_link_inertias(u);
+    if (rc == 0 && u->opt.freeze_massless)
+        rc = freeze_massless_links(u, &t);
     if (rc == 0)
         rc = make_bodies(u, &t);
     if (rc == 0)

@@ -31,6 +31,8 @@ typedef struct ujoint {
     int has_limit;
     double lower, upper, effort, velocity, damping, friction;
     unsigned seen;                 /* child elements met, for duplicates (bit per kind) */
+    char *note;                    /* the warning of a frozen or mimic joint (owned), or NULL */
+    int keep;                      /* never frozen (the primary of a mimic coupling) */
 } ujoint;
 
 typedef struct urdf {

@@ -474,6 +474,7 @@ void mbd__urdf_free_records(urdf *u)
         mbd__free(u->joint[i].name);
         mbd__free(u->joint[i].parent_name);
         mbd__free(u->joint[i].child_name);
+        mbd__free(u->joint[i].note);
     }
     mbd__free(u->link);
     mbd__free(u->joint);
@@ -498,6 +499,15 @@ static int start(urdf *u, const char *source, const mbd_urdf_options *options, m
     u->opt = options ? *options : mbd_urdf_default_options();
     if (out)
         *out = NULL;
+    double arm = u->opt.armature_default;
+    if (!(arm >= 0.0) || !isfinite(arm))
+        return mbd__urdf_fail(u, MBD_ERR_ARGUMENT, 0, "armature_default %g: must be finite and "
+                              ">= 0", arm);
+#ifndef MBD_HAVE_ARMATURE
+    if (arm != 0.0)
+        return mbd__urdf_fail(u, MBD_ERR_ARGUMENT, 0, "armature_default %g: this libmbd has no "
+                              "joint armature (mbd_body_def.armature)", arm);
+#endif
     return mbd__urdf_begin_parse(u);
 }
 
