@@ -975,7 +975,10 @@ static void build_model(int i, bench_model *b)
             free(text);
             return;
         }
-        st = mbd_urdf_load_string(text, strlen(text), NULL, &b->m);
+        /* MuJoCo's model has every <mimic> joint as a DOF of its own */
+        mbd_urdf_options o = mbd_urdf_default_options();
+        o.no_mimic = 1;
+        st = mbd_urdf_load_string(text, strlen(text), &o, &b->m);
         b->urdf_text = text;
     }
     if (st < 0 || !b->m) {

@@ -128,6 +128,9 @@ static void scan_model(const char *path, double *mass, int *dofs, int *movable)
         *dofs += n;
         *movable += n > 0;
     }
+    /* a <mimic> joint is coupled to its primary: no DOF of its own (it is still a body) */
+    for (char *p = s; (p = strstr(p, "<mimic")); p++)
+        (*dofs)--;
     free(s);
 }
 
@@ -278,12 +281,15 @@ static void test_hyq_warnings(void **state)
         assert_null(m);
         assert_non_null(strstr(mbd_last_message(), "hyq_no_sensors.urdf:"));
     }
-    /* without merging, panda's massless links are warned about; merged away they are fine */
+    /* without merging, panda's massless links are warned about; merged away they are fine
+       (its one warning: the mimic finger) */
     snprintf(path, sizeof path, "%s/panda.urdf", dir);
     mbd_urdf_options o = mbd_urdf_default_options();
     mbd_model *m;
-    assert_int_equal(mbd_urdf_load_file(path, &o, &m), MBD_OK);
-    assert_int_equal(mbd_model_warning_count(m), 0);
+    assert_int_equal(mbd_urdf_load_file(path, &o, &m), MBD_WARNING);
+    assert_int_equal(mbd_model_warning_count(m), 1);
+    assert_non_null(strstr(mbd_model_warnings(m), "'panda_finger_joint2'"));
+    assert_non_null(strstr(mbd_model_warnings(m), "coupled to joint 'panda_finger_joint1'"));
     mbd_model_free(m);
     o.merge_fixed = 0;
     assert_int_equal(mbd_urdf_load_file(path, &o, &m), MBD_WARNING);

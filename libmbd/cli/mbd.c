@@ -46,7 +46,8 @@ static const char help_top[] =
     "  --no-merge        keep bodies joined by fixed joints separate\n"                       \
     "  --strict          reject suspicious inertias instead of warning\n"                    \
     "  --freeze-massless fix the joints of massless leaf links (a warning each)\n"            \
-    "  --armature VALUE  rotor inertia on every 1-DOF joint's coordinate\n"
+    "  --armature VALUE  rotor inertia on every 1-DOF joint's coordinate\n"                  \
+    "  --no-mimic        <mimic> joints as independent DOFs, not coupled\n"
 
 #define IO_OPTIONS                                                                             \
     "  -i, --input FILE  input CSV (required; - for standard input)\n"                        \
@@ -271,6 +272,8 @@ static int parse_options(command cmd, int argc, char **argv, cli_options *o)
             o->urdf.strict = 1;
         } else if (strcmp(a, "--freeze-massless") == 0) {
             o->urdf.freeze_massless = 1;
+        } else if (strcmp(a, "--no-mimic") == 0) {
+            o->urdf.no_mimic = 1;
         } else if (long_option(a, "--armature")) {
             const char *v = option_value(argc, argv, &i, a, 10);
             if (!v || csv_parse_double(v, &o->urdf.armature_default) || o->urdf.armature_default < 0)

@@ -129,6 +129,14 @@ typedef struct mbd_body_def {
     int has_limits;            /* nonzero: lower..upper (rad or m), effort, velocity are set */
     double lower, upper, effort, velocity;
     double damping, friction;  /* viscous (N m s/rad or N s/m) and Coulomb (N m or N) */
+    /* a mimic joint (URDF <mimic>): mimic_body >= 0 couples this body's 1-DOF joint to the
+       1-DOF joint of body mimic_body (added before or after), q = mimic_multiplier q_primary
+       + mimic_offset; it then has no DOF of its own and every state vector of the model is in
+       the reduced coordinates (docs/api.md, "Mimic joints"). A mimic of a mimic follows the
+       root primary; cycles and primaries without a 1-DOF joint are refused at finalize.
+       mbd_body_default: -1 (none), 1, 0. */
+    int mimic_body;
+    double mimic_multiplier, mimic_offset;
 } mbd_body_def;
 
 /* A fixed, massless body at the parent's origin, axis z; parent MBD_WORLD. */

@@ -10,6 +10,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "mimic.h"
 #include "internal.h"
 
 /* a pivot of D_i's Cholesky factor at or below this fraction of its scale is singular:
@@ -301,6 +302,7 @@ static int aba(const mbd_model *m, mbd_data *d, const double *q, const double *q
 int mbd_forward_dynamics(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
                          const double *tau, const mbd_load *loads, int nloads, double *qdd)
 {
+    if (mbd__mimic_on(m, d)) return mbd__mimic_forward_dynamics(m, d, q, qd, tau, loads, nloads, qdd, "mbd_forward_dynamics");
     static const char *fn = "mbd_forward_dynamics";
     int need_poses = 0;
     int rc = mbd__check_call(m, d, fn);

@@ -3,6 +3,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "mimic.h"
 #include "internal.h"
 
 void mbd__quaternion_rotation(double R[9], const double quat[4])
@@ -89,6 +90,7 @@ static int check_config_call(const mbd_model *m, const double *a, const double *
 
 int mbd_neutral_configuration(const mbd_model *m, double *q)
 {
+    if (m && m->mimic) return mbd__mimic_neutral_configuration(m, q);
     if (!m || !q)
         return mbd__fail(MBD_ERR_NULL, "mbd_neutral_configuration: NULL argument");
     if (!m->finalized)
@@ -113,6 +115,7 @@ static void quat_mul(double out[4], const double a[4], const double b[4])
 int mbd_integrate_configuration(const mbd_model *m, const double *q, const double *v, double dt,
                                 double *out)
 {
+    if (m && m->mimic) return mbd__mimic_integrate_configuration(m, q, v, dt, out);
     static const char *fn = "mbd_integrate_configuration";
     int rc = check_config_call(m, q, v, m ? m->nv : 0, out, fn);
     if (!rc && !isfinite(dt))
@@ -147,6 +150,7 @@ int mbd_integrate_configuration(const mbd_model *m, const double *q, const doubl
 int mbd_configuration_difference(const mbd_model *m, const double *q0, const double *q1,
                                  double dt, double *v)
 {
+    if (m && m->mimic) return mbd__mimic_configuration_difference(m, q0, q1, dt, v);
     static const char *fn = "mbd_configuration_difference";
     int rc = check_config_call(m, q0, q1, m ? m->nq : 0, v, fn);
     if (!rc)

@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "mimic.h"
 #include "constraints_internal.h"
 
 /* below this many DOFs the dense solver is faster (bench_constraints measures it) */
@@ -19,6 +20,10 @@ mbd_constraints *mbd_constraints_create(const mbd_model *model)
     }
     if (!model->finalized) {
         mbd__fail(MBD_ERR_MISUSE, "mbd_constraints_create: model not finalised");
+        return NULL;
+    }
+    if (model->mimic) {
+        mbd__mimic_unsupported("mbd_constraints_create");
         return NULL;
     }
     mbd_constraints *cs = mbd__calloc(1, sizeof *cs);

@@ -6,6 +6,7 @@
  * spatial transform, and each block is a dot product with the ancestor's S in world axes. */
 #include <string.h>
 
+#include "mimic.h"
 #include "internal.h"
 
 /* dot product of a motion and a force vector */
@@ -35,6 +36,7 @@ void mbd__composite_inertias(const mbd_model *m, mbd_data *d)
 
 int mbd_mass_matrix(const mbd_model *m, mbd_data *d, const double *q, double *M)
 {
+    if (mbd__mimic_on(m, d)) return mbd__mimic_mass_matrix(m, d, q, M);
     static const char *fn = "mbd_mass_matrix";
     int rc = mbd__check_call(m, d, fn);
     if (!rc)

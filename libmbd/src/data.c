@@ -2,6 +2,7 @@
 #include <string.h>
 
 #include "internal.h"
+#include "mimic.h"
 
 mbd_data *mbd_data_create(const mbd_model *m)
 {
@@ -60,6 +61,11 @@ mbd_data *mbd_data_create(const mbd_model *m)
         mbd__fail(MBD_ERR_NOMEM, "mbd_data_create: out of memory");
         return NULL;
     }
+    if (m->mimic && !(d->mimic = mbd__mimic_work_create(m))) {
+        mbd_data_free(d);
+        mbd__fail(MBD_ERR_NOMEM, "mbd_data_create: out of memory");
+        return NULL;
+    }
     return d;
 }
 
@@ -90,6 +96,7 @@ void mbd_data_free(mbd_data *d)
     mbd__free(d->fd_h);
     mbd__free(d->zero_rates);
     mbd__free(d->trig);
+    mbd__mimic_work_free(d->mimic);
     mbd__free(d);
 }
 

@@ -1,11 +1,13 @@
 /* energy.c - kinetic and potential energy, centre of mass and spatial momentum. */
 #include <string.h>
 
+#include "mimic.h"
 #include "internal.h"
 
 int mbd_energy(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
                double *kinetic, double *potential)
 {
+    if (mbd__mimic_on(m, d)) return mbd__mimic_energy(m, d, q, qd, kinetic, potential);
     static const char *fn = "mbd_energy";
     static const double zero[6] = { 0 };
     int rc = mbd__check_call(m, d, fn);
@@ -38,6 +40,7 @@ int mbd_energy(const mbd_model *m, mbd_data *d, const double *q, const double *q
 int mbd_center_of_mass(const mbd_model *m, mbd_data *d, const double *q, double com[3],
                        double *mass)
 {
+    if (mbd__mimic_on(m, d)) return mbd__mimic_center_of_mass(m, d, q, com, mass);
     static const char *fn = "mbd_center_of_mass";
     int rc = mbd__check_call(m, d, fn);
     if (!rc)
@@ -71,6 +74,7 @@ int mbd_center_of_mass(const mbd_model *m, mbd_data *d, const double *q, double 
 int mbd_momentum(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
                  const double point[3], double h[6])
 {
+    if (mbd__mimic_on(m, d)) return mbd__mimic_momentum(m, d, q, qd, point, h);
     static const char *fn = "mbd_momentum";
     static const double zero[6] = { 0 };
     int rc = mbd__check_call(m, d, fn);

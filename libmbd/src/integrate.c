@@ -123,8 +123,8 @@ mbd_sim *mbd_sim_create(const mbd_model *m, const mbd_sim_options *options)
     }
     s->model = m;
     s->opt = *options;
-    s->nq = m->nq;
-    s->nv = m->nv;
+    s->nq = mbd_model_nq(m);   /* reduced coordinates with mimic joints */
+    s->nv = mbd_model_nv(m);
     int nv = s->nv, ok = 1;
     for (int i = 0; i < m->nbody; i++)
         s->nfree += m->body[i].type == MBD_JOINT_FREE;
@@ -157,12 +157,13 @@ mbd_sim *mbd_sim_create(const mbd_model *m, const mbd_sim_options *options)
     int f = 0;
     for (int i = 0; i < m->nbody; i++) {
         const mbd_body *b = &m->body[i];
-        for (int k = 0; k < b->nv; k++)
-            s->qscale_idx[b->vadr + k] = b->qadr + k;
+        int va = mbd_body_dof_address(m, i), qa = mbd_body_q_address(m, i);
+        for (int k = 0; k < mbd_body_dof_count(m, i); k++)
+            s->qscale_idx[va + k] = qa + k;
         if (b->type == MBD_JOINT_FREE) {
-            s->free_rot[f++] = b->vadr + 3;
+            s->free_rot[f++] = va + 3;
             for (int k = 3; k < 6; k++)
-                s->qscale_idx[b->vadr + k] = -1;   /* a rotation vector, size ~1 */
+                s->qscale_idx[va + k] = -1;   /* a rotation vector, size ~1 */
         }
     }
     s->h_next = s->opt.dt;

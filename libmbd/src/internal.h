@@ -155,6 +155,7 @@ struct mbd_model {
        padded with repeats of its last */
     int *angle_q;
     int nangle;
+    struct mbd__mimic *mimic;   /* mimic couplings (mimic.h), NULL without */
 };
 
 /* ---- the per-call workspace ---- */
@@ -186,6 +187,7 @@ struct mbd_data {
     double *Mdiag, *Mdiag0;  /* M's diagonal, then D; M's diagonal kept for the pivot test */
     double *fd_h;            /* h - J^T F for the CRBA path */
     int factor_valid;        /* Mrow, Mdiag hold a factorisation */
+    struct mbd__mimic_work *mimic;   /* the reduced-coordinate layer's buffers (mimic.h) */
 };
 
 /* ---- shared steps of the algorithms ---- */

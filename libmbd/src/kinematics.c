@@ -2,6 +2,7 @@
  * the queries of poses, velocities and accelerations of bodies and points. */
 #include <string.h>
 
+#include "mimic.h"
 #include "internal.h"
 
 void mbd__forward_pass(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
@@ -32,6 +33,7 @@ int mbd__check_state_slow(const mbd_model *m, const double *q, const double *qd,
 int mbd_kinematics(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
                    const double *qdd)
 {
+    if (mbd__mimic_on(m, d)) return mbd__mimic_kinematics(m, d, q, qd, qdd);
     static const double zero[6] = { 0 };
     int rc = mbd__check_call(m, d, "mbd_kinematics");
     if (!rc)

@@ -11,6 +11,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "mimic.h"
 #include "internal.h"
 
 /* a pivot at or below this fraction of M's original diagonal entry is singular (the same
@@ -150,6 +151,7 @@ static int check_room(const mbd_model *m, const mbd_data *d, const char *fn)
 
 int mbd_mass_factor(const mbd_model *m, mbd_data *d, const double *q)
 {
+    if (mbd__mimic_on(m, d)) return mbd__mimic_mass_factor(m, d, q);
     static const char *fn = "mbd_mass_factor";
     int rc = mbd__check_call(m, d, fn);
     if (!rc)
@@ -164,6 +166,7 @@ int mbd_mass_factor(const mbd_model *m, mbd_data *d, const double *q)
 
 int mbd_mass_solve(const mbd_model *m, mbd_data *d, double *x, int ncols)
 {
+    if (mbd__mimic_on(m, d)) return mbd__mimic_mass_solve(m, d, x, ncols);
     static const char *fn = "mbd_mass_solve";
     int rc = mbd__check_call(m, d, fn);
     if (rc)
@@ -193,6 +196,7 @@ int mbd_forward_dynamics_crba(const mbd_model *m, mbd_data *d, const double *q,
                               const double *qd, const double *tau, const mbd_load *loads,
                               int nloads, double *qdd)
 {
+    if (mbd__mimic_on(m, d)) return mbd__mimic_forward_dynamics(m, d, q, qd, tau, loads, nloads, qdd, "mbd_forward_dynamics_crba");
     static const char *fn = "mbd_forward_dynamics_crba";
     int rc = mbd__check_call(m, d, fn);
     if (!rc)

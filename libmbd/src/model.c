@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "internal.h"
+#include "mimic.h"
 
 static const int joint_nv[] = { 0, 1, 1, 1, 3, 6, 6 };   /* by mbd_joint_type */
 static const int joint_nq[] = { 0, 1, 1, 1, 3, 6, 7 };
@@ -18,6 +19,8 @@ mbd_body_def mbd_body_default(void)
     d.parent = MBD_WORLD;
     d.joint = MBD_JOINT_FIXED;
     d.axis[2] = 1.0;
+    d.mimic_body = -1;
+    d.mimic_multiplier = 1.0;
     return d;
 }
 
@@ -80,6 +83,7 @@ void mbd_model_free(mbd_model *m)
     mbd__free(m->tree_plane);
     mbd__free(m->inertia);
     mbd__free(m->angle_q);
+    mbd__mimic_free(m->mimic);
     mbd__free(m);
 }
 
@@ -257,6 +261,8 @@ int mbd_model_add_body(mbd_model *m, const mbd_body_def *d, int *id)
     const char *field;
     if (def_nonfinite(d, &field))
         return mbd__fail(MBD_ERR_NONFINITE, "body '%s': non-finite %s", name, field);
+    if ((rc = mbd__mimic_check_def(m, name, d)) != MBD_OK)
+        return rc;
 
     mbd_body b;
     memset(&b, 0, sizeof b);
@@ -460,6 +466,8 @@ int mbd_model_finalize(mbd_model *m)
         return rc;
     if (m->nbody == 0)
         return mbd__fail(MBD_ERR_ARGUMENT, "mbd_model_finalize: the model has no bodies");
+    if ((rc = mbd__mimic_check(m)) != MBD_OK)
+        return rc;
     int nq = 0, nv = 0, maxnv = 0;
     for (int i = 0; i < m->nbody; i++) {
         mbd_body *b = &m->body[i];
@@ -528,6 +536,8 @@ int mbd_model_finalize(mbd_model *m)
     m->max_joint_nv = maxnv;
     for (int i = 0; i < m->nbody; i++)
         m->quaternion_count += m->body[i].type == MBD_JOINT_FREE;
+    if (mbd__mimic_build(m) != MBD_OK)
+        return mbd__fail(MBD_ERR_NOMEM, "mbd_model_finalize: out of memory");
     m->finalized = 1;
     return MBD_OK;
 }
@@ -545,8 +555,8 @@ int mbd_model_warning_count(const mbd_model *m)
 /* ---- queries ---- */
 
 int mbd_model_body_count(const mbd_model *m) { return m ? m->nbody : 0; }
-int mbd_model_nq(const mbd_model *m) { return m && m->finalized ? m->nq : 0; }
-int mbd_model_nv(const mbd_model *m) { return m && m->finalized ? m->nv : 0; }
+int mbd_model_nq(const mbd_model *m) { return m && m->mimic ? mbd__mimic_nv(m) : m && m->finalized ? m->nq : 0; }
+int mbd_model_nv(const mbd_model *m) { return m && m->mimic ? mbd__mimic_nv(m) : m && m->finalized ? m->nv : 0; }
 
 double mbd_model_total_mass(const mbd_model *m)
 {
@@ -603,24 +613,32 @@ int mbd_body_def_get(const mbd_model *m, int i, mbd_body_def *def)
 
 int mbd_body_dof_address(const mbd_model *m, int i)
 {
+    if (m && m->mimic)
+        return mbd__mimic_body_dof_address(m, i);
     const mbd_body *b = m && m->finalized ? get_body(m, i) : NULL;
     return b ? b->vadr : -1;
 }
 
 int mbd_body_dof_count(const mbd_model *m, int i)
 {
+    if (m && m->mimic)
+        return mbd__mimic_body_dof_count(m, i);
     const mbd_body *b = get_body(m, i);
     return b ? b->nv : -1;
 }
 
 int mbd_body_q_address(const mbd_model *m, int i)
 {
+    if (m && m->mimic)
+        return mbd__mimic_body_dof_address(m, i);
     const mbd_body *b = m && m->finalized ? get_body(m, i) : NULL;
     return b ? b->qadr : -1;
 }
 
 const char *mbd_model_dof_name(const mbd_model *m, int dof)
 {
+    if (m && m->mimic)
+        return mbd__mimic_dof_name(m, dof);
     if (!m || !m->finalized || dof < 0 || dof >= m->nv)
         return NULL;
     return m->dof_name[dof];
@@ -628,6 +646,8 @@ const char *mbd_model_dof_name(const mbd_model *m, int dof)
 
 const char *mbd_model_q_name(const mbd_model *m, int i)
 {
+    if (m && m->mimic)
+        return mbd__mimic_dof_name(m, i);
     if (!m || !m->finalized || i < 0 || i >= m->nq)
         return NULL;
     return m->q_name[i];

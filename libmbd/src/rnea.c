@@ -2,6 +2,7 @@
  * in rnea_passes.h), and the wrenches the joints transmit. */
 #include <string.h>
 
+#include "mimic.h"
 #include "rnea_passes.h"
 
 static void rnea(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
@@ -17,6 +18,7 @@ static void rnea(const mbd_model *m, mbd_data *d, const double *q, const double 
 int mbd_inverse_dynamics(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
                          const double *qdd, const mbd_load *loads, int nloads, double *tau)
 {
+    if (mbd__mimic_on(m, d)) return mbd__mimic_inverse_dynamics(m, d, q, qd, qdd, loads, nloads, tau);
     static const char *fn = "mbd_inverse_dynamics";
     int need_poses = 0;
     int rc = mbd__check_call(m, d, fn);
@@ -37,6 +39,7 @@ int mbd_inverse_dynamics(const mbd_model *m, mbd_data *d, const double *q, const
 int mbd_bias_forces(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
                     double *h)
 {
+    if (mbd__mimic_on(m, d)) return mbd__mimic_bias_forces(m, d, q, qd, h);
     static const char *fn = "mbd_bias_forces";
     int rc = mbd__check_call(m, d, fn);
     if (!rc)

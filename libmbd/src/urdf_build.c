@@ -319,6 +319,77 @@ static void add_mass(ubody *b, const ulink *l, const double p[3], const double R
     b->nlinks++;
 }
 
+/* ---- mimic joints ------------------------------------------------------------------------- */
+
+static int moving_1dof(enum urdf_type t)
+{
+    return t == U_REVOLUTE || t == U_CONTINUOUS || t == U_PRISMATIC;
+}
+
+static int set_note(urdf *u, ujoint *j, const char *text)
+{
+    mbd__free(j->note);
+    j->note = mbd__strdup(text);
+    return j->note ? MBD_OK : mbd__urdf_nomem(u);
+}
+
+/* Each <mimic joint=...> resolved to its primary (by name), checked (both joints revolute,
+ * continuous or prismatic; no cycle), with a note for the warnings; with no_mimic only the
+ * note: the joint stays an independent DOF. Chains are composed by the core. */
+static int resolve_mimics(urdf *u)
+{
+    char text[512];
+    for (int i = 0; i < u->njoint; i++) {
+        ujoint *j = &u->joint[i];
+        if (!j->mimic_name)
+            continue;
+        if (u->opt.no_mimic) {
+            snprintf(text, sizeof text, "joint '%s' (line %lu): its <mimic> of joint '%s' is "
+                     "ignored (no_mimic): an independent DOF", j->name, j->mimic_line,
+                     j->mimic_name);
+            if (set_note(u, j, text) != MBD_OK)
+                return u->status;
+            continue;
+        }
+        int p = -1;
+        for (int k = 0; k < u->njoint && p < 0; k++)
+            if (strcmp(u->joint[k].name, j->mimic_name) == 0)
+                p = k;
+        if (p < 0)
+            return mbd__urdf_fail(u, MBD_ERR_PARSE, j->mimic_line, "joint '%s': <mimic joint="
+                                  "\"%s\">: there is no joint of that name", j->name,
+                                  j->mimic_name);
+        if (p == i)
+            return mbd__urdf_fail(u, MBD_ERR_PARSE, j->mimic_line, "joint '%s' mimics itself",
+                                  j->name);
+        if (!moving_1dof(j->type) || !moving_1dof(u->joint[p].type))
+            return mbd__urdf_fail(u, MBD_ERR_PARSE, j->mimic_line, "joint '%s': <mimic> of "
+                                  "joint '%s': both must be revolute, continuous or prismatic",
+                                  j->name, u->joint[p].name);
+        j->mimic = p;
+        u->joint[p].keep = 1;
+    }
+    for (int i = 0; i < u->njoint; i++) {
+        ujoint *j = &u->joint[i];
+        if (j->mimic < 0)
+            continue;
+        int p = j->mimic, steps = 0;
+        while (p >= 0 && p != i && steps++ <= u->njoint)
+            p = u->joint[p].mimic;
+        if (p >= 0)
+            return mbd__urdf_fail(u, MBD_ERR_PARSE, j->mimic_line, "joint '%s': the <mimic> "
+                                  "joints form a cycle (through joint '%s')", j->name,
+                                  u->joint[j->mimic].name);
+        snprintf(text, sizeof text, "joint '%s' (line %lu): coupled to joint '%s' by <mimic>, "
+                 "q = %.15g q_%s + %.15g; no DOF of its own (no_mimic makes it one)", j->name,
+                 j->mimic_line, u->joint[j->mimic].name, j->mimic_multiplier,
+                 u->joint[j->mimic].name, j->mimic_offset);
+        if (set_note(u, j, text) != MBD_OK)
+            return u->status;
+    }
+    return MBD_OK;
+}
+
 /* ---- massless leaf links ------------------------------------------------------------------- */
 
 /* With freeze_massless: leaves to root, each link's rigid subtree (the link and what fixed
@@ -367,9 +438,8 @@ static int freeze_massless_links(urdf *u, const tree *t)
                          "link '%s' and the links it carries have %s", j->name, j->line,
                          lk->name, prismatic ? "no mass" : "no moment of inertia about its axis");
                 j->type = U_FIXED;
-                j->note = mbd__strdup(text);
-                if (!j->note)
-                    rc = mbd__urdf_nomem(u);
+                j->mimic = -1;   /* a frozen mimic is no longer coupled */
+                rc = set_note(u, j, text);
             }
         }
         if (j->type == U_FIXED) {
@@ -592,6 +662,11 @@ static int build_model(urdf *u, tree *t, mbd_model **out)
             }
             d.damping = j->damping;
             d.friction = j->friction;
+            if (j->mimic >= 0) {
+                d.mimic_body = t->body_of[u->joint[j->mimic].child];
+                d.mimic_multiplier = j->mimic_multiplier;
+                d.mimic_offset = j->mimic_offset;
+            }
         }
 #ifdef MBD_HAVE_ARMATURE
         /* URDF has no armature: every 1-DOF joint gets the default */
@@ -673,6 +748,8 @@ int mbd__urdf_finish(urdf *u, mbd_model **out)
         rc = check_tree(u, &t);
     if (rc == 0)
         rc = check_link_inertias(u);
+    if (rc == 0)
+        rc = resolve_mimics(u);
     if (rc == 0 && u->opt.freeze_massless)
         rc = freeze_massless_links(u, &t);
     if (rc == 0)

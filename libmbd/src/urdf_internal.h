@@ -33,6 +33,10 @@ typedef struct ujoint {
     unsigned seen;                 /* child elements met, for duplicates (bit per kind) */
     char *note;                    /* the warning of a frozen or mimic joint (owned), or NULL */
     int keep;                      /* never frozen (the primary of a mimic coupling) */
+    char *mimic_name;              /* <mimic joint=...> (owned), or NULL */
+    unsigned long mimic_line;
+    double mimic_multiplier, mimic_offset;
+    int mimic;                     /* the primary's joint index once resolved, or -1 */
 } ujoint;
 
 typedef struct urdf {

@@ -195,6 +195,8 @@ static void start_joint(urdf *u, const XML_Char **atts)
     j->line = (unsigned long)XML_GetCurrentLineNumber(u->xml);
     j->axis[0] = 1.0;
     j->parent = j->child = -1;
+    j->mimic = -1;
+    j->mimic_multiplier = 1.0;
     j->name = dup_attr(u, atts, "name", "joint");
     if (!j->name)
         return;
@@ -218,9 +220,10 @@ static void start_joint(urdf *u, const XML_Char **atts)
 /* a child element of <joint>; returns 0 if it is not one the loader reads */
 static int joint_element(urdf *u, const XML_Char *name, const XML_Char **atts)
 {
-    static const char *kinds[] = { "origin", "parent", "child", "axis", "limit", "dynamics" };
+    static const char *kinds[] = { "origin", "parent", "child", "axis", "limit", "dynamics",
+                                   "mimic" };
     int k = -1;
-    for (int i = 0; i < 6; i++)
+    for (int i = 0; i < 7; i++)
         if (strcmp(name, kinds[i]) == 0)
             k = i;
     if (k < 0)
@@ -262,9 +265,16 @@ static int joint_element(urdf *u, const XML_Char *name, const XML_Char **atts)
             get_numbers(u, atts, "effort", &j->effort, 1, 0, name, what) == MBD_OK)
             get_numbers(u, atts, "velocity", &j->velocity, 1, 0, name, what);
         break;
-    default:
+    case 5:
         if (get_numbers(u, atts, "damping", &j->damping, 1, 0, name, what) == MBD_OK)
             get_numbers(u, atts, "friction", &j->friction, 1, 0, name, what);
+        break;
+    default:
+        j->mimic_line = line;
+        j->mimic_name = dup_attr(u, atts, "joint", name);
+        if (j->mimic_name &&
+            get_numbers(u, atts, "multiplier", &j->mimic_multiplier, 1, 0, name, what) == MBD_OK)
+            get_numbers(u, atts, "offset", &j->mimic_offset, 1, 0, name, what);
         break;
     }
     return 1;
@@ -395,7 +405,7 @@ static void XMLCALL on_start(void *ud, const XML_Char *name, const XML_Char **at
     } else if (u->depth == 4 && u->in_inertial) {
         known = inertial_element(u, name, atts);
     }
-    /* anything else (visual, collision, gazebo, transmission, mimic...) is skipped whole */
+    /* anything else (visual, collision, gazebo, transmission, calibration...) is skipped whole */
     if (!known)
         u->skip = u->depth;
 }
@@ -475,6 +485,7 @@ void mbd__urdf_free_records(urdf *u)
         mbd__free(u->joint[i].parent_name);
         mbd__free(u->joint[i].child_name);
         mbd__free(u->joint[i].note);
+        mbd__free(u->joint[i].mimic_name);
     }
     mbd__free(u->link);
     mbd__free(u->joint);
