@@ -565,6 +565,39 @@ static void test_urdf_bad_mimics(void **state)
 #undef J
 }
 
+/* ---- the example of docs/api.md, "Mimic joints", as written there ------------------------ */
+
+static void test_api_example(void **state)
+{
+    (void)state;
+    mbd_model *m = mbd_model_create();
+    mbd_body_def palm = mbd_body_default();
+    palm.name = "palm"; palm.mass = 0.5;
+    palm.inertia[0] = palm.inertia[4] = palm.inertia[8] = 1e-3;
+    mbd_model_add_body(m, &palm, NULL);                       /* body 0, fixed */
+    mbd_body_def left = palm, right = palm;
+    left.name = "left"; left.parent = 0; left.joint = MBD_JOINT_PRISMATIC;
+    left.axis[0] = 0; left.axis[1] = 1; left.axis[2] = 0; left.mass = 0.05;
+    mbd_model_add_body(m, &left, NULL);                       /* body 1: the driven finger */
+    right.name = "right"; right.parent = 0; right.joint = MBD_JOINT_PRISMATIC;
+    right.axis[0] = 0; right.axis[1] = -1; right.axis[2] = 0; right.mass = 0.05;
+    right.mimic_body = 1; right.mimic_multiplier = 1.0; right.mimic_offset = 0.0;
+    mbd_model_add_body(m, &right, NULL);                      /* body 2 follows it */
+    mbd_model_finalize(m);                                    /* nv = 1: "left" */
+
+    assert_int_equal(mbd_model_nv(m), 1);
+    assert_string_equal(mbd_model_dof_name(m, 0), "left");
+    /* closing both fingers at 1 m/s^2 against no gravity along y takes both masses */
+    mbd_data *d = mbd_data_create(m);
+    double q = 0.01, qd = 0.0, qdd = 1.0, tau, M;
+    TU_OK(mbd_inverse_dynamics(m, d, &q, &qd, &qdd, NULL, 0, &tau));
+    TU_OK(mbd_mass_matrix(m, d, &q, &M));
+    assert_true(fabs(M - 0.1) < 1e-15);
+    assert_true(fabs(tau - 0.1) < 1e-15);
+    mbd_data_free(d);
+    mbd_model_free(m);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -574,6 +607,7 @@ int main(void)
         cmocka_unit_test(test_bad_couplings),
         cmocka_unit_test(test_urdf_gripper),
         cmocka_unit_test(test_urdf_bad_mimics),
+        cmocka_unit_test(test_api_example),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     tu_print_margins();
