@@ -565,6 +565,83 @@ static void test_urdf_bad_mimics(void **state)
 #undef J
 }
 
+/* freeze_massless leaves coupled joints alone: a massless gripper finger that a mimic
+ * follows stays a DOF (and its own massless tip does freeze) */
+static void test_freeze_keeps_couplings(void **state)
+{
+    (void)state;
+    const char *xml =
+        "<robot name=\"g\">\n"
+        "<link name=\"palm\"><inertial><mass value=\"1\"/>"
+        "<inertia ixx=\"0.01\" ixy=\"0\" ixz=\"0\" iyy=\"0.01\" iyz=\"0\" izz=\"0.01\"/></inertial></link>\n"
+        "<link name=\"a\"/><link name=\"b\"/><link name=\"tip\"/>\n"
+        "<joint name=\"ja\" type=\"prismatic\"><parent link=\"palm\"/><child link=\"a\"/>"
+        "<axis xyz=\"0 1 0\"/></joint>\n"
+        "<joint name=\"jb\" type=\"prismatic\"><parent link=\"palm\"/><child link=\"b\"/>"
+        "<axis xyz=\"0 -1 0\"/><mimic joint=\"ja\"/></joint>\n"
+        "<joint name=\"jt\" type=\"revolute\"><parent link=\"a\"/><child link=\"tip\"/></joint>\n"
+        "</robot>\n";
+    mbd_urdf_options o = mbd_urdf_default_options();
+    o.freeze_massless = 1;
+    mbd_model *m;
+    assert_int_equal(mbd_urdf_load_string(xml, strlen(xml), &o, &m), MBD_WARNING);
+    assert_int_equal(mbd_model_nv(m), 1);
+    assert_string_equal(mbd_model_dof_name(m, 0), "ja");
+    assert_non_null(strstr(mbd_model_warnings(m), "joint 'jt' (line 6) frozen"));
+    assert_null(strstr(mbd_model_warnings(m), "joint 'ja' (line 4) frozen"));
+    assert_null(strstr(mbd_model_warnings(m), "joint 'jb' (line 5) frozen"));
+    mbd_model_free(m);
+    /* uncoupled, the massless sliders freeze too */
+    o.no_mimic = 1;
+    assert_int_equal(mbd_urdf_load_string(xml, strlen(xml), &o, &m), MBD_WARNING);
+    assert_int_equal(mbd_model_nv(m), 0);
+    mbd_model_free(m);
+}
+
+/* every allocation failure while loading a mimic model and making its workspace is reported
+ * cleanly (the suite's ASan run finds leaks) */
+static long alloc_budget;
+static void *fail_alloc(size_t n, void *ctx) { (void)ctx; return alloc_budget-- > 0 ? malloc(n) : NULL; }
+static void *fail_realloc(void *p, size_t n, void *ctx) { (void)ctx; return alloc_budget-- > 0 ? realloc(p, n) : NULL; }
+static void fail_free(void *p, void *ctx) { (void)ctx; free(p); }
+
+static void test_allocation_failures(void **state)
+{
+    (void)state;
+    char path[600];
+    urdf_path(path, sizeof path, "mimic_gripper.urdf");
+    FILE *f = fopen(path, "rb");
+    assert_non_null(f);
+    static char xml[1 << 16];
+    size_t len = fread(xml, 1, sizeof xml - 1, f);
+    fclose(f);
+    mbd_allocator a = { fail_alloc, fail_realloc, fail_free, NULL };
+    int ok = 0;
+    for (long budget = 0; budget < 100000 && !ok; budget++) {
+        alloc_budget = budget;
+        mbd_set_allocator(&a);
+        mbd_model *m = (mbd_model *)1;
+        int rc = mbd_urdf_load_string(xml, len, NULL, &m);
+        if (rc >= 0) {
+            mbd_data *d = mbd_data_create(m);
+            if (d) {
+                ok = 1;
+                mbd_data_free(d);
+            } else {
+                assert_non_null(strstr(mbd_last_message(), "out of memory"));
+            }
+            mbd_model_free(m);
+        } else {
+            if (rc != MBD_ERR_NOMEM)
+                printf("budget %ld: %s: %s\n", budget, mbd_status_name(rc), mbd_last_message());
+            assert_int_equal(rc, MBD_ERR_NOMEM);
+            assert_null(m);
+        }
+        mbd_set_allocator(NULL);
+    }
+    assert_true(ok);
+}
+
 /* ---- the example of docs/api.md, "Mimic joints", as written there ------------------------ */
 
 static void test_api_example(void **state)
@@ -608,6 +685,8 @@ int main(void)
         cmocka_unit_test(test_urdf_gripper),
         cmocka_unit_test(test_urdf_bad_mimics),
         cmocka_unit_test(test_api_example),
+        cmocka_unit_test(test_freeze_keeps_couplings),
+        cmocka_unit_test(test_allocation_failures),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     tu_print_margins();

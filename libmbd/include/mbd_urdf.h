@@ -32,7 +32,7 @@ typedef struct mbd_urdf_options {
        and has no inertia along the joint (no mass for a prismatic joint, no moment about
        the axis for a revolute one: a massless finger link) becomes a fixed joint, with a
        warning per frozen joint; such a DOF makes forward dynamics singular. Leaves first,
-       so a chain of massless links freezes whole. */
+       so a chain of massless links freezes whole. Joints in a mimic coupling never freeze. */
     int freeze_massless;
     /* > 0: the armature (rotor inertia on the joint coordinate, kg m^2 or kg) given to every
        1-DOF joint that has none; needs mbd_body_def.armature (MBD_ERR_ARGUMENT without) */

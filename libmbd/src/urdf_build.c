@@ -367,7 +367,7 @@ static int resolve_mimics(urdf *u)
                                   "joint '%s': both must be revolute, continuous or prismatic",
                                   j->name, u->joint[p].name);
         j->mimic = p;
-        u->joint[p].keep = 1;
+        j->keep = u->joint[p].keep = 1;   /* freezing one would change how the other moves */
     }
     for (int i = 0; i < u->njoint; i++) {
         ujoint *j = &u->joint[i];
@@ -438,7 +438,6 @@ static int freeze_massless_links(urdf *u, const tree *t)
                          "link '%s' and the links it carries have %s", j->name, j->line,
                          lk->name, prismatic ? "no mass" : "no moment of inertia about its axis");
                 j->type = U_FIXED;
-                j->mimic = -1;   /* a frozen mimic is no longer coupled */
                 rc = set_note(u, j, text);
             }
         }

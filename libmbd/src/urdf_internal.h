@@ -32,7 +32,7 @@ typedef struct ujoint {
     double lower, upper, effort, velocity, damping, friction;
     unsigned seen;                 /* child elements met, for duplicates (bit per kind) */
     char *note;                    /* the warning of a frozen or mimic joint (owned), or NULL */
-    int keep;                      /* never frozen (the primary of a mimic coupling) */
+    int keep;                      /* never frozen (in a mimic coupling) */
     char *mimic_name;              /* <mimic joint=...> (owned), or NULL */
     unsigned long mimic_line;
     double mimic_multiplier, mimic_offset;
