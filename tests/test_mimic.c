@@ -242,6 +242,9 @@ static void check_tree(int floating, unsigned seed)
         TU_ASSERT_CLOSE("FD(ID) = qdd", back, qdd, nr, 1e-10, 1.0);
         TU_OK(mbd_forward_dynamics_crba(red, dr, q, qd, tr, &load, nl, back));
         TU_ASSERT_CLOSE("FD_crba(ID) = qdd", back, qdd, nr, 1e-10, 1.0);
+        memcpy(x, tr, sizeof x);   /* qdd written over tau */
+        TU_OK(mbd_forward_dynamics(red, dr, q, qd, x, &load, nl, x));
+        TU_ASSERT_CLOSE("FD(ID) = qdd in place", x, qdd, nr, 1e-10, 1.0);
         TU_OK(mbd_mass_factor(red, dr, q));
         TU_OK(mbd_mass_matrix(red, dr, q, Mr));
         tu_matvec(x, Mr, qdd, nr, nr);
@@ -385,6 +388,16 @@ static void test_bad_couplings(void **state)
         TU_OK(mbd_model_add_body(m, &t.def[i], NULL));
     assert_int_equal(mbd_model_finalize(m), MBD_ERR_ARGUMENT);
     assert_non_null(strstr(mbd_last_message(), "'b6'"));
+    mbd_model_free(m);
+    /* a chain through a body whose primary does not exist */
+    make_tree(&t, 0, 3u);
+    t.def[6].mimic_body = 8;
+    t.def[8].mimic_body = 40;
+    m = mbd_model_create();
+    for (int i = 0; i < t.n; i++)
+        TU_OK(mbd_model_add_body(m, &t.def[i], NULL));
+    assert_int_equal(mbd_model_finalize(m), MBD_ERR_ARGUMENT);
+    assert_non_null(strstr(mbd_last_message(), "'b8'"));
     mbd_model_free(m);
     /* at add_body: a spherical mimic, itself, -2, a NaN multiplier */
     make_tree(&t, 0, 3u);
@@ -590,6 +603,13 @@ static void test_freeze_keeps_couplings(void **state)
     assert_non_null(strstr(mbd_model_warnings(m), "joint 'jt' (line 6) frozen"));
     assert_null(strstr(mbd_model_warnings(m), "joint 'ja' (line 4) frozen"));
     assert_null(strstr(mbd_model_warnings(m), "joint 'jb' (line 5) frozen"));
+    /* massless and coupled: singular, and the message says what to do */
+    mbd_data *d = mbd_data_create(m);
+    double q = 0.0, qd = 0.0, tau = 1.0, qdd;
+    assert_int_equal(mbd_forward_dynamics(m, d, &q, &qd, &tau, NULL, 0, &qdd), MBD_ERR_SINGULAR);
+    assert_non_null(strstr(mbd_last_message(), "DOF 'ja'"));
+    assert_non_null(strstr(mbd_last_message(), "armature"));
+    mbd_data_free(d);
     mbd_model_free(m);
     /* uncoupled, the massless sliders freeze too */
     o.no_mimic = 1;

@@ -381,9 +381,12 @@ static void print_subtree(const mbd_model *m, int body, int depth, int wbody, in
     int a = mbd_body_dof_address(m, body), n = mbd_body_dof_count(m, body);
     printf("  %*s%-*s  %-*s  %-*s  %-9s  %-*.6g", 2 * depth, "", wbody - 2 * depth,
            mbd_body_name(m, body), wparent, pname, wjoint, jname, joint_type_name(d.joint),
-           n > 0 ? 12 : 1, d.mass);
+           n > 0 || d.mimic_body >= 0 ? 12 : 1, d.mass);
     for (int k = 0; k < n; k++)
         printf(" %s", mbd_model_dof_name(m, a + k));
+    mbd_body_def p;   /* a mimic joint: its coupling instead of a DOF */
+    if (d.mimic_body >= 0 && mbd_body_def_get(m, d.mimic_body, &p) == MBD_OK)
+        printf(" (mimic: %.15g %s + %.15g)", d.mimic_multiplier, p.joint_name, d.mimic_offset);
     printf("\n");
     int nb = mbd_model_body_count(m);
     for (int c = body + 1; c < nb; c++)

@@ -302,7 +302,8 @@ static int aba(const mbd_model *m, mbd_data *d, const double *q, const double *q
 int mbd_forward_dynamics(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
                          const double *tau, const mbd_load *loads, int nloads, double *qdd)
 {
-    if (mbd__mimic_on(m, d)) return mbd__mimic_forward_dynamics(m, d, q, qd, tau, loads, nloads, qdd, "mbd_forward_dynamics");
+    if (mbd__mimic_on(m, d))
+        return mbd__mimic_forward_dynamics(m, d, q, qd, tau, loads, nloads, qdd, "mbd_forward_dynamics");
     static const char *fn = "mbd_forward_dynamics";
     int need_poses = 0;
     int rc = mbd__check_call(m, d, fn);

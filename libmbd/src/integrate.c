@@ -412,7 +412,11 @@ static int step(mbd_sim *s, double *t, double *q, double *qd, double h_max, doub
         return mbd__fail(MBD_ERR_NULL, "%s: NULL argument", fn);
     if (!isfinite(*t))
         return mbd__fail(MBD_ERR_NONFINITE, "%s: t is not finite", fn);
-    int rc = mbd__check_state(s->model, q, qd, NULL, fn);
+    /* a model with mimic joints integrates its reduced coordinates (no quaternions) */
+    int rc = s->model->mimic ? mbd__check_vector(q, s->nq, 1, "q", fn)
+                             : mbd__check_state(s->model, q, qd, NULL, fn);
+    if (!rc && s->model->mimic)
+        rc = mbd__check_vector(qd, s->nv, 1, "qd", fn);
     if (!rc)
         rc = mbd__check_quaternions(s->model, q, fn);
     if (rc)

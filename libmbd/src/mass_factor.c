@@ -196,7 +196,8 @@ int mbd_forward_dynamics_crba(const mbd_model *m, mbd_data *d, const double *q,
                               const double *qd, const double *tau, const mbd_load *loads,
                               int nloads, double *qdd)
 {
-    if (mbd__mimic_on(m, d)) return mbd__mimic_forward_dynamics(m, d, q, qd, tau, loads, nloads, qdd, "mbd_forward_dynamics_crba");
+    if (mbd__mimic_on(m, d))
+        return mbd__mimic_forward_dynamics(m, d, q, qd, tau, loads, nloads, qdd, "mbd_forward_dynamics_crba");
     static const char *fn = "mbd_forward_dynamics_crba";
     int rc = mbd__check_call(m, d, fn);
     if (!rc)

@@ -55,11 +55,12 @@ int mbd__mimic_check(const mbd_model *m)
         /* to the root primary; a chain longer than the bodies is a cycle */
         int p = d->mimic_body, steps = 0;
         while (m->def[p].mimic_body >= 0 && p != i && steps <= m->nbody) {
-            p = m->def[p].mimic_body;
+            int next = m->def[p].mimic_body;
+            if (next >= m->nbody)
+                return mbd__fail(MBD_ERR_ARGUMENT, "body '%s': mimic_body %d is not a body "
+                                 "(0..%d)", m->def[p].name, next, m->nbody - 1);
+            p = next;
             steps++;
-            if (p < 0 || p >= m->nbody)
-                return mbd__fail(MBD_ERR_ARGUMENT, "body '%s': mimic_body of '%s' is not a body",
-                                 d->name, m->def[p].name);
         }
         if (p == i || steps > m->nbody)
             return mbd__fail(MBD_ERR_ARGUMENT, "body '%s': its mimic chain is a cycle (through "
@@ -355,15 +356,16 @@ int mbd__mimic_mass_matrix(const mbd_model *m, mbd_data *d, const double *q, dou
     return MBD_OK;
 }
 
-/* M_r (in w->L) factorised in place, L L^T, lower triangle; returns the DOF whose pivot is at
- * or below 1e-12 of its diagonal (not positive definite), or -1 */
-static int cholesky(int n, double *L, double *h_scratch)
+/* M_r (in w->L) factorised in place, L L^T, lower triangle, M_r's diagonal kept in diag;
+ * returns the DOF whose pivot is at or below 1e-12 of its diagonal (not positive definite),
+ * or -1 */
+static int cholesky(int n, double *L, double *diag)
 {
     for (int j = 0; j < n; j++) {
         double djj = L[(size_t)j * n + j], p = djj;
         for (int k = 0; k < j; k++)
             p -= L[(size_t)j * n + k] * L[(size_t)j * n + k];
-        h_scratch[j] = djj;
+        diag[j] = djj;
         if (!(p > 1e-12 * djj))
             return j;
         double s = sqrt(p);
@@ -395,7 +397,7 @@ static void cholesky_solve(int n, const double *L, double *x)
     }
 }
 
-/* M_r at w->q into w->L and factorised; w->h is scratch */
+/* M_r at w->q into w->L and factorised; w->qdd is scratch */
 static int factor(const mbd_model *m, mbd_data *d, struct mbd__mimic_work *w, const char *fn)
 {
     w->factor_valid = 0;
@@ -405,13 +407,13 @@ static int factor(const mbd_model *m, mbd_data *d, struct mbd__mimic_work *w, co
     if (rc < 0)
         return rc;
     congruence(m, w->M, w->L);
-    int n = m->mimic->n, bad = cholesky(n, w->L, w->h);
+    int n = m->mimic->n, bad = cholesky(n, w->L, w->qdd);
     if (bad >= 0)
         return mbd__fail(MBD_ERR_SINGULAR,
                          "%s: the mass matrix in the mimic joints' reduced coordinates is not "
                          "positive definite (DOF '%s', diagonal %.3g): a massless subtree on a "
                          "moving joint, or a Tait-Bryan joint at gimbal lock"
-                         MBD__SINGULAR_REMEDIES, fn, mbd__mimic_dof_name(m, bad), w->h[bad]);
+                         MBD__SINGULAR_REMEDIES, fn, mbd__mimic_dof_name(m, bad), w->qdd[bad]);
     w->factor_valid = 1;
     return MBD_OK;
 }
@@ -443,14 +445,14 @@ int mbd__mimic_forward_dynamics(const mbd_model *m, mbd_data *d, const double *q
         snprintf(msg, sizeof msg, "%s", text);
         return mbd__fail(rc, "%s: %s", fn, msg);
     }
-    double *h = qdd;   /* the caller's qdd holds tau - G^T h until the solve */
-    project(m, w->tau, h);
+    project(m, w->tau, w->h);
     for (int k = 0; k < n; k++)
-        h[k] = tau[k] - h[k];
+        w->h[k] = tau[k] - w->h[k];   /* tau may be the caller's qdd */
     rc = factor(m, d, w, fn);
     d->wrench_valid = 0;   /* those were the wrenches at qdd = 0 */
     if (rc)
         return rc;
+    memcpy(qdd, w->h, (size_t)n * sizeof *qdd);
     cholesky_solve(n, w->L, qdd);
     return mbd__check_result(qdd, n, fn);
 }

@@ -555,6 +555,7 @@ int mbd_model_warning_count(const mbd_model *m)
 /* ---- queries ---- */
 
 int mbd_model_body_count(const mbd_model *m) { return m ? m->nbody : 0; }
+/* with mimic joints, the reduced coordinates (mimic.h) */
 int mbd_model_nq(const mbd_model *m) { return m && m->mimic ? mbd__mimic_nv(m) : m && m->finalized ? m->nq : 0; }
 int mbd_model_nv(const mbd_model *m) { return m && m->mimic ? mbd__mimic_nv(m) : m && m->finalized ? m->nv : 0; }
 
