@@ -15,6 +15,7 @@
 #include <cmocka.h>
 
 #include <dirent.h>
+#include <sys/wait.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -870,6 +871,20 @@ static void test_info_lists_warnings(void **state)
         assert_int_equal(lines, mbd_model_warning_count(m));
         mbd_model_free(m);
     }
+    /* the loader's options on the command line */
+    static char err[1 << 16];
+    char path[600], args[700];
+    hostile_path(path, sizeof path, "massless_fingers.urdf");
+    snprintf(args, sizeof args, "info --freeze-massless '%s'", path);
+    assert_int_equal(tool_stderr(args, err, sizeof err), 0);
+    assert_non_null(strstr(err, "joint 'index_pip' (line 37) frozen (freeze_massless)"));
+    snprintf(args, sizeof args, "info --armature -1 '%s'", path);
+    assert_int_equal(WEXITSTATUS(tool_stderr(args, err, sizeof err)), 2);
+    assert_non_null(strstr(err, "--armature"));
+    hostile_path(path, sizeof path, "mimic_gripper.urdf");
+    snprintf(args, sizeof args, "info --no-mimic '%s'", path);
+    assert_int_equal(tool_stderr(args, err, sizeof err), 0);
+    assert_non_null(strstr(err, "is ignored (no_mimic)"));
 }
 
 /* ---- massless moving links --------------------------------------------------------------- */
