@@ -280,7 +280,7 @@ int mbd__mimic_kinematics(const mbd_model *m, mbd_data *d, const double *q, cons
                           const double *qdd)
 {
     static const char *fn = "mbd_kinematics";
-    struct mbd__mimic_work *w;
+    struct mbd__mimic_work *w = NULL;
     int rc = enter(m, d, fn, &w);
     if (!rc)
         rc = take_state(m, w, q, qd, qdd, fn);
@@ -297,7 +297,7 @@ int mbd__mimic_inverse_dynamics(const mbd_model *m, mbd_data *d, const double *q
                                 int nloads, double *tau)
 {
     static const char *fn = "mbd_inverse_dynamics";
-    struct mbd__mimic_work *w;
+    struct mbd__mimic_work *w = NULL;
     int rc = enter(m, d, fn, &w);
     if (!rc)
         rc = take_state(m, w, q, qd, qdd, fn);
@@ -319,7 +319,7 @@ int mbd__mimic_bias_forces(const mbd_model *m, mbd_data *d, const double *q, con
                            double *h)
 {
     static const char *fn = "mbd_bias_forces";
-    struct mbd__mimic_work *w;
+    struct mbd__mimic_work *w = NULL;
     int rc = enter(m, d, fn, &w);
     if (!rc)
         rc = take_state(m, w, q, qd, NULL, fn);
@@ -339,7 +339,7 @@ int mbd__mimic_bias_forces(const mbd_model *m, mbd_data *d, const double *q, con
 int mbd__mimic_mass_matrix(const mbd_model *m, mbd_data *d, const double *q, double *M)
 {
     static const char *fn = "mbd_mass_matrix";
-    struct mbd__mimic_work *w;
+    struct mbd__mimic_work *w = NULL;
     int rc = enter(m, d, fn, &w);
     if (!rc)
         rc = take_state(m, w, q, NULL, NULL, fn);
@@ -422,7 +422,7 @@ int mbd__mimic_forward_dynamics(const mbd_model *m, mbd_data *d, const double *q
                                 const double *qd, const double *tau, const mbd_load *loads,
                                 int nloads, double *qdd, const char *fn)
 {
-    struct mbd__mimic_work *w;
+    struct mbd__mimic_work *w = NULL;
     int n = m ? (m->mimic ? m->mimic->n : 0) : 0;
     int rc = enter(m, d, fn, &w);
     if (!rc)
@@ -460,7 +460,7 @@ int mbd__mimic_forward_dynamics(const mbd_model *m, mbd_data *d, const double *q
 int mbd__mimic_mass_factor(const mbd_model *m, mbd_data *d, const double *q)
 {
     static const char *fn = "mbd_mass_factor";
-    struct mbd__mimic_work *w;
+    struct mbd__mimic_work *w = NULL;
     int rc = enter(m, d, fn, &w);
     if (!rc)
         rc = take_state(m, w, q, NULL, NULL, fn);
@@ -472,7 +472,7 @@ int mbd__mimic_mass_factor(const mbd_model *m, mbd_data *d, const double *q)
 int mbd__mimic_mass_solve(const mbd_model *m, mbd_data *d, double *x, int ncols)
 {
     static const char *fn = "mbd_mass_solve";
-    struct mbd__mimic_work *w;
+    struct mbd__mimic_work *w = NULL;
     int rc = enter(m, d, fn, &w);
     if (rc)
         return rc;
@@ -501,7 +501,7 @@ int mbd__mimic_energy(const mbd_model *m, mbd_data *d, const double *q, const do
                       double *kinetic, double *potential)
 {
     static const char *fn = "mbd_energy";
-    struct mbd__mimic_work *w;
+    struct mbd__mimic_work *w = NULL;
     int rc = enter(m, d, fn, &w);
     if (!rc)
         rc = take_state(m, w, q, qd, NULL, fn);
@@ -517,7 +517,7 @@ int mbd__mimic_center_of_mass(const mbd_model *m, mbd_data *d, const double *q,
                               double com[3], double *mass)
 {
     static const char *fn = "mbd_center_of_mass";
-    struct mbd__mimic_work *w;
+    struct mbd__mimic_work *w = NULL;
     int rc = enter(m, d, fn, &w);
     if (!rc)
         rc = take_state(m, w, q, NULL, NULL, fn);
@@ -533,7 +533,7 @@ int mbd__mimic_momentum(const mbd_model *m, mbd_data *d, const double *q, const 
                         const double point[3], double momentum[6])
 {
     static const char *fn = "mbd_momentum";
-    struct mbd__mimic_work *w;
+    struct mbd__mimic_work *w = NULL;
     int rc = enter(m, d, fn, &w);
     if (!rc)
         rc = take_state(m, w, q, qd, NULL, fn);
