@@ -2,8 +2,9 @@
  * mbd_urdf.h - loading libmbd models from URDF files (docs/urdf.md).
  *
  * The loader reads links (<inertial>) and joints (revolute, continuous, prismatic, fixed,
- * floating, planar) and builds a finalised model with one body per link, added parent before
- * child. Everything that is not dynamics (visual, collision, gazebo, transmission, sensor,
+ * floating, planar; <mimic> couplings) and builds a finalised model with one body per link,
+ * added parent before child. Real-file defects (docs/urdf.md): inertia tensors indefinite
+ * beyond a physical tolerance are repaired with a warning, unexpanded xacro is refused. Everything that is not dynamics (visual, collision, gazebo, transmission, sensor,
  * material, mesh) is ignored. URDF's rpy angles are fixed-axis, R = Rz(yaw) Ry(pitch) Rx(roll);
  * the loader converts them to the Tait-Bryan placements of mbd_body_def.
  */
@@ -25,8 +26,9 @@ typedef struct mbd_urdf_options {
     /* nonzero (default): merge the child of every fixed joint into its parent body, inertias
        combined exactly; mbd_model_find_body of a merged link is then -1 */
     int merge_fixed;
-    /* nonzero: reject triangle-inequality violations, point masses and massless bodies
-       (MBD_ERR_INERTIA) instead of loading them with a warning */
+    /* nonzero: reject indefinite inertia tensors, triangle-inequality violations, point
+       masses and massless bodies (MBD_ERR_INERTIA) instead of loading them with a warning
+       (an indefinite tensor: repaired to the nearest PSD one) */
     int strict;
     /* nonzero: every revolute, continuous or prismatic joint whose child subtree is rigid
        and has no inertia along the joint (no mass for a prismatic joint, no moment about
@@ -48,7 +50,7 @@ mbd_urdf_options mbd_urdf_default_options(void);
 
 /* Loads a URDF into a new finalised model (options NULL: the defaults); *out is NULL on error.
  * Returns MBD_OK, MBD_WARNING (loaded with warnings, see mbd_model_warnings; each names its
- * link), or an error (MBD_ERR_PARSE, MBD_ERR_IO, MBD_ERR_INERTIA, MBD_ERR_NOMEM, MBD_ERR_NULL)
+ * link or joint), or an error (MBD_ERR_PARSE, MBD_ERR_IO, MBD_ERR_INERTIA, MBD_ERR_NOMEM, MBD_ERR_NULL)
  * with mbd_last_message() naming the element and its line as "SOURCE:LINE: ...". */
 int mbd_urdf_load_file(const char *path, const mbd_urdf_options *options, mbd_model **out);
 /* The same from memory: xml need not be NUL-terminated; messages name the source "<string>". */
