@@ -65,6 +65,8 @@ static void make_tree(tree *t, int floating, unsigned seed)
                c = tu_uniform(&seed, 0.01, 0.05);
         d->inertia[0] = b + c; d->inertia[4] = a + c; d->inertia[8] = a + b;
         d->inertia[1] = d->inertia[3] = 0.1 * a;
+        if (i == 1 || i == 3 || i == 5)   /* rotors on a primary and two of its mimics */
+            d->armature = 0.02 * i;
     }
 }
 

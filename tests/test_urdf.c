@@ -1,5 +1,5 @@
 /*
- * test_urdf.c - the URDF loader (libmbd/src/urdf.c, docs/urdf.md).
+ * test_urdf.c - the URDF loader (libmbd/src/urdf_parse.c, urdf_build.c; docs/urdf.md).
  *
  * Independent references: masses and DOF counts of the real models come from a tiny string
  * scanner written here, not from the loader; hand-written URDFs are compared with the same
@@ -976,17 +976,17 @@ static void test_massless_fingers(void **state)
     o.armature_default = 1e-4;
     mbd_model *arm = (mbd_model *)1;
     int rc = mbd_urdf_load_file(path, &o, &arm);
-#ifdef MBD_HAVE_ARMATURE
     assert_true(rc >= 0);
     mbd_data *da = mbd_data_create(arm);
     TU_OK(mbd_forward_dynamics(arm, da, q, qd, tau, NULL, 0, qdd));
+    TU_OK(mbd_forward_dynamics_crba(arm, da, q, qd, tau, NULL, 0, qdd));
+    mbd_body_def ad;
+    TU_OK(mbd_body_def_get(arm, mbd_model_find_body(arm, "index_distal"), &ad));
+    assert_true(ad.armature == 1e-4);
+    TU_OK(mbd_body_def_get(arm, 0, &ad));
+    assert_true(ad.armature == 0.0);   /* the fixed root has no joint coordinate */
     mbd_data_free(da);
     mbd_model_free(arm);
-#else
-    assert_int_equal(rc, MBD_ERR_ARGUMENT);
-    assert_null(arm);
-    assert_non_null(strstr(mbd_last_message(), "armature"));
-#endif
     o.armature_default = -1.0;
     assert_int_equal(mbd_urdf_load_file(path, &o, &arm), MBD_ERR_ARGUMENT);
     mbd_data_free(df);

@@ -514,11 +514,6 @@ static int start(urdf *u, const char *source, const mbd_urdf_options *options, m
     if (!(arm >= 0.0) || !isfinite(arm))
         return mbd__urdf_fail(u, MBD_ERR_ARGUMENT, 0, "armature_default %g: must be finite and "
                               ">= 0", arm);
-#ifndef MBD_HAVE_ARMATURE
-    if (arm != 0.0)
-        return mbd__urdf_fail(u, MBD_ERR_ARGUMENT, 0, "armature_default %g: this libmbd has no "
-                              "joint armature (mbd_body_def.armature)", arm);
-#endif
     return mbd__urdf_begin_parse(u);
 }
 
