@@ -36,8 +36,8 @@ typedef struct mbd_urdf_options {
        warning per frozen joint; such a DOF makes forward dynamics singular. Leaves first,
        so a chain of massless links freezes whole. Joints in a mimic coupling never freeze. */
     int freeze_massless;
-    /* > 0: the armature (rotor inertia on the joint coordinate, kg m^2 or kg) given to every
-       1-DOF joint that has none; needs mbd_body_def.armature (MBD_ERR_ARGUMENT without) */
+    /* >= 0: the armature (mbd_body_def.armature, rotor inertia on the joint coordinate,
+       kg m^2 or kg) of every 1-DOF joint, as URDF has none; negative: MBD_ERR_ARGUMENT */
     double armature_default;
     /* nonzero: <mimic> joints become independent DOFs, as if the element were absent
        (a warning per mimic joint); zero (default): each mimic joint's coordinate is coupled
