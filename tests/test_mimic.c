@@ -23,6 +23,7 @@
 
 #include "mbd.h"
 #include "mbd_sim.h"
+#include "mbd_toolkit.h"
 #include "mbd_urdf.h"
 #include "testutil.h"
 
@@ -350,9 +351,16 @@ static void test_simulation_conserves_energy(void **state)
     double e0 = T0 + V0, e1 = T1 + V1;
     TU_ASSERT_CLOSE("energy after 0.2 s of RK4", &e1, &e0, 1, 1e-7, 1.0);
     mbd_sim_free(sim);
-    /* constraint sets are not supported with couplings: a clear refusal */
+    /* constraint sets and the toolkit's Jacobians and friction are not supported with
+       couplings yet: a clear refusal, never a write past the reduced arrays */
     assert_null(mbd_constraints_create(m));
     assert_non_null(strstr(mbd_last_message(), "mimic"));
+    double J[6 * MAXV];
+    assert_int_equal(mbd_point_jacobian(m, d, q, 2, (double[3]){ 0, 0, 0 },
+                                        MBD_REF_WORLD, J), MBD_ERR_ARGUMENT);
+    assert_non_null(strstr(mbd_last_message(), "mbd_point_jacobian: the model has mimic"));
+    double com[3];
+    assert_int_equal(mbd_center_of_mass_jacobian(m, d, q, com, J), MBD_ERR_ARGUMENT);
     mbd_data_free(d);
     mbd_model_free(m);
 }

@@ -4,10 +4,12 @@
 #include <math.h>
 #include <string.h>
 
+#include "mimic.h"
 #include "toolkit.h"
 
 int mbd_friction_params_from_model(const mbd_model *m, double vs, mbd_friction_params *p)
 {
+    if (m && m->mimic) return mbd__mimic_unsupported("mbd_friction_params_from_model");
     static const char *fn = "mbd_friction_params_from_model";
     if (!m || !p)
         return mbd__fail(MBD_ERR_NULL, "%s: model or params is NULL", fn);
@@ -137,6 +139,7 @@ static int check_common(const mbd_model *m, const mbd_data *d, const double *qd,
 int mbd_joint_friction(const mbd_model *m, mbd_data *d, const double *qd,
                        const mbd_friction_params *params, double *tau)
 {
+    if (m && m->mimic) return mbd__mimic_unsupported("mbd_joint_friction");
     static const char *fn = "mbd_joint_friction";
     int rc = check_common(m, d, qd, params, tau, fn);
     return rc ? rc : friction(m, d, qd, params, tau, fn);
@@ -146,6 +149,7 @@ int mbd_forward_dynamics_friction(const mbd_model *m, mbd_data *d, const double 
                                   const double *qd, const double *tau, const mbd_load *loads,
                                   int nloads, const mbd_friction_params *params, double *qdd)
 {
+    if (m && m->mimic) return mbd__mimic_unsupported("mbd_forward_dynamics_friction");
     static const char *fn = "mbd_forward_dynamics_friction";
     int rc = check_common(m, d, qd, params, qdd, fn);
     if (!rc)

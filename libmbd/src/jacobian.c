@@ -4,6 +4,7 @@
  * transforms and world poses of the configuration; nothing is allocated. */
 #include <string.h>
 
+#include "mimic.h"
 #include "toolkit.h"
 
 static const double identity3[9] = { 1, 0, 0, 0, 1, 0, 0, 0, 1 };
@@ -217,6 +218,7 @@ static int jacobian_call(const mbd_model *m, mbd_data *d, const double *q, const
 int mbd_frame_jacobian(const mbd_model *m, mbd_data *d, const double *q, int frame,
                        mbd_reference_frame ref, double *J)
 {
+    if (m && m->mimic) return mbd__mimic_unsupported("mbd_frame_jacobian");
     static const char *fn = "mbd_frame_jacobian";
     placement pl;
     int rc = frame_placement(m, d, frame, &pl, fn);
@@ -226,6 +228,7 @@ int mbd_frame_jacobian(const mbd_model *m, mbd_data *d, const double *q, int fra
 int mbd_point_jacobian(const mbd_model *m, mbd_data *d, const double *q, int body,
                        const double P[3], mbd_reference_frame ref, double *J)
 {
+    if (m && m->mimic) return mbd__mimic_unsupported("mbd_point_jacobian");
     static const char *fn = "mbd_point_jacobian";
     placement pl;
     int rc = point_placement(m, d, body, P, &pl, fn);
@@ -370,6 +373,7 @@ int mbd_frame_jacobian_dot_qd(const mbd_model *m, mbd_data *d, const double *q,
                               const double *qd, int frame, mbd_reference_frame ref,
                               double jdot_qd[6], double velocity[6])
 {
+    if (m && m->mimic) return mbd__mimic_unsupported("mbd_frame_jacobian_dot_qd");
     static const char *fn = "mbd_frame_jacobian_dot_qd";
     placement pl;
     int rc = frame_placement(m, d, frame, &pl, fn);
@@ -380,6 +384,7 @@ int mbd_point_jacobian_dot_qd(const mbd_model *m, mbd_data *d, const double *q,
                               const double *qd, int body, const double P[3],
                               mbd_reference_frame ref, double jdot_qd[6], double velocity[6])
 {
+    if (m && m->mimic) return mbd__mimic_unsupported("mbd_point_jacobian_dot_qd");
     static const char *fn = "mbd_point_jacobian_dot_qd";
     placement pl;
     int rc = point_placement(m, d, body, P, &pl, fn);
@@ -389,6 +394,7 @@ int mbd_point_jacobian_dot_qd(const mbd_model *m, mbd_data *d, const double *q,
 int mbd_frame_classical_bias(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
                              int frame, mbd_axes axes, double bias[6])
 {
+    if (m && m->mimic) return mbd__mimic_unsupported("mbd_frame_classical_bias");
     static const char *fn = "mbd_frame_classical_bias";
     placement pl;
     int rc = frame_placement(m, d, frame, &pl, fn);
@@ -490,6 +496,7 @@ int mbd_frame_classical_acceleration(const mbd_model *m, mbd_data *d, int frame,
 int mbd_center_of_mass_jacobian(const mbd_model *m, mbd_data *d, const double *q,
                                 double com[3], double *Jc)
 {
+    if (m && m->mimic) return mbd__mimic_unsupported("mbd_center_of_mass_jacobian");
     static const char *fn = "mbd_center_of_mass_jacobian";
     int rc = mbd__check_call(m, d, fn);
     if (!rc && (!q || !Jc))

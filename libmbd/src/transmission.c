@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "mimic.h"
 #include "toolkit.h"
 
 static int motors(const mbd_actuator *a)
@@ -68,6 +69,7 @@ int mbd_actuator_eval(const mbd_actuator *a, double tau, double qd, mbd_actuator
 int mbd_actuator_outputs(const mbd_model *m, const mbd_actuator *act, const double *tau,
                          const double *qd, mbd_actuator_output *out)
 {
+    if (m && m->mimic) return mbd__mimic_unsupported("mbd_actuator_outputs");
     static const char *fn = "mbd_actuator_outputs";
     if (!m || !act || !out)
         return mbd__fail(MBD_ERR_NULL, "%s: model, actuators or output is NULL", fn);
