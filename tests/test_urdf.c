@@ -15,6 +15,7 @@
 #include <cmocka.h>
 
 #include <dirent.h>
+#include <sys/wait.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -112,6 +113,9 @@ static void scan_model(const char *path, double *mass, int *dofs, int *movable)
         *dofs += n;
         *movable += n > 0;
     }
+    /* a <mimic> joint is coupled to its primary: no DOF of its own (it is still a body) */
+    for (char *p = s; (p = strstr(p, "<mimic")); p++)
+        (*dofs)--;
     free(s);
 }
 
@@ -262,12 +266,15 @@ static void test_hyq_warnings(void **state)
         assert_null(m);
         assert_non_null(strstr(mbd_last_message(), "hyq_no_sensors.urdf:"));
     }
-    /* without merging, panda's massless links are warned about; merged away they are fine */
+    /* without merging, panda's massless links are warned about; merged away they are fine
+       (its one warning: the mimic finger) */
     snprintf(path, sizeof path, "%s/panda.urdf", dir);
     mbd_urdf_options o = mbd_urdf_default_options();
     mbd_model *m;
-    assert_int_equal(mbd_urdf_load_file(path, &o, &m), MBD_OK);
-    assert_int_equal(mbd_model_warning_count(m), 0);
+    assert_int_equal(mbd_urdf_load_file(path, &o, &m), MBD_WARNING);
+    assert_int_equal(mbd_model_warning_count(m), 1);
+    assert_non_null(strstr(mbd_model_warnings(m), "'panda_finger_joint2'"));
+    assert_non_null(strstr(mbd_model_warnings(m), "coupled to joint 'panda_finger_joint1'"));
     mbd_model_free(m);
     o.merge_fixed = 0;
     assert_int_equal(mbd_urdf_load_file(path, &o, &m), MBD_WARNING);
@@ -659,9 +666,6 @@ static const bad_case bad_cases[] = {
     { "negative mass", MBD_ERR_INERTIA, "<string>:3:", "negative mass",
       "<robot name=\"x\">\n<link name=\"a\"><inertial>\n<mass value=\"-1\"/>"
       "<inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"1\"/></inertial></link>\n</robot>\n" },
-    { "indefinite", MBD_ERR_INERTIA, "<string>:4:", "indefinite",
-      "<robot name=\"x\">\n<link name=\"a\"><inertial>\n<mass value=\"1\"/>\n"
-      "<inertia ixx=\"1\" ixy=\"2\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"1\"/></inertial></link>\n</robot>\n" },
     { "bad number", MBD_ERR_PARSE, "<string>:4:", "1.0.0",
       "<robot name=\"x\">\n" LINK("a") LINK("b") "<joint name=\"j\" type=\"revolute\"><origin xyz=\"1.0.0 0 0\"/>"
       "<parent link=\"a\"/><child link=\"b\"/></joint>\n</robot>\n" },
@@ -766,6 +770,213 @@ static void test_fuzz(void **state)
     }
 }
 
+/* ---- xacro files and the warnings mbd info lists ------------------------------------------ */
+
+/* tests/urdf next to this source file */
+static void hostile_path(char *out, size_t size, const char *name)
+{
+    const char *f = __FILE__, *slash = strrchr(f, '/');
+    int n = slash ? (int)(slash - f + 1) : 0;
+    snprintf(out, size, "%.*surdf/%s", n, f, name);
+}
+
+/* an unexpanded xacro file is refused at its first xacro construct, with the line */
+static void test_xacro(void **state)
+{
+    (void)state;
+    static const struct {
+        const char *file, *where, *what;
+    } cases[] = {
+        { "xacro_macro.urdf.xacro", "xacro_macro.urdf.xacro:4:", "<xacro:property> is a xacro element" },
+        { "xacro_expression.urdf", "xacro_expression.urdf:13:", "value=\"${upper_mass}\"" },
+    };
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        char path[600];
+        hostile_path(path, sizeof path, cases[k].file);
+        mbd_model *m = (mbd_model *)1;
+        assert_int_equal(mbd_urdf_load_file(path, NULL, &m), MBD_ERR_PARSE);
+        assert_null(m);
+        const char *msg = mbd_last_message();
+        if (!strstr(msg, cases[k].where) || !strstr(msg, "run xacro first"))
+            printf("%s\n", msg);
+        assert_non_null(strstr(msg, cases[k].where));
+        assert_non_null(strstr(msg, cases[k].what));
+        assert_non_null(strstr(msg, "run xacro first"));
+    }
+    /* in a part the loader skips, and as $(find ...) */
+    const char *xml = "<robot name=\"x\">\n" LINK("a")
+        "<link name=\"b\"><visual><geometry>\n<mesh filename=\"$(find pkg)/b.stl\"/></geometry>"
+        "</visual></link>\n" JOINT("j", "revolute", "a", "b") "</robot>\n";
+    mbd_model *m = (mbd_model *)1;
+    assert_int_equal(mbd_urdf_load_string(xml, strlen(xml), NULL, &m), MBD_ERR_PARSE);
+    assert_non_null(strstr(mbd_last_message(), "<string>:4:"));
+    assert_non_null(strstr(mbd_last_message(), "run xacro first"));
+}
+
+/* the mbd tool next to the test binaries (MBD_BUILD, default build) */
+static int tool_stderr(const char *args, char *err, size_t size)
+{
+    const char *b = getenv("MBD_BUILD");
+    char cmd[2048];
+    snprintf(cmd, sizeof cmd, "'%s/mbd' %s 2>&1 >/dev/null", b && *b ? b : "build", args);
+    FILE *p = popen(cmd, "r");
+    assert_non_null(p);
+    size_t n = fread(err, 1, size - 1, p);
+    err[n] = '\0';
+    return pclose(p);
+}
+
+/* mbd info lists every warning of the model, one per line */
+static void test_info_lists_warnings(void **state)
+{
+    (void)state;
+    static const char *files[] = { "inertia_indefinite_tiny_link.urdf",
+                                   "inertia_indefinite_merged.urdf",
+                                   "inertia_rounding_noise.urdf" };
+    for (size_t k = 0; k < sizeof files / sizeof files[0]; k++) {
+        char path[600], args[700];
+        static char err[1 << 16];
+        hostile_path(path, sizeof path, files[k]);
+        mbd_model *m;
+        assert_int_equal(mbd_urdf_load_file(path, NULL, &m), MBD_WARNING);
+        snprintf(args, sizeof args, "info '%s'", path);
+        assert_int_equal(tool_stderr(args, err, sizeof err), 0);
+        const char *w = mbd_model_warnings(m);
+        int lines = 0;
+        for (const char *e = w; *e; lines++) {
+            const char *nl = strchr(e, '\n');
+            char line[1024];
+            snprintf(line, sizeof line, "warning: %.*s\n", (int)(nl - e), e);
+            if (!strstr(err, line))
+                printf("not listed: %s", line);
+            assert_non_null(strstr(err, line));
+            e = nl + 1;
+        }
+        assert_int_equal(lines, mbd_model_warning_count(m));
+        mbd_model_free(m);
+    }
+    /* the loader's options on the command line */
+    static char err[1 << 16];
+    char path[600], args[700];
+    hostile_path(path, sizeof path, "massless_fingers.urdf");
+    snprintf(args, sizeof args, "info --freeze-massless '%s'", path);
+    assert_int_equal(tool_stderr(args, err, sizeof err), 0);
+    assert_non_null(strstr(err, "joint 'index_pip' (line 37) frozen (freeze_massless)"));
+    snprintf(args, sizeof args, "info --armature -1 '%s'", path);
+    assert_int_equal(WEXITSTATUS(tool_stderr(args, err, sizeof err)), 2);
+    assert_non_null(strstr(err, "--armature"));
+    hostile_path(path, sizeof path, "mimic_gripper.urdf");
+    snprintf(args, sizeof args, "info --no-mimic '%s'", path);
+    assert_int_equal(tool_stderr(args, err, sizeof err), 0);
+    assert_non_null(strstr(err, "is ignored (no_mimic)"));
+}
+
+/* ---- massless moving links --------------------------------------------------------------- */
+
+static int dof_index(const mbd_model *m, const char *name)
+{
+    for (int i = 0; i < mbd_model_nv(m); i++)
+        if (strcmp(mbd_model_dof_name(m, i), name) == 0)
+            return i;
+    return -1;
+}
+
+/* A hand with massless fingers: forward dynamics is singular, and says which DOF and what to
+ * do; freeze_massless fixes exactly the joints of massless leaf subtrees (a warning each), and
+ * the frozen model is the full one at those coordinates held at 0: its M and inverse dynamics
+ * are the full model's restricted to the DOFs left. */
+static void test_massless_fingers(void **state)
+{
+    (void)state;
+    char path[600];
+    hostile_path(path, sizeof path, "massless_fingers.urdf");
+    mbd_model *full;
+    TU_OK(mbd_urdf_load_file(path, NULL, &full));
+    int nv = mbd_model_nv(full);
+    assert_int_equal(nv, 7);
+    mbd_data *df = mbd_data_create(full);
+    double q[7] = { 0.1, 0.2, 0.3, 0.4, 0.01, 0.5, 0.6 }, qd[7] = { 0 }, tau[7] = { 0 }, qdd[7];
+    assert_int_equal(mbd_forward_dynamics(full, df, q, qd, tau, NULL, 0, qdd), MBD_ERR_SINGULAR);
+    const char *msg = mbd_last_message();
+    assert_non_null(strstr(msg, "singular along DOF '"));
+    assert_non_null(strstr(msg, "armature"));
+    assert_non_null(strstr(msg, "--freeze-massless"));
+    assert_int_equal(mbd_forward_dynamics_crba(full, df, q, qd, tau, NULL, 0, qdd),
+                     MBD_ERR_SINGULAR);
+    assert_non_null(strstr(mbd_last_message(), "freeze_massless"));
+
+    mbd_urdf_options o = mbd_urdf_default_options();
+    o.freeze_massless = 1;
+    mbd_model *frozen;
+    assert_int_equal(mbd_urdf_load_file(path, &o, &frozen), MBD_WARNING);
+    static const char *gone[] = { "index_mcp", "index_pip", "middle_mcp", "pointer_slide",
+                                  "thumb_ip" };
+    const char *w = mbd_model_warnings(frozen);
+    for (size_t k = 0; k < sizeof gone / sizeof gone[0]; k++) {
+        char text[96];
+        snprintf(text, sizeof text, "joint '%s' (line ", gone[k]);
+        if (!strstr(w, text))
+            printf("%s not frozen in:\n%s", gone[k], w);
+        assert_non_null(strstr(w, text));
+        assert_int_equal(dof_index(frozen, gone[k]), -1);
+    }
+    /* five frozen joints and the middle finger's point mass */
+    assert_int_equal(mbd_model_warning_count(frozen), 6);
+    int nr = mbd_model_nv(frozen);
+    assert_int_equal(nr, 2);
+    int keep[2] = { dof_index(full, mbd_model_dof_name(frozen, 0)),
+                    dof_index(full, mbd_model_dof_name(frozen, 1)) };
+    assert_true(keep[0] >= 0 && keep[1] >= 0);
+    mbd_data *dr = mbd_data_create(frozen);
+    unsigned seed = 4242u;
+    for (int t = 0; t < 10; t++) {
+        double qr[2], qdr[2], qddr[2], Mr[4], Mf[49], tr[2], tf[7], back[2];
+        tu_uniform_vec(&seed, qr, 2, -1.0, 1.0);
+        tu_uniform_vec(&seed, qdr, 2, -1.0, 1.0);
+        tu_uniform_vec(&seed, qddr, 2, -1.0, 1.0);
+        double qf[7] = { 0 }, qdf[7] = { 0 }, qddf[7] = { 0 };
+        for (int k = 0; k < 2; k++) {
+            qf[keep[k]] = qr[k];
+            qdf[keep[k]] = qdr[k];
+            qddf[keep[k]] = qddr[k];
+        }
+        TU_OK(mbd_mass_matrix(frozen, dr, qr, Mr));
+        TU_OK(mbd_mass_matrix(full, df, qf, Mf));
+        double sub[4] = { Mf[keep[0] * 7 + keep[0]], Mf[keep[0] * 7 + keep[1]],
+                          Mf[keep[1] * 7 + keep[0]], Mf[keep[1] * 7 + keep[1]] };
+        TU_ASSERT_CLOSE("frozen M = full M restricted", Mr, sub, 4, 1e-12, 1e-300);
+        TU_OK(mbd_inverse_dynamics(frozen, dr, qr, qdr, qddr, NULL, 0, tr));
+        TU_OK(mbd_inverse_dynamics(full, df, qf, qdf, qddf, NULL, 0, tf));
+        double tsub[2] = { tf[keep[0]], tf[keep[1]] };
+        TU_ASSERT_CLOSE("frozen ID = full ID restricted", tr, tsub, 2, 1e-12, 1e-300);
+        TU_OK(mbd_forward_dynamics(frozen, dr, qr, qdr, tr, NULL, 0, back));
+        TU_ASSERT_CLOSE("frozen FD(ID)", back, qddr, 2, 1e-10, 1.0);
+    }
+    mbd_data_free(dr);
+    mbd_model_free(frozen);
+
+    /* armature on every joint instead */
+    o = mbd_urdf_default_options();
+    o.armature_default = 1e-4;
+    mbd_model *arm = (mbd_model *)1;
+    int rc = mbd_urdf_load_file(path, &o, &arm);
+    assert_true(rc >= 0);
+    mbd_data *da = mbd_data_create(arm);
+    TU_OK(mbd_forward_dynamics(arm, da, q, qd, tau, NULL, 0, qdd));
+    TU_OK(mbd_forward_dynamics_crba(arm, da, q, qd, tau, NULL, 0, qdd));
+    mbd_body_def ad;
+    TU_OK(mbd_body_def_get(arm, mbd_model_find_body(arm, "index_distal"), &ad));
+    assert_true(ad.armature == 1e-4);
+    TU_OK(mbd_body_def_get(arm, 0, &ad));
+    assert_true(ad.armature == 0.0);   /* the fixed root has no joint coordinate */
+    mbd_data_free(da);
+    mbd_model_free(arm);
+    o.armature_default = -1.0;
+    assert_int_equal(mbd_urdf_load_file(path, &o, &arm), MBD_ERR_ARGUMENT);
+    mbd_data_free(df);
+    mbd_model_free(full);
+}
+
 /* ---- allocation failures: every one reported cleanly ------------------------------------- */
 
 static long alloc_budget;
@@ -810,6 +1021,9 @@ int main(void)
         cmocka_unit_test(test_planar_and_floating_joints),
         cmocka_unit_test(test_bad_files),
         cmocka_unit_test(test_fuzz),
+        cmocka_unit_test(test_xacro),
+        cmocka_unit_test(test_info_lists_warnings),
+        cmocka_unit_test(test_massless_fingers),
         cmocka_unit_test(test_allocation_failures),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);

@@ -42,9 +42,12 @@ static void print_body(const mbd_model *m, int body, int depth, int wbody, int w
     int indent = 2 * (depth < MAX_INDENT ? depth : MAX_INDENT);
     printf("  %*s%-*s  %-*s  %-*s  %-9s  %-*.6g", indent, "", wbody - indent,
            mbd_body_name(m, body), wparent, pname, wjoint, jname, joint_type_name(d.joint),
-           n > 0 ? 12 : 1, d.mass);
+           n > 0 || d.mimic_body >= 0 ? 12 : 1, d.mass);
     for (int k = 0; k < n; k++)
         printf(" %s", mbd_model_dof_name(m, a + k));
+    mbd_body_def p;   /* a mimic joint: its coupling instead of a DOF */
+    if (d.mimic_body >= 0 && mbd_body_def_get(m, d.mimic_body, &p) == MBD_OK)
+        printf(" (mimic: %.15g %s + %.15g)", d.mimic_multiplier, p.joint_name, d.mimic_offset);
     putchar('\n');
 }
 

@@ -32,7 +32,10 @@ const char cli_help_top[] =
     "                    named base (DOFs base.x base.y base.z base.theta base.psi\n"          \
     "                    base.phi)\n"                                                         \
     "  --no-merge        keep bodies joined by fixed joints separate\n"                       \
-    "  --strict          reject suspicious inertias instead of warning\n"
+    "  --strict          reject suspicious inertias instead of warning\n"                     \
+    "  --freeze-massless fix the joints of massless leaf links (a warning each)\n"            \
+    "  --armature VALUE  rotor inertia on every 1-DOF joint's coordinate\n"                  \
+    "  --no-mimic        <mimic> joints as independent DOFs, not coupled\n"
 
 #define IO_OPTIONS                                                                             \
     "  -i, --input FILE  input CSV (required; - for standard input)\n"                        \
@@ -49,7 +52,8 @@ const char cli_help_top[] =
     "                    model (by default an error)\n"
 
 static const char help_info[] =
-    "usage: mbd info MODEL [--floating-base] [--no-merge] [--strict]\n"
+    "usage: mbd info MODEL [--floating-base] [--no-merge] [--strict] [--freeze-massless]\n"
+    "                [--armature VALUE] [--no-mimic]\n"
     "\n"
     "Prints the model's tree (each body with its parent, joint, joint type, mass and DOF\n"
     "names), the DOF names in order, nq, nv and the total mass. Model warnings go to stderr.\n"
@@ -303,6 +307,14 @@ int cli_parse_options(command cmd, int argc, char **argv, cli_options *o)
             o->urdf.merge_fixed = 0;
         } else if (strcmp(a, "--strict") == 0) {
             o->urdf.strict = 1;
+        } else if (strcmp(a, "--freeze-massless") == 0) {
+            o->urdf.freeze_massless = 1;
+        } else if (strcmp(a, "--no-mimic") == 0) {
+            o->urdf.no_mimic = 1;
+        } else if (long_option(a, "--armature")) {
+            const char *v = option_value(argc, argv, &i, a, 10);
+            if (!v || csv_parse_double(v, &o->urdf.armature_default) || o->urdf.armature_default < 0)
+                return usage_error(cmd, "--armature needs a finite number >= 0");
         } else if (io && (strncmp(a, "-i", 2) == 0 || strncmp(a, "--input", 7) == 0) &&
                    (a[1] == 'i' || a[7] == '\0' || a[7] == '=')) {
             const char *v = option_value(argc, argv, &i, a, a[1] == 'i' ? 2 : 7);

@@ -12,6 +12,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "mimic.h"
 #include "articulated.h"
 #include "internal.h"
 
@@ -70,7 +71,8 @@ static int singular(const mbd_model *m, int i, int j)
                      "mbd_forward_dynamics: the articulated inertia of body '%s' is singular "
                      "along DOF '%s': a massless subtree on a moving joint (give the joint "
                      "armature, mbd_body_def.armature, or make it fixed), or a Tait-Bryan "
-                     "joint at gimbal lock (a free joint has none)", m->def[i].name,
+                     "joint at gimbal lock (a free joint has none)" MBD__SINGULAR_URDF,
+                     m->def[i].name,
                      m->dof_name[m->body[i].vadr + j]);
 }
 
@@ -317,6 +319,8 @@ static int aba(ABA_PARAMS)
 int mbd_forward_dynamics(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
                          const double *tau, const mbd_load *loads, int nloads, double *qdd)
 {
+    if (mbd__mimic_on(m, d))
+        return mbd__mimic_forward_dynamics(m, d, q, qd, tau, loads, nloads, qdd, "mbd_forward_dynamics");
     static const char *fn = "mbd_forward_dynamics";
     int need_poses = 0;
     int rc = mbd__check_call(m, d, fn);

@@ -15,6 +15,7 @@
 #include <string.h>
 
 #include "derivatives_internal.h"
+#include "mimic.h"
 #include "mbd_derivatives.h"
 
 /* ---- workspace ---- */
@@ -364,6 +365,8 @@ static inline void mat6t_vec(double out[6], const double A[36], const double x[6
 static int check_inputs(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
                         const double *qdd, const mbd_load *loads, int nloads, const char *fn)
 {
+    if (m && m->mimic)   /* the recursions here run on the full coordinates only */
+        return mbd__mimic_unsupported(fn);
     int need_poses = 0;
     int rc = mbd__check_call(m, d, fn);
     if (!rc)
@@ -456,44 +459,12 @@ static void pack(const mbd_model *m, struct mbd__deriv_ws *w)
     }
 }
 
-#if defined(__GNUC__) && defined(__AVX__)
-#include <immintrin.h>
-typedef double dv4 __attribute__((vector_size(32)));
-static inline dv4 ld4(const double *p)
-{
-    dv4 x;
-    memcpy(&x, p, sizeof x);
-    return x;
-}
-/* the sums of the lanes of x and of y, into *a and *b */
-static inline void hsum2(dv4 x, dv4 y, double *a, double *b)
-{
-    __m256d t = _mm256_hadd_pd((__m256d)x, (__m256d)y);   /* x01 y01 x23 y23 */
-    __m128d s = _mm_add_pd(_mm256_castpd256_pd128(t), _mm256_extractf128_pd(t, 1));
-    *a = _mm_cvtsd_f64(s);
-    *b = _mm_cvtsd_f64(_mm_unpackhi_pd(s, s));
-}
-#endif
 
 /* rq[j] = R . Pq_j, rqd[j] = R . Pd_j (either may be NULL) */
 static inline void descendant_entry(const struct mbd__deriv_ws *w, const double *R, int k,
                                     int j, int use_L, double *rq, double *rqd)
 {
     const double *P = w->P + 2 * ROW * j;
-#if defined(__GNUC__) && defined(__AVX__)
-    const dv4 r0 = ld4(R), r1 = ld4(R + 4), r2 = ld4(R + 8);
-    dv4 x = r0 * ld4(P) + r1 * ld4(P + 4) + r2 * ld4(P + 8);
-    dv4 y = r0 * ld4(P + ROW) + r1 * ld4(P + ROW + 4) + r2 * ld4(P + ROW + 8);
-    double vq, vd;
-    hsum2(x, y, &vq, &vd);
-    if (rq) {
-        if (use_L)
-            vq -= dot6(w->LS + 6 * k, w->S + 6 * j);
-        rq[j] = vq;
-    }
-    if (rqd)
-        rqd[j] = vd;
-#else
     if (rq) {
         double v = 0.0;
         for (int i = 0; i < ROW; i++)
@@ -508,7 +479,6 @@ static inline void descendant_entry(const struct mbd__deriv_ws *w, const double 
             v += R[i] * P[ROW + i];
         rqd[j] = v;
     }
-#endif
 }
 
 static void fill_matrices(const mbd_model *m, struct mbd__deriv_ws *w, double *dq,
@@ -536,27 +506,14 @@ static void fill_matrices(const mbd_model *m, struct mbd__deriv_ws *w, double *d
     for (int j = 0; j < nv; j++) {
         const double *GH = w->GH + 2 * SROW * j;
         const int block = w->rot_first[j];
-#if defined(__GNUC__) && defined(__AVX__)
-        const dv4 g0 = ld4(GH), g1 = ld4(GH + 4), h0 = ld4(GH + SROW), h1 = ld4(GH + SROW + 4);
-#endif
         for (int k = m->dof_parent[j]; k >= 0; k = m->dof_parent[k]) {
             if (block >= 0 && w->rot_first[k] == block)
                 continue;   /* the same free joint's turns: done above */
             const double *Sk = w->Sp + SROW * k;
-#if defined(__GNUC__) && defined(__AVX__)
-            const dv4 s0 = ld4(Sk), s1 = ld4(Sk + 4);
-            double vq, vd;
-            hsum2(s0 * g0 + s1 * g1, s0 * h0 + s1 * h1, &vq, &vd);
-            if (dq)
-                dq[(size_t)k * nv + j] = vq;
-            if (dqd)
-                dqd[(size_t)k * nv + j] = vd;
-#else
             if (dq)
                 dq[(size_t)k * nv + j] = dot6(Sk, GH);
             if (dqd)
                 dqd[(size_t)k * nv + j] = dot6(Sk, GH + SROW);
-#endif
         }
     }
 }

@@ -105,9 +105,26 @@ void mbd__update_transforms(const mbd_model *m, mbd_data *d, const double *q);
 void mbd__update_poses(const mbd_model *m, mbd_data *d);
 /* Checks a body index. */
 int mbd__check_body(const mbd_model *m, int body, const char *fn);
-/* Inertia checks for add_body: MBD_OK, MBD_WARNING with text in warning, or an error. */
-int mbd__check_inertia(const char *body, double mass, const double I[9], int strict,
-                       char *warning, size_t warning_size);
+/* What a user can do about a DOF without inertia, appended to the singular messages of
+ * forward dynamics (aba.c, mass_factor.c, mimic.c): the loader's two options */
+#define MBD__SINGULAR_URDF                                                                     \
+    "; from a URDF: mbd_urdf_options.armature_default or .freeze_massless (mbd --armature "  \
+    "VALUE, --freeze-massless)"
+#define MBD__SINGULAR_REMEDIES                                                                 \
+    "; remedies: joint armature (mbd_body_def.armature) or a fixed joint for a massless "    \
+    "leaf link" MBD__SINGULAR_URDF
+/* Inertia checks for add_body (inertia.c, docs/conventions.md): MBD_OK, MBD_WARNING with
+ * text in warning, or an error. length is the model's length scale; repaired receives the
+ * tensor to use: I, or its nearest PSD tensor when I is indefinite beyond the tolerance
+ * (non-strict mode; a warning says so). */
+int mbd__check_inertia(const char *body, double mass, const double I[9], double length,
+                       int strict, double repaired[9], char *warning, size_t warning_size);
+/* The tolerance of the PSD test: max(1e-12 max|I_ij|, (1e-5 length)^2 mass, 1e-18 kg m^2). */
+double mbd__inertia_tolerance(double mass, double length, const double I[9]);
+/* How far a body's mass reaches from its origin: |com| plus the largest radius of gyration. */
+double mbd__body_extent(double mass, const double com[3], const double I[9]);
+/* The nearest positive semi-definite tensor: negative principal moments clipped to zero. */
+void mbd__nearest_psd3(const double I[9], double out[9]);
 /* Spatial inertia about the body origin from mass, centre of mass and inertia about it. */
 void mbd__spatial_inertia(mbd_inertia *out, double mass, const double com[3], const double Ic[9]);
 /* 3x3 symmetric eigenvalues, ascending. */

@@ -45,6 +45,7 @@ struct mbd_model {
     char **dof_name;         /* nv names, built by finalize */
     char **q_name;           /* nq names */
     int quaternion_count;    /* free joints, whose quaternions the state checks test */
+    double length_scale;     /* largest joint offset or body extent so far (inertia checks) */
     char *warnings;          /* newline-separated */
     size_t warnings_len;
     int warning_count;
@@ -69,6 +70,7 @@ struct mbd_model {
     int *angle_q;
     int nangle;
     struct mbd__frame_set *frames;   /* named frames on bodies (frames.c), NULL if none */
+    struct mbd__mimic *mimic;   /* mimic couplings (mimic.h), NULL without */
 };
 
 /* ---- the per-call workspace ---- */
@@ -104,6 +106,7 @@ struct mbd_data {
     struct mbd__toolkit_work *toolkit;   /* Jacobians' work arrays (jacobian.c) */
     struct mbd__deriv_ws *deriv;  /* derivatives and regressor (derivatives.c): allocated on
                                      their first call */
+    struct mbd__mimic_work *mimic;   /* the reduced-coordinate layer's buffers (mimic.h) */
 };
 
 #endif

@@ -11,6 +11,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "mimic.h"
 #include "internal.h"
 
 /* a pivot at or below this fraction of M's original diagonal entry is singular (the same
@@ -103,7 +104,8 @@ static int factor(const mbd_model *m, mbd_data *d, const char *fn)
         return mbd__fail(MBD_ERR_SINGULAR,
                          "%s: the mass matrix is not positive definite (pivot of DOF '%s' "
                          "%.3g, diagonal %.3g): a massless subtree on a moving joint, or a "
-                         "Tait-Bryan joint at gimbal lock", fn, m->dof_name[k], d->Mdiag[k],
+                         "Tait-Bryan joint at gimbal lock" MBD__SINGULAR_REMEDIES, fn,
+                         m->dof_name[k], d->Mdiag[k],
                          d->Mdiag0[k]);
     d->factor_valid = 1;
     return MBD_OK;
@@ -149,6 +151,7 @@ static int check_room(const mbd_model *m, const mbd_data *d, const char *fn)
 
 int mbd_mass_factor(const mbd_model *m, mbd_data *d, const double *q)
 {
+    if (mbd__mimic_on(m, d)) return mbd__mimic_mass_factor(m, d, q);
     static const char *fn = "mbd_mass_factor";
     int rc = mbd__check_call(m, d, fn);
     if (!rc)
@@ -163,6 +166,7 @@ int mbd_mass_factor(const mbd_model *m, mbd_data *d, const double *q)
 
 int mbd_mass_solve(const mbd_model *m, mbd_data *d, double *x, int ncols)
 {
+    if (mbd__mimic_on(m, d)) return mbd__mimic_mass_solve(m, d, x, ncols);
     static const char *fn = "mbd_mass_solve";
     int rc = mbd__check_call(m, d, fn);
     if (rc)
@@ -192,6 +196,8 @@ int mbd_forward_dynamics_crba(const mbd_model *m, mbd_data *d, const double *q,
                               const double *qd, const double *tau, const mbd_load *loads,
                               int nloads, double *qdd)
 {
+    if (mbd__mimic_on(m, d))
+        return mbd__mimic_forward_dynamics(m, d, q, qd, tau, loads, nloads, qdd, "mbd_forward_dynamics_crba");
     static const char *fn = "mbd_forward_dynamics_crba";
     int rc = mbd__check_call(m, d, fn);
     if (!rc)

@@ -11,6 +11,7 @@
 #include <string.h>
 
 #include "derivatives_internal.h"
+#include "mimic.h"
 #include "mbd_derivatives.h"
 
 /* the ten columns of A(v, a) in body axes, col[c] a wrench [n; f] about the body origin */
@@ -56,6 +57,8 @@ int mbd_regressor(const mbd_model *m, mbd_data *d, const double *q, const double
                   const double *qdd, double *Y, double *Y_base)
 {
     static const char *fn = "mbd_regressor";
+    if (m && m->mimic)   /* Y in the full coordinates only */
+        return mbd__mimic_unsupported(fn);
     int rc = mbd__check_call(m, d, fn);
     if (!rc)
         rc = mbd__check_state(m, q, qd, qdd, fn);
@@ -172,6 +175,19 @@ int mbd_model_with_parameters(const mbd_model *m, const double *pi, mbd_model **
                 def.inertia[3 * r + s] = Io[3 * r + s] - mass * ((r == s ? cc : 0.0) - c[r] * c[s]);
         def.mass = mass;
         memcpy(def.com, c, sizeof c);
+        /* parameters are data, not a file to be tolerant of: an indefinite tensor is an
+           error here, where mbd_model_add_body would repair it with a warning */
+        double eig[3], big = 0.0;
+        mbd__sym3_eigenvalues(def.inertia, eig);
+        for (int e = 0; e < 9; e++)
+            big = fmax(big, fabs(def.inertia[e]));
+        if (eig[0] < -1e-12 * big) {
+            rc = mbd__fail(MBD_ERR_INERTIA, "%s: body '%s': the inertia about the centre of "
+                           "mass is indefinite (principal moments %g %g %g): not physical "
+                           "parameters (mbd_identify keeps them physical)", fn, def.name,
+                           eig[0], eig[1], eig[2]);
+            break;
+        }
         rc = mbd_model_add_body(n, &def, NULL);
         if (rc < 0) {
             char msg[400];

@@ -3,6 +3,7 @@
  * world, so each f_i comes out as the true wrench across joint i. */
 #include <string.h>
 
+#include "mimic.h"
 #include "internal.h"
 
 /* big trees: body j's parent's motion, fetched ahead (kernels.h) */
@@ -121,12 +122,15 @@ static int rnea_dispatch(RNEA_PARAMS)
 int mbd_inverse_dynamics(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
                          const double *qdd, const mbd_load *loads, int nloads, double *tau)
 {
+    if (mbd__mimic_on(m, d))
+        return mbd__mimic_inverse_dynamics(m, d, q, qd, qdd, loads, nloads, tau);
     return rnea_dispatch("mbd_inverse_dynamics", "tau", m, d, q, qd, qdd, loads, nloads, tau);
 }
 
 int mbd_bias_forces(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
                     double *h)
 {
+    if (mbd__mimic_on(m, d)) return mbd__mimic_bias_forces(m, d, q, qd, h);
     return rnea_dispatch("mbd_bias_forces", "h", m, d, q, qd, NULL, NULL, 0, h);
 }
 

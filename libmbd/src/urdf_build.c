@@ -98,7 +98,13 @@ static int check_tree(urdf *u, tree *t)
 {
     int nl = u->nlink, nj = u->njoint;
     if (nl == 0)
-        return mbd__urdf_fail(u, MBD_ERR_PARSE, u->robot_line, "<robot> has no <link>");
+    {
+        size_t n = strlen(u->source);
+        int xacro = n >= 6 && strcmp(u->source + n - 6, ".xacro") == 0;
+        return mbd__urdf_fail(u, MBD_ERR_PARSE, u->robot_line, "<robot> has no <link>%s",
+                              xacro ? " (a .xacro file: run xacro first, "
+                                      "xacro FILE.xacro > FILE.urdf)" : "");
+    }
     t->sorted = mbd__alloc((size_t)nl * sizeof *t->sorted);
     ujoint **js = mbd__alloc((size_t)(nj ? nj : 1) * sizeof *js);
     t->order = mbd__alloc((size_t)nl * sizeof *t->order);
@@ -215,41 +221,242 @@ static int check_tree(urdf *u, tree *t)
     return MBD_OK;
 }
 
+/* ---- inertias -------------------------------------------------------------------------------- */
+
+/* The core's text without its "body 'NAME': " prefix. */
+static const char *after_body_name(const char *text)
+{
+    const char *what = strstr(text, "': ");
+    return what ? what + 3 : text;
+}
+
+/* The file's length scale (its largest joint offset or link extent, the rule of
+ * mbd_model_add_body over the whole file), then each link's tensor tested against it: one
+ * indefinite beyond the tolerance is an error in strict mode, else repaired to the nearest
+ * PSD tensor, with a note that becomes a warning of the model. The other checks wait for the
+ * bodies (merging may absorb them). */
+static int check_link_inertias(urdf *u)
+{
+    double L = 0.0;
+    for (int i = 0; i < u->njoint; i++)
+        L = fmax(L, sqrt(mbd__dot3(u->joint[i].xyz, u->joint[i].xyz)));
+    for (int i = 0; i < u->nlink; i++)
+        L = fmax(L, mbd__body_extent(u->link[i].mass, u->link[i].com, u->link[i].I));
+    u->length_scale = L;
+    for (int i = 0; i < u->nlink; i++) {
+        ulink *l = &u->link[i];
+        if (!l->has_inertial)
+            continue;
+        char warning[512];
+        double rep[9];
+        unsigned long line = l->inertia_line ? l->inertia_line : l->line;
+        int rc = mbd__check_inertia(l->name, l->mass, l->I, L, 0, rep, warning, sizeof warning);
+        if (rc < 0)
+            return mbd__urdf_fail(u, rc, line, "<inertia> of link '%s': %s", l->name,
+                                  after_body_name(mbd_last_message()));
+        if (memcmp(rep, l->I, sizeof rep) == 0)
+            continue;
+        if (u->opt.strict) {
+            /* the strict message, with the tolerance */
+            mbd__check_inertia(l->name, l->mass, l->I, L, 1, rep, warning, sizeof warning);
+            return mbd__urdf_fail(u, MBD_ERR_INERTIA, line, "<inertia> of link '%s': %s", l->name,
+                                  after_body_name(mbd_last_message()));
+        }
+        char *then = strstr(warning, "; then: ");
+        if (then)
+            *then = '\0';   /* the body's own checks report what follows */
+        char text[640];
+        snprintf(text, sizeof text, "link '%s' (line %lu): %s", l->name, line,
+                 after_body_name(warning));
+        l->note = mbd__strdup(text);
+        if (!l->note)
+            return mbd__urdf_nomem(u);
+        memcpy(l->I, rep, sizeof rep);
+    }
+    return MBD_OK;
+}
+
 static int is_world_link(const ulink *l)
 {
     return strcmp(l->name, "world") == 0 && l->mass == 0.0;
 }
 
-/* adds the mass properties of a link, placed at (p, R) in the body, to the body: exact, with
-   the centres of mass shifted to the combined one (parallel axis theorem) */
-static void add_mass(ubody *b, const ulink *l, const double p[3], const double R[9])
+/* Adds mass properties (m2, c2, I2: inertia about c2), placed at (p, R), to (m, c, I):
+ * exact, with the centres of mass shifted to the combined one (parallel axis theorem). */
+static void combine(double *mass, double com[3], double I[9], double m2, const double c2_in[3],
+                    const double I2_in[9], const double p[3], const double R[9])
 {
     double c2[3], T[9], I2[9];
-    mbd__mat3_vec(c2, R, l->com);
+    mbd__mat3_vec(c2, R, c2_in);
     for (int k = 0; k < 3; k++)
         c2[k] += p[k];
-    mbd__mat3_mul(T, R, l->I);
+    mbd__mat3_mul(T, R, I2_in);
     mbd__mat3_mul_t(I2, T, R);
-    double m1 = b->mass, m2 = l->mass, m = m1 + m2;
+    double m1 = *mass, m = m1 + m2;
     double c[3], d1[3], d2[3];
     for (int k = 0; k < 3; k++) {
-        c[k] = m > 0.0 ? (m1 * b->com[k] + m2 * c2[k]) / m : b->com[k];
-        d1[k] = b->com[k] - c[k];
+        c[k] = m > 0.0 ? (m1 * com[k] + m2 * c2[k]) / m : com[k];
+        d1[k] = com[k] - c[k];
         d2[k] = c2[k] - c[k];
     }
     double s1 = mbd__dot3(d1, d1), s2 = mbd__dot3(d2, d2);
     for (int i = 0; i < 3; i++)
         for (int k = 0; k < 3; k++) {
             double e = i == k ? 1.0 : 0.0;
-            b->I[3 * i + k] += I2[3 * i + k] + m1 * (e * s1 - d1[i] * d1[k])
-                             + m2 * (e * s2 - d2[i] * d2[k]);
+            I[3 * i + k] += I2[3 * i + k] + m1 * (e * s1 - d1[i] * d1[k])
+                          + m2 * (e * s2 - d2[i] * d2[k]);
         }
     for (int i = 0; i < 3; i++)   /* exactly symmetric */
         for (int k = i + 1; k < 3; k++)
-            b->I[3 * k + i] = b->I[3 * i + k] = 0.5 * (b->I[3 * i + k] + b->I[3 * k + i]);
-    memcpy(b->com, c, sizeof c);
-    b->mass = m;
+            I[3 * k + i] = I[3 * i + k] = 0.5 * (I[3 * i + k] + I[3 * k + i]);
+    memcpy(com, c, sizeof c);
+    *mass = m;
+}
+
+/* adds the mass properties of a link, placed at (p, R) in the body, to the body */
+static void add_mass(ubody *b, const ulink *l, const double p[3], const double R[9])
+{
+    combine(&b->mass, b->com, b->I, l->mass, l->com, l->I, p, R);
     b->nlinks++;
+}
+
+/* ---- mimic joints ------------------------------------------------------------------------- */
+
+static int moving_1dof(enum urdf_type t)
+{
+    return t == U_REVOLUTE || t == U_CONTINUOUS || t == U_PRISMATIC;
+}
+
+static int set_note(urdf *u, ujoint *j, const char *text)
+{
+    mbd__free(j->note);
+    j->note = mbd__strdup(text);
+    return j->note ? MBD_OK : mbd__urdf_nomem(u);
+}
+
+/* Each <mimic joint=...> resolved to its primary (by name), checked (both joints revolute,
+ * continuous or prismatic; no cycle), with a note for the warnings; with no_mimic only the
+ * note: the joint stays an independent DOF. Chains are composed by the core. */
+static int resolve_mimics(urdf *u)
+{
+    char text[512];
+    for (int i = 0; i < u->njoint; i++) {
+        ujoint *j = &u->joint[i];
+        if (!j->mimic_name)
+            continue;
+        if (u->opt.no_mimic) {
+            snprintf(text, sizeof text, "joint '%s' (line %lu): its <mimic> of joint '%s' is "
+                     "ignored (no_mimic): an independent DOF", j->name, j->mimic_line,
+                     j->mimic_name);
+            if (set_note(u, j, text) != MBD_OK)
+                return u->status;
+            continue;
+        }
+        int p = -1;
+        for (int k = 0; k < u->njoint && p < 0; k++)
+            if (strcmp(u->joint[k].name, j->mimic_name) == 0)
+                p = k;
+        if (p < 0)
+            return mbd__urdf_fail(u, MBD_ERR_PARSE, j->mimic_line, "joint '%s': <mimic joint="
+                                  "\"%s\">: there is no joint of that name", j->name,
+                                  j->mimic_name);
+        if (p == i)
+            return mbd__urdf_fail(u, MBD_ERR_PARSE, j->mimic_line, "joint '%s' mimics itself",
+                                  j->name);
+        if (!moving_1dof(j->type) || !moving_1dof(u->joint[p].type))
+            return mbd__urdf_fail(u, MBD_ERR_PARSE, j->mimic_line, "joint '%s': <mimic> of "
+                                  "joint '%s': both must be revolute, continuous or prismatic",
+                                  j->name, u->joint[p].name);
+        j->mimic = p;
+        j->keep = u->joint[p].keep = 1;   /* freezing one would change how the other moves */
+    }
+    for (int i = 0; i < u->njoint; i++) {
+        ujoint *j = &u->joint[i];
+        if (j->mimic < 0)
+            continue;
+        int p = j->mimic, steps = 0;
+        while (p >= 0 && p != i && steps++ <= u->njoint)
+            p = u->joint[p].mimic;
+        if (p >= 0)
+            return mbd__urdf_fail(u, MBD_ERR_PARSE, j->mimic_line, "joint '%s': the <mimic> "
+                                  "joints form a cycle (through joint '%s')", j->name,
+                                  u->joint[j->mimic].name);
+        snprintf(text, sizeof text, "joint '%s' (line %lu): coupled to joint '%s' by <mimic>, "
+                 "q = %.15g q_%s + %.15g; no DOF of its own (no_mimic makes it one)", j->name,
+                 j->mimic_line, u->joint[j->mimic].name, j->mimic_multiplier,
+                 u->joint[j->mimic].name, j->mimic_offset);
+        if (set_note(u, j, text) != MBD_OK)
+            return u->status;
+    }
+    return MBD_OK;
+}
+
+/* ---- massless leaf links ------------------------------------------------------------------- */
+
+/* With freeze_massless: leaves to root, each link's rigid subtree (the link and what fixed
+ * joints hold to it) is summed in the link's frame; a revolute, continuous or prismatic joint
+ * whose child subtree is rigid and has no inertia along the joint (no mass for a prismatic
+ * joint; for a revolute one a moment about the axis within the inertia tolerance) becomes
+ * fixed, with a note for the model's warnings. Its parent's subtree can then freeze too. */
+static int freeze_massless_links(urdf *u, const tree *t)
+{
+    int nl = u->nlink;
+    double *mass = mbd__calloc((size_t)nl, sizeof *mass);
+    double (*com)[3] = mbd__calloc((size_t)nl, sizeof *com);
+    double (*I)[9] = mbd__calloc((size_t)nl, sizeof *I);
+    char *moving = mbd__calloc((size_t)nl, 1);   /* a moving joint below the link */
+    int rc = MBD_OK;
+    if (!mass || !com || !I || !moving)
+        rc = mbd__urdf_nomem(u);
+    for (int k = nl - 1; rc == MBD_OK && k >= 0; k--) {
+        int l = t->order[k], jl = u->link[l].parent_joint;
+        const ulink *lk = &u->link[l];
+        static const double zero[3] = { 0.0, 0.0, 0.0 }, one[9] = { 1, 0, 0, 0, 1, 0, 0, 0, 1 };
+        combine(&mass[l], com[l], I[l], lk->mass, lk->com, lk->I, zero, one);
+        if (jl < 0)
+            continue;
+        ujoint *j = &u->joint[jl];
+        int one_dof = j->type == U_REVOLUTE || j->type == U_CONTINUOUS || j->type == U_PRISMATIC;
+        if (one_dof && !moving[l] && !j->keep) {
+            /* inertia along the joint: the mass, or a^T I_O a about the joint origin */
+            double a[3], an = sqrt(mbd__dot3(j->axis, j->axis)), IO[9], ca = 0.0, along;
+            for (int c = 0; c < 3; c++)
+                a[c] = j->axis[c] / an;
+            double cc = mbd__dot3(com[l], com[l]);
+            for (int r = 0; r < 3; r++)
+                for (int c = 0; c < 3; c++)
+                    IO[3 * r + c] = I[l][3 * r + c]
+                                  + mass[l] * ((r == c ? cc : 0.0) - com[l][r] * com[l][c]);
+            for (int r = 0; r < 3; r++)
+                for (int c = 0; c < 3; c++)
+                    ca += a[r] * IO[3 * r + c] * a[c];
+            int prismatic = j->type == U_PRISMATIC;
+            along = prismatic ? mass[l] : ca;
+            if (prismatic ? mass[l] == 0.0
+                          : along <= mbd__inertia_tolerance(mass[l], u->length_scale, IO)) {
+                char text[512];
+                snprintf(text, sizeof text, "joint '%s' (line %lu) frozen (freeze_massless): "
+                         "link '%s' and the links it carries have %s", j->name, j->line,
+                         lk->name, prismatic ? "no mass" : "no moment of inertia about its axis");
+                j->type = U_FIXED;
+                rc = set_note(u, j, text);
+            }
+        }
+        if (j->type == U_FIXED) {
+            double R[9];
+            mbd_rotation_from_rpy(R, j->rpy);
+            combine(&mass[j->parent], com[j->parent], I[j->parent], mass[l], com[l], I[l],
+                    j->xyz, R);
+            moving[j->parent] |= moving[l];
+        } else {
+            moving[j->parent] = 1;
+        }
+    }
+    mbd__free(mass);
+    mbd__free(com);
+    mbd__free(I);
+    mbd__free(moving);
+    return rc;
 }
 
 /* two unit vectors spanning the plane perpendicular to unit n, (u, v, n) right-handed;
@@ -408,6 +615,14 @@ static int build_model(urdf *u, tree *t, mbd_model **out)
     if (!m)
         return mbd__urdf_nomem(u);
     mbd_model_set_strict(m, u->opt.strict);
+    m->length_scale = u->length_scale;   /* the whole file's, for every body */
+    for (int l = 0; l < u->nlink + u->njoint; l++) {
+        const char *note = l < u->nlink ? u->link[l].note : u->joint[l - u->nlink].note;
+        if (note && mbd__model_warn(m, "%s", note) != MBD_WARNING) {
+            mbd_model_free(m);
+            return mbd__urdf_nomem(u);
+        }
+    }
     for (int i = 0; i < t->nbody; i++) {
         const ubody *b = &t->body[i];
         mbd_body_def d = mbd_body_default();
@@ -447,7 +662,15 @@ static int build_model(urdf *u, tree *t, mbd_model **out)
             }
             d.damping = j->damping;
             d.friction = j->friction;
+            if (j->mimic >= 0) {
+                d.mimic_body = t->body_of[u->joint[j->mimic].child];
+                d.mimic_multiplier = j->mimic_multiplier;
+                d.mimic_offset = j->mimic_offset;
+            }
         }
+        /* URDF has no armature: every 1-DOF joint gets the default */
+        if (d.armature == 0.0 && (d.joint == MBD_JOINT_REVOLUTE || d.joint == MBD_JOINT_PRISMATIC))
+            d.armature = u->opt.armature_default;
         /* a planar joint's sliders are massless by design: no warning, even when strict */
         size_t wlen = m->warnings_len;
         int wcount = m->warning_count;
@@ -467,7 +690,8 @@ static int build_model(urdf *u, tree *t, mbd_model **out)
             char msg[400];
             snprintf(msg, sizeof msg, "%s", mbd_last_message());
             mbd_model_free(m);
-            return mbd__urdf_fail(u, rc, body_line(u, b), "link '%s': %s", b->name, msg);
+            return mbd__urdf_fail(u, rc, body_line(u, b), "link '%s': %s", b->name,
+                                  after_body_name(msg));
         }
     }
     /* merged links' own inertia: the merged body's check cannot see it any more */
@@ -476,13 +700,13 @@ static int build_model(urdf *u, tree *t, mbd_model **out)
         if (bi == MBD_WORLD || t->body[bi].nlinks < 2 || u->link[l].mass == 0.0)
             continue;
         const ulink *lk = &u->link[l];
-        char warning[256];
-        if (mbd__check_inertia(lk->name, lk->mass, lk->I, 0, warning, sizeof warning) != MBD_WARNING)
+        char warning[512];
+        double rep[9];
+        if (mbd__check_inertia(lk->name, lk->mass, lk->I, m->length_scale, 0, rep, warning,
+                               sizeof warning) != MBD_WARNING)
             continue;
-        /* the core's text starts with "body 'NAME': " */
-        const char *what = strstr(warning, "': ");
-        what = what ? what + 3 : warning;
-        char text[400];
+        const char *what = after_body_name(warning);
+        char text[1024];
         if (t->body[bi].link == l)
             snprintf(text, sizeof text, "link '%s' (line %lu, its fixed children merged into it): %s",
                      lk->name, lk->inertia_line ? lk->inertia_line : lk->line, what);
@@ -531,6 +755,12 @@ int mbd__urdf_finish(urdf *u, mbd_model **out)
     int rc = u->status;
     if (rc == 0)
         rc = check_tree(u, &t);
+    if (rc == 0)
+        rc = check_link_inertias(u);
+    if (rc == 0)
+        rc = resolve_mimics(u);
+    if (rc == 0 && u->opt.freeze_massless)
+        rc = freeze_massless_links(u, &t);
     if (rc == 0)
         rc = make_bodies(u, &t);
     if (rc == 0)

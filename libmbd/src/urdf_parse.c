@@ -195,6 +195,8 @@ static void start_joint(urdf *u, const XML_Char **atts)
     j->line = (unsigned long)XML_GetCurrentLineNumber(u->xml);
     j->axis[0] = 1.0;
     j->parent = j->child = -1;
+    j->mimic = -1;
+    j->mimic_multiplier = 1.0;
     j->name = dup_attr(u, atts, "name", "joint");
     if (!j->name)
         return;
@@ -218,9 +220,10 @@ static void start_joint(urdf *u, const XML_Char **atts)
 /* a child element of <joint>; returns 0 if it is not one the loader reads */
 static int joint_element(urdf *u, const XML_Char *name, const XML_Char **atts)
 {
-    static const char *kinds[] = { "origin", "parent", "child", "axis", "limit", "dynamics" };
+    static const char *kinds[] = { "origin", "parent", "child", "axis", "limit", "dynamics",
+                                   "mimic" };
     int k = -1;
-    for (int i = 0; i < 6; i++)
+    for (int i = 0; i < 7; i++)
         if (strcmp(name, kinds[i]) == 0)
             k = i;
     if (k < 0)
@@ -262,9 +265,16 @@ static int joint_element(urdf *u, const XML_Char *name, const XML_Char **atts)
             get_numbers(u, atts, "effort", &j->effort, 1, 0, name, what) == MBD_OK)
             get_numbers(u, atts, "velocity", &j->velocity, 1, 0, name, what);
         break;
-    default:
+    case 5:
         if (get_numbers(u, atts, "damping", &j->damping, 1, 0, name, what) == MBD_OK)
             get_numbers(u, atts, "friction", &j->friction, 1, 0, name, what);
+        break;
+    default:
+        j->mimic_line = line;
+        j->mimic_name = dup_attr(u, atts, "joint", name);
+        if (j->mimic_name &&
+            get_numbers(u, atts, "multiplier", &j->mimic_multiplier, 1, 0, name, what) == MBD_OK)
+            get_numbers(u, atts, "offset", &j->mimic_offset, 1, 0, name, what);
         break;
     }
     return 1;
@@ -328,22 +338,35 @@ static void end_inertial(urdf *u)
             l->I[3 * k + i] = l->I[3 * i + k] = 0.5 * (l->I[3 * i + k] + l->I[3 * k + i]);
     memcpy(l->com, u->in_xyz, sizeof l->com);
     l->has_inertial = 1;
-    /* errors here, with the line; warnings wait for the bodies (merging may absorb them) */
-    char warning[256];
-    if (mbd__check_inertia(l->name, l->mass, l->I, 0, warning, sizeof warning) < 0) {
-        /* the core's text starts with "body 'NAME': " */
-        char msg[400];
-        const char *what = strstr(mbd_last_message(), "': ");
-        snprintf(msg, sizeof msg, "%s", what ? what + 3 : mbd_last_message());
-        mbd__urdf_fail(u, MBD_ERR_INERTIA, l->inertia_line, "<inertia> of link '%s': %s", l->name, msg);
+    /* the tensor's tests need the model's length scale: after parsing (urdf_build.c) */
+}
+
+/* A xacro file (macros, properties, ${...} expressions, $(find ...) substitutions) is not
+ * URDF until xacro has expanded it: refused at its first xacro construct, anywhere in the
+ * file (also in parts the loader skips), rather than as a robot without links. */
+static int xacro_construct(urdf *u, const XML_Char *name, const XML_Char **atts)
+{
+    unsigned long line = (unsigned long)XML_GetCurrentLineNumber(u->xml);
+    if (strncmp(name, "xacro:", 6) == 0) {
+        mbd__urdf_fail(u, MBD_ERR_PARSE, line, "<%.60s> is a xacro element: run xacro first "
+                       "(xacro FILE.xacro > FILE.urdf)", name);
+        return 1;
     }
+    for (int i = 0; atts[i]; i += 2)
+        if (strstr(atts[i + 1], "${") || strstr(atts[i + 1], "$(")) {
+            mbd__urdf_fail(u, MBD_ERR_PARSE, line, "<%.40s %.40s=\"%.60s\"> is a xacro "
+                           "expression: run xacro first (xacro FILE.xacro > FILE.urdf)", name,
+                           atts[i], atts[i + 1]);
+            return 1;
+        }
+    return 0;
 }
 
 static void XMLCALL on_start(void *ud, const XML_Char *name, const XML_Char **atts)
 {
     urdf *u = ud;
     u->depth++;
-    if (u->status < 0 || u->skip)
+    if (u->status < 0 || xacro_construct(u, name, atts) || u->skip)
         return;
     int known = 0;
     if (u->depth == 1) {
@@ -382,7 +405,7 @@ static void XMLCALL on_start(void *ud, const XML_Char *name, const XML_Char **at
     } else if (u->depth == 4 && u->in_inertial) {
         known = inertial_element(u, name, atts);
     }
-    /* anything else (visual, collision, gazebo, transmission, mimic...) is skipped whole */
+    /* anything else (visual, collision, gazebo, transmission, calibration...) is skipped whole */
     if (!known)
         u->skip = u->depth;
 }
@@ -453,12 +476,16 @@ void mbd__urdf_free_records(urdf *u)
     if (u->xml)
         XML_ParserFree(u->xml);
     u->xml = NULL;
-    for (int i = 0; i < u->nlink; i++)
+    for (int i = 0; i < u->nlink; i++) {
         mbd__free(u->link[i].name);
+        mbd__free(u->link[i].note);
+    }
     for (int i = 0; i < u->njoint; i++) {
         mbd__free(u->joint[i].name);
         mbd__free(u->joint[i].parent_name);
         mbd__free(u->joint[i].child_name);
+        mbd__free(u->joint[i].note);
+        mbd__free(u->joint[i].mimic_name);
     }
     mbd__free(u->link);
     mbd__free(u->joint);
@@ -483,6 +510,10 @@ static int start(urdf *u, const char *source, const mbd_urdf_options *options, m
     u->opt = options ? *options : mbd_urdf_default_options();
     if (out)
         *out = NULL;
+    double arm = u->opt.armature_default;
+    if (!(arm >= 0.0) || !isfinite(arm))
+        return mbd__urdf_fail(u, MBD_ERR_ARGUMENT, 0, "armature_default %g: must be finite and "
+                              ">= 0", arm);
     return mbd__urdf_begin_parse(u);
 }
 
