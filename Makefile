@@ -75,8 +75,8 @@ $(BUILD)/obj/%.o: %.c
 $(EX_OBJ): CPPFLAGS_ALL += -Iexamples
 $(BUILD)/obj/libmbd/cli/main.o: CPPFLAGS_ALL += -DMBD_CLI_VERSION='"$(VERSION)"'
 # the library's scalar kernels are written to stay in registers; the SLP vectoriser packs
-# their 3-vectors into pairs, then shuffles and spills them (callgrind: 3 % more instructions
-# on RNEA). Where vectors pay, spatial.h and trig.h write them out.
+# their 3-vectors into pairs, then shuffles and spills them. Where vectors pay, kernels.h and
+# kernels_trig.h write them out.
 $(LIB_OBJ): CFLAGS_ALL += -fno-tree-slp-vectorize
 # libmbd.so exports what the public headers mark MBD_API and nothing else
 $(LIB_OBJ): CFLAGS_ALL += -fvisibility=hidden

@@ -85,7 +85,7 @@ MBD__INLINE void mbd__plane_turn(const int j, const double E[9], double w[3], do
 MBD__INLINE void mbd__tree_motion(const mbd_body *b, double w[3], double u[3])
 {
     const double *r = b->tree_r, *E = b->tree_E;
-    /* u - r x w as two fused multiply-adds onto u (fewer instructions than forming r x w) */
+    /* u - r x w as two multiply-adds onto u, without forming r x w */
     double u0 = (u[0] + r[2] * w[1]) - r[1] * w[2];
     double u1 = (u[1] + r[0] * w[2]) - r[2] * w[0];
     double u2 = (u[2] + r[1] * w[0]) - r[0] * w[1];

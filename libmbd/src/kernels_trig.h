@@ -1,8 +1,8 @@
-/* kernels_trig.h - sine and cosine of an angle together, for the joint transforms, and of four at
- * once. libm's sin and cos cost about 110 instructions each here; joint angles are
- * moderate, so a Cody-Waite reduction by pi/2 and the classic minimax kernels on
- * [-pi/4, pi/4] (coefficients from Sun's fdlibm, accurate to about 1 ulp) do the pair in
- * about 50, and four pairs in vectors in about 80. Angles beyond 1e5 rad fall back to libm. */
+/* kernels_trig.h - sine and cosine of an angle together, for the joint transforms, and of four
+ * at once. Joint angles are moderate, so a Cody-Waite reduction by pi/2 and the classic
+ * minimax kernels on [-pi/4, pi/4] (coefficients from Sun's fdlibm, accurate to about 1 ulp)
+ * do the pair in about half the work of libm's two calls; angles beyond 1e5 rad fall back to
+ * libm. */
 #ifndef MBD_KERNELS_TRIG_H
 #define MBD_KERNELS_TRIG_H
 
@@ -92,8 +92,8 @@ MBD__INLINE void mbd__sincos4(const double x[4], double s[4], double c[4])
     typedef unsigned long long v4u __attribute__((vector_size(32)));
     mbd__v4t X = { x[0], x[1], x[2], x[3] };
     /* the coefficients through a pointer the compiler cannot see into: each stays a memory
-       operand of its multiply-add, where as constants they became broadcasts into registers,
-       or in a loop were hoisted and spilled (twelve instructions more for every four angles) */
+       operand of its multiply-add, where as constants the compiler broadcasts them into
+       registers, or hoists them out of a loop and spills them */
     const mbd__v4t *K4 = mbd__trig_coeff4;
     __asm__("" : "+r"(K4));
 #define MBD__TRIG_K4(i) K4[i]
