@@ -78,6 +78,9 @@ $(BUILD)/obj/libmbd/cli/main.o: CPPFLAGS_ALL += -DMBD_CLI_VERSION='"$(VERSION)"'
 # their 3-vectors into pairs, then shuffles and spills them. Where vectors pay, kernels.h and
 # kernels_trig.h write them out.
 $(LIB_OBJ): CFLAGS_ALL += -fno-tree-slp-vectorize
+# the two kernel sets give the same bits where they share code only if neither fuses a * b + c
+# into one FMA; gcc does not in C11 mode, clang does unless told (an OPT that sets it wins)
+$(LIB_OBJ): CFLAGS_ALL += $(if $(findstring fp-contract,$(OPT)),,-ffp-contract=off)
 # libmbd.so exports what the public headers mark MBD_API and nothing else
 $(LIB_OBJ): CFLAGS_ALL += -fvisibility=hidden
 

@@ -79,9 +79,9 @@ static inline void mbd__rot4_set(mbd__rot4 *out, const double E[9])
 }
 
 #if defined(MBD__HAVE_VECTORS)
-#if defined(__GNUC__) && !defined(__clang__)
+#if defined(__GNUC__)
 /* the vector functions are always inlined, so no vector crosses a call: the ABI note on
-   32-byte vectors without AVX does not apply */
+   32-byte vectors without AVX does not apply (gcc and clang both read this pragma) */
 #pragma GCC diagnostic ignored "-Wpsabi"
 #endif
 /* ---- four-wide vectors: a 3-vector in lanes 0-2, lane 3 finite and never read ---- */
