@@ -286,34 +286,12 @@ MBD__INLINE int aba_passes(const int ks, const int far, const mbd_model *m, mbd_
 #define ABA_PARAMS const mbd_model *m, mbd_data *d, const double *q, const double *qd, \
     const double *tau, const mbd_load *loads, int nloads, int need_poses, double *qdd
 #define ABA_ARGS m, d, q, qd, tau, loads, nloads, need_poses, qdd
-static int aba_portable(ABA_PARAMS)
-{
-    return aba_passes(MBD__KERNELS_PORTABLE, 0, ABA_ARGS);
-}
-static int aba_portable_far(ABA_PARAMS)
-{
-    return aba_passes(MBD__KERNELS_PORTABLE, 1, ABA_ARGS);
-}
-#if defined(MBD__HAVE_AVX2_SET)
-MBD__TARGET_AVX2 static int aba_avx2(ABA_PARAMS)
-{
-    return aba_passes(MBD__KERNELS_AVX2, 0, ABA_ARGS);
-}
-MBD__TARGET_AVX2 static int aba_avx2_far(ABA_PARAMS)
-{
-    return aba_passes(MBD__KERNELS_AVX2, 1, ABA_ARGS);
-}
-#endif
+MBD__KERNEL_COPIES(int, aba_copy, aba_passes, ABA_PARAMS, ABA_ARGS)
 
 static int aba(ABA_PARAMS)
 {
-    const int far = m->nbody >= MBD__PREFETCH_MIN_BODIES;
     qd = qd ? qd : d->zero_rates;
-#if defined(MBD__HAVE_AVX2_SET)
-    if (m->kernels == MBD__KERNELS_AVX2)
-        return (far ? aba_avx2_far : aba_avx2)(ABA_ARGS);
-#endif
-    return (far ? aba_portable_far : aba_portable)(ABA_ARGS);
+    return aba_copy(ABA_ARGS);
 }
 
 int mbd_forward_dynamics(const mbd_model *m, mbd_data *d, const double *q, const double *qd,

@@ -40,6 +40,33 @@ enum { MBD__KERNELS_PORTABLE = 0, MBD__KERNELS_AVX2 = 1 };
 int mbd__kernels_default(void);
 const char *mbd__kernels_name(int set);
 
+/* The copies of an algorithm: impl(ks, far, ARGS) is its always-inline body for kernel set
+ * ks and (far) trees big enough to prefetch in; this defines name(PARAMS), which runs the
+ * copy the model's set and size ask for. m is the model among PARAMS (NULL: portable). */
+#if defined(MBD__HAVE_AVX2_SET)
+#define MBD__KERNEL_COPIES(ret, name, impl, PARAMS, ARGS)                                       \
+    static ret name##_portable(PARAMS) { return impl(MBD__KERNELS_PORTABLE, 0, ARGS); }          \
+    static ret name##_portable_far(PARAMS) { return impl(MBD__KERNELS_PORTABLE, 1, ARGS); }      \
+    MBD__TARGET_AVX2 static ret name##_avx2(PARAMS) { return impl(MBD__KERNELS_AVX2, 0, ARGS); } \
+    MBD__TARGET_AVX2 static ret name##_avx2_far(PARAMS) { return impl(MBD__KERNELS_AVX2, 1, ARGS); } \
+    static ret name(PARAMS)                                                                     \
+    {                                                                                           \
+        const int far_ = m && m->nbody >= MBD__PREFETCH_MIN_BODIES;                             \
+        if (m && m->kernels == MBD__KERNELS_AVX2)                                               \
+            return (far_ ? name##_avx2_far : name##_avx2)(ARGS);                                \
+        return (far_ ? name##_portable_far : name##_portable)(ARGS);                            \
+    }
+#else
+#define MBD__KERNEL_COPIES(ret, name, impl, PARAMS, ARGS)                                       \
+    static ret name##_portable(PARAMS) { return impl(MBD__KERNELS_PORTABLE, 0, ARGS); }          \
+    static ret name##_portable_far(PARAMS) { return impl(MBD__KERNELS_PORTABLE, 1, ARGS); }      \
+    static ret name(PARAMS)                                                                     \
+    {                                                                                           \
+        const int far_ = m && m->nbody >= MBD__PREFETCH_MIN_BODIES;                             \
+        return (far_ ? name##_portable_far : name##_portable)(ARGS);                            \
+    }
+#endif
+
 /* ---- padded layouts for four-wide loads ---- */
 
 /* A spatial inertia with each row of I and the first moment h padded by a zero */

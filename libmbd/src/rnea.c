@@ -90,34 +90,7 @@ MBD__INLINE int rnea(const int ks, const int far, const char *fn, const char *ou
     const double *q, const double *qd, const double *qdd, const mbd_load *loads, int nloads, \
     double *tau
 #define RNEA_ARGS fn, out, m, d, q, qd, qdd, loads, nloads, tau
-static int rnea_portable(RNEA_PARAMS)
-{
-    return rnea(MBD__KERNELS_PORTABLE, 0, RNEA_ARGS);
-}
-static int rnea_portable_far(RNEA_PARAMS)
-{
-    return rnea(MBD__KERNELS_PORTABLE, 1, RNEA_ARGS);
-}
-#if defined(MBD__HAVE_AVX2_SET)
-MBD__TARGET_AVX2 static int rnea_avx2(RNEA_PARAMS)
-{
-    return rnea(MBD__KERNELS_AVX2, 0, RNEA_ARGS);
-}
-MBD__TARGET_AVX2 static int rnea_avx2_far(RNEA_PARAMS)
-{
-    return rnea(MBD__KERNELS_AVX2, 1, RNEA_ARGS);
-}
-#endif
-
-static int rnea_dispatch(RNEA_PARAMS)
-{
-    const int far = m && m->nbody >= MBD__PREFETCH_MIN_BODIES;
-#if defined(MBD__HAVE_AVX2_SET)
-    if (m && m->kernels == MBD__KERNELS_AVX2)
-        return (far ? rnea_avx2_far : rnea_avx2)(RNEA_ARGS);
-#endif
-    return (far ? rnea_portable_far : rnea_portable)(RNEA_ARGS);
-}
+MBD__KERNEL_COPIES(int, rnea_dispatch, rnea, RNEA_PARAMS, RNEA_ARGS)
 
 int mbd_inverse_dynamics(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
                          const double *qdd, const mbd_load *loads, int nloads, double *tau)
