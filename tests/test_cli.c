@@ -1470,9 +1470,9 @@ static void test_man_page_covers_help(void **state)
 {
     (void)state;
     char *man = read_all("libmbd/cli/mbd.1");
-    static const char *const cmds[] = {"info", "id", "mass", "fd", "simulate"};
+    static const char *const cmds[] = {"info", "id", "mass", "fd", "simulate", "identify"};
     int checked = 0;
-    for (int k = 0; k < 5; k++) {
+    for (int k = 0; k < 6; k++) {
         char *out;
         assert_int_equal(run_tool(&out, NULL, "%s --help", cmds[k]), 0);
         for (const char *p = out; (p = strstr(p, "--")) != NULL;) {

@@ -1,7 +1,7 @@
 /*
  * cli.h - what the mbd tool's commands share: the command table, the parsed options, the
  * model loader and the CSV error reporter. Each command lives in its own file (info.c,
- * rows.c for id/mass/fd, simulate.c); options.c parses the arguments and holds the help.
+ * rows.c for id/mass/fd, simulate.c, identify.c); options.c parses the arguments and holds the help.
  */
 #ifndef MBD_CLI_H
 #define MBD_CLI_H
@@ -16,8 +16,11 @@
 
 enum { EXIT_OK = 0, EXIT_INPUT = 1, EXIT_USAGE = 2 };
 
-typedef enum command { CMD_INFO, CMD_ID, CMD_MASS, CMD_FD, CMD_SIMULATE } command;
-enum { CMD_COUNT = CMD_SIMULATE + 1 };
+typedef enum command { CMD_INFO, CMD_ID, CMD_MASS, CMD_FD, CMD_SIMULATE, CMD_IDENTIFY } command;
+enum { CMD_COUNT = CMD_IDENTIFY + 1 };
+
+/* what mbd identify fits: the measured joint forces, the base wrench, or both */
+typedef enum identify_source { FROM_TAU = 1, FROM_BASE = 2, FROM_BOTH = 3 } identify_source;
 
 /* the base wrench's reference point and axes (mbd id) */
 typedef enum wrench_ref { WRENCH_WORLD, WRENCH_ROOT, WRENCH_GIVEN } wrench_ref;
@@ -34,6 +37,13 @@ typedef struct cli_options {
     int ignore_unmatched;
     wrench_ref wrench_point, wrench_axes;
     double wrench_xyz[3];
+    int derivatives;           /* id: also dtau/dq and dtau/dqd */
+    /* identify */
+    identify_source from;
+    double sigma_tau, sigma_force, sigma_torque;   /* noise standard deviations */
+    double prior_std;          /* 0: no prior */
+    double rank_tol;           /* <= 0: the library's default */
+    const char *base_out;      /* NULL: no base-parameter file */
     /* simulate */
     const char *q0, *qd0, *tau;
     double t_end, dt, rtol, atol;
@@ -74,5 +84,6 @@ double *cli_alloc_vec(int n);
 int cmd_info(const cli_options *o);
 int cmd_rows(const cli_options *o);   /* id, mass, fd */
 int cmd_simulate(const cli_options *o);
+int cmd_identify(const cli_options *o);
 
 #endif /* MBD_CLI_H */

@@ -1,6 +1,7 @@
 /*
  * main.c - the mbd command: model summaries, inverse dynamics, mass matrices and forward
- * dynamics of URDF models over CSV trajectories, and simulation from an initial state.
+ * dynamics of URDF models over CSV trajectories, simulation from an initial state and
+ * identification of the inertial parameters from measurements.
  * Built on the public headers only.
  *
  * Exit codes: 0 success, 1 bad input (file, model, row), 2 usage. docs/cli.md has the
@@ -55,5 +56,7 @@ int main(int argc, char **argv)
         return rc;
     if (c == CMD_INFO)
         return cmd_info(&o);
+    if (c == CMD_IDENTIFY)
+        return cmd_identify(&o);
     return c == CMD_SIMULATE ? cmd_simulate(&o) : cmd_rows(&o);
 }

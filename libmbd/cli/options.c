@@ -20,6 +20,7 @@ const char cli_help_top[] =
     "  mass   the joint-space mass matrix per row\n"
     "  fd     forward dynamics: joint accelerations per row\n"
     "  simulate  integrate the motion from an initial state under given joint forces\n"
+    "  identify  the inertial parameters from measured joint forces or base wrench\n"
     "  help   help on a command (also: mbd COMMAND --help)\n"
     "\n"
     "Exit status: 0 success, 1 bad input (file, model or row), 2 usage error.\n"
@@ -85,6 +86,15 @@ static const char help_id[] =
     "                    the root body's origin, or the point X,Y,Z given in the\n"
     "                    coordinates of the chosen axes (world, or root body frame)\n"
     "\n"
+    "derivatives:\n"
+    "  --derivatives     after base.*, also dtau/dq and dtau/dqd (nv x nv each, as\n"
+    "                    mbd_inverse_dynamics_derivatives): columns dtau_dq.ROW.COL for\n"
+    "                    every DOF ROW and COL in row-major order (ROW the tau, COL the\n"
+    "                    DOF moved), then dtau_dqd.ROW.COL. Column COL of dtau_dq is the\n"
+    "                    derivative along the velocity space: for a free joint a\n"
+    "                    tangent-space perturbation (translation in parent axes, rotation\n"
+    "                    about the body's own axes), for every other joint d/dq.COL\n"
+    "\n"
     "options:\n" MODEL_OPTIONS IO_OPTIONS "  -h, --help        this help\n";
 
 static const char help_mass[] =
@@ -140,6 +150,52 @@ static const char help_simulate[] =
     "                    name no coordinate or DOF of the model (by default an error)\n"
     "  -h, --help        this help\n";
 
+static const char help_identify[] =
+    "usage: mbd identify MODEL -i DATA.csv [-o PARAMS.csv] [--from tau|base|both]\n"
+    "                    [--sigma-tau S] [--sigma-torque S] [--sigma-force S]\n"
+    "                    [--prior-std R] [--rank-tol TOL] [--base-out BASE.csv] [options]\n"
+    "\n"
+    "Identifies the inertial parameters of the model's bodies from measurements. Each row\n"
+    "of DATA.csv (columns by header name, any order, others ignored) has q.NAME, qd.NAME,\n"
+    "qdd.NAME for every DOF NAME and the measured joint forces tau.NAME (as mbd id writes\n"
+    "them, armature included: it is subtracted) and/or the measured base wrench base.tx\n"
+    "base.ty base.tz base.fx base.fy base.fz (world axes about the world origin, mbd id's\n"
+    "default). The regressor rows of every sample are stacked, the base parameters (the\n"
+    "identifiable combinations) found by QR with column pivoting, and fitted by weighted\n"
+    "least squares; then full parameters that are physical (positive mass, inertia PSD\n"
+    "with the triangle inequality), nearest the model's own among those with the same\n"
+    "base parameters. The report (base parameters with standard deviations, condition\n"
+    "number, residual, physicality) goes to standard output, or to standard error when\n"
+    "the parameters go to standard output.\n"
+    "Output: body,m,mc_x,mc_y,mc_z,I_xx,I_xy,I_xz,I_yy,I_yz,I_zz per body (mass, first\n"
+    "moment m c, inertia about the body origin in body axes).\n"
+    "\n"
+    "fit:\n"
+    "  --from tau|base|both\n"
+    "                    the measurements to fit: the joint forces (default), the base\n"
+    "                    wrench, or both\n"
+    "  --sigma-tau S     noise standard deviation of tau (default 1); rows are weighted\n"
+    "                    by 1/S^2\n"
+    "  --sigma-torque S  of base.tx, base.ty, base.tz (default 1)\n"
+    "  --sigma-force S   of base.fx, base.fy, base.fz (default 1)\n"
+    "  --prior-std R     a Gaussian prior on each base parameter: mean that of the model,\n"
+    "                    standard deviation R times its magnitude (default: no prior)\n"
+    "  --rank-tol TOL    pivots below TOL times the first are not identifiable (default\n"
+    "                    1e-9)\n"
+    "  --base-out FILE   also write the base parameters: base,value,std_dev, each named\n"
+    "                    by its independent column (BODY.m, BODY.mc_x, ..., BODY.I_zz)\n"
+    "\n"
+    "options:\n" MODEL_OPTIONS
+    "  -i, --input FILE  input CSV (required; - for standard input)\n"
+    "  -o, --output FILE output CSV (default: standard output); written to a\n"
+    "                    temporary file and renamed, so it is complete or absent\n"
+    "  --precision N     significant digits, 1..17 (default: the fewest that read back\n"
+    "                    exactly)\n"
+    "  --ignore-unmatched-columns\n"
+    "                    accept q., qd., qdd. and tau. columns that name no DOF of the\n"
+    "                    model (by default an error)\n"
+    "  -h, --help        this help\n";
+
 /* ---- options ------------------------------------------------------------------------------ */
 
 static const struct {
@@ -151,6 +207,7 @@ static const struct {
     [CMD_MASS] = {"mass", help_mass},
     [CMD_FD] = {"fd", help_fd},
     [CMD_SIMULATE] = {"simulate", help_simulate},
+    [CMD_IDENTIFY] = {"identify", help_identify},
 };
 
 const char *cli_command_name(command cmd)
@@ -249,6 +306,51 @@ static int parse_simulate_option(int argc, char **argv, int *i, cli_options *o)
     return 0;
 }
 
+/* The identify command's own options, as parse_simulate_option. */
+static int parse_identify_option(int argc, char **argv, int *i, cli_options *o)
+{
+    const char *a = argv[*i];
+    static const char *const numbers[] = {"--sigma-tau", "--sigma-torque", "--sigma-force",
+                                          "--prior-std", "--rank-tol"};
+    size_t n;
+    for (int k = 0; k < 5; k++) {
+        if ((n = long_option(a, numbers[k])) != 0) {
+            const char *v = option_value(argc, argv, i, a, n);
+            double x;
+            if (!v || csv_parse_double(v, &x) != 0)
+                return -2 - usage_error(CMD_IDENTIFY, "option '%s' needs a finite number",
+                                        numbers[k]);
+            if ((k < 3 && !(x > 0.0)) || (k >= 3 && x < 0.0))
+                return -2 - usage_error(CMD_IDENTIFY, "option '%s' must be %s", numbers[k],
+                                        k < 3 ? "positive" : "zero or positive");
+            double *dst[] = {&o->sigma_tau, &o->sigma_torque, &o->sigma_force, &o->prior_std,
+                             &o->rank_tol};
+            *dst[k] = x;
+            return 1;
+        }
+    }
+    if ((n = long_option(a, "--from")) != 0) {
+        const char *v = option_value(argc, argv, i, a, n);
+        if (v && strcmp(v, "tau") == 0)
+            o->from = FROM_TAU;
+        else if (v && strcmp(v, "base") == 0)
+            o->from = FROM_BASE;
+        else if (v && strcmp(v, "both") == 0)
+            o->from = FROM_BOTH;
+        else
+            return -2 - usage_error(CMD_IDENTIFY, "--from needs tau, base or both");
+        return 1;
+    }
+    if ((n = long_option(a, "--base-out")) != 0) {
+        const char *v = option_value(argc, argv, i, a, n);
+        if (!v || !*v)
+            return -2 - usage_error(CMD_IDENTIFY, "option '--base-out' needs a file name");
+        o->base_out = v;
+        return 1;
+    }
+    return 0;
+}
+
 /* "X,Y,Z" into p: 0, or -1 unless it is three finite numbers */
 static int parse_point(const char *v, double p[3])
 {
@@ -280,6 +382,8 @@ int cli_parse_options(command cmd, int argc, char **argv, cli_options *o)
     o->rtol = sd.rtol;
     o->atol = sd.atol;
     o->integrator = sd.integrator;
+    o->from = FROM_TAU;
+    o->sigma_tau = o->sigma_force = o->sigma_torque = 1.0;
     int io = cmd != CMD_INFO;
     int rows = cmd == CMD_ID || cmd == CMD_MASS || cmd == CMD_FD;
     int only_positional = 0;
@@ -291,7 +395,9 @@ int cli_parse_options(command cmd, int argc, char **argv, cli_options *o)
             o->model = a;
             continue;
         }
-        int so = cmd == CMD_SIMULATE ? parse_simulate_option(argc, argv, &i, o) : 0;
+        int so = cmd == CMD_SIMULATE   ? parse_simulate_option(argc, argv, &i, o)
+                 : cmd == CMD_IDENTIFY ? parse_identify_option(argc, argv, &i, o)
+                                       : 0;
         if (so < 0)
             return -2 - so;
         if (so) {
@@ -341,9 +447,11 @@ int cli_parse_options(command cmd, int argc, char **argv, cli_options *o)
             if (!v || end == v || *end != '\0' || errno || p < 1 || p > 256)
                 return usage_error(cmd, "--threads needs a whole number from 1 to 256");
             o->threads = (int)p;
-        } else if ((rows || cmd == CMD_SIMULATE) &&
+        } else if ((rows || cmd == CMD_SIMULATE || cmd == CMD_IDENTIFY) &&
                    strcmp(a, "--ignore-unmatched-columns") == 0) {
             o->ignore_unmatched = 1;
+        } else if (cmd == CMD_ID && strcmp(a, "--derivatives") == 0) {
+            o->derivatives = 1;
         } else if (cmd == CMD_ID && long_option(a, "--wrench-axes")) {
             const char *v = option_value(argc, argv, &i, a, 13);
             if (v && strcmp(v, "world") == 0)
@@ -380,7 +488,8 @@ int cli_parse_options(command cmd, int argc, char **argv, cli_options *o)
         if (!(o->rtol + o->atol > 0.0))
             return usage_error(cmd, "--rtol and --atol cannot both be 0");
     } else if (io && !o->input) {
-        return usage_error(cmd, "no input: give -i STATES.csv");
+        return usage_error(cmd, cmd == CMD_IDENTIFY ? "no input: give -i DATA.csv"
+                                                    : "no input: give -i STATES.csv");
     }
     return -1;
 }

@@ -5,11 +5,14 @@
  * a contiguous part of it, splits and parses its lines, runs the library's batch function
  * on them with a workspace of its own and formats its results into a text buffer; the
  * main thread then writes the buffers in order, so the output keeps the input's order.
- * An error stops the run at the first bad row in input order.
+ * An error stops the run at the first bad row in input order. With --derivatives, mbd id
+ * also writes dtau/dq and dtau/dqd, computed row by row in the same workers.
  */
 #include "cli.h"
 #include "names.h"
 #include "numfmt.h"
+
+#include "mbd_derivatives.h"
 
 #include <errno.h>
 #include <math.h>
@@ -45,6 +48,7 @@ typedef struct worker {
     int begin, end;            /* block rows */
     double *in[3];             /* block rows x nq (q) or nv */
     double *out, *wrench;      /* block rows x nout (id: nv) and x 6 */
+    double *deriv;             /* id --derivatives: block rows x 2 nv^2 (dtau/dq, dtau/dqd) */
     const char **t;            /* the t field of each row, as written */
     size_t *tlen;
     char **field;              /* ncol field pointers */
@@ -59,7 +63,8 @@ typedef struct worker {
 typedef struct rows_job {
     const cli_options *opt;
     mbd_model *model;
-    int nq, nv, ngroups, nout;
+    int nq, nv, ngroups, nout;  /* nout: the numbers of an output row */
+    size_t nderiv;             /* 2 nv^2 with --derivatives, else 0 */
     int *qidx;                 /* q index of DOF i (q columns are named after DOFs) */
     int *src;                  /* header column of input g * nv + i */
     signed char *col_group;    /* per header column: its input group, COL_T or COL_SKIP */
@@ -211,6 +216,7 @@ static int compute_rows(worker *W, int end)
         break;
     case CMD_INFO:
     case CMD_SIMULATE:
+    case CMD_IDENTIFY:
         break;
     }
     int done = n;
@@ -225,6 +231,19 @@ static int compute_rows(worker *W, int end)
         set_message(W, W->begin, "%s failed: %s", what_of(J->opt->cmd), mbd_last_message());
         done = 0;
     }
+    for (int k = 0; k < done && J->nderiv; k++) {
+        size_t nv = (size_t)J->nv, nq = (size_t)J->nq;
+        double *dq = W->deriv + (size_t)k * J->nderiv;
+        st = mbd_inverse_dynamics_derivatives(J->model, W->data, W->in[0] + (size_t)k * nq,
+                                              W->in[1] + (size_t)k * nv,
+                                              W->in[2] + (size_t)k * nv, NULL, 0, dq,
+                                              dq + nv * nv);
+        if (st < 0) {
+            set_message(W, W->begin + k, "inverse dynamics derivatives failed: %s",
+                        mbd_last_message());
+            done = k;
+        }
+    }
     /* a result that overflowed is an error of its row, not a number to write */
     int nout = J->opt->cmd == CMD_ID ? J->nv : J->nout;
     for (int k = 0; k < done; k++) {
@@ -234,6 +253,8 @@ static int compute_rows(worker *W, int end)
             ok = isfinite(o[i]);
         for (int i = 0; J->opt->cmd == CMD_ID && i < 6 && ok; i++)
             ok = isfinite(W->wrench[6 * (size_t)k + i]);
+        for (size_t i = 0; i < J->nderiv && ok; i++)
+            ok = isfinite(W->deriv[(size_t)k * J->nderiv + i]);
         if (!ok) {
             set_message(W, W->begin + k, "%s gave a non-finite result", what_of(J->opt->cmd));
             return W->begin + k;
@@ -272,7 +293,7 @@ static int format_rows(worker *W, int end)
     for (int r = W->begin; r < end; r++) {
         size_t k = (size_t)(r - W->begin);
         size_t tlen = J->tcol >= 0 ? W->tlen[k] : 0;
-        if (reserve(W, tlen + 2 + (size_t)(J->nout) * (NUM_FORMAT_MAX + 1)) != 0)
+        if (reserve(W, tlen + 2 + ((size_t)J->nout + J->nderiv) * (NUM_FORMAT_MAX + 1)) != 0)
             return -1;
         char *p = W->text + W->len;
         const char *sep = "";
@@ -315,6 +336,10 @@ static int format_rows(worker *W, int end)
             *p++ = ',';
             p += format(W->wrench[6 * k + (size_t)i], prec, p);
         }
+        for (size_t i = 0; i < J->nderiv; i++) {
+            *p++ = ',';
+            p += format(W->deriv[k * J->nderiv + i], prec, p);
+        }
         *p++ = '\n';
         W->len = (size_t)(p - W->text);
     }
@@ -345,6 +370,7 @@ static void job_free(rows_job *J)
             free(W->in[g]);
         free(W->out);
         free(W->wrench);
+        free(W->deriv);
         free(W->t);
         free(W->tlen);
         free(W->field);
@@ -381,12 +407,13 @@ static int job_init(rows_job *J, const cli_options *o)
     int nv = J->nv, nb = mbd_model_body_count(m);
     J->ngroups = o->cmd == CMD_MASS ? 1 : 3;
     J->nout = o->cmd == CMD_ID ? nv + 6 : o->cmd == CMD_MASS ? nv * nv : nv;
-    if (o->cmd == CMD_MASS && nv > 46340) {
-        fprintf(stderr, "mbd mass: '%s': %d DOFs, a mass matrix too large to write\n",
-                o->model, nv);
+    if ((o->cmd == CMD_MASS && nv > 46340) || (o->derivatives && nv > 16384)) {
+        fprintf(stderr, "mbd %s: '%s': %d DOFs, %s too large to write\n", cmd, o->model, nv,
+                o->cmd == CMD_MASS ? "a mass matrix" : "derivatives");
         job_free(J);
         return EXIT_INPUT;
     }
+    J->nderiv = o->derivatives ? 2 * (size_t)nv * (size_t)nv : 0;
     J->qidx = malloc((size_t)(nv > 0 ? nv : 1) * sizeof *J->qidx);
     J->src = malloc((size_t)(3 * nv + 1) * sizeof *J->src);
     if (!J->qidx || !J->src) {
@@ -525,6 +552,11 @@ static void write_header(FILE *fp, const rows_job *J)
             fprintf(fp, "%stau.%s", sep, mbd_model_dof_name(J->model, i));
         for (int k = 0; k < 6; k++, sep = ",")
             fprintf(fp, "%s%s", sep, base[k]);
+        for (int g = 0; g < 2 && J->nderiv; g++)
+            for (int i = 0; i < nv; i++)
+                for (int j = 0; j < nv; j++)
+                    fprintf(fp, ",%s.%s.%s", g == 0 ? "dtau_dq" : "dtau_dqd",
+                            mbd_model_dof_name(J->model, i), mbd_model_dof_name(J->model, j));
         break;
     }
     case CMD_MASS:
@@ -538,6 +570,7 @@ static void write_header(FILE *fp, const rows_job *J)
         break;
     case CMD_INFO:
     case CMD_SIMULATE:
+    case CMD_IDENTIFY:
         break;
     }
     fputc('\n', fp);
@@ -547,6 +580,7 @@ static void write_header(FILE *fp, const rows_job *J)
 static int workers_init(rows_job *J)
 {
     size_t ncol = J->ncol, nout = (size_t)J->nout, nv = (size_t)J->nv;
+    nout += J->nderiv;
     size_t big = ncol > nout ? ncol : nout;
     size_t rows = ((size_t)1 << 20) / (big + 1);
     rows = rows < 1 ? 1 : rows > MAX_BLOCK_ROWS ? MAX_BLOCK_ROWS : rows;
@@ -571,6 +605,11 @@ static int workers_init(rows_job *J)
             W->in[g] = calloc(rows * (g == 0 ? (size_t)J->nq : nv) + 1, sizeof(double));
         W->out = calloc(rows * (J->opt->cmd == CMD_ID ? nv : nout) + 1, sizeof(double));
         W->wrench = calloc(rows * 6, sizeof(double));
+        if (J->nderiv) {
+            W->deriv = calloc(rows * J->nderiv, sizeof(double));
+            if (!W->deriv)
+                return -1;
+        }
         W->t = calloc(rows, sizeof *W->t);
         W->tlen = calloc(rows, sizeof *W->tlen);
         W->field = calloc(ncol + 1, sizeof *W->field);
