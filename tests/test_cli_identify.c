@@ -1,0 +1,653 @@
+/*
+ * test_cli_identify.c - mbd id --derivatives and mbd identify, run as a separate process
+ * ($MBD_BUILD/mbd).
+ *
+ * The derivatives are compared bit for bit with mbd_inverse_dynamics_derivatives on the
+ * same rows (the tool writes numbers that read back exactly), threads or not. identify is
+ * fed rows that mbd id wrote for a known model (noise-free): its base parameters must be
+ * those of the model, K pi, to 1e-9 relative, with K from mbd_base_parameters of the
+ * regressor stacked here, and its physical parameters the model's own. The error paths
+ * check exit codes, FILE:LINE messages and that a failed run leaves no output.
+ */
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <setjmp.h>
+#include <cmocka.h>
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "mbd.h"
+#include "mbd_derivatives.h"
+#include "mbd_urdf.h"
+#include "testutil.h"
+
+#define PENDULUM "tests/models/double_pendulum.urdf"
+#define PANDA "tests/models/panda.urdf"
+
+static char g_tool[4096];
+
+/* ---- running the tool --------------------------------------------------------------------- */
+
+static char *read_all(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    assert_non_null(f);
+    size_t cap = 4096, len = 0, n;
+    char *s = malloc(cap);
+    assert_non_null(s);
+    while ((n = fread(s + len, 1, cap - len - 1, f)) > 0) {
+        len += n;
+        if (cap - len < 2) {
+            cap *= 2;
+            s = realloc(s, cap);
+            assert_non_null(s);
+        }
+    }
+    s[len] = '\0';
+    fclose(f);
+    return s;
+}
+
+static FILE *temp_file(char *path)
+{
+    strcpy(path, "/tmp/test_cli_identify_XXXXXX");
+    int fd = mkstemp(path);
+    assert_true(fd >= 0);
+    FILE *f = fdopen(fd, "w");
+    assert_non_null(f);
+    return f;
+}
+
+/* Runs "mbd ARGS"; stdout and stderr go to *out and *err (either may be NULL). Returns the
+ * exit code. */
+static int run_tool(char **out, char **err, const char *fmt, ...)
+{
+    char args[8192], cmd[16384], pout[64], perr[64];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(args, sizeof args, fmt, ap);
+    va_end(ap);
+    fclose(temp_file(pout));
+    fclose(temp_file(perr));
+    snprintf(cmd, sizeof cmd, "'%s' %s >%s 2>%s", g_tool, args, pout, perr);
+    int st = system(cmd);
+    assert_true(st != -1);
+    char *o = read_all(pout), *e = read_all(perr);
+    unlink(pout);
+    unlink(perr);
+    if (out)
+        *out = o;
+    else
+        free(o);
+    if (err)
+        *err = e;
+    else
+        free(e);
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+/* ---- the tool's CSV output, read independently of its reader ------------------------------ */
+
+typedef struct table {
+    int ncol, nrow;
+    char **name;
+    char **first;     /* the first field of each row, as text */
+    double *v;        /* nrow x ncol (the first field: 0 when not a number) */
+} table;
+
+static void table_free(table *t)
+{
+    for (int j = 0; j < t->ncol; j++)
+        free(t->name[j]);
+    for (int i = 0; i < t->nrow; i++)
+        free(t->first[i]);
+    free(t->name);
+    free(t->first);
+    free(t->v);
+    memset(t, 0, sizeof *t);
+}
+
+static void table_parse(const char *text, table *t)
+{
+    memset(t, 0, sizeof *t);
+    char *s = strdup(text), *save = NULL;
+    assert_non_null(s);
+    int row = -1, cap = 0;
+    for (char *line = strtok_r(s, "\n", &save); line; line = strtok_r(NULL, "\n", &save)) {
+        int n = 1;
+        for (const char *c = line; *c; c++)
+            n += *c == ',';
+        if (row < 0) {
+            t->ncol = n;
+            t->name = calloc((size_t)n, sizeof *t->name);
+            assert_non_null(t->name);
+        } else {
+            assert_int_equal(n, t->ncol);
+            if (row == cap) {
+                cap = cap ? 2 * cap : 16;
+                t->v = realloc(t->v, (size_t)cap * (size_t)t->ncol * sizeof *t->v);
+                t->first = realloc(t->first, (size_t)cap * sizeof *t->first);
+                assert_non_null(t->v);
+                assert_non_null(t->first);
+            }
+        }
+        char *f = line;
+        for (int j = 0; j < n; j++) {
+            char *comma = strchr(f, ',');
+            if (comma)
+                *comma = '\0';
+            if (row < 0) {
+                t->name[j] = strdup(f);
+            } else if (j == 0) {
+                t->first[row] = strdup(f);
+                char *end;
+                double x = strtod(f, &end);
+                t->v[row * t->ncol] = end != f && *end == '\0' ? x : 0.0;
+            } else {
+                char *end;
+                t->v[row * t->ncol + j] = strtod(f, &end);
+                assert_true(end != f && *end == '\0');
+            }
+            f = comma ? comma + 1 : f;
+        }
+        row++;
+    }
+    assert_true(row >= 0);
+    t->nrow = row;
+    free(s);
+}
+
+/* ---- models and states ---------------------------------------------------------------- */
+
+static mbd_model *load(const char *path, int floating)
+{
+    mbd_urdf_options o = mbd_urdf_default_options();
+    o.floating_base = floating;
+    o.no_mimic = 1;
+    mbd_model *m = NULL;
+    int st = mbd_urdf_load_file(path, &o, &m);
+    if (st < 0)
+        print_error("%s: %s\n", path, mbd_last_message());
+    assert_true(st >= 0);
+    return m;
+}
+
+static int q_of_dof(const mbd_model *m, int dof)
+{
+    for (int b = 0; b < mbd_model_body_count(m); b++) {
+        int a = mbd_body_dof_address(m, b), n = mbd_body_dof_count(m, b);
+        if (dof >= a && dof < a + n)
+            return mbd_body_q_address(m, b) + dof - a;
+    }
+    fail();
+    return -1;
+}
+
+typedef struct states {
+    int nrow, nv;
+    double *q, *qd, *qdd;   /* nrow x nv, q in q order */
+} states;
+
+static void states_random(states *s, const mbd_model *m, int nrow, unsigned seed)
+{
+    s->nrow = nrow;
+    s->nv = mbd_model_nv(m);
+    assert_int_equal(mbd_model_nq(m), s->nv);
+    s->q = tu_alloc(nrow * s->nv);
+    s->qd = tu_alloc(nrow * s->nv);
+    s->qdd = tu_alloc(nrow * s->nv);
+    tu_uniform_vec(&seed, s->q, nrow * s->nv, -1.2, 1.2);
+    tu_uniform_vec(&seed, s->qd, nrow * s->nv, -2.0, 2.0);
+    tu_uniform_vec(&seed, s->qdd, nrow * s->nv, -5.0, 5.0);
+}
+
+static void states_free(states *s)
+{
+    free(s->q);
+    free(s->qd);
+    free(s->qdd);
+}
+
+/* Writes the states as q., qd., qdd. columns, then the text of extra_cols (header) and
+ * extra[r] (row r, comma-first) when given. */
+static void write_states(char *path, const mbd_model *m, const states *s,
+                         const char *extra_cols, char *const *extra)
+{
+    FILE *f = temp_file(path);
+    int nv = s->nv;
+    static const char *const pre[3] = {"q.", "qd.", "qdd."};
+    for (int g = 0; g < 3; g++)
+        for (int i = 0; i < nv; i++)
+            fprintf(f, "%s%s%s", g || i ? "," : "", pre[g], mbd_model_dof_name(m, i));
+    fprintf(f, "%s\n", extra_cols ? extra_cols : "");
+    for (int r = 0; r < s->nrow; r++) {
+        for (int i = 0; i < nv; i++)
+            fprintf(f, "%s%.17g", i ? "," : "", s->q[r * nv + q_of_dof(m, i)]);
+        for (int i = 0; i < nv; i++)
+            fprintf(f, ",%.17g", s->qd[r * nv + i]);
+        for (int i = 0; i < nv; i++)
+            fprintf(f, ",%.17g", s->qdd[r * nv + i]);
+        fprintf(f, "%s\n", extra ? extra[r] : "");
+    }
+    assert_int_equal(fclose(f), 0);
+}
+
+/* ---- mbd id --derivatives ------------------------------------------------------------------ */
+
+static void derivatives_match_api(const char *path, int floating, int nrow, int threads)
+{
+    mbd_model *m = load(path, floating);
+    int nv = mbd_model_nv(m);
+    states s;
+    states_random(&s, m, nrow, 7u + (unsigned)nrow);
+    char in[64];
+    write_states(in, m, &s, NULL, NULL);
+    char *out, *err, *plain;
+    assert_int_equal(run_tool(&out, &err, "id %s --no-mimic %s -i %s --derivatives --threads %d",
+                              path, floating ? "--floating-base" : "", in, threads),
+                     0);
+    assert_int_equal(run_tool(&plain, NULL, "id %s --no-mimic %s -i %s", path,
+                              floating ? "--floating-base" : "", in),
+                     0);
+    table t, p;
+    table_parse(out, &t);
+    table_parse(plain, &p);
+    assert_int_equal(t.nrow, nrow);
+    assert_int_equal(t.ncol, nv + 6 + 2 * nv * nv);
+    /* the first nv + 6 columns are those of plain mbd id */
+    assert_int_equal(p.ncol, nv + 6);
+    for (int j = 0; j < p.ncol; j++)
+        assert_string_equal(t.name[j], p.name[j]);
+    for (int r = 0; r < nrow; r++)
+        for (int j = 0; j < p.ncol; j++)
+            assert_memory_equal(&t.v[r * t.ncol + j], &p.v[r * p.ncol + j], sizeof(double));
+    /* names: dtau_dq.ROW.COL row-major, then dtau_dqd */
+    char name[512];
+    for (int g = 0; g < 2; g++)
+        for (int i = 0; i < nv; i++)
+            for (int j = 0; j < nv; j++) {
+                snprintf(name, sizeof name, "%s.%s.%s", g ? "dtau_dqd" : "dtau_dq",
+                         mbd_model_dof_name(m, i), mbd_model_dof_name(m, j));
+                assert_string_equal(t.name[nv + 6 + g * nv * nv + i * nv + j], name);
+            }
+    mbd_data *d = mbd_data_create(m);
+    double *q = tu_alloc(nv), *dq = tu_alloc(nv * nv), *dqd = tu_alloc(nv * nv);
+    for (int r = 0; r < nrow; r++) {
+        memcpy(q, s.q + r * nv, (size_t)nv * sizeof *q);
+        assert_true(mbd_inverse_dynamics_derivatives(m, d, q, s.qd + r * nv, s.qdd + r * nv,
+                                                     NULL, 0, dq, dqd) >= 0);
+        const double *row = t.v + r * t.ncol + nv + 6;
+        for (int k = 0; k < nv * nv; k++) {
+            if (memcmp(&row[k], &dq[k], sizeof(double)) != 0 ||
+                memcmp(&row[nv * nv + k], &dqd[k], sizeof(double)) != 0)
+                print_error("%s row %d entry %d: %.17g %.17g vs %.17g %.17g\n", path, r, k,
+                            row[k], row[nv * nv + k], dq[k], dqd[k]);
+            assert_memory_equal(&row[k], &dq[k], sizeof(double));
+            assert_memory_equal(&row[nv * nv + k], &dqd[k], sizeof(double));
+        }
+    }
+    free(q);
+    free(dq);
+    free(dqd);
+    mbd_data_free(d);
+    table_free(&t);
+    table_free(&p);
+    free(out);
+    free(err);
+    free(plain);
+    unlink(in);
+    states_free(&s);
+    mbd_model_free(m);
+}
+
+static void test_id_derivatives_match_api(void **state)
+{
+    (void)state;
+    derivatives_match_api(PENDULUM, 0, 5, 1);
+    derivatives_match_api(PANDA, 0, 20, 1);
+    derivatives_match_api(PANDA, 1, 20, 1);
+    /* enough rows for several workers: the order and the numbers stay */
+    derivatives_match_api(PENDULUM, 1, 900, 3);
+}
+
+static void test_id_derivatives_help_and_usage(void **state)
+{
+    (void)state;
+    char *out;
+    assert_int_equal(run_tool(&out, NULL, "id --help"), 0);
+    assert_non_null(strstr(out, "--derivatives"));
+    assert_non_null(strstr(out, "dtau_dq.ROW.COL"));
+    assert_non_null(strstr(out, "tangent-space"));
+    free(out);
+    char in[64];
+    FILE *f = temp_file(in);
+    fprintf(f, "q.joint1,q.joint2\n0,0\n");
+    fclose(f);
+    char *err;
+    assert_int_equal(run_tool(NULL, &err, "mass " PENDULUM " -i %s --derivatives", in), 2);
+    assert_non_null(strstr(err, "unknown option '--derivatives'"));
+    free(err);
+    unlink(in);
+}
+
+/* ---- mbd identify ---------------------------------------------------------------------------- */
+
+/* Rows of mbd id for states s (all of its columns after a comma each). */
+static char **id_rows(const char *path, int floating, const mbd_model *m, const states *s,
+                      char **header)
+{
+    char in[64];
+    write_states(in, m, s, NULL, NULL);
+    char *out;
+    assert_int_equal(run_tool(&out, NULL, "id %s --no-mimic %s -i %s", path,
+                              floating ? "--floating-base" : "", in),
+                     0);
+    unlink(in);
+    char **rows = calloc((size_t)s->nrow, sizeof *rows), *save = NULL;
+    assert_non_null(rows);
+    int r = -1;
+    for (char *line = strtok_r(out, "\n", &save); line; line = strtok_r(NULL, "\n", &save)) {
+        size_t n = strlen(line);
+        char *x = malloc(n + 2);
+        assert_non_null(x);
+        x[0] = ',';
+        memcpy(x + 1, line, n + 1);
+        if (r < 0)
+            *header = x;
+        else
+            rows[r] = x;
+        r++;
+    }
+    assert_int_equal(r, s->nrow);
+    free(out);
+    return rows;
+}
+
+static void free_rows(char **rows, int n)
+{
+    for (int r = 0; r < n; r++)
+        free(rows[r]);
+    free(rows);
+}
+
+/* The identification of `from` (tau, base, both) from noise-free rows recovers K pi. */
+static void identify_recovers(const char *path, int floating, const char *from, int nrow,
+                              const char *extra_options)
+{
+    mbd_model *m = load(path, floating);
+    int nv = mbd_model_nv(m), nb = mbd_model_body_count(m), cols = 10 * nb;
+    states s;
+    states_random(&s, m, nrow, 1234u + (unsigned)nv);
+    char *header;
+    char **rows = id_rows(path, floating, m, &s, &header);
+    char data[64], params[64], base[64];
+    write_states(data, m, &s, header, rows);
+    fclose(temp_file(params));
+    fclose(temp_file(base));
+    char *out, *err;
+    int rc = run_tool(&out, &err, "identify %s --no-mimic %s -i %s -o %s --base-out %s "
+                                  "--from %s %s",
+                      path, floating ? "--floating-base" : "", data, params, base, from,
+                      extra_options);
+    if (rc != 0)
+        print_error("%s", err);
+    assert_int_equal(rc, 0);
+    assert_non_null(strstr(out, "physical: yes"));
+    assert_non_null(strstr(out, "base parameters: "));
+
+    /* the same stack here: per sample its tau rows, then its base-wrench rows */
+    int use_tau = strcmp(from, "base") != 0, use_base = strcmp(from, "tau") != 0;
+    int per = (use_tau ? nv : 0) + (use_base ? 6 : 0);
+    double *W = tu_alloc(nrow * per * cols), *Y = tu_alloc(nv * cols), *Yb = tu_alloc(6 * cols);
+    mbd_data *d = mbd_data_create(m);
+    for (int r = 0; r < nrow; r++) {
+        assert_true(mbd_regressor(m, d, s.q + r * nv, s.qd + r * nv, s.qdd + r * nv, Y, Yb) >=
+                    0);
+        double *at = W + (size_t)r * (size_t)per * (size_t)cols;
+        if (use_tau) {
+            memcpy(at, Y, (size_t)(nv * cols) * sizeof *Y);
+            at += nv * cols;
+        }
+        if (use_base)
+            memcpy(at, Yb, (size_t)(6 * cols) * sizeof *Yb);
+    }
+    int rank = 0, *independent = calloc((size_t)cols, sizeof *independent);
+    double *K = tu_alloc(cols * cols), *pi = tu_alloc(cols);
+    assert_non_null(independent);
+    assert_true(mbd_base_parameters(W, nrow * per, cols, 0.0, &rank, independent, K) >= 0);
+    assert_true(rank > 0);
+    assert_true(mbd_model_parameters(m, pi) >= 0);
+
+    char *btext = read_all(base);
+    table bt;
+    table_parse(btext, &bt);
+    assert_int_equal(bt.ncol, 3);
+    assert_int_equal(bt.nrow, rank);
+    double *beta = tu_alloc(rank), *got = tu_alloc(rank);
+    for (int k = 0; k < rank; k++) {
+        char name[512];
+        snprintf(name, sizeof name, "%s.%s", mbd_body_name(m, independent[k] / 10),
+                 (const char *const[]){"m", "mc_x", "mc_y", "mc_z", "I_xx", "I_xy", "I_xz",
+                                       "I_yy", "I_yz", "I_zz"}[independent[k] % 10]);
+        assert_string_equal(bt.first[k], name);
+        for (int j = 0; j < cols; j++)
+            beta[k] += K[(size_t)k * (size_t)cols + (size_t)j] * pi[j];
+        got[k] = bt.v[k * 3 + 1];
+    }
+    double big = 0.0;
+    for (int k = 0; k < rank; k++)
+        big = fabs(beta[k]) > big ? fabs(beta[k]) : big;
+    /* each base parameter to 1e-9 of itself; those that are zero up to rounding (a
+     * symmetric body's first moment) to 1e-12 of the largest */
+    for (int k = 0; k < rank; k++) {
+        double e = fabs(got[k] - beta[k]), tol = 1e-9 * fabs(beta[k]) + 1e-12 * big;
+        if (e > tol)
+            print_error("%s --from %s: base parameter %s: %.17g, model %.17g\n", path, from,
+                        bt.first[k], got[k], beta[k]);
+        assert_true(e <= tol);
+    }
+    /* the physical parameters nearest the model's among those with these base parameters
+     * are the model's own */
+    char *ptext = read_all(params);
+    table pt;
+    table_parse(ptext, &pt);
+    assert_int_equal(pt.nrow, nb);
+    assert_int_equal(pt.ncol, 11);
+    assert_string_equal(pt.name[1], "m");
+    assert_string_equal(pt.name[10], "I_zz");
+    for (int b = 0; b < nb; b++) {
+        assert_string_equal(pt.first[b], mbd_body_name(m, b));
+        double scale = fabs(pi[10 * b]) + 1e-6;
+        for (int k = 0; k < 10; k++) {
+            double e = fabs(pt.v[b * 11 + 1 + k] - pi[10 * b + k]);
+            if (e > 1e-8 * scale)
+                print_error("%s body %d param %d: %.17g vs %.17g\n", path, b, k,
+                            pt.v[b * 11 + 1 + k], pi[10 * b + k]);
+            assert_true(e <= 1e-8 * scale);
+        }
+    }
+    table_free(&bt);
+    table_free(&pt);
+    free(btext);
+    free(ptext);
+    free(beta);
+    free(got);
+    free(K);
+    free(pi);
+    free(independent);
+    free(W);
+    free(Y);
+    free(Yb);
+    mbd_data_free(d);
+    free(out);
+    free(err);
+    unlink(data);
+    unlink(params);
+    unlink(base);
+    free(header);
+    free_rows(rows, nrow);
+    states_free(&s);
+    mbd_model_free(m);
+}
+
+static void test_identify_panda_from_tau(void **state)
+{
+    (void)state;
+    identify_recovers(PANDA, 0, "tau", 60, "");
+}
+
+static void test_identify_panda_from_base_and_both(void **state)
+{
+    (void)state;
+    identify_recovers(PANDA, 0, "base", 60, "--sigma-force 2 --sigma-torque 0.5");
+    identify_recovers(PANDA, 0, "both", 40, "--sigma-tau 0.1");
+}
+
+static void test_identify_floating_pendulum(void **state)
+{
+    (void)state;
+    identify_recovers(PENDULUM, 1, "base", 30, "");
+    identify_recovers(PENDULUM, 1, "both", 30, "--precision 17");
+}
+
+static void test_identify_report_to_stderr_and_prior(void **state)
+{
+    (void)state;
+    mbd_model *m = load(PENDULUM, 0);
+    states s;
+    states_random(&s, m, 20, 5u);
+    char *header;
+    char **rows = id_rows(PENDULUM, 0, m, &s, &header);
+    char data[64];
+    write_states(data, m, &s, header, rows);
+    char *out, *err;
+    assert_int_equal(run_tool(&out, &err, "identify " PENDULUM " -i %s --prior-std 0.1", data),
+                     0);
+    /* the parameters on standard output, the report on standard error */
+    assert_true(strncmp(out, "body,m,mc_x,mc_y,mc_z,I_xx,I_xy,I_xz,I_yy,I_yz,I_zz\n", 52) == 0);
+    assert_non_null(strstr(err, "condition number"));
+    assert_non_null(strstr(err, "physical: yes"));
+    free(out);
+    free(err);
+    unlink(data);
+    free(header);
+    free_rows(rows, s.nrow);
+    states_free(&s);
+    mbd_model_free(m);
+}
+
+/* A one-link URDF whose joint turns about the vertical: at rest nothing excites it. */
+static void write_vertical_urdf(char *path)
+{
+    FILE *f = temp_file(path);
+    fprintf(f, "<robot name=\"spin\">\n"
+               "  <link name=\"ground\"/>\n"
+               "  <link name=\"arm\"><inertial><origin xyz=\"0.1 0 0\"/><mass value=\"2\"/>\n"
+               "    <inertia ixx=\"0.01\" ixy=\"0\" ixz=\"0\" iyy=\"0.02\" iyz=\"0\" "
+               "izz=\"0.03\"/></inertial></link>\n"
+               "  <joint name=\"spin\" type=\"continuous\"><parent link=\"ground\"/>\n"
+               "    <child link=\"arm\"/><axis xyz=\"0 0 1\"/></joint>\n"
+               "</robot>\n");
+    assert_int_equal(fclose(f), 0);
+}
+
+static int identify_text(const char *model, const char *text, char **err, const char *opts)
+{
+    char in[64], outp[64];
+    FILE *f = temp_file(in);
+    fputs(text, f);
+    fclose(f);
+    strcpy(outp, in);
+    strcat(outp, ".out");
+    int rc = run_tool(NULL, err, "identify %s -i %s -o %s %s", model, in, outp, opts);
+    /* a failed run leaves no output */
+    if (rc != 0)
+        assert_true(access(outp, F_OK) != 0);
+    unlink(outp);
+    unlink(in);
+    return rc;
+}
+
+static void expect_error(const char *model, const char *text, const char *opts, int code,
+                         const char *message)
+{
+    char *err;
+    int rc = identify_text(model, text, &err, opts);
+    if (rc != code || !strstr(err, message))
+        print_error("expected %d '%s', got %d: %s\n", code, message, rc, err);
+    assert_int_equal(rc, code);
+    assert_non_null(strstr(err, message));
+    free(err);
+}
+
+#define HEAD "q.joint1,q.joint2,qd.joint1,qd.joint2,qdd.joint1,qdd.joint2"
+
+static void test_identify_errors(void **state)
+{
+    (void)state;
+    expect_error(PENDULUM, HEAD ",tau.joint1\n0.1,0.2,0.3,0.4,0.5,0.6,1\n", "", 1,
+                 "missing column 'tau.joint2'");
+    expect_error(PENDULUM, HEAD ",tau.joint1,tau.joint2\n0.1,0.2,0.3,0.4,0.5,0.6,1,2\n",
+                 "--from base", 1, "missing column 'base.tx'");
+    expect_error(PENDULUM, "q.joint1,qd.joint1,qd.joint2,qdd.joint1,qdd.joint2\n", "", 1,
+                 "missing column 'q.joint2'");
+    expect_error(PENDULUM,
+                 HEAD ",tau.joint1,tau.joint2\n0.1,0.2,0.3,0.4,0.5,0.6,1,2\n"
+                      "0.1,0.2,abc,0.4,0.5,0.6,1,2\n",
+                 "", 1, ":3: column 'qd.joint1': 'abc' is not a finite number");
+    expect_error(PENDULUM, HEAD ",tau.joint1,tau.joint2\n0.1,0.2,0.3,0.4,0.5,0.6,1,1e999\n",
+                 "", 1, ":2: column 'tau.joint2': '1e999' is not a finite number");
+    expect_error(PENDULUM, HEAD ",tau.joint1,tau.joint2\n0.1,0.2,0.3,0.4,0.5,0.6,1\n", "", 1,
+                 ":2: 7 fields, but the header has 8");
+    expect_error(PENDULUM, HEAD ",tau.joint1,tau.joint2\n", "", 1, "no data rows");
+    expect_error(PENDULUM, "", "", 1, "no header line");
+    expect_error(PENDULUM, HEAD ",tau.joint1,tau.joint2,tau.joint3\n", "", 1,
+                 "'tau.joint3'");
+    /* a singular regressor: a vertical axis at rest */
+    char urdf[64];
+    write_vertical_urdf(urdf);
+    expect_error(urdf, "q.spin,qd.spin,qdd.spin,tau.spin\n0,0,0,0\n0.5,0,0,0\n", "", 1,
+                 "the regressor is zero");
+    unlink(urdf);
+    /* usage */
+    expect_error(PENDULUM, HEAD "\n", "--from wrench", 2, "--from needs tau, base or both");
+    expect_error(PENDULUM, HEAD "\n", "--sigma-tau 0", 2, "'--sigma-tau' must be positive");
+    expect_error(PENDULUM, HEAD "\n", "--sigma-force x", 2,
+                 "'--sigma-force' needs a finite number");
+    expect_error(PENDULUM, HEAD "\n", "--prior-std -1", 2, "'--prior-std' must be zero");
+    char *err;
+    assert_int_equal(run_tool(NULL, &err, "identify " PENDULUM), 2);
+    assert_non_null(strstr(err, "no input: give -i DATA.csv"));
+    free(err);
+    assert_int_equal(run_tool(NULL, &err, "identify " PENDULUM " -i /nonexistent/x.csv"), 1);
+    assert_non_null(strstr(err, "cannot open '/nonexistent/x.csv'"));
+    free(err);
+}
+
+int main(void)
+{
+    const char *b = getenv("MBD_BUILD");
+    snprintf(g_tool, sizeof g_tool, "%s/mbd", b && *b ? b : "build");
+    if (access(g_tool, X_OK) != 0) {
+        fprintf(stderr, "test_cli_identify: %s is not built (set MBD_BUILD)\n", g_tool);
+        return 1;
+    }
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_id_derivatives_match_api),
+        cmocka_unit_test(test_id_derivatives_help_and_usage),
+        cmocka_unit_test(test_identify_panda_from_tau),
+        cmocka_unit_test(test_identify_panda_from_base_and_both),
+        cmocka_unit_test(test_identify_floating_pendulum),
+        cmocka_unit_test(test_identify_report_to_stderr_and_prior),
+        cmocka_unit_test(test_identify_errors),
+    };
+    int fails = cmocka_run_group_tests(tests, NULL, NULL);
+    tu_print_margins();
+    return fails;
+}
