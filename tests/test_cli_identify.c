@@ -542,6 +542,97 @@ static void test_identify_report_to_stderr_and_prior(void **state)
     mbd_model_free(m);
 }
 
+/* Noisy joint forces (Gaussian, standard deviation sigma, fixed seed): told the noise, the
+ * fit's weighted residual RMS (in units of tau: the weights are normalised) is about sigma
+ * and every base parameter lies within 5 of its standard
+ * deviations of the model's (a check of the standard deviations the tool reports). */
+static void test_identify_noise_within_std_dev(void **state)
+{
+    (void)state;
+    const double sigma = 0.02;
+    mbd_model *m = load(PANDA, 0);
+    int nv = mbd_model_nv(m), nb = mbd_model_body_count(m), cols = 10 * nb, nrow = 300;
+    states s;
+    states_random(&s, m, nrow, 4242u);
+    mbd_data *d = mbd_data_create(m);
+    double *tau = tu_alloc(nv), *Y = tu_alloc(nv * cols), *W = tu_alloc(nrow * nv * cols);
+    char **extra = calloc((size_t)nrow, sizeof *extra);
+    assert_non_null(extra);
+    unsigned seed = 77;
+    for (int r = 0; r < nrow; r++) {
+        assert_true(mbd_inverse_dynamics(m, d, s.q + r * nv, s.qd + r * nv, s.qdd + r * nv,
+                                         NULL, 0, tau) >= 0);
+        assert_true(mbd_regressor(m, d, s.q + r * nv, s.qd + r * nv, s.qdd + r * nv, Y, NULL) >=
+                    0);
+        memcpy(W + (size_t)r * (size_t)(nv * cols), Y, (size_t)(nv * cols) * sizeof *Y);
+        extra[r] = malloc((size_t)nv * 32 + 1);
+        assert_non_null(extra[r]);
+        char *p = extra[r];
+        for (int i = 0; i < nv; i++) {
+            /* Box-Muller */
+            double u1 = tu_uniform(&seed, 1e-12, 1.0), u2 = tu_uniform(&seed, 0.0, 1.0);
+            double noise = sigma * sqrt(-2.0 * log(u1)) * cos(6.283185307179586 * u2);
+            p += sprintf(p, ",%.17g", tau[i] + noise);
+        }
+    }
+    char header[4096], *h = header;
+    for (int i = 0; i < nv; i++)
+        h += sprintf(h, ",tau.%s", mbd_model_dof_name(m, i));
+    char data[64], base[64];
+    write_states(data, m, &s, header, extra);
+    fclose(temp_file(base));
+    char *out, *err;
+    assert_int_equal(run_tool(&out, &err, "identify " PANDA " --no-mimic -i %s -o /dev/null "
+                                          "--base-out %s --sigma-tau %g",
+                              data, base, sigma),
+                     0);
+    const char *rms = strstr(out, "weighted residual RMS: ");
+    assert_non_null(rms);
+    double x = strtod(rms + 23, NULL);
+    if (!(x > 0.9 * sigma && x < 1.1 * sigma))
+        print_error("weighted residual RMS %g, expected about %g\n", x, sigma);
+    assert_true(x > 0.9 * sigma && x < 1.1 * sigma);
+    int rank = 0, *independent = calloc((size_t)cols, sizeof *independent);
+    double *K = tu_alloc(cols * cols), *pi = tu_alloc(cols);
+    assert_non_null(independent);
+    assert_true(mbd_base_parameters(W, nrow * nv, cols, 0.0, &rank, independent, K) >= 0);
+    assert_true(mbd_model_parameters(m, pi) >= 0);
+    char *btext = read_all(base);
+    table bt;
+    table_parse(btext, &bt);
+    assert_int_equal(bt.nrow, rank);
+    double worst = 0.0;
+    for (int k = 0; k < rank; k++) {
+        double beta = 0.0;
+        for (int j = 0; j < cols; j++)
+            beta += K[(size_t)k * (size_t)cols + (size_t)j] * pi[j];
+        double z = fabs(bt.v[k * 3 + 1] - beta) / bt.v[k * 3 + 2];
+        worst = z > worst ? z : worst;
+        assert_true(bt.v[k * 3 + 2] > 0.0);
+    }
+    if (!(worst < 5.0))
+        print_error("a base parameter is %g standard deviations off\n", worst);
+    assert_true(worst < 5.0);
+    /* and the noise is visible: not all within a tiny fraction of a deviation */
+    assert_true(worst > 0.5);
+    table_free(&bt);
+    free(btext);
+    free(K);
+    free(pi);
+    free(independent);
+    free(out);
+    free(err);
+    unlink(data);
+    unlink(base);
+    free_rows(extra, nrow);
+    free(tau);
+    free(Y);
+    free(W);
+    mbd_data_free(d);
+    states_free(&s);
+    mbd_model_free(m);
+}
+
 /* A one-link URDF whose joint turns about the vertical: at rest nothing excites it. */
 static void write_vertical_urdf(char *path)
 {
@@ -645,6 +736,7 @@ int main(void)
         cmocka_unit_test(test_identify_panda_from_base_and_both),
         cmocka_unit_test(test_identify_floating_pendulum),
         cmocka_unit_test(test_identify_report_to_stderr_and_prior),
+        cmocka_unit_test(test_identify_noise_within_std_dev),
         cmocka_unit_test(test_identify_errors),
     };
     int fails = cmocka_run_group_tests(tests, NULL, NULL);
