@@ -633,6 +633,61 @@ static void test_identify_noise_within_std_dev(void **state)
     mbd_model_free(m);
 }
 
+/* Joint forces of the wrong sign: no physical parameters fit them. The tool says so (report
+ * and a warning), exits 0 and writes the nearest physical parameters. */
+static void test_identify_not_physical(void **state)
+{
+    (void)state;
+    mbd_model *m = load(PENDULUM, 0);
+    int nv = mbd_model_nv(m), nb = mbd_model_body_count(m);
+    states s;
+    states_random(&s, m, 30, 9u);
+    mbd_data *d = mbd_data_create(m);
+    double *tau = tu_alloc(nv);
+    char **extra = calloc((size_t)s.nrow, sizeof *extra);
+    assert_non_null(extra);
+    for (int r = 0; r < s.nrow; r++) {
+        assert_true(mbd_inverse_dynamics(m, d, s.q + r * nv, s.qd + r * nv, s.qdd + r * nv,
+                                         NULL, 0, tau) >= 0);
+        extra[r] = malloc((size_t)nv * 32 + 1);
+        assert_non_null(extra[r]);
+        char *p = extra[r];
+        for (int i = 0; i < nv; i++)
+            p += sprintf(p, ",%.17g", -tau[i]);
+    }
+    char data[64], params[64];
+    write_states(data, m, &s, ",tau.joint1,tau.joint2", extra);
+    fclose(temp_file(params));
+    char *out, *err;
+    assert_int_equal(run_tool(&out, &err, "identify " PENDULUM " -i %s -o %s", data, params),
+                     0);
+    assert_non_null(strstr(out, "physical: no: "));
+    assert_non_null(strstr(err, "warning: the least-squares parameters are not physical"));
+    char *ptext = read_all(params);
+    table pt;
+    table_parse(ptext, &pt);
+    assert_int_equal(pt.nrow, nb);
+    double *pi = tu_alloc(10 * nb), min_eig = 0.0;
+    for (int b = 0; b < nb; b++)
+        for (int k = 0; k < 10; k++)
+            pi[10 * b + k] = pt.v[b * 11 + 1 + k];
+    int body = -2;
+    assert_true(mbd_pseudo_inertia_min_eigenvalue(pi, nb, &min_eig, &body) >= 0);
+    assert_true(min_eig >= -1e-12);
+    table_free(&pt);
+    free(ptext);
+    free(pi);
+    free(out);
+    free(err);
+    unlink(data);
+    unlink(params);
+    free_rows(extra, s.nrow);
+    free(tau);
+    mbd_data_free(d);
+    states_free(&s);
+    mbd_model_free(m);
+}
+
 /* A one-link URDF whose joint turns about the vertical: at rest nothing excites it. */
 static void write_vertical_urdf(char *path)
 {
@@ -737,6 +792,7 @@ int main(void)
         cmocka_unit_test(test_identify_floating_pendulum),
         cmocka_unit_test(test_identify_report_to_stderr_and_prior),
         cmocka_unit_test(test_identify_noise_within_std_dev),
+        cmocka_unit_test(test_identify_not_physical),
         cmocka_unit_test(test_identify_errors),
     };
     int fails = cmocka_run_group_tests(tests, NULL, NULL);

@@ -441,6 +441,9 @@ int cmd_identify(const cli_options *o)
     int to_stdout = !o->output || strcmp(o->output, "-") == 0;
     print_report(to_stdout ? stderr : stdout, m, o, samples, &s, independent, K, beta, &rep,
                  st);
+    if (!rep.physical && !to_stdout)
+        fprintf(stderr, "mbd identify: warning: the least-squares parameters are not physical; "
+                        "'%s' has the nearest physical ones (see the report)\n", o->output);
     if (o->base_out &&
         write_base(o->base_out, m, independent, beta, std_dev, rank, o->precision) != 0)
         goto free_all;
