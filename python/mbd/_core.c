@@ -155,13 +155,14 @@ static PyObject *const *interned_names(const char *const *names, int n)
 
 /* Fills vals[0..n) from the positional arguments, then the keywords; None counts as absent.
  * The first nreq parameters are required. */
-static int parse_args(const char *fname, PyObject *const *args, Py_ssize_t nargs,
-                      PyObject *kwnames, const char *const *names, int n, int nreq,
-                      PyObject **vals)
+/* The parameters after the first npos are keyword-only. */
+static int parse_args_pos(const char *fname, PyObject *const *args, Py_ssize_t nargs,
+                          PyObject *kwnames, const char *const *names, int n, int npos,
+                          int nreq, PyObject **vals)
 {
-    if (nargs > n) {
+    if (nargs > npos) {
         PyErr_Format(PyExc_TypeError, "%s() takes at most %d positional arguments (%zd given)",
-                     fname, n, nargs);
+                     fname, npos, nargs);
         return -1;
     }
     for (int i = 0; i < n; i++)
@@ -203,6 +204,9 @@ static int parse_args(const char *fname, PyObject *const *args, Py_ssize_t nargs
         }
     return 0;
 }
+
+#define parse_args(fname, args, nargs, kwnames, names, n, nreq, vals)                         \
+    parse_args_pos(fname, args, nargs, kwnames, names, n, n, nreq, vals)
 
 /* ---- array inputs ------------------------------------------------------------------------- */
 
@@ -592,6 +596,8 @@ typedef struct ModelObject {
     PyThread_type_lock lock;   /* held by the call that uses the workspace */
     unsigned long owner;       /* thread ident of its holder, 0 when free */
     int nq, nv, nbody;
+    mbd_data **pool;    /* workspaces of the threads of a batch: pool[0] is d */
+    int npool;
 } ModelObject;
 
 static PyTypeObject ModelType;
@@ -616,6 +622,9 @@ static void Model_dealloc(ModelObject *self)
 {
     if (self->lock)
         PyThread_free_lock(self->lock);
+    for (int i = 1; i < self->npool; i++)
+        mbd_data_free(self->pool[i]);
+    PyMem_Free(self->pool);
     mbd_data_free(self->d);
     mbd_model_free(self->m);
     Py_TYPE(self)->tp_free((PyObject *)self);
@@ -1141,12 +1150,167 @@ static int state_overlap(PyArrayObject *out, state_args *s)
     return out_check_overlap(out, all, 3, &s->loads);
 }
 
+/* ---- batches through the library's mbd_*_batch functions ---------------------------------- */
+
+enum batch_kind { BK_ID, BK_BIAS, BK_MASS, BK_FD, BK_BASE };
+
+/* threads=: 1 (default) runs on the calling thread with the model's workspace. */
+static int get_threads(PyObject *obj, int *threads)
+{
+    *threads = 1;
+    if (!obj)
+        return 0;
+    if (get_int(obj, "threads", threads))
+        return -1;
+    if (*threads < 1 || *threads > 256) {
+        PyErr_Format(PyExc_ValueError, "threads must be in 1..256; got %d", *threads);
+        return -1;
+    }
+    return 0;
+}
+
+/* The rows of every state for the batch functions, which take one row per state: a batched
+ * input as it is, a shared one repeated N times into *buf (zeros when absent and zero is
+ * set, NULL when absent otherwise). -1 with MemoryError. */
+static int batch_rows(const vin *v, npy_intp N, npy_intp len, int zero, const double **rows,
+                      double **buf)
+{
+    *buf = NULL;
+    *rows = NULL;
+    if (v->p && v->batched) {
+        *rows = v->p;
+        return 0;
+    }
+    if (!v->p && !zero)
+        return 0;
+    *buf = PyMem_Malloc((size_t)(N * len > 0 ? N * len : 1) * sizeof **buf);
+    if (!*buf) {
+        PyErr_NoMemory();
+        return -1;
+    }
+    for (npy_intp k = 0; k < N; k++)
+        if (v->p)
+            memcpy(*buf + k * len, v->p, (size_t)len * sizeof **buf);
+        else
+            memset(*buf + k * len, 0, (size_t)len * sizeof **buf);
+    *rows = *buf;
+    return 0;
+}
+
+static int batch_load_rows(const lin *l, npy_intp N, const mbd_load **rows, mbd_load **buf)
+{
+    *buf = NULL;
+    *rows = l->p;
+    if (!l->p || l->batched)
+        return 0;
+    *buf = PyMem_Malloc((size_t)(N * l->count) * sizeof **buf);
+    if (!*buf) {
+        PyErr_NoMemory();
+        return -1;
+    }
+    for (npy_intp k = 0; k < N; k++)
+        memcpy(*buf + k * l->count, l->p, (size_t)l->count * sizeof **buf);
+    *rows = *buf;
+    return 0;
+}
+
+/* The model's workspaces for a batch of `threads` (made on first use, kept). */
+static mbd_data **model_pool(ModelObject *self, mbd_data *d, int threads)
+{
+    if (self->npool < threads) {
+        mbd_data **p = PyMem_Realloc(self->pool, (size_t)threads * sizeof *p);
+        if (!p) {
+            PyErr_NoMemory();
+            return NULL;
+        }
+        self->pool = p;
+        if (self->npool == 0)
+            self->pool[self->npool++] = d;
+        while (self->npool < threads) {
+            if (!(self->pool[self->npool] = mbd_data_create(self->m))) {
+                raise_status(MBD_ERR_NOMEM, "creating the workspaces of a batch");
+                return NULL;
+            }
+            self->npool++;
+        }
+    }
+    return self->pool;
+}
+
+/* One mbd_*_batch call over the states of s (s->batched), results into out (and wrench for
+ * BK_BASE, about point, which is shared); the first failing state's error is raised (the
+ * library's message starts "state K: "). 0 on success. */
+static int batch_call(ModelObject *self, mbd_data *d, int threads, enum batch_kind kind,
+                      state_args *s, double *out, double *wrench, const double *point)
+{
+    if (s->N > 2147483647) {
+        PyErr_SetString(PyExc_ValueError, "a batch has at most 2^31 - 1 states");
+        return -1;
+    }
+    const int n = (int)s->N;
+    const double *q, *qd = NULL, *x = NULL;
+    const mbd_load *loads = NULL;
+    double *bq = NULL, *bqd = NULL, *bx = NULL;
+    mbd_load *bl = NULL;
+    int rc = -1;
+    if (batch_rows(&s->q, s->N, self->nq, 0, &q, &bq) ||
+        batch_rows(&s->qd, s->N, self->nv, 0, &qd, &bqd) ||
+        batch_rows(&s->x, s->N, self->nv, kind == BK_FD, &x, &bx) ||
+        batch_load_rows(&s->loads, s->N, &loads, &bl))
+        goto done;
+    /* the pool changes only under the workspace lock, with the GIL, before it is let go */
+    held hold;
+    if (model_hold(self, 0, &hold) < 0)
+        goto done;
+    mbd_data **pool = model_pool(self, d, threads);
+    if (!pool) {
+        model_release(&hold);
+        goto done;
+    }
+    if (n >= GIL_RELEASE_MIN_STATES)
+        hold.saved = PyEval_SaveThread();
+    mbd_batch b = {threads, pool, -1};
+    const int nl = s->loads.count;
+    mbd_wrench_frame frame = {MBD_WORLD, point, MBD_WORLD};
+    int st;
+    switch (kind) {
+    case BK_ID:
+        st = mbd_inverse_dynamics_batch(self->m, &b, n, q, qd, x, loads, nl, out);
+        break;
+    case BK_BIAS:
+        st = mbd_bias_forces_batch(self->m, &b, n, q, qd, out);
+        break;
+    case BK_MASS:
+        st = mbd_mass_matrix_batch(self->m, &b, n, q, out);
+        break;
+    case BK_FD:
+        st = mbd_forward_dynamics_batch(self->m, &b, n, q, qd, x, loads, nl, out);
+        break;
+    default:
+        st = mbd_base_wrench_batch(self->m, &b, n, q, qd, x, loads, nl, &frame, NULL, wrench);
+        break;
+    }
+    model_release(&hold);
+    if (st < 0)
+        raise_status(st, NULL);
+    else
+        rc = st > 0 ? warn_status(NULL) : 0;
+done:
+    PyMem_Free(bq);
+    PyMem_Free(bqd);
+    PyMem_Free(bx);
+    PyMem_Free(bl);
+    return rc;
+}
+
 static PyObject *Model_inverse_dynamics(ModelObject *self, PyObject *const *args,
                                         Py_ssize_t nargs, PyObject *kwnames)
 {
-    static const char *const names[] = {"q", "qd", "qdd", "loads", "out"};
-    PyObject *a[5];
-    if (parse_args("inverse_dynamics", args, nargs, kwnames, names, 5, 1, a))
+    static const char *const names[] = {"q", "qd", "qdd", "loads", "out", "threads"};
+    PyObject *a[6];
+    int threads;
+    if (parse_args_pos("inverse_dynamics", args, nargs, kwnames, names, 6, 5, 1, a) ||
+        get_threads(a[5], &threads))
         return NULL;
     mbd_data *d = model_data(self);
     state_args s;
@@ -1160,6 +1324,15 @@ static PyObject *Model_inverse_dynamics(ModelObject *self, PyObject *const *args
         return NULL;
     }
     double *tau = (double *)PyArray_DATA(out);
+    if (s.batched) {
+        int rc = batch_call(self, d, threads, BK_ID, &s, tau, NULL, NULL);
+        state_release(&s);
+        if (rc) {
+            Py_DECREF(out);
+            return NULL;
+        }
+        return (PyObject *)out;
+    }
     outcome oc;
     outcome_init(&oc);
     held hold;
@@ -1183,9 +1356,11 @@ static PyObject *Model_inverse_dynamics(ModelObject *self, PyObject *const *args
 static PyObject *Model_bias_forces(ModelObject *self, PyObject *const *args, Py_ssize_t nargs,
                                    PyObject *kwnames)
 {
-    static const char *const names[] = {"q", "qd", "out"};
-    PyObject *a[3];
-    if (parse_args("bias_forces", args, nargs, kwnames, names, 3, 1, a))
+    static const char *const names[] = {"q", "qd", "out", "threads"};
+    PyObject *a[4];
+    int threads;
+    if (parse_args_pos("bias_forces", args, nargs, kwnames, names, 4, 3, 1, a) ||
+        get_threads(a[3], &threads))
         return NULL;
     mbd_data *d = model_data(self);
     state_args s;
@@ -1199,6 +1374,15 @@ static PyObject *Model_bias_forces(ModelObject *self, PyObject *const *args, Py_
         return NULL;
     }
     double *h = (double *)PyArray_DATA(out);
+    if (s.batched) {
+        int rc = batch_call(self, d, threads, BK_BIAS, &s, h, NULL, NULL);
+        state_release(&s);
+        if (rc) {
+            Py_DECREF(out);
+            return NULL;
+        }
+        return (PyObject *)out;
+    }
     outcome oc;
     outcome_init(&oc);
     held hold;
@@ -1220,9 +1404,11 @@ static PyObject *Model_bias_forces(ModelObject *self, PyObject *const *args, Py_
 static PyObject *Model_mass_matrix(ModelObject *self, PyObject *const *args, Py_ssize_t nargs,
                                    PyObject *kwnames)
 {
-    static const char *const names[] = {"q", "out"};
-    PyObject *a[2];
-    if (parse_args("mass_matrix", args, nargs, kwnames, names, 2, 1, a))
+    static const char *const names[] = {"q", "out", "threads"};
+    PyObject *a[3];
+    int threads;
+    if (parse_args_pos("mass_matrix", args, nargs, kwnames, names, 3, 2, 1, a) ||
+        get_threads(a[2], &threads))
         return NULL;
     mbd_data *d = model_data(self);
     state_args s;
@@ -1236,6 +1422,15 @@ static PyObject *Model_mass_matrix(ModelObject *self, PyObject *const *args, Py_
         return NULL;
     }
     double *M = (double *)PyArray_DATA(out);
+    if (s.batched) {
+        int rc = batch_call(self, d, threads, BK_MASS, &s, M, NULL, NULL);
+        state_release(&s);
+        if (rc) {
+            Py_DECREF(out);
+            return NULL;
+        }
+        return (PyObject *)out;
+    }
     const npy_intp size = inner[0] * inner[1];
     outcome oc;
     outcome_init(&oc);
@@ -1258,9 +1453,11 @@ static PyObject *Model_mass_matrix(ModelObject *self, PyObject *const *args, Py_
 static PyObject *Model_forward_dynamics(ModelObject *self, PyObject *const *args,
                                         Py_ssize_t nargs, PyObject *kwnames)
 {
-    static const char *const names[] = {"q", "qd", "tau", "loads", "method", "out"};
-    PyObject *a[6];
-    if (parse_args("forward_dynamics", args, nargs, kwnames, names, 6, 1, a))
+    static const char *const names[] = {"q", "qd", "tau", "loads", "method", "out", "threads"};
+    PyObject *a[7];
+    int threads;
+    if (parse_args_pos("forward_dynamics", args, nargs, kwnames, names, 7, 6, 1, a) ||
+        get_threads(a[6], &threads))
         return NULL;
     int crba = 0;
     if (a[4]) {
@@ -1283,6 +1480,15 @@ static PyObject *Model_forward_dynamics(ModelObject *self, PyObject *const *args
         return NULL;
     }
     double *qdd = (double *)PyArray_DATA(out);
+    if (s.batched && !crba) {
+        int rc = batch_call(self, d, threads, BK_FD, &s, qdd, NULL, NULL);
+        state_release(&s);
+        if (rc) {
+            Py_DECREF(out);
+            return NULL;
+        }
+        return (PyObject *)out;
+    }
     /* tau NULL is zero; the library takes it as required */
     double *zero = NULL;
     if (!s.x.p && nv > 0) {
@@ -1326,15 +1532,18 @@ static PyObject *wrench_common(ModelObject *self, PyObject *const *args, Py_ssiz
 {
     static const char *const n_joint[] = {"body", "q", "qd", "qdd", "loads", "axes", "point",
                                           "out"};
-    static const char *const n_base[] = {"q", "qd", "qdd", "loads", "point", "out"};
-    PyObject *a[8];
+    static const char *const n_base[] = {"q", "qd", "qdd", "loads", "point", "out", "threads"};
+    PyObject *a[8] = {NULL};
     PyObject **b = joint ? a + 1 : a;   /* b[0..3]: q qd qdd loads */
     if (joint) {
         if (parse_args("joint_wrench", args, nargs, kwnames, n_joint, 8, 2, a))
             return NULL;
-    } else if (parse_args("base_wrench", args, nargs, kwnames, n_base, 6, 1, a)) {
+    } else if (parse_args_pos("base_wrench", args, nargs, kwnames, n_base, 7, 6, 1, a)) {
         return NULL;
     }
+    int threads;
+    if (get_threads(joint ? NULL : a[6], &threads))
+        return NULL;
     PyObject *axes_obj = joint ? a[5] : NULL;
     PyObject *point_obj = joint ? a[6] : a[4];
     PyObject *out_obj = joint ? a[7] : a[5];
@@ -1372,6 +1581,16 @@ static PyObject *wrench_common(ModelObject *self, PyObject *const *args, Py_ssiz
         }
     }
     double *w = (double *)PyArray_DATA(out);
+    if (!joint && s.batched && !point.batched) {
+        int rc = batch_call(self, d, threads, BK_BASE, &s, NULL, w, point.p);
+        state_release(&s);
+        vin_release(&point);
+        if (rc) {
+            Py_DECREF(out);
+            return NULL;
+        }
+        return (PyObject *)out;
+    }
     /* tau is not returned, but the library writes it: a scratch row */
     double *tau = PyMem_Malloc((size_t)(self->nv > 0 ? self->nv : 1) * sizeof *tau);
     if (!tau) {
@@ -1760,22 +1979,27 @@ static PyMethodDef Model_methods[] = {
      "configuration_difference(q0, q1, dt, out=None) -> v\n\n(q1 (-) q0) / dt, the inverse of "
      "integrate_configuration (dt != 0)."},
     {"inverse_dynamics", (PyCFunction)(void (*)(void))Model_inverse_dynamics, FAST,
-     "inverse_dynamics(q, qd=None, qdd=None, loads=None, out=None) -> tau\n\n"
+     "inverse_dynamics(q, qd=None, qdd=None, loads=None, out=None, *, threads=1) -> tau\n\n"
      "Recursive Newton-Euler: tau = M(q) qdd + h(q, qd) - sum J^T loads.\n"
      "q (nq,) or (N, nq); qd, qdd (nv,) or (N, nv), None for zero; loads a sequence of\n"
      "mbd.Load or a load_dtype array (nloads,) or (N, nloads). Returns (nv,) or (N, nv).\n"
      "The tau of a floating or spherical joint's angular DOFs are E^T n (conjugate to the\n"
-     "Tait-Bryan rates), not torques."},
+     "Tait-Bryan rates), not torques. A batch runs through mbd_inverse_dynamics_batch on\n"
+     "threads threads (results identical to single calls for any threads)."},
     {"bias_forces", (PyCFunction)(void (*)(void))Model_bias_forces, FAST,
-     "bias_forces(q, qd=None, out=None) -> h\n\nCoriolis, centrifugal and gravity forces "
-     "h(q, qd), (nv,) or (N, nv)."},
+     "bias_forces(q, qd=None, out=None, *, threads=1) -> h\n\nCoriolis, centrifugal and "
+     "gravity forces h(q, qd), (nv,) or (N, nv); a batch\nthrough mbd_bias_forces_batch on "
+     "threads threads."},
     {"mass_matrix", (PyCFunction)(void (*)(void))Model_mass_matrix, FAST,
-     "mass_matrix(q, out=None) -> M\n\nThe joint-space mass matrix M(q) by the "
-     "composite-rigid-body algorithm,\n(nv, nv) or (N, nv, nv), both triangles filled."},
+     "mass_matrix(q, out=None, *, threads=1) -> M\n\nThe joint-space mass matrix M(q) by the "
+     "composite-rigid-body algorithm,\n(nv, nv) or (N, nv, nv), both triangles filled; a "
+     "batch through\nmbd_mass_matrix_batch on threads threads."},
     {"forward_dynamics", (PyCFunction)(void (*)(void))Model_forward_dynamics, FAST,
-     "forward_dynamics(q, qd=None, tau=None, loads=None, method='aba', out=None) -> qdd\n\n"
+     "forward_dynamics(q, qd=None, tau=None, loads=None, method='aba', out=None,\n"
+     "                 *, threads=1) -> qdd\n\n"
      "qdd = M^-1 (tau + sum J^T loads - h) by the articulated-body algorithm ('aba')\n"
-     "or by CRBA and the tree-sparse L^T D L factorisation ('crba')."},
+     "or by CRBA and the tree-sparse L^T D L factorisation ('crba'). An 'aba' batch runs\n"
+     "through mbd_forward_dynamics_batch on threads threads ('crba' loops on one thread)."},
     {"joint_wrench", (PyCFunction)(void (*)(void))Model_joint_wrench, FAST,
      "joint_wrench(body, q, qd=None, qdd=None, loads=None, axes='world', point=None,\n"
      "             out=None) -> wrench\n\n"
@@ -1784,9 +2008,11 @@ static PyMethodDef Model_methods[] = {
      "point given in the same axes ((3,) or one per state (N, 3); None: the library's\n"
      "default, mbd_joint_wrench with a NULL point). body: id or name. (6,) or (N, 6)."},
     {"base_wrench", (PyCFunction)(void (*)(void))Model_base_wrench, FAST,
-     "base_wrench(q, qd=None, qdd=None, loads=None, point=None, out=None) -> wrench\n\n"
+     "base_wrench(q, qd=None, qdd=None, loads=None, point=None, out=None, *, threads=1)\n"
+     "            -> wrench\n\n"
      "Inverse dynamics, then the wrench the world applies to the whole mechanism, world\n"
-     "axes, about point (world coordinates; None: the world origin). (6,) or (N, 6)."},
+     "axes, about point (world coordinates; None: the world origin). (6,) or (N, 6). A\n"
+     "batch with one point runs through mbd_base_wrench_batch on threads threads."},
     {"body_pose", (PyCFunction)(void (*)(void))Model_body_pose, FAST,
      "body_pose(body, q, out=None) -> (R, p)\n\nThe body frame's rotation R (body axes in "
      "world coordinates) and origin p:\n(3, 3) and (3,), or (N, 3, 3) and (N, 3); "
