@@ -31,7 +31,7 @@ __all__ = [
     "rotation_from_quaternion", "quaternion_from_rotation", "tait_bryan_rate_matrix",
     "tait_bryan_rates", "floating_to_free", "free_to_floating", "status_name",
     "LOOP_RX", "LOOP_RY", "LOOP_RZ", "LOOP_TX", "LOOP_TY", "LOOP_TZ", "LOOP_POINT",
-    "LOOP_WELD",
+    "LOOP_WELD", "base_parameters", "identify", "pseudo_inertia_min_eigenvalue",
 ]
 
 __version__ = "0.1.0"
@@ -51,6 +51,9 @@ tait_bryan_rates = _core.tait_bryan_rates
 floating_to_free = _core.floating_to_free
 free_to_floating = _core.free_to_floating
 status_name = _core.status_name
+base_parameters = _core.base_parameters
+identify = _core.identify
+pseudo_inertia_min_eigenvalue = _core.pseudo_inertia_min_eigenvalue
 
 
 class Error(Exception):
@@ -304,6 +307,19 @@ class Model(_core.Model):
         elif not isinstance(body, Body):
             raise TypeError("add_body() takes an mbd.Body, got %s" % type(body).__name__)
         return self._add_body(*body._as_args(self))
+
+    def with_parameters(self, pi):
+        """with_parameters(pi) -> Model
+
+        A new finalised model, this one with the inertial parameters pi (10 nbody,), the
+        order of parameters() (mbd_model_with_parameters). A negative mass or an
+        indefinite inertia raises Error (MBD_ERR_INERTIA, naming the body); a triangle
+        inequality violation issues MbdWarning.
+        """
+        m = type(self).__new__(type(self))
+        if self._with_parameters(m, pi) > 0:
+            _warn_model(m)
+        return m
 
     @classmethod
     def from_urdf(cls, path, floating_base=False, merge_fixed=True, strict=False):

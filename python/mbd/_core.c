@@ -22,6 +22,8 @@
 #include <time.h>
 
 #include <mbd.h>
+#include <mbd_derivatives.h>
+#include <mbd_toolkit.h>
 
 static PyObject *Error;          /* mbd.Error */
 static PyObject *MbdWarning;     /* mbd.MbdWarning */
@@ -1955,6 +1957,8 @@ static PyObject *Model_bench_id(ModelObject *self, PyObject *args)
 }
 
 #define FAST (METH_FASTCALL | METH_KEYWORDS)
+#include "_core_derivatives.h"
+
 static PyMethodDef Model_methods[] = {
     {"_set_gravity", (PyCFunction)Model_set_gravity, METH_O, NULL},
     {"_set_strict", (PyCFunction)Model_set_strict, METH_O, NULL},
@@ -2042,6 +2046,7 @@ static PyMethodDef Model_methods[] = {
      "momentum(q, qd=None, point=None, out=None) -> h\n\nSpatial momentum [angular about "
      "point; linear], world axes; point in world\ncoordinates (None: the world origin). "
      "(6,) or (N, 6)."},
+    DERIV_METHODS
     {NULL, NULL, 0, NULL}};
 
 static PyGetSetDef Model_getset[] = {
@@ -2274,6 +2279,7 @@ static PyMethodDef module_methods[] = {
     {"_copies", f_copies, METH_NOARGS, NULL},
     {"_set_load_converter", f_set_load_converter, METH_O, NULL},
     {"_set_error_class", f_set_error_class, METH_O, NULL},
+    DERIV_FUNCTIONS
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module_def = {

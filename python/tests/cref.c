@@ -22,12 +22,23 @@
  *   sim integrator dt t_end kp kd q qd    t q qd steps; control tau_i = -kp q_i - kd qd_i
  *   cons solver nprescribed dofs... nloops (a pa3 ta3 b pb3 tb3 rows)... t q qd tau
  *                                         qdd lambda
+ *   idd q qd qdd LOADS                    dtau_dq dtau_dqd            (mbd_derivatives.h)
+ *   bwd q qd qdd LOADS                    dw_dq dw_dqd
+ *   ldd q LOADS                           dtau_dload dw_dload
+ *   fdd q qd tau LOADS                    qdd dqdd_dq dqdd_dqd dqdd_dtau
+ *   reg q qd qdd                          Y Y_base
+ *   params                                pi
+ *   withp pi q qd qdd                     the new model's pi, then its tau
+ *   basep rows cols tol W                 rank independent K
+ *   ident rows cols W y                   rank independent beta pi and the report
  */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include <mbd.h>
+#include <mbd_derivatives.h>
+#include <mbd_toolkit.h>
 
 #include "hdrive/hdrive.h"
 #include "models/models.h"
@@ -185,6 +196,105 @@ static mbd_model *rebuild(mbd_model *m)
     }
 }
 
+/* The commands of mbd_derivatives.h and mbd_toolkit.h: 0 if cmd is not one of them, 1 when
+ * the results are printed (the caller ends the line), 2 after an "ERR" line. */
+static int extra_command(const char *cmd, mbd_model *m, mbd_data *d)
+{
+    const int nq = mbd_model_nq(m), nv = mbd_model_nv(m), nb = mbd_model_body_count(m);
+    mbd_load loads[64];
+    static double q[4096], qd[4096], x[4096];
+    static double r[1 << 18];
+    double *r2 = r + (1 << 16), *r3 = r + (2 << 16), *r4 = r + (3 << 16);
+    const int np = 10 * nb;
+    int st, nl;
+    if (strcmp(cmd, "idd") == 0 || strcmp(cmd, "bwd") == 0) {
+        nums(q, nq), nums(qd, nv), nums(x, nv);
+        nl = loads_read(loads, 64);
+        const int rows = cmd[0] == 'i' ? nv : 6;
+        st = cmd[0] == 'i' ? mbd_inverse_dynamics_derivatives(m, d, q, qd, x, loads, nl, r, r2)
+                           : mbd_base_wrench_derivatives(m, d, q, qd, x, loads, nl, r, r2);
+        if (check(st))
+            return 2;
+        print(r, rows * nv), printf(" "), print(r2, rows * nv);
+    } else if (strcmp(cmd, "ldd") == 0) {
+        nums(q, nq);
+        nl = loads_read(loads, 64);
+        if (check(mbd_load_derivatives(m, d, q, loads, nl, r, r2)))
+            return 2;
+        print(r, nv * 6 * nl), printf(" "), print(r2, 36 * nl);
+    } else if (strcmp(cmd, "fdd") == 0) {
+        nums(q, nq), nums(qd, nv), nums(x, nv);
+        nl = loads_read(loads, 64);
+        double *qdd = r4 + (1 << 15);
+        if (check(mbd_forward_dynamics_derivatives(m, d, q, qd, x, loads, nl, qdd, r, r2, r3)))
+            return 2;
+        print(qdd, nv), printf(" "), print(r, nv * nv), printf(" "), print(r2, nv * nv);
+        printf(" "), print(r3, nv * nv);
+    } else if (strcmp(cmd, "reg") == 0) {
+        nums(q, nq), nums(qd, nv), nums(x, nv);
+        if (check(mbd_regressor(m, d, q, qd, x, r, r2)))
+            return 2;
+        print(r, nv * np), printf(" "), print(r2, 6 * np);
+    } else if (strcmp(cmd, "params") == 0) {
+        if (check(mbd_model_parameters(m, r)))
+            return 2;
+        print(r, np);
+    } else if (strcmp(cmd, "withp") == 0) {
+        nums(x, np), nums(q, nq), nums(qd, nv);
+        double qdd[4096];
+        nums(qdd, nv);
+        mbd_model *m2 = NULL;
+        if (check(mbd_model_with_parameters(m, x, &m2)))
+            return 2;
+        mbd_data *d2 = mbd_data_create(m2);
+        st = d2 ? mbd_model_parameters(m2, r) : MBD_ERR_NOMEM;
+        if (st >= 0)
+            st = mbd_inverse_dynamics(m2, d2, q, qd, qdd, NULL, 0, r2);
+        mbd_data_free(d2);
+        mbd_model_free(m2);
+        if (check(st))
+            return 2;
+        print(r, np), printf(" "), print(r2, nv);
+    } else if (strcmp(cmd, "basep") == 0 || strcmp(cmd, "ident") == 0) {
+        const int rows = (int)num(), cols = (int)num();
+        const double tol = cmd[0] == 'b' ? num() : 0.0;
+        double *W = malloc((size_t)rows * (size_t)cols * sizeof *W);
+        double *y = malloc((size_t)rows * sizeof *y);
+        int ind[4096], rank = 0;
+        nums(W, rows * cols);
+        if (cmd[0] == 'i')
+            nums(y, rows);
+        st = mbd_base_parameters(W, rows, cols, tol, &rank, ind, r);
+        double ranks = rank, indd[4096];
+        for (int i = 0; i < rank; i++)
+            indd[i] = ind[i];
+        if (st >= 0 && cmd[0] == 'b') {
+            print(&ranks, 1), printf(" "), print(indd, rank), printf(" "), print(r, rank * cols);
+        } else if (st >= 0) {
+            double sd[4096];
+            mbd_identification rep;
+            memset(&rep, 0, sizeof rep);
+            rep.std_dev = sd;
+            st = mbd_identify(W, y, NULL, rows, cols, r, ind, rank, NULL, r2,
+                              cols % 10 == 0 ? r3 : NULL, &rep);
+            if (st >= 0) {
+                double f[8] = {rep.rank, rep.condition, rep.residual_rms, rep.physical,
+                               rep.min_eigenvalue, rep.worst_body, rep.iterations,
+                               rep.base_mismatch};
+                print(&ranks, 1), printf(" "), print(indd, rank), printf(" "), print(r2, rank);
+                printf(" "), print(r3, cols % 10 == 0 ? cols : 0), printf(" "), print(f, 8);
+                printf(" "), print(sd, rank);
+            }
+        }
+        free(W), free(y);
+        if (check(st))
+            return 2;
+    } else {
+        return 0;
+    }
+    return 1;
+}
+
 int main(int argc, char **argv)
 {
     if (argc != 2) {
@@ -206,7 +316,7 @@ int main(int argc, char **argv)
         return 2;
     while (fgets(line, sizeof line, stdin)) {
         char cmd[32];
-        int used = 0;
+        int used = 0, extra;
         if (sscanf(line, "%31s%n", cmd, &used) != 1)
             continue;
         cursor = line + used;
@@ -380,6 +490,9 @@ int main(int argc, char **argv)
             if (check(st))
                 continue;
             print(r, nv + rows);
+        } else if ((extra = extra_command(cmd, m, d)) != 0) {
+            if (extra == 2)
+                continue;
         } else {
             fprintf(stderr, "cref: unknown command '%s'\n", cmd);
             return 2;
