@@ -32,6 +32,7 @@ __all__ = [
     "tait_bryan_rates", "floating_to_free", "free_to_floating", "status_name",
     "LOOP_RX", "LOOP_RY", "LOOP_RZ", "LOOP_TX", "LOOP_TY", "LOOP_TZ", "LOOP_POINT",
     "LOOP_WELD", "base_parameters", "identify", "pseudo_inertia_min_eigenvalue",
+    "friction_dtype", "actuator_dtype", "actuator_output_dtype", "actuator_reflected_inertia",
 ]
 
 __version__ = "0.1.0"
@@ -54,6 +55,10 @@ status_name = _core.status_name
 base_parameters = _core.base_parameters
 identify = _core.identify
 pseudo_inertia_min_eigenvalue = _core.pseudo_inertia_min_eigenvalue
+friction_dtype = _core.friction_dtype
+actuator_dtype = _core.actuator_dtype
+actuator_output_dtype = _core.actuator_output_dtype
+actuator_reflected_inertia = _core.actuator_reflected_inertia
 
 
 class Error(Exception):
@@ -307,6 +312,16 @@ class Model(_core.Model):
         elif not isinstance(body, Body):
             raise TypeError("add_body() takes an mbd.Body, got %s" % type(body).__name__)
         return self._add_body(*body._as_args(self))
+
+    def add_frame(self, body, pos=None, tait_bryan=None, name=None):
+        """add_frame(body, pos=None, tait_bryan=None, name=None) -> id
+
+        Adds a frame fixed on body (id, name or WORLD) before finalize(): its origin pos
+        and its axes turned by tait_bryan, in the body's coordinates (None: zero). name
+        None gives "frame<id>"; names are unique. Frames are numbered 0, 1, ... in order
+        of addition; the frame methods take an id or a name.
+        """
+        return self._add_frame(body, pos, tait_bryan, name)
 
     def with_parameters(self, pi):
         """with_parameters(pi) -> Model

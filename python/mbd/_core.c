@@ -1958,6 +1958,7 @@ static PyObject *Model_bench_id(ModelObject *self, PyObject *args)
 
 #define FAST (METH_FASTCALL | METH_KEYWORDS)
 #include "_core_derivatives.h"
+#include "_core_toolkit.h"
 
 static PyMethodDef Model_methods[] = {
     {"_set_gravity", (PyCFunction)Model_set_gravity, METH_O, NULL},
@@ -2047,6 +2048,7 @@ static PyMethodDef Model_methods[] = {
      "point; linear], world axes; point in world\ncoordinates (None: the world origin). "
      "(6,) or (N, 6)."},
     DERIV_METHODS
+    TOOLKIT_METHODS
     {NULL, NULL, 0, NULL}};
 
 static PyGetSetDef Model_getset[] = {
@@ -2061,6 +2063,7 @@ static PyGetSetDef Model_getset[] = {
     {"q_names", (getter)Model_get_q_names, NULL,
      "coordinate names (tuple of nq; empty before finalize())", NULL},
     {"_warning_text", (getter)Model_get_warning_text, NULL, NULL, NULL},
+    TOOLKIT_GETSETS
     {NULL, NULL, NULL, NULL, NULL}};
 
 static PyTypeObject ModelType = {
@@ -2280,6 +2283,7 @@ static PyMethodDef module_methods[] = {
     {"_set_load_converter", f_set_load_converter, METH_O, NULL},
     {"_set_error_class", f_set_error_class, METH_O, NULL},
     DERIV_FUNCTIONS
+    TOOLKIT_FUNCTIONS
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module_def = {
@@ -2324,7 +2328,7 @@ PyMODINIT_FUNC PyInit__core(void)
         "mbd.StopSimulation",
         "Raise it from a simulation's control or log callback to stop the run.", NULL, NULL);
     load_descr = make_load_descr();
-    if (!Error || !MbdWarning || !StopSimulation || !load_descr ||
+    if (!Error || !MbdWarning || !StopSimulation || !load_descr || make_toolkit_descrs() < 0 ||
         PyType_Ready(&ModelType) < 0 || PyType_Ready(&SimType) < 0 ||
         PyType_Ready(&ConsType) < 0)
         goto fail;
@@ -2339,6 +2343,9 @@ PyMODINIT_FUNC PyInit__core(void)
         PyModule_AddObject(m, "MbdWarning", MbdWarning) < 0 ||
         PyModule_AddObject(m, "StopSimulation", StopSimulation) < 0 ||
         PyModule_AddObject(m, "load_dtype", (PyObject *)load_descr) < 0 ||
+        PyModule_AddObjectRef(m, "friction_dtype", (PyObject *)friction_descr) < 0 ||
+        PyModule_AddObjectRef(m, "actuator_dtype", (PyObject *)actuator_descr) < 0 ||
+        PyModule_AddObjectRef(m, "actuator_output_dtype", (PyObject *)actuator_output_descr) < 0 ||
         PyModule_AddObject(m, "Model", (PyObject *)&ModelType) < 0 ||
         PyModule_AddObject(m, "Simulation", (PyObject *)&SimType) < 0 ||
         PyModule_AddObject(m, "Constraints", (PyObject *)&ConsType) < 0)

@@ -31,6 +31,18 @@
  *   withp pi q qd qdd                     the new model's pi, then its tau
  *   basep rows cols tol W                 rank independent K
  *   ident rows cols W y                   rank independent beta pi and the report
+ *   fjac frame q qd qdd                   per convention J jdot_qd velocity, then R p,  (toolkit)
+ *                                         bias (world, body), after kinematics velocity and
+ *                                         acceleration per convention, classical (world, body)
+ *   pjac body pt3 q qd                    per convention J jdot_qd velocity
+ *   comj q                                com Jc
+ *   fric PARAMS q qd qdd                  tau_friction after inverse dynamics (PARAMS: nbody
+ *                                         times viscous coulomb v_s mu r L)
+ *   fdfric PARAMS q qd tau                qdd with friction
+ *   nload body L q qd qdd                 normal load of body's joint after inverse dynamics
+ *   act ACT tau qd                        per DOF motor_torque current voltage power
+ *                                         copper_loss, then the reflected inertias (ACT: nv
+ *                                         times n k_t R J count)
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -289,6 +301,99 @@ static int extra_command(const char *cmd, mbd_model *m, mbd_data *d)
         free(W), free(y);
         if (check(st))
             return 2;
+    } else if (strcmp(cmd, "fjac") == 0 || strcmp(cmd, "pjac") == 0) {
+        const int frame_cmd = cmd[0] == 'f';
+        const int id = (int)num();
+        double pt[3] = {0, 0, 0};
+        if (!frame_cmd)
+            nums(pt, 3);
+        nums(q, nq), nums(qd, nv);
+        if (frame_cmd)
+            nums(x, nv);
+        double *o = r;
+        for (int ref = 0; ref < 3; ref++) {
+            mbd_reference_frame rf = (mbd_reference_frame)ref;
+            st = frame_cmd ? mbd_frame_jacobian(m, d, q, id, rf, o)
+                           : mbd_point_jacobian(m, d, q, id, pt, rf, o);
+            if (st >= 0)
+                st = frame_cmd ? mbd_frame_jacobian_dot_qd(m, d, q, qd, id, rf, o + 6 * nv,
+                                                           o + 6 * nv + 6)
+                               : mbd_point_jacobian_dot_qd(m, d, q, qd, id, pt, rf,
+                                                           o + 6 * nv, o + 6 * nv + 6);
+            if (check(st))
+                return 2;
+            o += 6 * nv + 12;
+        }
+        if (frame_cmd) {
+            if (check(mbd_kinematics(m, d, q, qd, x)) ||
+                check(mbd_frame_pose(m, d, id, o, o + 9)) ||
+                check(mbd_frame_classical_bias(m, d, q, qd, id, MBD_AXES_WORLD, o + 12)) ||
+                check(mbd_frame_classical_bias(m, d, q, qd, id, MBD_AXES_BODY, o + 18)) ||
+                check(mbd_kinematics(m, d, q, qd, x)))
+                return 2;
+            o += 24;
+            for (int ref = 0; ref < 3; ref++, o += 12)
+                if (check(mbd_frame_velocity(m, d, id, (mbd_reference_frame)ref, o)) ||
+                    check(mbd_frame_acceleration(m, d, id, (mbd_reference_frame)ref, o + 6)))
+                    return 2;
+            if (check(mbd_frame_classical_acceleration(m, d, id, MBD_AXES_WORLD, o)) ||
+                check(mbd_frame_classical_acceleration(m, d, id, MBD_AXES_BODY, o + 6)))
+                return 2;
+            o += 12;
+        }
+        print(r, (int)(o - r));
+    } else if (strcmp(cmd, "comj") == 0) {
+        nums(q, nq);
+        if (check(mbd_center_of_mass_jacobian(m, d, q, r, r + 3)))
+            return 2;
+        print(r, 3 + 3 * nv);
+    } else if (strcmp(cmd, "fric") == 0 || strcmp(cmd, "fdfric") == 0) {
+        mbd_friction_params P[512];
+        for (int b = 0; b < nb; b++) {
+            P[b].viscous = num(), P[b].coulomb = num(), P[b].smoothing_velocity = num();
+            P[b].load_coefficient = num(), P[b].bearing_radius = num(), P[b].moment_arm = num();
+        }
+        nums(q, nq), nums(qd, nv), nums(x, nv);
+        if (cmd[0] == 'f' && cmd[1] == 'r') {
+            st = mbd_inverse_dynamics(m, d, q, qd, x, NULL, 0, r2);
+            if (st >= 0)
+                st = mbd_joint_friction(m, d, qd, P, r);
+        } else {
+            st = mbd_forward_dynamics_friction(m, d, q, qd, x, NULL, 0, P, r);
+        }
+        if (check(st))
+            return 2;
+        print(r, nv);
+    } else if (strcmp(cmd, "nload") == 0) {
+        const int body = (int)num();
+        mbd_friction_params P;
+        memset(&P, 0, sizeof P);
+        P.moment_arm = num();
+        nums(q, nq), nums(qd, nv), nums(x, nv);
+        st = mbd_inverse_dynamics(m, d, q, qd, x, NULL, 0, r2);
+        if (st >= 0)
+            st = mbd_joint_normal_load(m, d, body, &P, r);
+        if (check(st))
+            return 2;
+        print(r, 1);
+    } else if (strcmp(cmd, "act") == 0) {
+        mbd_actuator A[512];
+        mbd_actuator_output out[512];
+        for (int i = 0; i < nv; i++) {
+            A[i].gear_ratio = num(), A[i].motor_constant = num(), A[i].resistance = num();
+            A[i].rotor_inertia = num(), A[i].count = (int)num();
+        }
+        nums(x, nv), nums(qd, nv);
+        if (check(mbd_actuator_outputs(m, A, x, qd, out)))
+            return 2;
+        for (int i = 0; i < nv; i++) {
+            double f[5] = {out[i].motor_torque, out[i].current, out[i].voltage, out[i].power,
+                           out[i].copper_loss};
+            print(f, 5), printf(" ");
+        }
+        for (int i = 0; i < nv; i++)
+            r[i] = mbd_actuator_reflected_inertia(&A[i]);
+        print(r, nv);
     } else {
         return 0;
     }
