@@ -31,6 +31,7 @@
  *   withp pi q qd qdd                     the new model's pi, then its tau
  *   basep rows cols tol W                 rank independent K
  *   ident rows cols W y                   rank independent beta pi and the report
+ *   identw rows cols prior_std W y weights pi_prior    the same with weights and a prior
  *   fjac frame q qd qdd                   per convention J jdot_qd velocity, then R p,  (toolkit)
  *                                         bias (world, body), after kinematics velocity and
  *                                         acceleration per convention, classical (world, body)
@@ -267,15 +268,20 @@ static int extra_command(const char *cmd, mbd_model *m, mbd_data *d)
         if (check(st))
             return 2;
         print(r, np), printf(" "), print(r2, nv);
-    } else if (strcmp(cmd, "basep") == 0 || strcmp(cmd, "ident") == 0) {
-        const int rows = (int)num(), cols = (int)num();
+    } else if (strcmp(cmd, "basep") == 0 || strcmp(cmd, "ident") == 0 ||
+               strcmp(cmd, "identw") == 0) {
+        const int rows = (int)num(), cols = (int)num(), weighted = cmd[5] == 'w';
         const double tol = cmd[0] == 'b' ? num() : 0.0;
+        const double prior_std = weighted ? num() : 0.0;
         double *W = malloc((size_t)rows * (size_t)cols * sizeof *W);
         double *y = malloc((size_t)rows * sizeof *y);
+        double *wts = malloc((size_t)rows * sizeof *wts), prior[4096];
         int ind[4096], rank = 0;
         nums(W, rows * cols);
         if (cmd[0] == 'i')
             nums(y, rows);
+        if (weighted)
+            nums(wts, rows), nums(prior, cols);
         st = mbd_base_parameters(W, rows, cols, tol, &rank, ind, r);
         double ranks = rank, indd[4096];
         for (int i = 0; i < rank; i++)
@@ -287,7 +293,9 @@ static int extra_command(const char *cmd, mbd_model *m, mbd_data *d)
             mbd_identification rep;
             memset(&rep, 0, sizeof rep);
             rep.std_dev = sd;
-            st = mbd_identify(W, y, NULL, rows, cols, r, ind, rank, NULL, r2,
+            rep.prior_std = prior_std;
+            st = mbd_identify(W, y, weighted ? wts : NULL, rows, cols, r, ind, rank,
+                              weighted ? prior : NULL, r2,
                               cols % 10 == 0 ? r3 : NULL, &rep);
             if (st >= 0) {
                 double f[8] = {rep.rank, rep.condition, rep.residual_rms, rep.physical,
@@ -298,7 +306,7 @@ static int extra_command(const char *cmd, mbd_model *m, mbd_data *d)
                 printf(" "), print(sd, rank);
             }
         }
-        free(W), free(y);
+        free(W), free(y), free(wts);
         if (check(st))
             return 2;
     } else if (strcmp(cmd, "fjac") == 0 || strcmp(cmd, "pjac") == 0) {

@@ -136,6 +136,18 @@ def test_base_parameters_and_identify(spec):
     f = [rep[k] for k in ("rank", "condition", "residual_rms", "physical", "min_eigenvalue",
                           "worst_body", "iterations", "base_mismatch")]
     same(np.concatenate([[rank], ind, beta, pi, f, rep["std_dev"]]), ref[1])
+    # weights and a Gaussian prior
+    wts = 0.5 + np.cos(np.arange(rows)) ** 2
+    prior = m.parameters() * 1.2
+    ref_w = cref(spec, ["identw %d %d %s %s %s %s %s" % (rows, cols, hexs([0.1]), hexs(W),
+                                                          hexs(y), hexs(wts), hexs(prior))])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", mbd.MbdWarning)
+        beta, pi, rep = mbd.identify(W, y, Kb, ind, weights=wts, pi_prior=prior,
+                                     prior_std=0.1)
+    f = [rep[k] for k in ("rank", "condition", "residual_rms", "physical", "min_eigenvalue",
+                          "worst_body", "iterations", "base_mismatch")]
+    same(np.concatenate([[rank], ind, beta, pi, f, rep["std_dev"]]), ref_w[0])
     # the base regressor reproduces W pi for any pi
     p = np.random.default_rng(1).normal(size=cols)
     np.testing.assert_allclose(W[:, ind] @ (Kb @ p), W @ p, rtol=1e-9, atol=1e-9 * abs(W @ p).max())
