@@ -1,5 +1,6 @@
 """Array handling: shapes, dtypes, contiguity, out=, NaN, no copies of contiguous float64
 input, reference counts and memory over many calls."""
+import os
 import sys
 
 import numpy as np
@@ -197,6 +198,13 @@ def rss_pages():
         return int(f.read().split()[1])
 
 
+# Under AddressSanitizer (make sanitize preloads it) freed blocks stay in its quarantine, so
+# that RSS grows with every malloc'd block freed (the library's batch functions allocate
+# their thread parts per call); ASan checks the memory itself there.
+UNDER_ASAN = "libasan" in os.environ.get("LD_PRELOAD", "")
+
+
+@pytest.mark.skipif(UNDER_ASAN, reason="ASan's quarantine holds freed memory")
 def test_memory_stays_flat_over_100000_calls(m, states):
     q, qd, qdd = states
     q0, qd0, qdd0 = q[0].copy(), qd[0].copy(), qdd[0].copy()
@@ -212,10 +220,14 @@ def test_memory_stays_flat_over_100000_calls(m, states):
             m.inverse_dynamics(q, qd, qdd, loads=loads, out=out)
             m.body_pose(2, q0)
             m.joint_wrench("arm", q0, qd0, qdd0, point=q0[:3])
+            m.inverse_dynamics_derivatives(q0, qd0, qdd0)
+            m.point_jacobian(2, q0[:3], q0)
             try:
                 m.inverse_dynamics(bad)
             except mbd.Error:
                 pass
+        for _ in range(n // 100):
+            m.mass_matrix(q, threads=2)
 
     burst(10000)            # warm up: allocator pools, caches
     start = rss_pages()
