@@ -351,16 +351,13 @@ static void test_simulation_conserves_energy(void **state)
     double e0 = T0 + V0, e1 = T1 + V1;
     TU_ASSERT_CLOSE("energy after 0.2 s of RK4", &e1, &e0, 1, 1e-7, 1.0);
     mbd_sim_free(sim);
-    /* constraint sets and the toolkit's Jacobians and friction are not supported with
-       couplings yet: a clear refusal, never a write past the reduced arrays */
+    /* constraint sets and the toolkit's friction are not supported with couplings yet: a
+       clear refusal, never a write past the reduced arrays */
     assert_null(mbd_constraints_create(m));
     assert_non_null(strstr(mbd_last_message(), "mimic"));
-    double J[6 * MAXV];
-    assert_int_equal(mbd_point_jacobian(m, d, q, 2, (double[3]){ 0, 0, 0 },
-                                        MBD_REF_WORLD, J), MBD_ERR_ARGUMENT);
-    assert_non_null(strstr(mbd_last_message(), "mbd_point_jacobian: the model has mimic"));
-    double com[3];
-    assert_int_equal(mbd_center_of_mass_jacobian(m, d, q, com, J), MBD_ERR_ARGUMENT);
+    double tf[MAXV];
+    assert_int_equal(mbd_joint_friction(m, d, qd, NULL, tf), MBD_ERR_ARGUMENT);
+    assert_non_null(strstr(mbd_last_message(), "mbd_joint_friction: the model has mimic"));
     mbd_data_free(d);
     mbd_model_free(m);
 }
@@ -635,6 +632,144 @@ static void *fail_alloc(size_t n, void *ctx) { (void)ctx; return alloc_budget-- 
 static void *fail_realloc(void *p, size_t n, void *ctx) { (void)ctx; return alloc_budget-- > 0 ? realloc(p, n) : NULL; }
 static void fail_free(void *p, void *ctx) { (void)ctx; free(p); }
 
+/* ---- the toolkit's Jacobians in reduced coordinates ----------------------------------------- */
+
+/* the tree with a frame on a mimic body (7, a mimic of a mimic) and one on a primary (9) */
+static mbd_model *build_with_frames(const tree *t, int coupled)
+{
+    mbd_model *m = mbd_model_create();
+    assert_non_null(m);
+    for (int i = 0; i < t->n; i++) {
+        mbd_body_def d = t->def[i];
+        if (!coupled)
+            d.mimic_body = -1;
+        TU_OK(mbd_model_add_body(m, &d, NULL));
+    }
+    TU_OK(mbd_model_add_frame(m, 7, (double[3]){ 0.1, -0.2, 0.15 }, (double[3]){ 0.3, -0.5, 1.1 },
+                              "tool", NULL));
+    TU_OK(mbd_model_add_frame(m, 9, (double[3]){ -0.05, 0.1, 0.2 }, NULL, "sensor", NULL));
+    TU_OK(mbd_model_finalize(m));
+    return m;
+}
+
+/* J_r against the unreduced model's J G, v = J_r qd_r and a = J_r qdd_r + Jdot qd from
+ * mbd_kinematics in the three conventions, Jdot qd and the classical bias equal to the full
+ * model's at the expanded state, the CoM Jacobian likewise */
+static void check_toolkit(int floating, unsigned seed)
+{
+    tree t;
+    make_tree(&t, floating, seed);
+    add_mimics(&t);
+    mbd_model *full = build_with_frames(&t, 0), *red = build_with_frames(&t, 1);
+    const int nv = mbd_model_nv(full);
+    static double G[MAXV * MAXV], o[MAXV];
+    const int nr = coupling(&t, full, G, o);
+    mbd_data *df = mbd_data_create(full), *dr = mbd_data_create(red);
+    assert_non_null(df);
+    assert_non_null(dr);
+    static const mbd_reference_frame refs[3] = { MBD_REF_WORLD, MBD_REF_LOCAL,
+                                                 MBD_REF_LOCAL_WORLD_ALIGNED };
+    for (int trial = 0; trial < 6; trial++) {
+        double q[MAXV], qd[MAXV], qdd[MAXV], qf[MAXV], qdf[MAXV];
+        tu_uniform_vec(&seed, q, nr, -1.0, 1.0);
+        tu_uniform_vec(&seed, qd, nr, -1.5, 1.5);
+        tu_uniform_vec(&seed, qdd, nr, -2.0, 2.0);
+        apply_G(G, o, nv, nr, q, qf);
+        apply_G(G, NULL, nv, nr, qd, qdf);
+        for (int frame = 0; frame < 2; frame++)
+            for (int r = 0; r < 3; r++) {
+                double Jr[6 * MAXV], Jf[6 * MAXV], JG[6 * MAXV];
+                TU_OK(mbd_frame_jacobian(red, dr, q, frame, refs[r], Jr));
+                TU_OK(mbd_frame_jacobian(full, df, qf, frame, refs[r], Jf));
+                for (int row = 0; row < 6; row++)
+                    for (int c = 0; c < nr; c++) {
+                        double x = 0.0;
+                        for (int k = 0; k < nv; k++)
+                            x += Jf[row * nv + k] * G[(size_t)k * nr + c];
+                        JG[row * nr + c] = x;
+                    }
+                TU_ASSERT_CLOSE("J_r = J G", Jr, JG, 6 * nr, 1e-12, 1.0);
+                /* the same through q = NULL, the workspace's configuration */
+                double Jn[6 * MAXV];
+                TU_OK(mbd_frame_jacobian(red, dr, NULL, frame, refs[r], Jn));
+                TU_ASSERT_CLOSE("J_r (q NULL)", Jn, Jr, 6 * nr, 1e-15, 1.0);
+                double jd[6], v[6], jdf[6], vf[6];
+                TU_OK(mbd_frame_jacobian_dot_qd(red, dr, q, qd, frame, refs[r], jd, v));
+                TU_OK(mbd_frame_jacobian_dot_qd(full, df, qf, qdf, frame, refs[r], jdf, vf));
+                TU_ASSERT_CLOSE("Jdot qd = full Jdot G qd", jd, jdf, 6, 1e-12, 1.0);
+                /* the identities against the recursion */
+                double vj[6], aj[6], vk[6], ak[6];
+                for (int row = 0; row < 6; row++) {
+                    vj[row] = aj[row] = 0.0;
+                    for (int c = 0; c < nr; c++) {
+                        vj[row] += Jr[row * nr + c] * qd[c];
+                        aj[row] += Jr[row * nr + c] * qdd[c];
+                    }
+                    aj[row] += jd[row];
+                }
+                TU_ASSERT_CLOSE("J_r qd_r = v", vj, v, 6, 1e-12, 1.0);
+                TU_OK(mbd_kinematics(red, dr, q, qd, qdd));
+                TU_OK(mbd_frame_velocity(red, dr, frame, refs[r], vk));
+                TU_OK(mbd_frame_acceleration(red, dr, frame, refs[r], ak));
+                TU_ASSERT_CLOSE("v_frame = J_r qd_r", vj, vk, 6, 1e-12, 1.0);
+                TU_ASSERT_CLOSE("a_frame = J_r qdd_r + Jdot qd", aj, ak, 6, 1e-12, 1.0);
+            }
+        double b[6], bf[6];
+        TU_OK(mbd_frame_classical_bias(red, dr, q, qd, 0, MBD_AXES_WORLD, b));
+        TU_OK(mbd_frame_classical_bias(full, df, qf, qdf, 0, MBD_AXES_WORLD, bf));
+        TU_ASSERT_CLOSE("classical bias", b, bf, 6, 1e-12, 1.0);
+        double pj[6 * MAXV], pjf[6 * MAXV], pjg[6 * MAXV];
+        TU_OK(mbd_point_jacobian(red, dr, q, 10, (double[3]){ 0.2, 0.0, -0.1 }, MBD_REF_WORLD, pj));
+        TU_OK(mbd_point_jacobian(full, df, qf, 10, (double[3]){ 0.2, 0.0, -0.1 }, MBD_REF_WORLD,
+                                 pjf));
+        memset(pjg, 0, sizeof pjg);
+        for (int row = 0; row < 6; row++)
+            for (int c = 0; c < nr; c++)
+                for (int k = 0; k < nv; k++)
+                    pjg[row * nr + c] += pjf[row * nv + k] * G[(size_t)k * nr + c];
+        TU_ASSERT_CLOSE("point J_r = J G", pj, pjg, 6 * nr, 1e-12, 1.0);
+        double com[3], comf[3], Jc[3 * MAXV], Jcf[3 * MAXV], JcG[3 * MAXV], vc[3], vcf[3];
+        TU_OK(mbd_center_of_mass_jacobian(red, dr, q, com, Jc));
+        TU_OK(mbd_center_of_mass_jacobian(full, df, qf, comf, Jcf));
+        TU_ASSERT_CLOSE("CoM", com, comf, 3, 1e-14, 1.0);
+        for (int row = 0; row < 3; row++) {
+            vc[row] = vcf[row] = 0.0;
+            for (int c = 0; c < nr; c++) {
+                double x = 0.0;
+                for (int k = 0; k < nv; k++)
+                    x += Jcf[row * nv + k] * G[(size_t)k * nr + c];
+                JcG[row * nr + c] = x;
+                vc[row] += Jc[row * nr + c] * qd[c];
+            }
+            for (int k = 0; k < nv; k++)
+                vcf[row] += Jcf[row * nv + k] * qdf[k];
+        }
+        TU_ASSERT_CLOSE("CoM J_r = J G", Jc, JcG, 3 * nr, 1e-12, 1.0);
+        TU_ASSERT_CLOSE("CoM velocity", vc, vcf, 3, 1e-12, 1.0);
+    }
+    /* the reduced sizes: a bad q is named, nothing is written past n_r columns */
+    double big[6 * MAXV + 1];
+    big[6 * nr] = 12345.0;
+    double qbad[MAXV] = { 0 };
+    qbad[nr - 1] = NAN;
+    assert_int_equal(mbd_frame_jacobian(red, dr, qbad, 0, MBD_REF_WORLD, big), MBD_ERR_NONFINITE);
+    assert_non_null(strstr(mbd_last_message(), "mbd_frame_jacobian: q["));
+    qbad[nr - 1] = 0.0;
+    TU_OK(mbd_frame_jacobian(red, dr, qbad, 0, MBD_REF_WORLD, big));
+    assert_true(big[6 * nr] == 12345.0);
+    mbd_data_free(df);
+    mbd_data_free(dr);
+    mbd_model_free(full);
+    mbd_model_free(red);
+}
+
+static void test_toolkit_jacobians(void **state)
+{
+    (void)state;
+    check_toolkit(0, 71u);
+    check_toolkit(1, 72u);
+}
+
 static void test_allocation_failures(void **state)
 {
     (void)state;
@@ -713,6 +848,7 @@ int main(void)
         cmocka_unit_test(test_simulation_conserves_energy),
         cmocka_unit_test(test_bad_couplings),
         cmocka_unit_test(test_urdf_gripper),
+        cmocka_unit_test(test_toolkit_jacobians),
         cmocka_unit_test(test_urdf_bad_mimics),
         cmocka_unit_test(test_api_example),
         cmocka_unit_test(test_freeze_keeps_couplings),

@@ -215,24 +215,41 @@ static int jacobian_call(const mbd_model *m, mbd_data *d, const double *q, const
     return MBD_OK;
 }
 
+/* With mimic joints: the full model's J at q's expansion, its columns folded, J_r = J G. */
+static int any_jacobian(const mbd_model *m, mbd_data *d, const double *q, const placement *pl,
+                        mbd_reference_frame ref, double *J, const char *fn)
+{
+    if (!mbd__mimic_on(m, d))
+        return jacobian_call(m, d, q, pl, ref, J, fn);
+    const double *qf = NULL;
+    int rc = mbd__mimic_toolkit_state(m, d, q, NULL, &qf, NULL, fn);
+    if (!rc && !J)
+        rc = mbd__fail(MBD_ERR_NULL, "%s: J is NULL", fn);
+    if (rc)
+        return rc;
+    double *Jf = mbd__mimic_jacobian_buffer(d);
+    rc = jacobian_call(m, d, qf, pl, ref, Jf, fn);
+    if (!rc)
+        mbd__mimic_fold_columns(m, Jf, 6, J);
+    return rc;
+}
+
 int mbd_frame_jacobian(const mbd_model *m, mbd_data *d, const double *q, int frame,
                        mbd_reference_frame ref, double *J)
 {
-    if (m && m->mimic) return mbd__mimic_unsupported("mbd_frame_jacobian");
     static const char *fn = "mbd_frame_jacobian";
     placement pl;
     int rc = frame_placement(m, d, frame, &pl, fn);
-    return rc ? rc : jacobian_call(m, d, q, &pl, ref, J, fn);
+    return rc ? rc : any_jacobian(m, d, q, &pl, ref, J, fn);
 }
 
 int mbd_point_jacobian(const mbd_model *m, mbd_data *d, const double *q, int body,
                        const double P[3], mbd_reference_frame ref, double *J)
 {
-    if (m && m->mimic) return mbd__mimic_unsupported("mbd_point_jacobian");
     static const char *fn = "mbd_point_jacobian";
     placement pl;
     int rc = point_placement(m, d, body, P, &pl, fn);
-    return rc ? rc : jacobian_call(m, d, q, &pl, ref, J, fn);
+    return rc ? rc : any_jacobian(m, d, q, &pl, ref, J, fn);
 }
 
 /* a motion vector x in body k's axes at its origin into world axes at the world origin */
@@ -356,6 +373,9 @@ static int jacobian_dot_call(const mbd_model *m, mbd_data *d, const double *q, c
     int rc = check_ref(ref, fn);
     if (!rc && (!q || !qd || !jdot_qd))
         rc = mbd__fail(MBD_ERR_NULL, "%s: q, qd and jdot_qd are required", fn);
+    /* with mimic joints the full Jdot times qd_full = G qd_r: G is constant */
+    if (!rc && mbd__mimic_on(m, d))
+        rc = mbd__mimic_toolkit_state(m, d, q, qd, &q, &qd, fn);
     if (!rc)
         rc = configure(m, d, q, qd, fn);
     if (rc)
@@ -373,7 +393,6 @@ int mbd_frame_jacobian_dot_qd(const mbd_model *m, mbd_data *d, const double *q,
                               const double *qd, int frame, mbd_reference_frame ref,
                               double jdot_qd[6], double velocity[6])
 {
-    if (m && m->mimic) return mbd__mimic_unsupported("mbd_frame_jacobian_dot_qd");
     static const char *fn = "mbd_frame_jacobian_dot_qd";
     placement pl;
     int rc = frame_placement(m, d, frame, &pl, fn);
@@ -384,7 +403,6 @@ int mbd_point_jacobian_dot_qd(const mbd_model *m, mbd_data *d, const double *q,
                               const double *qd, int body, const double P[3],
                               mbd_reference_frame ref, double jdot_qd[6], double velocity[6])
 {
-    if (m && m->mimic) return mbd__mimic_unsupported("mbd_point_jacobian_dot_qd");
     static const char *fn = "mbd_point_jacobian_dot_qd";
     placement pl;
     int rc = point_placement(m, d, body, P, &pl, fn);
@@ -394,7 +412,6 @@ int mbd_point_jacobian_dot_qd(const mbd_model *m, mbd_data *d, const double *q,
 int mbd_frame_classical_bias(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
                              int frame, mbd_axes axes, double bias[6])
 {
-    if (m && m->mimic) return mbd__mimic_unsupported("mbd_frame_classical_bias");
     static const char *fn = "mbd_frame_classical_bias";
     placement pl;
     int rc = frame_placement(m, d, frame, &pl, fn);
@@ -402,6 +419,8 @@ int mbd_frame_classical_bias(const mbd_model *m, mbd_data *d, const double *q, c
         rc = check_axes(axes, fn);
     if (!rc && (!q || !qd || !bias))
         rc = mbd__fail(MBD_ERR_NULL, "%s: q, qd and bias are required", fn);
+    if (!rc && mbd__mimic_on(m, d))
+        rc = mbd__mimic_toolkit_state(m, d, q, qd, &q, &qd, fn);
     if (!rc)
         rc = configure(m, d, q, qd, fn);
     if (rc)
@@ -496,11 +515,17 @@ int mbd_frame_classical_acceleration(const mbd_model *m, mbd_data *d, int frame,
 int mbd_center_of_mass_jacobian(const mbd_model *m, mbd_data *d, const double *q,
                                 double com[3], double *Jc)
 {
-    if (m && m->mimic) return mbd__mimic_unsupported("mbd_center_of_mass_jacobian");
     static const char *fn = "mbd_center_of_mass_jacobian";
     int rc = mbd__check_call(m, d, fn);
     if (!rc && (!q || !Jc))
         rc = mbd__fail(MBD_ERR_NULL, "%s: q and Jc are required", fn);
+    double *Jr = NULL;
+    if (!rc && mbd__mimic_on(m, d)) {
+        /* the full model's Jc at q's expansion, then Jc_r = Jc G */
+        rc = mbd__mimic_toolkit_state(m, d, q, NULL, &q, NULL, fn);
+        Jr = Jc;
+        Jc = mbd__mimic_jacobian_buffer(d);
+    }
     if (!rc)
         rc = configure(m, d, q, NULL, fn);
     if (rc)
@@ -542,6 +567,8 @@ int mbd_center_of_mass_jacobian(const mbd_model *m, mbd_data *d, const double *q
                 Jc[c * nv + b->vadr + j] = (sub[k][3] * u[c] + t[c]) * inv;
         }
     }
+    if (Jr)
+        mbd__mimic_fold_columns(m, Jc, 3, Jr);
     if (com)
         for (int c = 0; c < 3; c++)
             com[c] = total[c] * inv;

@@ -155,7 +155,8 @@ struct mbd__mimic_work *mbd__mimic_work_create(const mbd_model *m)
     w->M = mbd__calloc(nv * nv, sizeof *w->M);
     w->L = mbd__calloc(n * n, sizeof *w->L);
     w->h = mbd__calloc(n, sizeof *w->h);
-    if (!w->q || !w->qd || !w->qdd || !w->tau || !w->M || !w->L || !w->h) {
+    w->J = mbd__calloc(6 * nv, sizeof *w->J);
+    if (!w->q || !w->qd || !w->qdd || !w->tau || !w->M || !w->L || !w->h || !w->J) {
         mbd__mimic_work_free(w);
         return NULL;
     }
@@ -173,6 +174,7 @@ void mbd__mimic_work_free(struct mbd__mimic_work *w)
     mbd__free(w->M);
     mbd__free(w->L);
     mbd__free(w->h);
+    mbd__free(w->J);
     mbd__free(w);
 }
 
@@ -596,6 +598,45 @@ int mbd__mimic_configuration_difference(const mbd_model *m, const double *q0,
     for (int k = 0; k < m->mimic->n; k++)
         v[k] = (q1[k] - q0[k]) / dt;
     return MBD_OK;
+}
+
+/* ---- the toolkit's Jacobians ----------------------------------------------------------------- */
+
+int mbd__mimic_toolkit_state(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
+                             const double **qf, const double **qdf, const char *fn)
+{
+    struct mbd__mimic_work *w = NULL;
+    int rc = enter(m, d, fn, &w);
+    const int n = m->mimic->n;
+    if (!rc)
+        rc = mbd__check_vector(q, n, 0, "q", fn);
+    if (!rc)
+        rc = mbd__check_vector(qd, n, 0, "qd", fn);
+    if (rc)
+        return rc;
+    if (q)
+        expand(m, q, w->q, 1);
+    if (qd)
+        expand(m, qd, w->qd, 0);
+    *qf = q ? w->q : NULL;
+    if (qdf)
+        *qdf = qd ? w->qd : NULL;
+    return MBD_OK;
+}
+
+double *mbd__mimic_jacobian_buffer(mbd_data *d)
+{
+    return d->mimic->J;
+}
+
+void mbd__mimic_fold_columns(const mbd_model *m, const double *Jf, int rows, double *Jr)
+{
+    const struct mbd__mimic *c = m->mimic;
+    const int nv = m->nv, n = c->n;
+    memset(Jr, 0, (size_t)rows * (size_t)n * sizeof *Jr);
+    for (int r = 0; r < rows; r++)
+        for (int k = 0; k < nv; k++)
+            Jr[(size_t)r * n + c->index[k]] += c->mult[k] * Jf[(size_t)r * nv + k];
 }
 
 int mbd__mimic_unsupported(const char *fn)

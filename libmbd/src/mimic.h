@@ -30,6 +30,7 @@ struct mbd__mimic_work {
     double *M;               /* nv x nv */
     double *L;               /* n x n: M_r, then its Cholesky factor (lower triangle) */
     double *h;               /* n */
+    double *J;               /* 6 x nv: a full-coordinate Jacobian before its columns fold */
 };
 
 /* The hooks' test: the model has couplings and this call is not one the layer makes itself. */
@@ -83,6 +84,16 @@ int mbd__mimic_integrate_configuration(const mbd_model *m, const double *q, cons
                                        double dt, double *q_out);
 int mbd__mimic_configuration_difference(const mbd_model *m, const double *q0,
                                         const double *q1, double dt, double *v);
+/* ---- the toolkit's Jacobians (jacobian.c) ---- */
+/* q and qd (each may be NULL) of the reduced size, checked and expanded: *qf and *qdf point at
+ * the full vectors, NULL where the argument was NULL (qdf may be NULL when qd is). */
+int mbd__mimic_toolkit_state(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
+                             const double **qf, const double **qdf, const char *fn);
+/* the workspace's 6 x nv buffer for a full-coordinate Jacobian */
+double *mbd__mimic_jacobian_buffer(mbd_data *d);
+/* Jr = Jf G for a rows x nv row-major Jf: each mimic DOF's column folds into its primary's,
+ * times the multiplier (qd_full = G qd_r, so v = Jf qd_full = Jr qd_r) */
+void mbd__mimic_fold_columns(const mbd_model *m, const double *Jf, int rows, double *Jr);
 /* what the layer does not support: MBD_ERR_ARGUMENT naming fn */
 int mbd__mimic_unsupported(const char *fn);
 
