@@ -137,18 +137,67 @@ int mbd_frame_pose(const mbd_model *m, mbd_data *d, int frame, double R[9], doub
 
 /* ---- Jacobians ---- */
 
-/* which halves of a multi-DOF joint's motion-subspace column j can be nonzero: 1 angular,
- * 2 linear */
-static int column_parts(const mbd_body *b, int j)
+/* the column (w, u at body k's origin) at the point x = arm + p_k: (w, u + w x arm), turned
+ * into F's axes when RF is not NULL, stored as column `col` of the 6 x nv J */
+static inline void store_column(double *J, int nv, int col, const double w[3], const double u[3],
+                                const double arm[3], const double *RF)
 {
-    if (b->type == MBD_JOINT_SPHERICAL)
-        return 1;
-    return j < 3 ? 2 : 1;   /* floating and free: translation columns, then rotation columns */
+    double t[3], ux[3], wl[3], ul[3];
+    mbd__cross3(t, w, arm);
+    for (int c = 0; c < 3; c++)
+        ux[c] = u[c] + t[c];
+    const double *wo = w, *uo = ux;
+    if (RF) {
+        mbd__mat3t_vec(wl, RF, w);
+        mbd__mat3t_vec(ul, RF, ux);
+        wo = wl;
+        uo = ul;
+    }
+    double *p = J + col;
+    for (int c = 0; c < 3; c++) {
+        p[c * nv] = wo[c];
+        p[(3 + c) * nv] = uo[c];
+    }
+}
+
+/* The columns of a spherical, floating or free joint of body k (world axes, poses valid):
+ * the rotation columns R S_w, the translation columns (floating and free: the joint frame's
+ * axes) R S_v, which for a root placed without a turn are the world's axes. */
+static void multi_columns(const mbd_model *m, const mbd_data *d, int k, const double arm[3],
+                          const double *RF, double *J)
+{
+    const mbd_body *b = &m->body[k];
+    const int nv = m->nv;
+    const double *R = d->R0[k];
+    static const double zero[3] = { 0.0, 0.0, 0.0 };
+    const int ntrans = b->type == MBD_JOINT_SPHERICAL ? 0 : 3;
+    for (int j = 0; j < b->nv; j++) {
+        const double *s = d->S + 6 * (b->vadr + j);
+        double v[3];
+        if (j < ntrans) {
+            /* a pure translation: (0, u), no moment arm */
+            if (b->parent < 0 && !b->tree_rotates) {
+                v[0] = v[1] = v[2] = 0.0;
+                v[j] = 1.0;
+            } else {
+                mbd__mat3_vec(v, R, s + 3);
+            }
+            double *p = J + b->vadr + j;
+            if (RF)
+                mbd__mat3t_vec(v, RF, v);
+            for (int c = 0; c < 3; c++)
+                p[(3 + c) * nv] = v[c];
+        } else {
+            mbd__mat3_vec(v, R, s);
+            store_column(J, nv, b->vadr + j, v, zero, arm, RF);
+        }
+    }
 }
 
 /* J of the placement (poses valid): body k's DOF columns are X_0k S in world axes, the
  * linear part then taken at the world origin (WORLD) or at the frame's origin pF (the
- * others), and in the frame's axes for LOCAL */
+ * others), and in the frame's axes for LOCAL. The linear part at point x is u + w x (x - p_k)
+ * for a column (w, u at p_k). */
 static void jacobian(const mbd_model *m, const mbd_data *d, const placement *pl,
                      mbd_reference_frame ref, double *J)
 {
@@ -156,47 +205,24 @@ static void jacobian(const mbd_model *m, const mbd_data *d, const placement *pl,
     memset(J, 0, 6 * (size_t)nv * sizeof *J);
     double RF[9], pF[3];
     world_pose(d, pl, ref == MBD_REF_LOCAL ? RF : NULL, pF);
+    if (ref == MBD_REF_WORLD)
+        pF[0] = pF[1] = pF[2] = 0.0;
+    const double *rot = ref == MBD_REF_LOCAL ? RF : NULL;
     for (int k = pl->body; k >= 0; k = m->body[k].parent) {
         const mbd_body *b = &m->body[k];
         const double *R = d->R0[k], *pk = d->p0[k];
-        /* the linear part at point x is u + w x (x - p_k) */
-        double arm[3];
-        for (int c = 0; c < 3; c++)
-            arm[c] = (ref == MBD_REF_WORLD ? 0.0 : pF[c]) - pk[c];
-        for (int j = 0; j < b->nv; j++) {
-            double w[3], u[3], t[3];
-            if (b->nv == 1) {
-                /* S = [turns a; lead a] with the body's axis a */
-                double ra[3];
-                mbd__mat3_vec(ra, R, b->axis);
-                for (int c = 0; c < 3; c++) {
-                    w[c] = b->turns * ra[c];
-                    u[c] = b->lead * ra[c];
-                }
-            } else {
-                const double *s = d->S + 6 * (b->vadr + j);
-                const int parts = column_parts(b, j);
-                if (parts & 2)
-                    mbd__mat3_vec(u, R, s + 3);
-                else
-                    u[0] = u[1] = u[2] = 0.0;
-                if (parts & 1)
-                    mbd__mat3_vec(w, R, s);
-                else
-                    w[0] = w[1] = w[2] = 0.0;
-            }
-            mbd__cross3(t, w, arm);
-            for (int c = 0; c < 3; c++)
-                u[c] += t[c];
-            if (ref == MBD_REF_LOCAL) {
-                mbd__mat3t_vec(w, RF, w);
-                mbd__mat3t_vec(u, RF, u);
-            }
-            double *col = J + b->vadr + j;
+        double arm[3] = { pF[0] - pk[0], pF[1] - pk[1], pF[2] - pk[2] };
+        if (b->nv == 1) {
+            /* S = [turns a; lead a] with the body's axis a */
+            double ra[3], w[3], u[3];
+            mbd__mat3_vec(ra, R, b->axis);
             for (int c = 0; c < 3; c++) {
-                col[c * nv] = w[c];
-                col[(3 + c) * nv] = u[c];
+                w[c] = b->turns * ra[c];
+                u[c] = b->lead * ra[c];
             }
+            store_column(J, nv, b->vadr, w, u, arm, rot);
+        } else if (b->nv > 1) {
+            multi_columns(m, d, k, arm, rot, J);
         }
     }
 }
