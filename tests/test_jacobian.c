@@ -169,6 +169,9 @@ static void check_frame(curve *c, const double *qdd, const char *label)
     pose_sample(c, 0.0, pose);
     tu_fd_derivative(pose_sample, c, 12, H_TIME, 6, dpose);
     velocities_from_pose(pose, dpose, vdef);
+    /* every entry of J is written, the zeros of the DOFs off the path included */
+    for (int k = 0; k < 6 * nv; k++)
+        c->J[k] = NAN;
     jqd_sample(c, 0.0, jqd);
     for (int r = 0; r < 3; r++) {
         snprintf(what, sizeof what, "J qd %s vs pose FD", ref_names[r]);

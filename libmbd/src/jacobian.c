@@ -16,10 +16,13 @@ struct mbd__toolkit_work *mbd__toolkit_work_create(const mbd_model *m)
         return NULL;
     w->sub = mbd__calloc((size_t)(m->nbody ? m->nbody : 1), sizeof *w->sub);
     w->tau = mbd__calloc((size_t)(m->nv ? m->nv : 1), sizeof *w->tau);
-    if (!w->sub || !w->tau) {
+    w->depth = mbd__calloc((size_t)(m->nbody ? m->nbody : 1), sizeof *w->depth);
+    if (!w->sub || !w->tau || !w->depth) {
         mbd__toolkit_work_free(w);
         return NULL;
     }
+    for (int i = 0; i < m->nbody; i++)   /* parents come first */
+        w->depth[i] = m->body[i].parent < 0 ? 1 : w->depth[m->body[i].parent] + 1;
     return w;
 }
 
@@ -29,6 +32,7 @@ void mbd__toolkit_work_free(struct mbd__toolkit_work *w)
         return;
     mbd__free(w->sub);
     mbd__free(w->tau);
+    mbd__free(w->depth);
     mbd__free(w);
 }
 
@@ -185,8 +189,10 @@ static void multi_columns(const mbd_model *m, const mbd_data *d, int k, const do
             double *p = J + b->vadr + j;
             if (RF)
                 mbd__mat3t_vec(v, RF, v);
-            for (int c = 0; c < 3; c++)
+            for (int c = 0; c < 3; c++) {
+                p[c * nv] = 0.0;
                 p[(3 + c) * nv] = v[c];
+            }
         } else {
             mbd__mat3_vec(v, R, s);
             store_column(J, nv, b->vadr + j, v, zero, arm, RF);
@@ -202,7 +208,9 @@ static void jacobian(const mbd_model *m, const mbd_data *d, const placement *pl,
                      mbd_reference_frame ref, double *J)
 {
     const int nv = m->nv;
-    memset(J, 0, 6 * (size_t)nv * sizeof *J);
+    /* the path writes every column when it passes through every body (a chain) */
+    if (pl->body < 0 || d->toolkit->depth[pl->body] != m->nbody)
+        memset(J, 0, 6 * (size_t)nv * sizeof *J);
     double RF[9], pF[3];
     world_pose(d, pl, ref == MBD_REF_LOCAL ? RF : NULL, pF);
     if (ref == MBD_REF_WORLD)

@@ -21,6 +21,8 @@ struct mbd__frame_set {
 struct mbd__toolkit_work {
     double (*sub)[4];  /* per body: its subtree's first moment (world) and mass */
     double *tau;       /* nv: forward dynamics' tau less friction (friction.c) */
+    int *depth;        /* nbody: the number of bodies on each body's path to the root, itself
+                          included (jacobian.c) */
 };
 
 /* Adds a frame with its rotation given as a matrix (the URDF loader's merged links). */
