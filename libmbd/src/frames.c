@@ -98,7 +98,7 @@ const mbd__frame *mbd__frame_get(const mbd_model *m, int frame, const char *fn)
         mbd__fail(MBD_ERR_NULL, "%s: model is NULL", fn);
         return NULL;
     }
-    int n = mbd_model_frame_count(m);
+    int n = m->frames ? m->frames->count : 0;
     if (frame < 0 || frame >= n) {
         mbd__fail(MBD_ERR_ARGUMENT, "%s: frame %d does not exist (the model has %d)", fn, frame, n);
         return NULL;
