@@ -478,6 +478,35 @@ static int gripper_coupling(const mbd_model *full, const mbd_model *red, double 
     return nr;
 }
 
+/* every body's point Jacobian in the reduced model against the full one's times G, and
+ * J_r qd_r against the full model's J qd */
+static void check_point_jacobians(const mbd_model *full, mbd_data *df, const mbd_model *red,
+                                  mbd_data *dr, const double *G, int nv, int nr,
+                                  const double *q, const double *qf, const double *qd,
+                                  const double *qdf)
+{
+    static const double P[3] = { 0.03, -0.02, 0.05 };
+    for (int b = 0; b < mbd_model_body_count(red); b++) {
+        double Jr[6 * MAXV], Jf[6 * MAXV], JG[6 * MAXV], vr[6], vf[6];
+        TU_OK(mbd_point_jacobian(red, dr, q, b, P, MBD_REF_LOCAL_WORLD_ALIGNED, Jr));
+        TU_OK(mbd_point_jacobian(full, df, qf, b, P, MBD_REF_LOCAL_WORLD_ALIGNED, Jf));
+        for (int row = 0; row < 6; row++) {
+            vr[row] = vf[row] = 0.0;
+            for (int c = 0; c < nr; c++) {
+                double x = 0.0;
+                for (int k = 0; k < nv; k++)
+                    x += Jf[row * nv + k] * G[(size_t)k * nr + c];
+                JG[row * nr + c] = x;
+                vr[row] += Jr[row * nr + c] * qd[c];
+            }
+            for (int k = 0; k < nv; k++)
+                vf[row] += Jf[row * nv + k] * qdf[k];
+        }
+        TU_ASSERT_CLOSE("URDF point J_r = J G", Jr, JG, 6 * nr, 1e-12, 1.0);
+        TU_ASSERT_CLOSE("URDF J_r qd_r = J qd", vr, vf, 6, 1e-12, 1.0);
+    }
+}
+
 static void check_gripper(int floating)
 {
     char path[600];
@@ -519,6 +548,7 @@ static void check_gripper(int floating)
         TU_OK(mbd_inverse_dynamics(full, df, qf, qdf, qddf, NULL, 0, tf));
         apply_Gt(G, nv, nr, tf, ref);
         TU_OK(mbd_inverse_dynamics(red, dr, q, qd, qdd, NULL, 0, tr));
+        check_point_jacobians(full, df, red, dr, G, nv, nr, q, qf, qd, qdf);
         TU_ASSERT_CLOSE(floating ? "URDF ID = G^T ID_full floating" : "URDF ID = G^T ID_full",
                         tr, ref, nr, 1e-12, 1e-300);
         TU_OK(mbd_forward_dynamics(red, dr, q, qd, tr, NULL, 0, back));
