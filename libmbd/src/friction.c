@@ -7,6 +7,10 @@
 #include "mimic.h"
 #include "toolkit.h"
 
+/* Models with mimic joints are refused here: each joint's law acts on its own rate and load,
+ * and whether the reduced output is G^T tau_friction (a mimic's friction felt by its primary's
+ * motor) or a per-joint table is not decided (docs/api.md, "Mimic joints"). */
+
 int mbd_friction_params_from_model(const mbd_model *m, double vs, mbd_friction_params *p)
 {
     if (m && m->mimic) return mbd__mimic_unsupported("mbd_friction_params_from_model");

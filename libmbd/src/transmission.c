@@ -69,6 +69,7 @@ int mbd_actuator_eval(const mbd_actuator *a, double tau, double qd, mbd_actuator
 int mbd_actuator_outputs(const mbd_model *m, const mbd_actuator *act, const double *tau,
                          const double *qd, mbd_actuator_output *out)
 {
+    /* mimic joints: one actuator per reduced DOF or per joint is not decided (docs/api.md) */
     if (m && m->mimic) return mbd__mimic_unsupported("mbd_actuator_outputs");
     static const char *fn = "mbd_actuator_outputs";
     if (!m || !act || !out)
