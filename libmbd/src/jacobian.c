@@ -16,10 +16,13 @@ struct mbd__toolkit_work *mbd__toolkit_work_create(const mbd_model *m)
         return NULL;
     w->sub = mbd__calloc((size_t)(m->nbody ? m->nbody : 1), sizeof *w->sub);
     w->tau = mbd__calloc((size_t)(m->nv ? m->nv : 1), sizeof *w->tau);
-    if (!w->sub || !w->tau) {
+    w->depth = mbd__calloc((size_t)(m->nbody ? m->nbody : 1), sizeof *w->depth);
+    if (!w->sub || !w->tau || !w->depth) {
         mbd__toolkit_work_free(w);
         return NULL;
     }
+    for (int i = 0; i < m->nbody; i++)   /* parents come first */
+        w->depth[i] = m->body[i].parent < 0 ? 1 : w->depth[m->body[i].parent] + 1;
     return w;
 }
 
@@ -29,6 +32,7 @@ void mbd__toolkit_work_free(struct mbd__toolkit_work *w)
         return;
     mbd__free(w->sub);
     mbd__free(w->tau);
+    mbd__free(w->depth);
     mbd__free(w);
 }
 
@@ -137,66 +141,96 @@ int mbd_frame_pose(const mbd_model *m, mbd_data *d, int frame, double R[9], doub
 
 /* ---- Jacobians ---- */
 
-/* which halves of a multi-DOF joint's motion-subspace column j can be nonzero: 1 angular,
- * 2 linear */
-static int column_parts(const mbd_body *b, int j)
+/* the column (w, u at body k's origin) at the point x = arm + p_k: (w, u + w x arm), turned
+ * into F's axes when RF is not NULL, stored as column `col` of the 6 x nv J */
+static inline void store_column(double *J, int nv, int col, const double w[3], const double u[3],
+                                const double arm[3], const double *RF)
 {
-    if (b->type == MBD_JOINT_SPHERICAL)
-        return 1;
-    return j < 3 ? 2 : 1;   /* floating and free: translation columns, then rotation columns */
+    double t[3], ux[3], wl[3], ul[3];
+    mbd__cross3(t, w, arm);
+    for (int c = 0; c < 3; c++)
+        ux[c] = u[c] + t[c];
+    const double *wo = w, *uo = ux;
+    if (RF) {
+        mbd__mat3t_vec(wl, RF, w);
+        mbd__mat3t_vec(ul, RF, ux);
+        wo = wl;
+        uo = ul;
+    }
+    double *p = J + col;
+    for (int c = 0; c < 3; c++) {
+        p[c * nv] = wo[c];
+        p[(3 + c) * nv] = uo[c];
+    }
+}
+
+/* The columns of a spherical, floating or free joint of body k (world axes, poses valid):
+ * the rotation columns R S_w, the translation columns (floating and free: the joint frame's
+ * axes) R S_v, which for a root placed without a turn are the world's axes. */
+static void multi_columns(const mbd_model *m, const mbd_data *d, int k, const double arm[3],
+                          const double *RF, double *J)
+{
+    const mbd_body *b = &m->body[k];
+    const int nv = m->nv;
+    const double *R = d->R0[k];
+    static const double zero[3] = { 0.0, 0.0, 0.0 };
+    const int ntrans = b->type == MBD_JOINT_SPHERICAL ? 0 : 3;
+    for (int j = 0; j < b->nv; j++) {
+        const double *s = d->S + 6 * (b->vadr + j);
+        double v[3];
+        if (j < ntrans) {
+            /* a pure translation: (0, u), no moment arm */
+            if (b->parent < 0 && !b->tree_rotates) {
+                v[0] = v[1] = v[2] = 0.0;
+                v[j] = 1.0;
+            } else {
+                mbd__mat3_vec(v, R, s + 3);
+            }
+            double *p = J + b->vadr + j;
+            if (RF)
+                mbd__mat3t_vec(v, RF, v);
+            for (int c = 0; c < 3; c++) {
+                p[c * nv] = 0.0;
+                p[(3 + c) * nv] = v[c];
+            }
+        } else {
+            mbd__mat3_vec(v, R, s);
+            store_column(J, nv, b->vadr + j, v, zero, arm, RF);
+        }
+    }
 }
 
 /* J of the placement (poses valid): body k's DOF columns are X_0k S in world axes, the
  * linear part then taken at the world origin (WORLD) or at the frame's origin pF (the
- * others), and in the frame's axes for LOCAL */
+ * others), and in the frame's axes for LOCAL. The linear part at point x is u + w x (x - p_k)
+ * for a column (w, u at p_k). */
 static void jacobian(const mbd_model *m, const mbd_data *d, const placement *pl,
                      mbd_reference_frame ref, double *J)
 {
     const int nv = m->nv;
-    memset(J, 0, 6 * (size_t)nv * sizeof *J);
+    /* the path writes every column when it passes through every body (a chain) */
+    if (pl->body < 0 || d->toolkit->depth[pl->body] != m->nbody)
+        memset(J, 0, 6 * (size_t)nv * sizeof *J);
     double RF[9], pF[3];
     world_pose(d, pl, ref == MBD_REF_LOCAL ? RF : NULL, pF);
+    if (ref == MBD_REF_WORLD)
+        pF[0] = pF[1] = pF[2] = 0.0;
+    const double *rot = ref == MBD_REF_LOCAL ? RF : NULL;
     for (int k = pl->body; k >= 0; k = m->body[k].parent) {
         const mbd_body *b = &m->body[k];
         const double *R = d->R0[k], *pk = d->p0[k];
-        /* the linear part at point x is u + w x (x - p_k) */
-        double arm[3];
-        for (int c = 0; c < 3; c++)
-            arm[c] = (ref == MBD_REF_WORLD ? 0.0 : pF[c]) - pk[c];
-        for (int j = 0; j < b->nv; j++) {
-            double w[3], u[3], t[3];
-            if (b->nv == 1) {
-                /* S = [turns a; lead a] with the body's axis a */
-                double ra[3];
-                mbd__mat3_vec(ra, R, b->axis);
-                for (int c = 0; c < 3; c++) {
-                    w[c] = b->turns * ra[c];
-                    u[c] = b->lead * ra[c];
-                }
-            } else {
-                const double *s = d->S + 6 * (b->vadr + j);
-                const int parts = column_parts(b, j);
-                if (parts & 2)
-                    mbd__mat3_vec(u, R, s + 3);
-                else
-                    u[0] = u[1] = u[2] = 0.0;
-                if (parts & 1)
-                    mbd__mat3_vec(w, R, s);
-                else
-                    w[0] = w[1] = w[2] = 0.0;
-            }
-            mbd__cross3(t, w, arm);
-            for (int c = 0; c < 3; c++)
-                u[c] += t[c];
-            if (ref == MBD_REF_LOCAL) {
-                mbd__mat3t_vec(w, RF, w);
-                mbd__mat3t_vec(u, RF, u);
-            }
-            double *col = J + b->vadr + j;
+        double arm[3] = { pF[0] - pk[0], pF[1] - pk[1], pF[2] - pk[2] };
+        if (b->nv == 1) {
+            /* S = [turns a; lead a] with the body's axis a */
+            double ra[3], w[3], u[3];
+            mbd__mat3_vec(ra, R, b->axis);
             for (int c = 0; c < 3; c++) {
-                col[c * nv] = w[c];
-                col[(3 + c) * nv] = u[c];
+                w[c] = b->turns * ra[c];
+                u[c] = b->lead * ra[c];
             }
+            store_column(J, nv, b->vadr, w, u, arm, rot);
+        } else if (b->nv > 1) {
+            multi_columns(m, d, k, arm, rot, J);
         }
     }
 }
@@ -215,24 +249,41 @@ static int jacobian_call(const mbd_model *m, mbd_data *d, const double *q, const
     return MBD_OK;
 }
 
+/* With mimic joints: the full model's J at q's expansion, its columns folded, J_r = J G. */
+static int any_jacobian(const mbd_model *m, mbd_data *d, const double *q, const placement *pl,
+                        mbd_reference_frame ref, double *J, const char *fn)
+{
+    if (!mbd__mimic_on(m, d))
+        return jacobian_call(m, d, q, pl, ref, J, fn);
+    const double *qf = NULL;
+    int rc = mbd__mimic_toolkit_state(m, d, q, NULL, &qf, NULL, fn);
+    if (!rc && !J)
+        rc = mbd__fail(MBD_ERR_NULL, "%s: J is NULL", fn);
+    if (rc)
+        return rc;
+    double *Jf = mbd__mimic_jacobian_buffer(d);
+    rc = jacobian_call(m, d, qf, pl, ref, Jf, fn);
+    if (!rc)
+        mbd__mimic_fold_columns(m, Jf, 6, J);
+    return rc;
+}
+
 int mbd_frame_jacobian(const mbd_model *m, mbd_data *d, const double *q, int frame,
                        mbd_reference_frame ref, double *J)
 {
-    if (m && m->mimic) return mbd__mimic_unsupported("mbd_frame_jacobian");
     static const char *fn = "mbd_frame_jacobian";
     placement pl;
     int rc = frame_placement(m, d, frame, &pl, fn);
-    return rc ? rc : jacobian_call(m, d, q, &pl, ref, J, fn);
+    return rc ? rc : any_jacobian(m, d, q, &pl, ref, J, fn);
 }
 
 int mbd_point_jacobian(const mbd_model *m, mbd_data *d, const double *q, int body,
                        const double P[3], mbd_reference_frame ref, double *J)
 {
-    if (m && m->mimic) return mbd__mimic_unsupported("mbd_point_jacobian");
     static const char *fn = "mbd_point_jacobian";
     placement pl;
     int rc = point_placement(m, d, body, P, &pl, fn);
-    return rc ? rc : jacobian_call(m, d, q, &pl, ref, J, fn);
+    return rc ? rc : any_jacobian(m, d, q, &pl, ref, J, fn);
 }
 
 /* a motion vector x in body k's axes at its origin into world axes at the world origin */
@@ -356,6 +407,9 @@ static int jacobian_dot_call(const mbd_model *m, mbd_data *d, const double *q, c
     int rc = check_ref(ref, fn);
     if (!rc && (!q || !qd || !jdot_qd))
         rc = mbd__fail(MBD_ERR_NULL, "%s: q, qd and jdot_qd are required", fn);
+    /* with mimic joints the full Jdot times qd_full = G qd_r: G is constant */
+    if (!rc && mbd__mimic_on(m, d))
+        rc = mbd__mimic_toolkit_state(m, d, q, qd, &q, &qd, fn);
     if (!rc)
         rc = configure(m, d, q, qd, fn);
     if (rc)
@@ -373,7 +427,6 @@ int mbd_frame_jacobian_dot_qd(const mbd_model *m, mbd_data *d, const double *q,
                               const double *qd, int frame, mbd_reference_frame ref,
                               double jdot_qd[6], double velocity[6])
 {
-    if (m && m->mimic) return mbd__mimic_unsupported("mbd_frame_jacobian_dot_qd");
     static const char *fn = "mbd_frame_jacobian_dot_qd";
     placement pl;
     int rc = frame_placement(m, d, frame, &pl, fn);
@@ -384,7 +437,6 @@ int mbd_point_jacobian_dot_qd(const mbd_model *m, mbd_data *d, const double *q,
                               const double *qd, int body, const double P[3],
                               mbd_reference_frame ref, double jdot_qd[6], double velocity[6])
 {
-    if (m && m->mimic) return mbd__mimic_unsupported("mbd_point_jacobian_dot_qd");
     static const char *fn = "mbd_point_jacobian_dot_qd";
     placement pl;
     int rc = point_placement(m, d, body, P, &pl, fn);
@@ -394,7 +446,6 @@ int mbd_point_jacobian_dot_qd(const mbd_model *m, mbd_data *d, const double *q,
 int mbd_frame_classical_bias(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
                              int frame, mbd_axes axes, double bias[6])
 {
-    if (m && m->mimic) return mbd__mimic_unsupported("mbd_frame_classical_bias");
     static const char *fn = "mbd_frame_classical_bias";
     placement pl;
     int rc = frame_placement(m, d, frame, &pl, fn);
@@ -402,6 +453,8 @@ int mbd_frame_classical_bias(const mbd_model *m, mbd_data *d, const double *q, c
         rc = check_axes(axes, fn);
     if (!rc && (!q || !qd || !bias))
         rc = mbd__fail(MBD_ERR_NULL, "%s: q, qd and bias are required", fn);
+    if (!rc && mbd__mimic_on(m, d))
+        rc = mbd__mimic_toolkit_state(m, d, q, qd, &q, &qd, fn);
     if (!rc)
         rc = configure(m, d, q, qd, fn);
     if (rc)
@@ -496,11 +549,17 @@ int mbd_frame_classical_acceleration(const mbd_model *m, mbd_data *d, int frame,
 int mbd_center_of_mass_jacobian(const mbd_model *m, mbd_data *d, const double *q,
                                 double com[3], double *Jc)
 {
-    if (m && m->mimic) return mbd__mimic_unsupported("mbd_center_of_mass_jacobian");
     static const char *fn = "mbd_center_of_mass_jacobian";
     int rc = mbd__check_call(m, d, fn);
     if (!rc && (!q || !Jc))
         rc = mbd__fail(MBD_ERR_NULL, "%s: q and Jc are required", fn);
+    double *Jr = NULL;
+    if (!rc && mbd__mimic_on(m, d)) {
+        /* the full model's Jc at q's expansion, then Jc_r = Jc G */
+        rc = mbd__mimic_toolkit_state(m, d, q, NULL, &q, NULL, fn);
+        Jr = Jc;
+        Jc = mbd__mimic_jacobian_buffer(d);
+    }
     if (!rc)
         rc = configure(m, d, q, NULL, fn);
     if (rc)
@@ -542,6 +601,8 @@ int mbd_center_of_mass_jacobian(const mbd_model *m, mbd_data *d, const double *q
                 Jc[c * nv + b->vadr + j] = (sub[k][3] * u[c] + t[c]) * inv;
         }
     }
+    if (Jr)
+        mbd__mimic_fold_columns(m, Jc, 3, Jr);
     if (com)
         for (int c = 0; c < 3; c++)
             com[c] = total[c] * inv;
