@@ -233,14 +233,19 @@ def test_actuators(spec):
         m.actuator_outputs(A[:-1], tau[0])
 
 
-def test_mimic_model_refuses_the_toolkit():
+def test_mimic_model_jacobians_and_refusals():
+    """A model with mimic joints: the Jacobians come in its reduced coordinates (J G), and
+    the per-DOF friction the C side refuses raises mbd.Error with its status and message."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", mbd.MbdWarning)
         m = mbd.Model.from_urdf(os.path.join(URDF_DIR, "panda.urdf"))
     q = np.zeros(m.nq)
-    for call in (lambda: m.frame_jacobian(0, q), lambda: m.point_jacobian(1, [0, 0, 0], q),
-                 lambda: m.center_of_mass_jacobian(q), lambda: m.friction_params(0.1),
-                 lambda: m.frame_jacobian_dot_qd(0, q, np.zeros(m.nv))):
-        with pytest.raises(mbd.Error) as e:
-            call()
-        assert e.value.name == "MBD_ERR_ARGUMENT" and "mimic" in e.value.message
+    assert m.frame_jacobian(0, q).shape == (6, m.nv)
+    assert m.point_jacobian(1, [0, 0, 0], q).shape == (6, m.nv)
+    com, Jc = m.center_of_mass_jacobian(q)
+    assert com.shape == (3,) and Jc.shape == (3, m.nv)
+    jd = m.frame_jacobian_dot_qd(0, q, np.zeros(m.nv))
+    assert np.asarray(jd[0] if isinstance(jd, tuple) else jd).shape[-1] == 6
+    with pytest.raises(mbd.Error) as e:
+        m.friction_params(0.1)
+    assert e.value.name == "MBD_ERR_ARGUMENT" and "mimic" in e.value.message
