@@ -105,7 +105,7 @@ static int configure(const mbd_model *m, mbd_data *d, const double *q, const dou
 }
 
 /* world pose of the placement: R = R_b R_F (R may be NULL), p = p_b + R_b p_F */
-static void world_pose(const mbd_data *d, const placement *pl, double *R, double p[3])
+MBD__INLINE void world_pose(const mbd_data *d, const placement *pl, double *R, double p[3])
 {
     if (pl->body < 0) {
         if (R)
@@ -143,7 +143,7 @@ int mbd_frame_pose(const mbd_model *m, mbd_data *d, int frame, double R[9], doub
 
 /* the column (w, u at body k's origin) at the point x = arm + p_k: (w, u + w x arm), turned
  * into F's axes when RF is not NULL, stored as column `col` of the 6 x nv J */
-static inline void store_column(double *J, int nv, int col, const double w[3], const double u[3],
+MBD__INLINE void store_column(double *J, int nv, int col, const double w[3], const double u[3],
                                 const double arm[3], const double *RF)
 {
     double t[3], ux[3], wl[3], ul[3];
@@ -167,7 +167,7 @@ static inline void store_column(double *J, int nv, int col, const double w[3], c
 /* The columns of a spherical, floating or free joint of body k (world axes, poses valid):
  * the rotation columns R S_w, the translation columns (floating and free: the joint frame's
  * axes) R S_v, which for a root placed without a turn are the world's axes. */
-static void multi_columns(const mbd_model *m, const mbd_data *d, int k, const double arm[3],
+MBD__INLINE void multi_columns(const mbd_model *m, const mbd_data *d, int k, const double arm[3],
                           const double *RF, double *J)
 {
     const mbd_body *b = &m->body[k];
@@ -204,8 +204,8 @@ static void multi_columns(const mbd_model *m, const mbd_data *d, int k, const do
  * linear part then taken at the world origin (WORLD) or at the frame's origin pF (the
  * others), and in the frame's axes for LOCAL. The linear part at point x is u + w x (x - p_k)
  * for a column (w, u at p_k). */
-static void jacobian(const mbd_model *m, const mbd_data *d, const placement *pl,
-                     mbd_reference_frame ref, double *J)
+MBD__INLINE void jacobian(const mbd_model *m, const mbd_data *d, const placement *pl,
+                          mbd_reference_frame ref, double *J)
 {
     const int nv = m->nv;
     /* the path writes every column when it passes through every body (a chain) */
@@ -235,19 +235,33 @@ static void jacobian(const mbd_model *m, const mbd_data *d, const placement *pl,
     }
 }
 
-static int jacobian_call(const mbd_model *m, mbd_data *d, const double *q, const placement *pl,
-                         mbd_reference_frame ref, double *J, const char *fn)
+/* the configuration and J, compiled into each kernel set (kernels.h) */
+MBD__INLINE int jacobian_copy(const int ks, const int far, const mbd_model *m, mbd_data *d,
+                              const double *q, const placement *pl, mbd_reference_frame ref,
+                              double *J, const char *fn)
 {
+    (void)ks, (void)far;   /* the same scalar code in every copy */
     int rc = check_ref(ref, fn);
     if (!rc && !J)
         rc = mbd__fail(MBD_ERR_NULL, "%s: J is NULL", fn);
-    if (!rc)
-        rc = configure(m, d, q, NULL, fn);
+    if (!rc && q)
+        rc = mbd__check_state(m, q, NULL, NULL, fn);
+    if (!rc && !q && !d->q_valid)
+        rc = mbd__fail(MBD_ERR_MISUSE, "%s: q is NULL and the workspace holds no "
+                       "configuration yet", fn);
     if (rc)
         return rc;
+    if (q)
+        mbd__joint_transforms(m, d, q);
+    mbd__world_poses(m, d);
     jacobian(m, d, pl, ref, J);
     return MBD_OK;
 }
+
+#define JAC_PARAMS const mbd_model *m, mbd_data *d, const double *q, const placement *pl, \
+    mbd_reference_frame ref, double *J, const char *fn
+#define JAC_ARGS m, d, q, pl, ref, J, fn
+MBD__KERNEL_COPIES(int, jacobian_call, jacobian_copy, JAC_PARAMS, JAC_ARGS)
 
 /* With mimic joints: the full model's J at q's expansion, its columns folded, J_r = J G. */
 static int any_jacobian(const mbd_model *m, mbd_data *d, const double *q, const placement *pl,
