@@ -110,6 +110,8 @@ $(BUILD)/tests/test_sparse_cholmod: private TEST_LDFLAGS = -Wl,--wrap=cholmod_fa
 # the exports test reads the symbol table of the shared library this build made
 $(BUILD)/tests/test_exports: private CPPFLAGS_ALL += -DMBD_SHARED_LIB='"$(BUILD)/libmbd.so"'
 $(BUILD)/tests/test_exports: $(SHARED)
+# the toolkit docs test compiles api.md's programs against this build's library
+$(BUILD)/tests/test_toolkit_docs: private CPPFLAGS_ALL += -DMBD_BUILD_DIR='"$(BUILD)"'
 $(BUILD)/bench/%: bench/%.c $(BENCH_COMMON) $(EXLIB) $(STATIC)
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS_ALL) -Iexamples -Ibench $(CFLAGS_ALL) $< $(BENCH_COMMON) $(BENCH_LINK) $(EXLIB) $(STATIC) $(LIBS) -o $@

@@ -24,6 +24,9 @@
 #define SANITIZE_FLAGS " -fsanitize=address,undefined"
 #endif
 #endif
+#ifndef MBD_BUILD_DIR
+#define MBD_BUILD_DIR "build"
+#endif
 #ifndef SANITIZE_FLAGS
 #define SANITIZE_FLAGS ""
 #endif
@@ -83,8 +86,9 @@ static void check_section(const char *doc, const char *heading, const char *name
     char *expect = fenced(out_at, "```", &after);
     assert_non_null(expect);
 
-    const char *build = getenv("MBD_BUILD");
-    build = build && *build ? build : "build";
+    /* the build folder this test was compiled in: MBD_BUILD may name a folder of wrappers
+       (make valgrind), which holds neither the library nor a tests/ folder */
+    const char *build = MBD_BUILD_DIR;
     char src[256], bin[256], cmd[1024], outp[256];
     snprintf(src, sizeof src, "%s/tests/doc_%s.c", build, name);
     snprintf(bin, sizeof bin, "%s/tests/doc_%s", build, name);
