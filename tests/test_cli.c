@@ -29,142 +29,11 @@
 #include "mbd.h"
 #include "mbd_sim.h"
 #include "mbd_urdf.h"
+#include "cli_harness.h"
 #include "testutil.h"
 
 #define PENDULUM "tests/models/double_pendulum.urdf"
 
-static char g_tool[4096];
-
-/* ---- running the tool --------------------------------------------------------------------- */
-
-static char *read_all(const char *path)
-{
-    FILE *f = fopen(path, "rb");
-    assert_non_null(f);
-    size_t cap = 4096, len = 0, n;
-    char *s = malloc(cap);
-    assert_non_null(s);
-    while ((n = fread(s + len, 1, cap - len - 1, f)) > 0) {
-        len += n;
-        if (cap - len < 2) {
-            cap *= 2;
-            s = realloc(s, cap);
-            assert_non_null(s);
-        }
-    }
-    s[len] = '\0';
-    fclose(f);
-    return s;
-}
-
-/* A new empty temporary file; its name goes to path (size >= 64). */
-static FILE *temp_file(char *path)
-{
-    strcpy(path, "/tmp/test_cli_XXXXXX");
-    int fd = mkstemp(path);
-    assert_true(fd >= 0);
-    FILE *f = fdopen(fd, "w");
-    assert_non_null(f);
-    return f;
-}
-
-/* Runs "mbd ARGS" through the shell; stdout and stderr go to *out and *err (either may be
- * NULL: discarded). Returns the exit code. */
-static int run_tool(char **out, char **err, const char *fmt, ...)
-{
-    char args[8192], cmd[16384], pout[64], perr[64];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(args, sizeof args, fmt, ap);
-    va_end(ap);
-    fclose(temp_file(pout));
-    fclose(temp_file(perr));
-    snprintf(cmd, sizeof cmd, "'%s' %s >%s 2>%s", g_tool, args, pout, perr);
-    int st = system(cmd);
-    assert_true(st != -1);
-    char *o = read_all(pout), *e = read_all(perr);
-    unlink(pout);
-    unlink(perr);
-    if (out)
-        *out = o;
-    else
-        free(o);
-    if (err)
-        *err = e;
-    else
-        free(e);
-    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-}
-
-/* ---- reading the tool's CSV output (independently of the tool's own reader) --------------- */
-
-typedef struct table {
-    int ncol, nrow;
-    char **name;      /* ncol */
-    char **first;     /* nrow: the first field of each row as written */
-    double *v;        /* nrow x ncol */
-} table;
-
-static void table_free(table *t)
-{
-    for (int j = 0; j < t->ncol; j++)
-        free(t->name[j]);
-    for (int i = 0; i < t->nrow; i++)
-        free(t->first[i]);
-    free(t->name);
-    free(t->first);
-    free(t->v);
-    memset(t, 0, sizeof *t);
-}
-
-/* Splits text (header, then rows of numbers, no comments) into t; fails the test on any
- * malformed field. */
-static void table_parse(const char *text, table *t)
-{
-    memset(t, 0, sizeof *t);
-    char *s = strdup(text), *save = NULL;
-    assert_non_null(s);
-    int row = -1, cap = 0;
-    for (char *line = strtok_r(s, "\n", &save); line; line = strtok_r(NULL, "\n", &save)) {
-        int n = 1;
-        for (const char *c = line; *c; c++)
-            n += *c == ',';
-        if (row < 0) {
-            t->ncol = n;
-            t->name = calloc((size_t)n, sizeof *t->name);
-            assert_non_null(t->name);
-        } else {
-            assert_int_equal(n, t->ncol);
-            if (row == cap) {
-                cap = cap ? 2 * cap : 16;
-                t->v = realloc(t->v, (size_t)cap * (size_t)t->ncol * sizeof *t->v);
-                t->first = realloc(t->first, (size_t)cap * sizeof *t->first);
-                assert_non_null(t->v);
-                assert_non_null(t->first);
-            }
-        }
-        char *f = line;
-        for (int j = 0; j < n; j++) {
-            char *comma = strchr(f, ',');
-            if (comma)
-                *comma = '\0';
-            if (row < 0) {
-                t->name[j] = strdup(f);
-            } else {
-                char *end;
-                t->v[row * t->ncol + j] = strtod(f, &end);
-                assert_true(end != f && *end == '\0');
-                if (j == 0)
-                    t->first[row] = strdup(f);
-            }
-            f = comma ? comma + 1 : f;
-        }
-        row++;
-    }
-    assert_true(row >= 0);
-    t->nrow = row;
-    free(s);
-}
 
 /* ---- models and random states --------------------------------------------------------- */
 
@@ -234,7 +103,7 @@ static void states_free(states *s)
 static void write_states(char *path, const mbd_model *m, const states *s, const char *third,
                          const double *third_values)
 {
-    FILE *f = temp_file(path);
+    FILE *f = tu_cli_temp_file(path);
     int nv = s->nv, ncol = 3 * nv + 2;
     int *order = calloc((size_t)ncol, sizeof *order);
     assert_non_null(order);
@@ -299,7 +168,7 @@ static void test_help(void **state)
                                        "simulate --help", "help simulate"};
     for (size_t k = 0; k < sizeof args / sizeof args[0]; k++) {
         char *out;
-        int rc = run_tool(&out, NULL, "%s", args[k]);
+        int rc = tu_cli_run(&out, NULL, "%s", args[k]);
         if (rc != 0 || !strstr(out, "usage: mbd"))
             print_error("mbd %s: exit %d, output:\n%s\n", args[k], rc, out);
         assert_int_equal(rc, 0);
@@ -312,7 +181,7 @@ static void test_usage_errors(void **state)
 {
     (void)state;
     char path[64];
-    fclose(temp_file(path));
+    fclose(tu_cli_temp_file(path));
     static const char *const fmts[] = {
         "",                                      /* no command */
         "frobnicate " PENDULUM,                  /* unknown command */
@@ -333,7 +202,7 @@ static void test_usage_errors(void **state)
     };
     for (size_t k = 0; k < sizeof fmts / sizeof fmts[0]; k++) {
         char *err;
-        int rc = run_tool(NULL, &err, fmts[k], path);
+        int rc = tu_cli_run(NULL, &err, fmts[k], path);
         if (rc != 2)
             print_error("'%s': exit %d, stderr:\n%s\n", fmts[k], rc, err);
         assert_int_equal(rc, 2);
@@ -359,7 +228,7 @@ static double info_value(const char *text, const char *key)
 static void check_info(const char *path, int floating)
 {
     char *out, *err;
-    int rc = run_tool(&out, &err, "info %s%s", path, floating ? " --floating-base" : "");
+    int rc = tu_cli_run(&out, &err, "info %s%s", path, floating ? " --floating-base" : "");
     if (rc != 0)
         print_error("mbd info %s: exit %d\n%s\n", path, rc, err);
     assert_int_equal(rc, 0);
@@ -410,7 +279,7 @@ static void test_info_pendulum_by_hand(void **state)
 {
     (void)state;
     char *out;
-    assert_int_equal(run_tool(&out, NULL, "info " PENDULUM), 0);
+    assert_int_equal(tu_cli_run(&out, NULL, "info " PENDULUM), 0);
     double mass = info_value(out, "\ntotal mass:"), ref = 0.10159 + 0.26703 + 0.33238;
     assert_true(fabs(mass - ref) <= 1e-14 * ref);
     assert_int_equal((int)info_value(out, "\nnv:"), 2);
@@ -425,12 +294,12 @@ static void test_info_options(void **state)
     (void)state;
     const char *hyq = "tests/models/hyq_no_sensors.urdf";
     char *out, *err;
-    assert_int_equal(run_tool(&out, &err, "info %s", hyq), 0);
+    assert_int_equal(tu_cli_run(&out, &err, "info %s", hyq), 0);
     assert_non_null(strstr(err, "warning"));
     assert_null(strstr(out, "warning"));
     free(out);
     free(err);
-    assert_int_equal(run_tool(NULL, &err, "info %s --strict", hyq), 1);
+    assert_int_equal(tu_cli_run(NULL, &err, "info %s --strict", hyq), 1);
     assert_true(strlen(err) > 0);
     free(err);
 
@@ -441,8 +310,8 @@ static void test_info_options(void **state)
     mbd_model *merged = load(hyq, 0);
     assert_true(mbd_model_body_count(m) > mbd_model_body_count(merged));
     /* options follow the command */
-    assert_int_equal(run_tool(NULL, NULL, "--no-merge info %s", hyq), 2);
-    assert_int_equal(run_tool(&out, NULL, "info --no-merge %s", hyq), 0);
+    assert_int_equal(tu_cli_run(NULL, NULL, "--no-merge info %s", hyq), 2);
+    assert_int_equal(tu_cli_run(&out, NULL, "info --no-merge %s", hyq), 0);
     assert_int_equal((int)info_value(out, "\nbodies:"), mbd_model_body_count(m));
     assert_int_equal((int)info_value(out, "\nnv:"), mbd_model_nv(merged));
     free(out);
@@ -479,7 +348,7 @@ enum { NCHOICE = sizeof wrench_choices / sizeof wrench_choices[0] };
 /* Runs mbd id on random rows and compares every column with the C API (exactly: the tool
  * writes numbers that read back to the same double); returns the parsed output (the
  * caller frees it) for further checks. */
-static void id_against_api_with(const char *path, int floating, unsigned seed, table *t,
+static void id_against_api_with(const char *path, int floating, unsigned seed, tu_table *t,
                                 states *s, const wrench_choice *wc)
 {
     mbd_model *m = load(path, floating);
@@ -489,15 +358,15 @@ static void id_against_api_with(const char *path, int floating, unsigned seed, t
     states_random(s, m, nrow, seed);
     char in[64], outp[64];
     write_states(in, m, s, "qdd.", s->qdd);
-    fclose(temp_file(outp));
+    fclose(tu_cli_temp_file(outp));
     char *err;
-    int rc = run_tool(NULL, &err, "id %s%s%s -i %s -o %s", path,
+    int rc = tu_cli_run(NULL, &err, "id %s%s%s -i %s -o %s", path,
                       floating ? " --floating-base" : "", wc->args, in, outp);
     if (rc != 0)
         print_error("mbd id: exit %d\n%s\n", rc, err);
     assert_int_equal(rc, 0);
-    char *text = read_all(outp);
-    table_parse(text, t);
+    char *text = tu_read_file(outp, NULL);
+    tu_table_parse(text, t, 0);
     free(text);
     free(err);
 
@@ -573,7 +442,7 @@ static void id_against_api_with(const char *path, int floating, unsigned seed, t
     mbd_model_free(m);
 }
 
-static void id_against_api(const char *path, int floating, unsigned seed, table *t,
+static void id_against_api(const char *path, int floating, unsigned seed, tu_table *t,
                            states *s)
 {
     id_against_api_with(path, floating, seed, t, s, &wrench_choices[0]);
@@ -585,11 +454,11 @@ static void test_id_wrench_options(void **state)
     (void)state;
     for (int k = 0; k < NCHOICE; k++) {
         for (int floating = 0; floating < 2; floating++) {
-            table t;
+            tu_table t;
             states s;
             id_against_api_with(floating ? "tests/models/solo12.urdf" : PENDULUM, floating,
                                 40u + (unsigned)k, &t, &s, &wrench_choices[k]);
-            table_free(&t);
+            tu_table_free(&t);
             states_free(&s);
         }
     }
@@ -598,10 +467,10 @@ static void test_id_wrench_options(void **state)
 static void test_id_pendulum_matches_api(void **state)
 {
     (void)state;
-    table t;
+    tu_table t;
     states s;
     id_against_api(PENDULUM, 0, 11, &t, &s);
-    table_free(&t);
+    tu_table_free(&t);
     states_free(&s);
 }
 
@@ -611,10 +480,10 @@ static void test_id_floating_matches_api(void **state)
     static const char *const models[] = {PENDULUM, "tests/models/panda.urdf",
                                          "tests/models/solo12.urdf"};
     for (int k = 0; k < 3; k++) {
-        table t;
+        tu_table t;
         states s;
         id_against_api(models[k], 1, 20u + (unsigned)k, &t, &s);
-        table_free(&t);
+        tu_table_free(&t);
         states_free(&s);
     }
 }
@@ -641,7 +510,7 @@ static void momentum_at(void *ctx, double t, double *out)
  * wrench about the root's origin p: tau_xyz = f, tau_rot = E^T n_p (docs/conventions.md). */
 static void check_momentum_balance(const char *path, int floating)
 {
-    table t;
+    tu_table t;
     states s;
     id_against_api(path, floating, 31, &t, &s);
     mbd_model *m = load(path, floating);
@@ -695,7 +564,7 @@ static void check_momentum_balance(const char *path, int floating)
     }
     free(c.qt);
     free(c.qdt);
-    table_free(&t);
+    tu_table_free(&t);
     states_free(&s);
     mbd_data_free(d);
     mbd_model_free(m);
@@ -733,18 +602,18 @@ static void test_id_pendulum_statics_by_hand(void **state)
                         n[0], n[1], n[2], f[0], f[1], f[2]};
 
     char in[64];
-    FILE *fp = temp_file(in);
+    FILE *fp = tu_cli_temp_file(in);
     fprintf(fp, "q.joint1,q.joint2,qd.joint1,qd.joint2,qdd.joint1,qdd.joint2\n0,0,0,0,0,0\n");
     fclose(fp);
     char *out;
-    assert_int_equal(run_tool(&out, NULL, "id " PENDULUM " -i %s", in), 0);
-    table t;
-    table_parse(out, &t);
+    assert_int_equal(tu_cli_run(&out, NULL, "id " PENDULUM " -i %s", in), 0);
+    tu_table t;
+    tu_table_parse(out, &t, 0);
     assert_int_equal(t.ncol, 8);  /* no t column in, none out */
     assert_int_equal(t.nrow, 1);
     assert_string_equal(t.name[0], "tau.joint1");
     TU_ASSERT_CLOSE("cli pendulum statics", t.v, expect, 8, 1e-12, 1e-12);
-    table_free(&t);
+    tu_table_free(&t);
     free(out);
     unlink(in);
 }
@@ -764,13 +633,13 @@ static void test_mass_matches_api(void **state)
         char in[64];
         write_states(in, m, &s, "qdd.", s.qdd);
         char *out, *err;
-        int rc = run_tool(&out, &err, "mass %s%s -i %s", models[k],
+        int rc = tu_cli_run(&out, &err, "mass %s%s -i %s", models[k],
                           k ? " --floating-base" : "", in);
         if (rc)
             print_error("%s\n", err);
         assert_int_equal(rc, 0);
-        table t;
-        table_parse(out, &t);
+        tu_table t;
+        tu_table_parse(out, &t, 0);
         assert_int_equal(t.ncol, 1 + nv * nv);
         assert_int_equal(t.nrow, 4);
         char name[64];
@@ -785,7 +654,7 @@ static void test_mass_matches_api(void **state)
             assert_true(t.v[r * t.ncol + 1 + 1] == t.v[r * t.ncol + 1 + nv]);
         }
         free(M);
-        table_free(&t);
+        tu_table_free(&t);
         states_free(&s);
         free(out);
         free(err);
@@ -815,13 +684,13 @@ static void test_fd_inverts_id(void **state)
         char in[64];
         write_states(in, m, &s, "tau.", tau);
         char *out, *err;
-        int rc = run_tool(&out, &err, "fd %s%s -i %s", models[k],
+        int rc = tu_cli_run(&out, &err, "fd %s%s -i %s", models[k],
                           floating[k] ? " --floating-base" : "", in);
         if (rc)
             print_error("%s\n", err);
         assert_int_equal(rc, 0);
-        table t;
-        table_parse(out, &t);
+        tu_table t;
+        tu_table_parse(out, &t, 0);
         assert_int_equal(t.ncol, 1 + nv);
         assert_int_equal(t.nrow, nrow);
         char name[300];
@@ -830,7 +699,7 @@ static void test_fd_inverts_id(void **state)
         for (int r = 0; r < nrow; r++)
             TU_ASSERT_CLOSE("cli fd(id(qdd)) = qdd", t.v + r * t.ncol + 1, s.qdd + r * nv, nv,
                             1e-10, 1.0);
-        table_free(&t);
+        tu_table_free(&t);
         free(tau);
         states_free(&s);
         free(out);
@@ -853,7 +722,7 @@ static void test_precision_and_stdin(void **state)
     char in[64];
     write_states(in, m, &s, "qdd.", s.qdd);
     char *out;
-    assert_int_equal(run_tool(&out, NULL, "id " PENDULUM " --precision 4 -i - < %s", in), 0);
+    assert_int_equal(tu_cli_run(&out, NULL, "id " PENDULUM " --precision 4 -i - < %s", in), 0);
     /* each field is the API's value printed with %.4g */
     char *save = NULL, *line = strtok_r(out, "\n", &save);
     assert_non_null(line);
@@ -882,10 +751,10 @@ static const char good_header[] = "q.joint1,q.joint2,qd.joint1,qd.joint2,qdd.joi
 /* Runs mbd id on text; returns the exit code and stderr. */
 static int id_on_text(const char *text, char *in, char **err, const char *extra)
 {
-    FILE *f = temp_file(in);
+    FILE *f = tu_cli_temp_file(in);
     fputs(text, f);
     fclose(f);
-    return run_tool(NULL, err, "id " PENDULUM " -i %s %s", in, extra ? extra : "");
+    return tu_cli_run(NULL, err, "id " PENDULUM " -i %s %s", in, extra ? extra : "");
 }
 
 static void test_bad_rows_report_line(void **state)
@@ -957,25 +826,25 @@ static void test_missing_files(void **state)
 {
     (void)state;
     char in[64], *err;
-    FILE *f = temp_file(in);
+    FILE *f = tu_cli_temp_file(in);
     fprintf(f, "%s0,0,0,0,0,0\n", good_header);
     fclose(f);
-    assert_int_equal(run_tool(NULL, NULL, "id tests/models/no_such.urdf -i %s", in), 1);
-    assert_int_equal(run_tool(NULL, NULL, "info tests/models/no_such.urdf"), 1);
-    assert_int_equal(run_tool(NULL, NULL, "id " PENDULUM " -i /tmp/no/such/file.csv"), 1);
-    assert_int_equal(run_tool(NULL, NULL, "id " PENDULUM " -i /tmp"), 1);
+    assert_int_equal(tu_cli_run(NULL, NULL, "id tests/models/no_such.urdf -i %s", in), 1);
+    assert_int_equal(tu_cli_run(NULL, NULL, "info tests/models/no_such.urdf"), 1);
+    assert_int_equal(tu_cli_run(NULL, NULL, "id " PENDULUM " -i /tmp/no/such/file.csv"), 1);
+    assert_int_equal(tu_cli_run(NULL, NULL, "id " PENDULUM " -i /tmp"), 1);
     /* a broken model file: the loader's message, exit 1 */
     char bad[64];
-    f = temp_file(bad);
+    f = tu_cli_temp_file(bad);
     fprintf(f, "<robot name=\"x\"><link name=\"a\"><inertial><mass value=\"-1\"/>"
                "</inertial></link></robot>\n");
     fclose(f);
-    assert_int_equal(run_tool(NULL, &err, "info %s", bad), 1);
+    assert_int_equal(tu_cli_run(NULL, &err, "info %s", bad), 1);
     assert_true(strlen(err) > 0);
     free(err);
-    assert_int_equal(run_tool(NULL, NULL, "id %s -i %s", bad, in), 1);
+    assert_int_equal(tu_cli_run(NULL, NULL, "id %s -i %s", bad, in), 1);
     /* an output folder that does not exist */
-    assert_int_equal(run_tool(NULL, NULL, "id " PENDULUM " -i %s -o /tmp/no/such/out.csv", in),
+    assert_int_equal(tu_cli_run(NULL, NULL, "id " PENDULUM " -i %s -o /tmp/no/such/out.csv", in),
                      1);
     unlink(bad);
     unlink(in);
@@ -1006,10 +875,10 @@ static void test_output_complete_or_absent(void **state)
     assert_int_equal(id_on_text(text, in, &err, NULL), 1);
     free(err);
     unlink(in);
-    FILE *f = temp_file(in);
+    FILE *f = tu_cli_temp_file(in);
     fputs(text, f);
     fclose(f);
-    assert_int_equal(run_tool(NULL, NULL, "id " PENDULUM " -i %s -o %s", in, out), 1);
+    assert_int_equal(tu_cli_run(NULL, NULL, "id " PENDULUM " -i %s -o %s", in, out), 1);
     assert_int_equal(dir_entries(dir), 0);
 
     /* an existing output survives a failed run unchanged */
@@ -1017,9 +886,9 @@ static void test_output_complete_or_absent(void **state)
     assert_non_null(f);
     fputs("old\n", f);
     fclose(f);
-    assert_int_equal(run_tool(NULL, NULL, "id " PENDULUM " -i %s -o %s", in, out), 1);
+    assert_int_equal(tu_cli_run(NULL, NULL, "id " PENDULUM " -i %s -o %s", in, out), 1);
     assert_int_equal(dir_entries(dir), 1);
-    char *old = read_all(out);
+    char *old = tu_read_file(out, NULL);
     assert_string_equal(old, "old\n");
     free(old);
 
@@ -1028,14 +897,14 @@ static void test_output_complete_or_absent(void **state)
     assert_non_null(f);
     fprintf(f, "%s0,0,0,0,0,0\n1,1,1,1,1,1\n", good_header);
     fclose(f);
-    assert_int_equal(run_tool(NULL, NULL, "id " PENDULUM " -i %s -o %s", in, out), 0);
+    assert_int_equal(tu_cli_run(NULL, NULL, "id " PENDULUM " -i %s -o %s", in, out), 0);
     assert_int_equal(dir_entries(dir), 1);
-    char *text2 = read_all(out);
-    table t;
-    table_parse(text2, &t);
+    char *text2 = tu_read_file(out, NULL);
+    tu_table t;
+    tu_table_parse(text2, &t, 0);
     assert_int_equal(t.nrow, 2);
     assert_int_equal(t.ncol, 8);
-    table_free(&t);
+    tu_table_free(&t);
     free(text2);
     struct stat st;
     assert_int_equal(stat(out, &st), 0);
@@ -1053,10 +922,10 @@ static char *expected_rest_output(void)
 {
     char in[64];
     char *out;
-    FILE *f = temp_file(in);
+    FILE *f = tu_cli_temp_file(in);
     fprintf(f, "%s0,0,0,0,0,0\n", good_header);
     fclose(f);
-    assert_int_equal(run_tool(&out, NULL, "id " PENDULUM " -i %s", in), 0);
+    assert_int_equal(tu_cli_run(&out, NULL, "id " PENDULUM " -i %s", in), 0);
     unlink(in);
     return out;
 }
@@ -1072,7 +941,7 @@ static void test_output_symlink(void **state)
     snprintf(link1, sizeof link1, "%s/link.csv", dir);
     snprintf(link2, sizeof link2, "%s/link2.csv", dir);
     char *expect = expected_rest_output();
-    FILE *f = temp_file(in);
+    FILE *f = tu_cli_temp_file(in);
     fprintf(f, "%s0,0,0,0,0,0\n", good_header);
     fclose(f);
     for (int existing = 0; existing < 2; existing++) {
@@ -1085,7 +954,7 @@ static void test_output_symlink(void **state)
         }
         assert_int_equal(symlink("target.csv", link1), 0);   /* relative to the link */
         assert_int_equal(symlink(link1, link2), 0);
-        assert_int_equal(run_tool(NULL, NULL, "id " PENDULUM " -i %s -o %s", in, link2), 0);
+        assert_int_equal(tu_cli_run(NULL, NULL, "id " PENDULUM " -i %s -o %s", in, link2), 0);
         struct stat st;
         assert_int_equal(lstat(link1, &st), 0);
         assert_true(S_ISLNK(st.st_mode));
@@ -1095,17 +964,17 @@ static void test_output_symlink(void **state)
         assert_true(S_ISREG(st.st_mode));
         if (existing)
             assert_int_equal(st.st_mode & 0777, 0640);   /* the file keeps its permissions */
-        char *got = read_all(target);
+        char *got = tu_read_file(target, NULL);
         assert_string_equal(got, expect);
         free(got);
         assert_int_equal(dir_entries(dir), 3);   /* no temporary file left */
         /* a failed run leaves the target as it was */
         char bad[64];
-        FILE *g = temp_file(bad);
+        FILE *g = tu_cli_temp_file(bad);
         fprintf(g, "%s0,0,0,0,0,oops\n", good_header);
         fclose(g);
-        assert_int_equal(run_tool(NULL, NULL, "id " PENDULUM " -i %s -o %s", bad, link1), 1);
-        got = read_all(target);
+        assert_int_equal(tu_cli_run(NULL, NULL, "id " PENDULUM " -i %s -o %s", bad, link1), 1);
+        got = tu_read_file(target, NULL);
         assert_string_equal(got, expect);
         free(got);
         assert_int_equal(dir_entries(dir), 3);
@@ -1119,7 +988,7 @@ static void test_output_symlink(void **state)
     snprintf(link2, sizeof link2, "%s/b", dir);
     assert_int_equal(symlink("link.csv", link2), 0);
     char *err;
-    assert_int_equal(run_tool(NULL, &err, "id " PENDULUM " -i %s -o %s", in, link1), 1);
+    assert_int_equal(tu_cli_run(NULL, &err, "id " PENDULUM " -i %s -o %s", in, link1), 1);
     assert_true(strlen(err) > 0);
     free(err);
     unlink(link1);
@@ -1135,13 +1004,13 @@ static void test_output_devices(void **state)
     (void)state;
     char dir[] = "/tmp/test_cli_dir_XXXXXX", in[64], fifo[128], got_path[128];
     assert_non_null(mkdtemp(dir));
-    FILE *f = temp_file(in);
+    FILE *f = tu_cli_temp_file(in);
     fprintf(f, "%s0,0,0,0,0,0\n", good_header);
     fclose(f);
     struct stat before, after;
     assert_int_equal(stat("/dev/null", &before), 0);
     assert_true(S_ISCHR(before.st_mode));
-    assert_int_equal(run_tool(NULL, NULL, "id " PENDULUM " -i %s -o /dev/null", in), 0);
+    assert_int_equal(tu_cli_run(NULL, NULL, "id " PENDULUM " -i %s -o /dev/null", in), 0);
     assert_int_equal(stat("/dev/null", &after), 0);
     assert_true(S_ISCHR(after.st_mode));
     assert_true(after.st_ino == before.st_ino && after.st_rdev == before.st_rdev);
@@ -1153,18 +1022,18 @@ static void test_output_devices(void **state)
     char *expect = expected_rest_output();
     char cmd[8192];
     snprintf(cmd, sizeof cmd, "cat %s > %s & '%s' id " PENDULUM " -i %s -o %s; wait", fifo,
-             got_path, g_tool, in, fifo);
+             got_path, tu_cli_tool, in, fifo);
     int st = system(cmd);
     assert_true(WIFEXITED(st) && WEXITSTATUS(st) == 0);
     assert_int_equal(lstat(fifo, &after), 0);
     assert_true(S_ISFIFO(after.st_mode));
-    char *got = read_all(got_path);
+    char *got = tu_read_file(got_path, NULL);
     assert_string_equal(got, expect);
     free(got);
     free(expect);
     /* a folder is an error */
     char *err;
-    assert_int_equal(run_tool(NULL, &err, "id " PENDULUM " -i %s -o %s", in, dir), 1);
+    assert_int_equal(tu_cli_run(NULL, &err, "id " PENDULUM " -i %s -o %s", in, dir), 1);
     assert_non_null(strstr(err, "folder"));
     free(err);
     unlink(fifo);
@@ -1181,7 +1050,7 @@ static void test_output_file_size_limit(void **state)
     char dir[] = "/tmp/test_cli_dir_XXXXXX", in[64], out[128];
     assert_non_null(mkdtemp(dir));
     snprintf(out, sizeof out, "%s/out.csv", dir);
-    FILE *f = temp_file(in);
+    FILE *f = tu_cli_temp_file(in);
     fputs(good_header, f);
     for (int r = 0; r < 20000; r++)   /* about 2 MB of output */
         fprintf(f, "0.%d,0.5,1,2,3,%d\n", r, r);
@@ -1192,15 +1061,15 @@ static void test_output_file_size_limit(void **state)
     fclose(f);
     for (int to_stdout = 0; to_stdout < 2; to_stdout++) {
         char cmd[8192], errp[64];
-        fclose(temp_file(errp));
+        fclose(tu_cli_temp_file(errp));
         if (to_stdout)
             snprintf(cmd, sizeof cmd, "ulimit -f 64; '%s' id " PENDULUM " -i %s > %s/s.csv "
-                     "2>%s", g_tool, in, dir, errp);
+                     "2>%s", tu_cli_tool, in, dir, errp);
         else
             snprintf(cmd, sizeof cmd, "ulimit -f 64; '%s' id " PENDULUM " -i %s -o %s 2>%s",
-                     g_tool, in, out, errp);
+                     tu_cli_tool, in, out, errp);
         int st = system(cmd);
-        char *err = read_all(errp);
+        char *err = tu_read_file(errp, NULL);
         unlink(errp);
         if (!WIFEXITED(st) || WEXITSTATUS(st) != 1)
             print_error("status %d, stderr:\n%s\n", st, err);
@@ -1213,7 +1082,7 @@ static void test_output_file_size_limit(void **state)
     snprintf(path, sizeof path, "%s/s.csv", dir);
     unlink(path);
     assert_int_equal(dir_entries(dir), 1);   /* out.csv only: no temporary file */
-    char *old = read_all(out);
+    char *old = tu_read_file(out, NULL);
     assert_string_equal(old, "old\n");
     free(old);
     unlink(out);
@@ -1236,10 +1105,10 @@ static void test_bom_and_quotes(void **state)
     };
     for (int k = 0; k < 3; k++) {
         char in[64], *out, *err;
-        FILE *f = temp_file(in);
+        FILE *f = tu_cli_temp_file(in);
         fputs(good[k], f);
         fclose(f);
-        int rc = run_tool(&out, &err, "id " PENDULUM " -i %s", in);
+        int rc = tu_cli_run(&out, &err, "id " PENDULUM " -i %s", in);
         if (rc != 0)
             print_error("case %d: %s\n", k, err);
         assert_int_equal(rc, 0);
@@ -1296,7 +1165,7 @@ static void test_unmatched_columns(void **state)
     free(err);
     /* accepted on request, ignored in the results; other columns are ignored anyway */
     char *expect = expected_rest_output();
-    assert_int_equal(run_tool(&out, &err, "id " PENDULUM " -i %s --ignore-unmatched-columns",
+    assert_int_equal(tu_cli_run(&out, &err, "id " PENDULUM " -i %s --ignore-unmatched-columns",
                               in), 0);
     assert_string_equal(out, expect);
     free(out);
@@ -1304,20 +1173,20 @@ static void test_unmatched_columns(void **state)
     unlink(in);
     /* simulate's initial state and force table follow the same rule */
     snprintf(text, sizeof text, "q.joint1,q.joint2,q.base.z\n0.1,0.2,1\n");
-    FILE *f = temp_file(in);
+    FILE *f = tu_cli_temp_file(in);
     fputs(text, f);
     fclose(f);
-    assert_int_equal(run_tool(NULL, &err, "simulate " PENDULUM " -i %s --t-end 0.01", in), 1);
+    assert_int_equal(tu_cli_run(NULL, &err, "simulate " PENDULUM " -i %s --t-end 0.01", in), 1);
     assert_non_null(strstr(err, "1 column names no DOF of the model: 'q.base.z'"));
     assert_non_null(strstr(err, "--floating-base"));
     free(err);
-    assert_int_equal(run_tool(NULL, NULL, "simulate " PENDULUM " -i %s --t-end 0.01 "
+    assert_int_equal(tu_cli_run(NULL, NULL, "simulate " PENDULUM " -i %s --t-end 0.01 "
                               "--ignore-unmatched-columns", in), 0);
     unlink(in);
-    f = temp_file(in);
+    f = tu_cli_temp_file(in);
     fputs("t,tau.joint1,tau.joint2,tau.joint3\n0,0,0,0\n", f);
     fclose(f);
-    assert_int_equal(run_tool(NULL, &err, "simulate " PENDULUM " --q0 0,0 --tau %s "
+    assert_int_equal(tu_cli_run(NULL, &err, "simulate " PENDULUM " --q0 0,0 --tau %s "
                               "--t-end 0.01", in), 1);
     assert_non_null(strstr(err, "'tau.joint3'"));
     free(err);
@@ -1337,7 +1206,7 @@ static void test_long_chain(void **state)
     (void)state;
     enum { N = 20000 };
     char urdf[64], in[64];
-    FILE *f = temp_file(urdf);
+    FILE *f = tu_cli_temp_file(urdf);
     fprintf(f, "<?xml version=\"1.0\"?>\n<robot name=\"chain\">\n");
     for (int i = 0; i <= N; i++)
         fprintf(f, "<link name=\"l%d\"><inertial><origin xyz=\"0.05 0 0\"/><mass value=\"1\"/>"
@@ -1354,7 +1223,7 @@ static void test_long_chain(void **state)
     int nv = mbd_model_nv(m);
     assert_int_equal(nv, N);
     char *out;
-    assert_int_equal(run_tool(&out, NULL, "info %s", urdf), 0);
+    assert_int_equal(tu_cli_run(&out, NULL, "info %s", urdf), 0);
     assert_true(strlen(out) < (size_t)N * 200);
     assert_non_null(strstr(out, "\nnv:         20000\n"));
     free(out);
@@ -1364,7 +1233,7 @@ static void test_long_chain(void **state)
     tu_uniform_vec(&seed, q, nv, -0.1, 0.1);
     tu_uniform_vec(&seed, qd, nv, -0.1, 0.1);
     tu_uniform_vec(&seed, qdd, nv, -0.1, 0.1);
-    f = temp_file(in);
+    f = tu_cli_temp_file(in);
     const char *prefix[4] = {"q.", "qd.", "qdd.", "tau."};
     for (int g = 0; g < 4; g++)
         for (int i = 0; i < nv; i++)
@@ -1379,9 +1248,9 @@ static void test_long_chain(void **state)
     mbd_data *d = mbd_data_create(m);
     assert_non_null(d);
     for (int fd = 0; fd < 2; fd++) {
-        assert_int_equal(run_tool(&out, NULL, "%s %s -i %s", fd ? "fd" : "id", urdf, in), 0);
-        table t;
-        table_parse(out, &t);
+        assert_int_equal(tu_cli_run(&out, NULL, "%s %s -i %s", fd ? "fd" : "id", urdf, in), 0);
+        tu_table t;
+        tu_table_parse(out, &t, 0);
         free(out);
         assert_int_equal(t.nrow, 1);
         assert_int_equal(t.ncol, fd ? nv : nv + 6);
@@ -1390,7 +1259,7 @@ static void test_long_chain(void **state)
         else
             TU_OK(mbd_inverse_dynamics(m, d, q, qd, qdd, NULL, 0, tau));
         assert_memory_equal(t.v, tau, (size_t)nv * sizeof(double));
-        table_free(&t);
+        tu_table_free(&t);
     }
     mbd_data_free(d);
     free(q);
@@ -1410,7 +1279,7 @@ static void test_threads_keep_order(void **state)
     (void)state;
     enum { NROW = 3000 };
     char in[64], bad[64];
-    FILE *f = temp_file(in), *g = temp_file(bad);
+    FILE *f = tu_cli_temp_file(in), *g = tu_cli_temp_file(bad);
     fprintf(f, "t,%s", good_header);
     fprintf(g, "t,%s", good_header);
     unsigned seed = 77;
@@ -1428,23 +1297,23 @@ static void test_threads_keep_order(void **state)
     fclose(f);
     fclose(g);
     char *one, *out, *err;
-    assert_int_equal(run_tool(&one, NULL, "id " PENDULUM " -i %s --threads 1", in), 0);
+    assert_int_equal(tu_cli_run(&one, NULL, "id " PENDULUM " -i %s --threads 1", in), 0);
     for (int th = 2; th <= 5; th += 3) {
-        assert_int_equal(run_tool(&out, NULL, "id " PENDULUM " -i %s --threads %d", in, th), 0);
+        assert_int_equal(tu_cli_run(&out, NULL, "id " PENDULUM " -i %s --threads %d", in, th), 0);
         assert_string_equal(out, one);
         free(out);
     }
-    table t;
-    table_parse(one, &t);
+    tu_table t;
+    tu_table_parse(one, &t, 0);
     assert_int_equal(t.nrow, NROW);
     for (int r = 0; r < NROW; r++) {
         char tt[16];
         snprintf(tt, sizeof tt, "%d", r);
         assert_string_equal(t.first[r], tt);
     }
-    table_free(&t);
+    tu_table_free(&t);
     for (int th = 1; th <= 4; th += 3) {
-        assert_int_equal(run_tool(&out, &err, "id " PENDULUM " -i %s --threads %d", bad, th), 1);
+        assert_int_equal(tu_cli_run(&out, &err, "id " PENDULUM " -i %s --threads %d", bad, th), 1);
         /* header line 1, row r on line r + 2 */
         if (!strstr(err, ":1702: column 'q.joint2': 'x' is not a finite number"))
             print_error("threads %d: %s\n", th, err);
@@ -1469,12 +1338,12 @@ static void test_threads_keep_order(void **state)
 static void test_man_page_covers_help(void **state)
 {
     (void)state;
-    char *man = read_all("libmbd/cli/mbd.1");
+    char *man = tu_read_file("libmbd/cli/mbd.1", NULL);
     static const char *const cmds[] = {"info", "id", "mass", "fd", "simulate", "identify"};
     int checked = 0;
     for (int k = 0; k < 6; k++) {
         char *out;
-        assert_int_equal(run_tool(&out, NULL, "%s --help", cmds[k]), 0);
+        assert_int_equal(tu_cli_run(&out, NULL, "%s --help", cmds[k]), 0);
         for (const char *p = out; (p = strstr(p, "--")) != NULL;) {
             const char *e = p + 2;
             while ((*e >= 'a' && *e <= 'z') || *e == '-' || (*e >= '0' && *e <= '9'))
@@ -1504,10 +1373,10 @@ static void test_version_and_help(void **state)
 {
     (void)state;
     char *out;
-    assert_int_equal(run_tool(&out, NULL, "--version"), 0);
+    assert_int_equal(tu_cli_run(&out, NULL, "--version"), 0);
     assert_true(strncmp(out, "mbd ", 4) == 0 && strstr(out, "libmbd"));
     free(out);
-    assert_int_equal(run_tool(&out, NULL, "id --help"), 0);
+    assert_int_equal(tu_cli_run(&out, NULL, "id --help"), 0);
     assert_non_null(strstr(out, "E^T n"));
     assert_non_null(strstr(out, "--wrench-point"));
     assert_non_null(strstr(out, "--wrench-axes"));
@@ -1515,14 +1384,14 @@ static void test_version_and_help(void **state)
     free(out);
     /* bad values */
     char in[64];
-    FILE *f = temp_file(in);
+    FILE *f = tu_cli_temp_file(in);
     fprintf(f, "%s0,0,0,0,0,0\n", good_header);
     fclose(f);
-    assert_int_equal(run_tool(NULL, NULL, "id " PENDULUM " -i %s --wrench-point 1,2", in), 2);
-    assert_int_equal(run_tool(NULL, NULL, "id " PENDULUM " -i %s --wrench-axes body", in), 2);
-    assert_int_equal(run_tool(NULL, NULL, "mass " PENDULUM " -i %s --wrench-axes root", in),
+    assert_int_equal(tu_cli_run(NULL, NULL, "id " PENDULUM " -i %s --wrench-point 1,2", in), 2);
+    assert_int_equal(tu_cli_run(NULL, NULL, "id " PENDULUM " -i %s --wrench-axes body", in), 2);
+    assert_int_equal(tu_cli_run(NULL, NULL, "mass " PENDULUM " -i %s --wrench-axes root", in),
                      2);
-    assert_int_equal(run_tool(NULL, NULL, "id " PENDULUM " -i %s --threads 0", in), 2);
+    assert_int_equal(tu_cli_run(NULL, NULL, "id " PENDULUM " -i %s --threads 0", in), 2);
     unlink(in);
 }
 
@@ -1544,10 +1413,10 @@ static void test_fuzzed_input(void **state)
         int edits = 1 + tu_uniform_int(&seed, 4);
         for (int e = 0; e < edits && n > 0; e++)
             text[tu_uniform_int(&seed, (int)n)] = junk[tu_uniform_int(&seed, (int)sizeof junk)];
-        FILE *f = temp_file(in);
+        FILE *f = tu_cli_temp_file(in);
         fwrite(text, 1, n, f);  /* may hold a NUL byte (the junk's terminator) */
         fclose(f);
-        int rc = run_tool(NULL, &err, "id " PENDULUM " -i %s", in);
+        int rc = tu_cli_run(NULL, &err, "id " PENDULUM " -i %s", in);
         if (rc != 0 && rc != 1)
             print_error("case %d: exit %d\n%s\n", k, rc, err);
         assert_true(rc == 0 || rc == 1);
@@ -1559,18 +1428,18 @@ static void test_fuzzed_input(void **state)
 
     /* one line of 300000 characters: a number with a long tail of zeros */
     char in[64], *out;
-    FILE *f = temp_file(in);
+    FILE *f = tu_cli_temp_file(in);
     fputs(good_header, f);
     fputs("0.5", f);
     for (int i = 0; i < 300000; i++)
         fputc('0', f);
     fputs(",0,0,0,0,0\n", f);
     fclose(f);
-    assert_int_equal(run_tool(&out, NULL, "mass " PENDULUM " -i %s", in), 0);
-    table t;
-    table_parse(out, &t);
+    assert_int_equal(tu_cli_run(&out, NULL, "mass " PENDULUM " -i %s", in), 0);
+    tu_table t;
+    tu_table_parse(out, &t, 0);
     assert_int_equal(t.nrow, 1);
-    table_free(&t);
+    tu_table_free(&t);
     free(out);
     unlink(in);
 }
@@ -1588,12 +1457,12 @@ static void test_fd_matches_api(void **state)
     char in[64];
     write_states(in, m, &s, "tau.", s.qdd);   /* the qdd values serve as joint forces */
     char *out, *err;
-    int rc = run_tool(&out, &err, "fd tests/models/panda.urdf --floating-base -i %s", in);
+    int rc = tu_cli_run(&out, &err, "fd tests/models/panda.urdf --floating-base -i %s", in);
     if (rc)
         print_error("%s\n", err);
     assert_int_equal(rc, 0);
-    table t;
-    table_parse(out, &t);
+    tu_table t;
+    tu_table_parse(out, &t, 0);
     assert_int_equal(t.nrow, nrow);
     double *qdd = tu_alloc(nv);
     for (int r = 0; r < nrow; r++) {
@@ -1602,13 +1471,13 @@ static void test_fd_matches_api(void **state)
         for (int i = 0; i < nv; i++)
             assert_true(t.v[r * t.ncol + 1 + i] == qdd[i]);
     }
-    table_free(&t);
+    tu_table_free(&t);
     free(out);
     free(err);
     unlink(in);
 
     /* gimbal lock in row 2 (line 4 of the file: header, two rows before) */
-    FILE *f = temp_file(in);
+    FILE *f = tu_cli_temp_file(in);
     for (int i = 0; i < nv; i++)
         fprintf(f, "%sq.%s,qd.%s,tau.%s", i ? "," : "", mbd_model_dof_name(m, i),
                 mbd_model_dof_name(m, i), mbd_model_dof_name(m, i));
@@ -1623,7 +1492,7 @@ static void test_fd_matches_api(void **state)
     char dir[] = "/tmp/test_cli_dir_XXXXXX", path[128];
     assert_non_null(mkdtemp(dir));
     snprintf(path, sizeof path, "%s/fd.csv", dir);
-    rc = run_tool(NULL, &err, "fd tests/models/panda.urdf --floating-base -i %s -o %s", in, path);
+    rc = tu_cli_run(NULL, &err, "fd tests/models/panda.urdf --floating-base -i %s -o %s", in, path);
     assert_int_equal(rc, 1);
     char key[128];
     snprintf(key, sizeof key, "%s:4: forward dynamics failed", in);
@@ -1643,13 +1512,13 @@ static void test_fd_matches_api(void **state)
 /* ---- simulate --------------------------------------------------------------------------- */
 
 /* The API's run on the same inputs as the tool: joint forces (constant, or linear between
- * table rows and held at the ends, written here independently of the tool), and a log that
+ * tu_table rows and held at the ends, written here independently of the tool), and a log that
  * compares each step with the tool's rows. */
 typedef struct api_run {
     int nq, nv;
     const double *constant, *tt, *tv;   /* forces: constant, or a table */
     int rows;
-    const table *t;                       /* the tool's output */
+    const tu_table *t;                       /* the tool's output */
     int row, mismatches;
 } api_run;
 
@@ -1704,8 +1573,8 @@ static void check_against_api(const mbd_model *m, const char *out, mbd_integrato
                               const double *qd0, api_run *a)
 {
     int nq = mbd_model_nq(m), nv = mbd_model_nv(m);
-    table t;
-    table_parse(out, &t);
+    tu_table t;
+    tu_table_parse(out, &t, 0);
     assert_int_equal(t.ncol, 1 + nq + nv);
     char name[300];
     snprintf(name, sizeof name, "q.%s", mbd_model_q_name(m, 0));
@@ -1741,7 +1610,7 @@ static void check_against_api(const mbd_model *m, const char *out, mbd_integrato
     mbd_sim_free(sim);
     free(q);
     free(qd);
-    table_free(&t);
+    tu_table_free(&t);
 }
 
 /* simulate from --q0/--qd0 with constant --tau (each integrator), and from -i with a t
@@ -1756,7 +1625,7 @@ static void test_simulate_matches_api(void **state)
     double q0[2] = {0.5, -0.25}, qd0[2] = {0.125, 1.0}, tau[2] = {0.01, -0.02};
     for (int k = 0; k < 3; k++) {
         char *out, *err;
-        int rc = run_tool(&out, &err, "simulate " PENDULUM " --q0 0.5,-0.25 --qd0=0.125,1 "
+        int rc = tu_cli_run(&out, &err, "simulate " PENDULUM " --q0 0.5,-0.25 --qd0=0.125,1 "
                           "--tau 0.01,-0.02 --t-end 0.25 --dt 0.01 --integrator %s", names[k]);
         if (rc)
             print_error("%s\n", err);
@@ -1769,7 +1638,7 @@ static void test_simulate_matches_api(void **state)
     }
     /* no --tau, no --qd0: free swing from rest */
     char *out;
-    assert_int_equal(run_tool(&out, NULL, "simulate " PENDULUM " --q0 0.5,-0.25 --t-end 0.1"),
+    assert_int_equal(tu_cli_run(&out, NULL, "simulate " PENDULUM " --q0 0.5,-0.25 --t-end 0.1"),
                      0);
     api_run a0 = {0};
     double zero[2] = {0.0, 0.0};
@@ -1783,7 +1652,7 @@ static void test_simulate_matches_api(void **state)
     states s;
     states_random(&s, m, 1, 81u);
     char in[64], tf[64];
-    FILE *f = temp_file(in);
+    FILE *f = tu_cli_temp_file(in);
     fprintf(f, "# initial state\nnote");
     for (int i = nv - 1; i >= 0; i--)
         fprintf(f, ",qd.%s,q.%s", mbd_model_dof_name(m, i), mbd_model_dof_name(m, i));
@@ -1795,7 +1664,7 @@ static void test_simulate_matches_api(void **state)
     double tt[3] = {0.45, 0.52, 0.6}, *tv = tu_alloc(3 * nv);
     unsigned seed = 5u;
     tu_uniform_vec(&seed, tv, 3 * nv, -3.0, 3.0);
-    f = temp_file(tf);
+    f = tu_cli_temp_file(tf);
     fprintf(f, "t");
     for (int i = 0; i < nv; i++)
         fprintf(f, ",tau.%s", mbd_model_dof_name(m, i));
@@ -1808,7 +1677,7 @@ static void test_simulate_matches_api(void **state)
     }
     fclose(f);
     char *err;
-    int rc = run_tool(&out, &err, "simulate tests/models/panda.urdf --floating-base -i %s "
+    int rc = tu_cli_run(&out, &err, "simulate tests/models/panda.urdf --floating-base -i %s "
                       "--tau %s --t-end 0.65 --dt 0.002", in, tf);
     if (rc)
         print_error("%s\n", err);
@@ -1851,7 +1720,7 @@ static void test_simulate_errors(void **state)
     };
     for (size_t k = 0; k < sizeof usage / sizeof usage[0]; k++) {
         char *err;
-        int rc = run_tool(NULL, &err, "%s", usage[k]);
+        int rc = tu_cli_run(NULL, &err, "%s", usage[k]);
         if (rc != 2)
             print_error("'%s': exit %d\n%s\n", usage[k], rc, err);
         assert_int_equal(rc, 2);
@@ -1859,18 +1728,18 @@ static void test_simulate_errors(void **state)
         free(err);
     }
     char ini[64], tf[64];
-    FILE *f = temp_file(ini);
+    FILE *f = tu_cli_temp_file(ini);
     fprintf(f, "q.joint1,q.joint2,qd.joint1\n0,0,0\n");   /* qd.joint2 missing */
     fclose(f);
-    f = temp_file(tf);
+    f = tu_cli_temp_file(tf);
     fprintf(f, "t,tau.joint1,tau.joint2\n0,0,0\n0.5,1,1\n0.5,2,2\n");   /* t not increasing */
     fclose(f);
     char two[64];
-    f = temp_file(two);
+    f = tu_cli_temp_file(two);
     fprintf(f, "q.joint1,q.joint2\n0,0\n1,1\n");
     fclose(f);
     char notau[64];
-    f = temp_file(notau);
+    f = tu_cli_temp_file(notau);
     fprintf(f, "t,tau.joint1\n0,0\n");
     fclose(f);
     struct { const char *args; const char *msg; } input[] = {
@@ -1885,7 +1754,7 @@ static void test_simulate_errors(void **state)
     };
     for (size_t k = 0; k < sizeof input / sizeof input[0]; k++) {
         char *err;
-        int rc = run_tool(NULL, &err, "simulate " PENDULUM " %s", input[k].args);
+        int rc = tu_cli_run(NULL, &err, "simulate " PENDULUM " %s", input[k].args);
         if (rc != 1 || !strstr(err, input[k].msg))
             print_error("'%s': exit %d\n%s\n", input[k].args, rc, err);
         assert_int_equal(rc, 1);
@@ -1902,7 +1771,7 @@ static void test_simulate_errors(void **state)
         char args[256], key[256], *err;
         snprintf(args, sizeof args, lines[k].fmt, lines[k].file);
         snprintf(key, sizeof key, "%s%s", lines[k].file, lines[k].msg);
-        int rc = run_tool(NULL, &err, "simulate " PENDULUM " %s", args);
+        int rc = tu_cli_run(NULL, &err, "simulate " PENDULUM " %s", args);
         if (rc != 1 || !strstr(err, key))
             print_error("'%s': exit %d, wanted '%s' in\n%s\n", args, rc, key, err);
         assert_int_equal(rc, 1);
@@ -1921,21 +1790,21 @@ static void test_simulate_errors(void **state)
     assert_non_null(mkdtemp(dir));
     snprintf(path, sizeof path, "%s/sim.csv", dir);
     char *err;
-    int rc = run_tool(NULL, &err, "simulate " PENDULUM " --floating-base --q0 0,0,0,0,1.5707963267948966,0,0,0 "
+    int rc = tu_cli_run(NULL, &err, "simulate " PENDULUM " --floating-base --q0 0,0,0,0,1.5707963267948966,0,0,0 "
                       "--t-end 0.2 -o %s", path);
     assert_int_equal(rc, 1);
     assert_non_null(strstr(err, "the simulation failed at t = "));
     assert_int_equal(dir_entries(dir), 0);
     free(err);
-    rc = run_tool(NULL, &err, "simulate " PENDULUM " --q0 0,0 --t-end 0.01 -o %s", path);
+    rc = tu_cli_run(NULL, &err, "simulate " PENDULUM " --q0 0,0 --t-end 0.01 -o %s", path);
     assert_int_equal(rc, 0);
     assert_int_equal(dir_entries(dir), 1);
-    char *text = read_all(path);
-    table t;
-    table_parse(text, &t);
+    char *text = tu_read_file(path, NULL);
+    tu_table t;
+    tu_table_parse(text, &t, 0);
     assert_int_equal(t.nrow, 11);
     assert_string_equal(t.first[10], "0.01");
-    table_free(&t);
+    tu_table_free(&t);
     free(text);
     free(err);
     unlink(path);
@@ -1945,10 +1814,10 @@ static void test_simulate_errors(void **state)
 int main(void)
 {
     const char *b = getenv("MBD_BUILD");
-    snprintf(g_tool, sizeof g_tool, "%s/mbd", b && *b ? b : "build");
-    if (access(g_tool, X_OK) != 0) {
+    snprintf(tu_cli_tool, sizeof tu_cli_tool, "%s/mbd", b && *b ? b : "build");
+    if (access(tu_cli_tool, X_OK) != 0) {
         fprintf(stderr, "test_cli: %s is not built (set MBD_BUILD to the build folder)\n",
-                g_tool);
+                tu_cli_tool);
         return 1;
     }
     const struct CMUnitTest tests[] = {

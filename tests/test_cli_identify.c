@@ -25,143 +25,12 @@
 #include "mbd.h"
 #include "mbd_derivatives.h"
 #include "mbd_urdf.h"
+#include "cli_harness.h"
 #include "testutil.h"
 
 #define PENDULUM "tests/models/double_pendulum.urdf"
 #define PANDA "tests/models/panda.urdf"
 
-static char g_tool[4096];
-
-/* ---- running the tool --------------------------------------------------------------------- */
-
-static char *read_all(const char *path)
-{
-    FILE *f = fopen(path, "rb");
-    assert_non_null(f);
-    size_t cap = 4096, len = 0, n;
-    char *s = malloc(cap);
-    assert_non_null(s);
-    while ((n = fread(s + len, 1, cap - len - 1, f)) > 0) {
-        len += n;
-        if (cap - len < 2) {
-            cap *= 2;
-            s = realloc(s, cap);
-            assert_non_null(s);
-        }
-    }
-    s[len] = '\0';
-    fclose(f);
-    return s;
-}
-
-static FILE *temp_file(char *path)
-{
-    strcpy(path, "/tmp/test_cli_identify_XXXXXX");
-    int fd = mkstemp(path);
-    assert_true(fd >= 0);
-    FILE *f = fdopen(fd, "w");
-    assert_non_null(f);
-    return f;
-}
-
-/* Runs "mbd ARGS"; stdout and stderr go to *out and *err (either may be NULL). Returns the
- * exit code. */
-static int run_tool(char **out, char **err, const char *fmt, ...)
-{
-    char args[8192], cmd[16384], pout[64], perr[64];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(args, sizeof args, fmt, ap);
-    va_end(ap);
-    fclose(temp_file(pout));
-    fclose(temp_file(perr));
-    snprintf(cmd, sizeof cmd, "'%s' %s >%s 2>%s", g_tool, args, pout, perr);
-    int st = system(cmd);
-    assert_true(st != -1);
-    char *o = read_all(pout), *e = read_all(perr);
-    unlink(pout);
-    unlink(perr);
-    if (out)
-        *out = o;
-    else
-        free(o);
-    if (err)
-        *err = e;
-    else
-        free(e);
-    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-}
-
-/* ---- the tool's CSV output, read independently of its reader ------------------------------ */
-
-typedef struct table {
-    int ncol, nrow;
-    char **name;
-    char **first;     /* the first field of each row, as text */
-    double *v;        /* nrow x ncol (the first field: 0 when not a number) */
-} table;
-
-static void table_free(table *t)
-{
-    for (int j = 0; j < t->ncol; j++)
-        free(t->name[j]);
-    for (int i = 0; i < t->nrow; i++)
-        free(t->first[i]);
-    free(t->name);
-    free(t->first);
-    free(t->v);
-    memset(t, 0, sizeof *t);
-}
-
-static void table_parse(const char *text, table *t)
-{
-    memset(t, 0, sizeof *t);
-    char *s = strdup(text), *save = NULL;
-    assert_non_null(s);
-    int row = -1, cap = 0;
-    for (char *line = strtok_r(s, "\n", &save); line; line = strtok_r(NULL, "\n", &save)) {
-        int n = 1;
-        for (const char *c = line; *c; c++)
-            n += *c == ',';
-        if (row < 0) {
-            t->ncol = n;
-            t->name = calloc((size_t)n, sizeof *t->name);
-            assert_non_null(t->name);
-        } else {
-            assert_int_equal(n, t->ncol);
-            if (row == cap) {
-                cap = cap ? 2 * cap : 16;
-                t->v = realloc(t->v, (size_t)cap * (size_t)t->ncol * sizeof *t->v);
-                t->first = realloc(t->first, (size_t)cap * sizeof *t->first);
-                assert_non_null(t->v);
-                assert_non_null(t->first);
-            }
-        }
-        char *f = line;
-        for (int j = 0; j < n; j++) {
-            char *comma = strchr(f, ',');
-            if (comma)
-                *comma = '\0';
-            if (row < 0) {
-                t->name[j] = strdup(f);
-            } else if (j == 0) {
-                t->first[row] = strdup(f);
-                char *end;
-                double x = strtod(f, &end);
-                t->v[row * t->ncol] = end != f && *end == '\0' ? x : 0.0;
-            } else {
-                char *end;
-                t->v[row * t->ncol + j] = strtod(f, &end);
-                assert_true(end != f && *end == '\0');
-            }
-            f = comma ? comma + 1 : f;
-        }
-        row++;
-    }
-    assert_true(row >= 0);
-    t->nrow = row;
-    free(s);
-}
 
 /* ---- models and states ---------------------------------------------------------------- */
 
@@ -219,7 +88,7 @@ static void states_free(states *s)
 static void write_states(char *path, const mbd_model *m, const states *s,
                          const char *extra_cols, char *const *extra)
 {
-    FILE *f = temp_file(path);
+    FILE *f = tu_cli_temp_file(path);
     int nv = s->nv;
     static const char *const pre[3] = {"q.", "qd.", "qdd."};
     for (int g = 0; g < 3; g++)
@@ -249,15 +118,15 @@ static void derivatives_match_api(const char *path, int floating, int nrow, int 
     char in[64];
     write_states(in, m, &s, NULL, NULL);
     char *out, *err, *plain;
-    assert_int_equal(run_tool(&out, &err, "id %s --no-mimic %s -i %s --derivatives --threads %d",
+    assert_int_equal(tu_cli_run(&out, &err, "id %s --no-mimic %s -i %s --derivatives --threads %d",
                               path, floating ? "--floating-base" : "", in, threads),
                      0);
-    assert_int_equal(run_tool(&plain, NULL, "id %s --no-mimic %s -i %s", path,
+    assert_int_equal(tu_cli_run(&plain, NULL, "id %s --no-mimic %s -i %s", path,
                               floating ? "--floating-base" : "", in),
                      0);
-    table t, p;
-    table_parse(out, &t);
-    table_parse(plain, &p);
+    tu_table t, p;
+    tu_table_parse(out, &t, 1);
+    tu_table_parse(plain, &p, 1);
     assert_int_equal(t.nrow, nrow);
     assert_int_equal(t.ncol, nv + 6 + 2 * nv * nv);
     /* the first nv + 6 columns are those of plain mbd id */
@@ -296,8 +165,8 @@ static void derivatives_match_api(const char *path, int floating, int nrow, int 
     free(dq);
     free(dqd);
     mbd_data_free(d);
-    table_free(&t);
-    table_free(&p);
+    tu_table_free(&t);
+    tu_table_free(&p);
     free(out);
     free(err);
     free(plain);
@@ -320,17 +189,17 @@ static void test_id_derivatives_help_and_usage(void **state)
 {
     (void)state;
     char *out;
-    assert_int_equal(run_tool(&out, NULL, "id --help"), 0);
+    assert_int_equal(tu_cli_run(&out, NULL, "id --help"), 0);
     assert_non_null(strstr(out, "--derivatives"));
     assert_non_null(strstr(out, "dtau_dq.ROW.COL"));
     assert_non_null(strstr(out, "tangent-space"));
     free(out);
     char in[64];
-    FILE *f = temp_file(in);
+    FILE *f = tu_cli_temp_file(in);
     fprintf(f, "q.joint1,q.joint2\n0,0\n");
     fclose(f);
     char *err;
-    assert_int_equal(run_tool(NULL, &err, "mass " PENDULUM " -i %s --derivatives", in), 2);
+    assert_int_equal(tu_cli_run(NULL, &err, "mass " PENDULUM " -i %s --derivatives", in), 2);
     assert_non_null(strstr(err, "unknown option '--derivatives'"));
     free(err);
     unlink(in);
@@ -345,7 +214,7 @@ static char **id_rows(const char *path, int floating, const mbd_model *m, const 
     char in[64];
     write_states(in, m, s, NULL, NULL);
     char *out;
-    assert_int_equal(run_tool(&out, NULL, "id %s --no-mimic %s -i %s", path,
+    assert_int_equal(tu_cli_run(&out, NULL, "id %s --no-mimic %s -i %s", path,
                               floating ? "--floating-base" : "", in),
                      0);
     unlink(in);
@@ -388,10 +257,10 @@ static void identify_recovers(const char *path, int floating, const char *from, 
     char **rows = id_rows(path, floating, m, &s, &header);
     char data[64], params[64], base[64];
     write_states(data, m, &s, header, rows);
-    fclose(temp_file(params));
-    fclose(temp_file(base));
+    fclose(tu_cli_temp_file(params));
+    fclose(tu_cli_temp_file(base));
     char *out, *err;
-    int rc = run_tool(&out, &err, "identify %s --no-mimic %s -i %s -o %s --base-out %s "
+    int rc = tu_cli_run(&out, &err, "identify %s --no-mimic %s -i %s -o %s --base-out %s "
                                   "--from %s %s",
                       path, floating ? "--floating-base" : "", data, params, base, from,
                       extra_options);
@@ -424,9 +293,9 @@ static void identify_recovers(const char *path, int floating, const char *from, 
     assert_true(rank > 0);
     assert_true(mbd_model_parameters(m, pi) >= 0);
 
-    char *btext = read_all(base);
-    table bt;
-    table_parse(btext, &bt);
+    char *btext = tu_read_file(base, NULL);
+    tu_table bt;
+    tu_table_parse(btext, &bt, 1);
     assert_int_equal(bt.ncol, 3);
     assert_int_equal(bt.nrow, rank);
     double *beta = tu_alloc(rank), *got = tu_alloc(rank);
@@ -454,9 +323,9 @@ static void identify_recovers(const char *path, int floating, const char *from, 
     }
     /* the physical parameters nearest the model's among those with these base parameters
      * are the model's own */
-    char *ptext = read_all(params);
-    table pt;
-    table_parse(ptext, &pt);
+    char *ptext = tu_read_file(params, NULL);
+    tu_table pt;
+    tu_table_parse(ptext, &pt, 1);
     assert_int_equal(pt.nrow, nb);
     assert_int_equal(pt.ncol, 11);
     assert_string_equal(pt.name[1], "m");
@@ -472,8 +341,8 @@ static void identify_recovers(const char *path, int floating, const char *from, 
             assert_true(e <= 1e-8 * scale);
         }
     }
-    table_free(&bt);
-    table_free(&pt);
+    tu_table_free(&bt);
+    tu_table_free(&pt);
     free(btext);
     free(ptext);
     free(beta);
@@ -527,7 +396,7 @@ static void test_identify_report_to_stderr_and_prior(void **state)
     char data[64];
     write_states(data, m, &s, header, rows);
     char *out, *err;
-    assert_int_equal(run_tool(&out, &err, "identify " PENDULUM " -i %s --prior-std 0.1", data),
+    assert_int_equal(tu_cli_run(&out, &err, "identify " PENDULUM " -i %s --prior-std 0.1", data),
                      0);
     /* the parameters on standard output, the report on standard error */
     assert_true(strncmp(out, "body,m,mc_x,mc_y,mc_z,I_xx,I_xy,I_xz,I_yy,I_yz,I_zz\n", 52) == 0);
@@ -580,9 +449,9 @@ static void test_identify_noise_within_std_dev(void **state)
         h += sprintf(h, ",tau.%s", mbd_model_dof_name(m, i));
     char data[64], base[64];
     write_states(data, m, &s, header, extra);
-    fclose(temp_file(base));
+    fclose(tu_cli_temp_file(base));
     char *out, *err;
-    assert_int_equal(run_tool(&out, &err, "identify " PANDA " --no-mimic -i %s -o /dev/null "
+    assert_int_equal(tu_cli_run(&out, &err, "identify " PANDA " --no-mimic -i %s -o /dev/null "
                                           "--base-out %s --sigma-tau %g",
                               data, base, sigma),
                      0);
@@ -597,9 +466,9 @@ static void test_identify_noise_within_std_dev(void **state)
     assert_non_null(independent);
     assert_true(mbd_base_parameters(W, nrow * nv, cols, 0.0, &rank, independent, K) >= 0);
     assert_true(mbd_model_parameters(m, pi) >= 0);
-    char *btext = read_all(base);
-    table bt;
-    table_parse(btext, &bt);
+    char *btext = tu_read_file(base, NULL);
+    tu_table bt;
+    tu_table_parse(btext, &bt, 1);
     assert_int_equal(bt.nrow, rank);
     double worst = 0.0;
     for (int k = 0; k < rank; k++) {
@@ -615,7 +484,7 @@ static void test_identify_noise_within_std_dev(void **state)
     assert_true(worst < 5.0);
     /* and the noise is visible: not all within a tiny fraction of a deviation */
     assert_true(worst > 0.5);
-    table_free(&bt);
+    tu_table_free(&bt);
     free(btext);
     free(K);
     free(pi);
@@ -657,15 +526,15 @@ static void test_identify_not_physical(void **state)
     }
     char data[64], params[64];
     write_states(data, m, &s, ",tau.joint1,tau.joint2", extra);
-    fclose(temp_file(params));
+    fclose(tu_cli_temp_file(params));
     char *out, *err;
-    assert_int_equal(run_tool(&out, &err, "identify " PENDULUM " -i %s -o %s", data, params),
+    assert_int_equal(tu_cli_run(&out, &err, "identify " PENDULUM " -i %s -o %s", data, params),
                      0);
     assert_non_null(strstr(out, "physical: no: "));
     assert_non_null(strstr(err, "warning: the least-squares parameters are not physical"));
-    char *ptext = read_all(params);
-    table pt;
-    table_parse(ptext, &pt);
+    char *ptext = tu_read_file(params, NULL);
+    tu_table pt;
+    tu_table_parse(ptext, &pt, 1);
     assert_int_equal(pt.nrow, nb);
     double *pi = tu_alloc(10 * nb), min_eig = 0.0;
     for (int b = 0; b < nb; b++)
@@ -674,7 +543,7 @@ static void test_identify_not_physical(void **state)
     int body = -2;
     assert_true(mbd_pseudo_inertia_min_eigenvalue(pi, nb, &min_eig, &body) >= 0);
     assert_true(min_eig >= -1e-12);
-    table_free(&pt);
+    tu_table_free(&pt);
     free(ptext);
     free(pi);
     free(out);
@@ -691,7 +560,7 @@ static void test_identify_not_physical(void **state)
 /* A one-link URDF whose joint turns about the vertical: at rest nothing excites it. */
 static void write_vertical_urdf(char *path)
 {
-    FILE *f = temp_file(path);
+    FILE *f = tu_cli_temp_file(path);
     fprintf(f, "<robot name=\"spin\">\n"
                "  <link name=\"ground\"/>\n"
                "  <link name=\"arm\"><inertial><origin xyz=\"0.1 0 0\"/><mass value=\"2\"/>\n"
@@ -706,12 +575,12 @@ static void write_vertical_urdf(char *path)
 static int identify_text(const char *model, const char *text, char **err, const char *opts)
 {
     char in[64], outp[64];
-    FILE *f = temp_file(in);
+    FILE *f = tu_cli_temp_file(in);
     fputs(text, f);
     fclose(f);
     strcpy(outp, in);
     strcat(outp, ".out");
-    int rc = run_tool(NULL, err, "identify %s -i %s -o %s %s", model, in, outp, opts);
+    int rc = tu_cli_run(NULL, err, "identify %s -i %s -o %s %s", model, in, outp, opts);
     /* a failed run leaves no output */
     if (rc != 0)
         assert_true(access(outp, F_OK) != 0);
@@ -768,10 +637,10 @@ static void test_identify_errors(void **state)
                  "'--sigma-force' needs a finite number");
     expect_error(PENDULUM, HEAD "\n", "--prior-std -1", 2, "'--prior-std' must be zero");
     char *err;
-    assert_int_equal(run_tool(NULL, &err, "identify " PENDULUM), 2);
+    assert_int_equal(tu_cli_run(NULL, &err, "identify " PENDULUM), 2);
     assert_non_null(strstr(err, "no input: give -i DATA.csv"));
     free(err);
-    assert_int_equal(run_tool(NULL, &err, "identify " PENDULUM " -i /nonexistent/x.csv"), 1);
+    assert_int_equal(tu_cli_run(NULL, &err, "identify " PENDULUM " -i /nonexistent/x.csv"), 1);
     assert_non_null(strstr(err, "cannot open '/nonexistent/x.csv'"));
     free(err);
 }
@@ -779,9 +648,9 @@ static void test_identify_errors(void **state)
 int main(void)
 {
     const char *b = getenv("MBD_BUILD");
-    snprintf(g_tool, sizeof g_tool, "%s/mbd", b && *b ? b : "build");
-    if (access(g_tool, X_OK) != 0) {
-        fprintf(stderr, "test_cli_identify: %s is not built (set MBD_BUILD)\n", g_tool);
+    snprintf(tu_cli_tool, sizeof tu_cli_tool, "%s/mbd", b && *b ? b : "build");
+    if (access(tu_cli_tool, X_OK) != 0) {
+        fprintf(stderr, "test_cli_identify: %s is not built (set MBD_BUILD)\n", tu_cli_tool);
         return 1;
     }
     const struct CMUnitTest tests[] = {
