@@ -1,10 +1,12 @@
 #!/bin/sh
-# instructions.sh - instructions per call (callgrind) of RNEA, ABA and CRBA on the H-drive,
-# the 7-DOF arm and the 30-body chain, in three builds of this checkout: the default one
+# instructions.sh - instructions per call (callgrind) of RNEA (id), ABA (fd), CRBA (M), RNEA's
+# derivatives dtau/dq and dtau/dqd (dd) and the regressor (Y) on the H-drive, the 7-DOF arm
+# and the 30-body chain, in three builds of this checkout: the default one
 # (`make`: -O2, baseline x86-64, kernels picked at run time), the same with the portable
 # kernels forced (MBD_KERNELS=portable), and one compiled for x86-64-v3 throughout (what a
 # user tuning for this CPU builds). Counts do not depend on the machine's load.
 # usage: sh bench/instructions.sh [OUT.csv]     (from the repository root; needs valgrind)
+#        MODELS="hdrive" ALGS="id dd" sh bench/instructions.sh    counts a subset
 set -eu
 out=${1:-build/bench/instructions.csv}
 command -v valgrind >/dev/null 2>&1 || { echo "instructions.sh: valgrind not found, skipped"; exit 0; }
@@ -24,8 +26,8 @@ count() { # BINARY ENV MODEL ALG
 }
 echo "model,algorithm,default,default_portable,x86_64_v3" > "$out"
 printf '%-8s %-5s %10s %12s %10s %8s\n' model alg default portable v3 default/v3
-for model in hdrive arm7 chain30; do
-    for alg in id fd M; do
+for model in ${MODELS:-hdrive arm7 chain30}; do
+    for alg in ${ALGS:-id fd M dd Y}; do
         d=$(count "$tmp/icount.build" MBD_KERNELS=auto $model $alg)
         p=$(count "$tmp/icount.build" MBD_KERNELS=portable $model $alg)
         v=$(count "$tmp/icount.build_v3" MBD_KERNELS=auto $model $alg)

@@ -1,4 +1,5 @@
-/* icount.c - `icount MODEL ALG N`: ALG (id, fd, fdcrba or M) N times on MODEL (hdrive,
+/* icount.c - `icount MODEL ALG N`: ALG (id, fd, fdcrba, M, dd for dtau/dq and dtau/dqd, or Y
+ * for the regressor) N times on MODEL (hdrive,
  * arm7, chainN, floatN), cycling through 64 random states, inside counted_loop, the one
  * function bench/instructions.sh has callgrind count. Model building and warm-up are not
  * counted. */
@@ -8,6 +9,7 @@
 
 #include "hdrive/hdrive.h"
 #include "mbd.h"
+#include "mbd_derivatives.h"
 #include "models/models.h"
 
 #define POOL 64
@@ -15,7 +17,7 @@
 static const mbd_model *model;
 static mbd_data *data;
 static int nq, nv;
-static double *q, *qd, *qdd, *tau, *out;
+static double *q, *qd, *qdd, *tau, *out, *out2;
 
 typedef void (*alg_fn)(int k);
 
@@ -34,6 +36,15 @@ static void run_fdcrba(int k)
 static void run_M(int k)
 {
     mbd_mass_matrix(model, data, q + k * nq, out);
+}
+static void run_dd(int k)
+{
+    mbd_inverse_dynamics_derivatives(model, data, q + k * nq, qd + k * nv, qdd + k * nv, NULL,
+                                     0, out, out2);
+}
+static void run_Y(int k)
+{
+    mbd_regressor(model, data, q + k * nq, qd + k * nv, qdd + k * nv, out2, NULL);
 }
 
 /* extern and never inlined, so that callgrind finds it by name */
@@ -81,7 +92,9 @@ int main(int argc, char **argv)
     qdd = malloc(sizeof(double) * (size_t)(nv * POOL));
     tau = malloc(sizeof(double) * (size_t)(nv * POOL));
     out = malloc(sizeof(double) * (size_t)(nv * nv + 1));
-    if (!data || !q || !qd || !qdd || !tau || !out) {
+    int nb = mbd_model_body_count(m);
+    out2 = malloc(sizeof(double) * (size_t)(nv * (nv > 10 * nb ? nv : 10 * nb) + 1));
+    if (!data || !q || !qd || !qdd || !tau || !out || !out2) {
         fprintf(stderr, "icount: out of memory\n");
         return 1;
     }
@@ -93,7 +106,8 @@ int main(int argc, char **argv)
     }
     const char *a = argv[2];
     alg_fn f = strcmp(a, "id") == 0 ? run_id : strcmp(a, "fd") == 0 ? run_fd
-             : strcmp(a, "fdcrba") == 0 ? run_fdcrba : strcmp(a, "M") == 0 ? run_M : NULL;
+             : strcmp(a, "fdcrba") == 0 ? run_fdcrba : strcmp(a, "M") == 0 ? run_M
+             : strcmp(a, "dd") == 0 ? run_dd : strcmp(a, "Y") == 0 ? run_Y : NULL;
     if (!f) {
         fprintf(stderr, "icount: unknown algorithm '%s'\n", a);
         return 2;
@@ -101,7 +115,7 @@ int main(int argc, char **argv)
     for (int k = 0; k < 4 * POOL; k++)   /* warm-up, outside counted_loop */
         f(k % POOL);
     counted_loop(f, atol(argv[3]));
-    free(q); free(qd); free(qdd); free(tau); free(out);
+    free(q); free(qd); free(qdd); free(tau); free(out); free(out2);
     mbd_data_free(data);
     mbd_model_free(m);
     return 0;
