@@ -26,7 +26,7 @@
 /* The Cholesky factor L of the symmetric k x k matrix D (k <= 6, row-major), lower, its
  * diagonal stored inverted. Pivot j must exceed PIVOT_TOL * scale[j]; otherwise returns j
  * (D is singular or indefinite), else -1. */
-static int spd_factor(int k, const double *D, const double *scale, double *L)
+MBD__INLINE int spd_factor(const int k, const double *D, const double *scale, double *L)
 {
     for (int j = 0; j < k; j++) {
         double p = D[j * k + j];
@@ -47,7 +47,7 @@ static int spd_factor(int k, const double *D, const double *scale, double *L)
 }
 
 /* x = D^-1 x from spd_factor's L: L y = x, then L^T x = y */
-static void spd_solve(int k, const double *L, double *x)
+MBD__INLINE void spd_solve(const int k, const double *L, double *x)
 {
     for (int i = 0; i < k; i++) {
         double y = x[i];
@@ -61,6 +61,25 @@ static void spd_solve(int k, const double *L, double *x)
             y -= L[l * k + i] * x[l];
         x[i] = y * L[i * k + i];
     }
+}
+
+/* the two with k known to the compiler, so that their loops unroll */
+#define SPD_BY_SIZE(k, call) switch (k) {                                                   \
+    case 1: call(1); break; case 2: call(2); break; case 3: call(3); break;                  \
+    case 4: call(4); break; case 5: call(5); break; default: call(6); break; }
+static int spd_factor_k(int k, const double *D, const double *scale, double *L)
+{
+    int bad = -1;
+#define CALL(n) bad = spd_factor(n, D, scale, L)
+    SPD_BY_SIZE(k, CALL)
+#undef CALL
+    return bad;
+}
+static void spd_solve_k(int k, const double *L, double *x)
+{
+#define CALL(n) spd_solve(n, L, x)
+    SPD_BY_SIZE(k, CALL)
+#undef CALL
 }
 
 /* ---- the algorithm ---- */
@@ -79,23 +98,27 @@ static int singular(const mbd_model *m, int i, int j)
 /* Pass 2's step for body i with a joint of k = nv DOFs: U = IA S, D = S^T U (+ armature),
  * D^-1, u = tau - S^T pA, then IA -= U D^-1 U^T and pA += U D^-1 u (for the parent).
  * Returns the DOF along which D is singular, or -1. */
-MBD__INLINE int articulate(const mbd_model *m, mbd_data *d, int i, const double *tau)
+MBD__INLINE int articulate(const int ks, const mbd_model *m, mbd_data *d, int i,
+                           const double *tau)
 {
     const mbd_body *b = &m->body[i];
     const int k = b->nv, va = b->vadr;
     const double *S = d->S + 6 * va;
-    double *IA = d->IA[i], *pA = d->f[i];
+    mbd__abi *IA = &d->IA[i];
+    double *pA = d->f[i];
     double *U = d->U + 6 * va, *Dinv = d->Dinv + 6 * va, *u = d->u + va;
     if (k == 0)
         return -1;
     double D[36], scale[6], sq[6];
     /* scale_j = (sum_l |S_lj| sqrt(IA_ll))^2 >= sum |S| |IA| |S|: the size of the terms that
        make up D_jj, whatever the units of the column */
-    sq[0] = sqrt(fabs(IA[0]));  sq[1] = sqrt(fabs(IA[4]));  sq[2] = sqrt(fabs(IA[8]));
-    sq[3] = sqrt(fabs(IA[18])); sq[4] = sqrt(fabs(IA[22])); sq[5] = sqrt(fabs(IA[26]));
+    for (int l = 0; l < 3; l++) {
+        sq[l] = sqrt(fabs(IA->A[l][l]));
+        sq[3 + l] = sqrt(fabs(IA->C[l][l]));
+    }
     for (int j = 0; j < k; j++) {
         const double *s = S + 6 * j;
-        mbd__abi_apply(U + 6 * j, IA, s);
+        mbd__abi_apply_of(ks, U + 6 * j, IA, s);
         double sc = 0.0, x = 0.0;
         MBD__UNROLL
         for (int l = 0; l < 6; l++) {
@@ -113,7 +136,7 @@ MBD__INLINE int articulate(const mbd_model *m, mbd_data *d, int i, const double 
         }
         D[j * k + j] += arm;
     }
-    int bad = spd_factor(k, D, scale, Dinv);   /* Dinv holds D's factor */
+    int bad = spd_factor_k(k, D, scale, Dinv);   /* Dinv holds D's factor */
     if (bad >= 0 || b->parent < 0)
         return bad;
     double W[6][6];   /* W = U D^-1, row by row: W_r^T = D^-1 U_r^T */
@@ -121,12 +144,12 @@ MBD__INLINE int articulate(const mbd_model *m, mbd_data *d, int i, const double 
         double x[6];
         for (int j = 0; j < k; j++)
             x[j] = U[6 * j + r];
-        spd_solve(k, Dinv, x);
+        spd_solve_k(k, Dinv, x);
         for (int j = 0; j < k; j++)
             W[j][r] = x[j];
     }
     for (int j = 0; j < k; j++) {
-        mbd__abi_subtract(IA, W[j], U + 6 * j);
+        mbd__abi_subtract_of(ks, IA, W[j], U + 6 * j);
         MBD__UNROLL
         for (int l = 0; l < 6; l++)
             pA[l] += W[j][l] * u[j];
@@ -135,12 +158,14 @@ MBD__INLINE int articulate(const mbd_model *m, mbd_data *d, int i, const double 
 }
 
 /* The same for an aligned joint, S = sg e_j: U = sg (column j of IA), D = IA_jj */
-MBD__INLINE int articulate_aligned(const mbd_model *m, mbd_data *d, int i, const double *tau)
+MBD__INLINE int articulate_aligned(const int ks, const mbd_model *m, mbd_data *d, int i,
+                                   const double *tau)
 {
     const mbd_body *b = &m->body[i];
     double sg;
     const int va = b->vadr, j = mbd__aligned_column(b, &sg);
-    double *IA = d->IA[i], *pA = d->f[i], *U = d->U + 6 * va, col[6];
+    mbd__abi *IA = &d->IA[i];
+    double *pA = d->f[i], *U = d->U + 6 * va, col[6];
     mbd__abi_column(col, IA, j);
     double arm = m->armature ? m->armature[va] : 0.0, D = col[j] + arm;
     if (!(D > PIVOT_TOL * (fabs(col[j]) + arm)))
@@ -157,7 +182,7 @@ MBD__INLINE int articulate_aligned(const mbd_model *m, mbd_data *d, int i, const
     MBD__UNROLL
     for (int l = 0; l < 6; l++)
         W[l] = col[l] * Dinv;
-    mbd__abi_subtract(IA, W, col);
+    mbd__abi_subtract_of(ks, IA, W, col);
     MBD__UNROLL
     for (int l = 0; l < 6; l++)
         pA[l] += W[l] * (sg * u);
@@ -166,17 +191,17 @@ MBD__INLINE int articulate_aligned(const mbd_model *m, mbd_data *d, int i, const
 
 /* acc += X^T Ia X for an aligned joint whose placement does not turn: X's rotation is the
  * joint's plane turn (revolute) or none (prismatic), its origin X->r */
-MBD__INLINE void add_to_parent_aligned(const mbd_body *b, const mbd_xform *X,
-                                       const double Ia[27], double acc[27])
+MBD__INLINE void add_to_parent_aligned(const int ks, const mbd_body *b, const mbd_xform *X,
+                                       const mbd__abi *Ia, mbd__abi *acc)
 {
     double sg;
     const int j = mbd__aligned_column(b, &sg), k = j % 3, revolute = j < 3;
     const int i1 = (k + 1) % 3, i2 = (k + 2) % 3;
     double c = X->E[3 * i1 + i1], s = X->E[3 * i1 + i2];
     switch (k) {
-    case 0: mbd__abi_add_to_parent_k(0, revolute, c, s, X->r, acc, Ia); break;
-    case 1: mbd__abi_add_to_parent_k(1, revolute, c, s, X->r, acc, Ia); break;
-    default: mbd__abi_add_to_parent_k(2, revolute, c, s, X->r, acc, Ia); break;
+    case 0: mbd__abi_add_to_parent_k_of(ks, 0, revolute, c, s, X->r, acc, Ia); break;
+    case 1: mbd__abi_add_to_parent_k_of(ks, 1, revolute, c, s, X->r, acc, Ia); break;
+    default: mbd__abi_add_to_parent_k_of(ks, 2, revolute, c, s, X->r, acc, Ia); break;
     }
 }
 
@@ -198,7 +223,7 @@ MBD__INLINE int aba_passes(const int ks, const int far, const mbd_model *m, mbd_
             MBD__PREFETCH_PARENT_ROW(m, i + MBD__PREFETCH_AHEAD, d->v, 0);
         mbd__body_step(ks, m, d, i, q, qd, d->zero_rates, p < 0 ? NULL : d->v[p], still, d->v[i],
                        d->a[i], NULL, NULL);
-        mbd__abi_from_inertia(d->IA[i], &m->inertia[i]);
+        mbd__abi_from_inertia_of(ks, &d->IA[i], m, i);
         mbd__body_wrench_of(ks, m, i, d->v[i], still, d->f[i]);   /* v x* I v */
     }
     d->q_valid = 1;
@@ -215,21 +240,22 @@ MBD__INLINE int aba_passes(const int ks, const int far, const mbd_model *m, mbd_
             MBD__PREFETCH_PARENT_ROW(m, i - MBD__PREFETCH_AHEAD, d->IA, 1);
             MBD__PREFETCH_PARENT_ROW(m, i - MBD__PREFETCH_AHEAD, d->f, 1);
         }
-        int bad = b->axis_k >= 0 ? articulate_aligned(m, d, i, tau) : articulate(m, d, i, tau);
+        int bad = b->axis_k >= 0 ? articulate_aligned(ks, m, d, i, tau)
+                                 : articulate(ks, m, d, i, tau);
         if (bad >= 0)
             return singular(m, i, bad);
         if (b->parent < 0)
             continue;
         double pa[6];
-        mbd__abi_apply(pa, d->IA[i], d->a[i]);
+        mbd__abi_apply_of(ks, pa, &d->IA[i], d->a[i]);
         MBD__UNROLL
         for (int l = 0; l < 6; l++)
             pa[l] += d->f[i][l];
         const mbd_xform *X = &d->X[i];
         if (mbd__aligned_unturned(b))
-            add_to_parent_aligned(b, X, d->IA[i], d->IA[b->parent]);
+            add_to_parent_aligned(ks, b, X, &d->IA[i], &d->IA[b->parent]);
         else
-            mbd__abi_add_to_parent(d->IA[b->parent], X, d->IA[i]);
+            mbd__abi_add_to_parent_of(ks, &d->IA[b->parent], X, &d->IA[i]);
         mbd__joint_to_parent(b, X, d->trig + 2 * b->angle, q + b->qadr, pa, d->f[b->parent]);
     }
 
@@ -266,7 +292,7 @@ MBD__INLINE int aba_passes(const int ks, const int far, const mbd_model *m, mbd_
                 e[j] = d->u[va + j] - (uj[0] * a[0] + uj[1] * a[1] + uj[2] * a[2]
                                        + uj[3] * a[3] + uj[4] * a[4] + uj[5] * a[5]);
             }
-            spd_solve(k, Dinv, e);   /* Dinv holds D's factor */
+            spd_solve_k(k, Dinv, e);   /* Dinv holds D's factor */
             for (int j = 0; j < k; j++) {
                 double x = e[j];
                 qdd[va + j] = x;

@@ -87,6 +87,12 @@ static inline void mbd__inertia4_set(mbd__inertia4 *out, const mbd_inertia *I)
     out->m = I->m;
 }
 
+/* An articulated inertia [A B; B^T C] (articulated.h) as nine rows of four, lane 3 zero;
+ * A and C are symmetric, so their rows are also their columns */
+typedef struct mbd__abi {
+    double A[3][4], B[3][4], C[3][4];
+} mbd__abi;
+
 /* A rotation E as its three cyclic diagonals, E x = d[0] x + d[1] yzx(x) + d[2] zxy(x), and
  * for a turn about e_j alone (d[1] and d[2] then zero but at j1 and j2 respectively) as
  * E x = d[0] x + q swap(x), swap exchanging lanes j1 and j2 and q = d[1] + d[2]; lane 3 zero */
@@ -267,6 +273,140 @@ MBD__INLINE void mbd__floating_root4(const double E[9], const double w[3], const
     out[0] = wv; out[1] = u; out[2] = dwv; out[3] = li;
 }
 
+/* ---- articulated inertias four wide (articulated.h has the scalar forms and the algebra) ---- */
+
+/* a 3x3 block as three rows in registers */
+typedef struct mbd__m3 {
+    mbd__v4 r[3];
+} mbd__m3;
+
+MBD__INLINE mbd__m3 mbd__m3_load(const double M[3][4])
+{
+    return (mbd__m3){ { mbd__load4(M[0]), mbd__load4(M[1]), mbd__load4(M[2]) } };
+}
+MBD__INLINE void mbd__m3_add_to(double M[3][4], mbd__m3 x)
+{
+    MBD__UNROLL
+    for (int i = 0; i < 3; i++)
+        mbd__store4(M[i], mbd__load4(M[i]) + x.r[i]);
+}
+/* the columns of M as rows */
+MBD__INLINE mbd__m3 mbd__m3_transpose(mbd__m3 M)
+{
+    const mbd__v4 z = { 0.0, 0.0, 0.0, 0.0 };
+    mbd__v4 t0 = __builtin_shufflevector(M.r[0], M.r[1], 0, 4, 2, 6);   /* x0 x1 z0 z1 */
+    mbd__v4 t1 = __builtin_shufflevector(M.r[0], M.r[1], 1, 5, 3, 7);   /* y0 y1 -  - */
+    mbd__v4 t2 = __builtin_shufflevector(M.r[2], z, 0, 4, 2, 6);        /* x2 0  z2 0 */
+    mbd__v4 t3 = __builtin_shufflevector(M.r[2], z, 1, 5, 3, 7);        /* y2 0  -  0 */
+    return (mbd__m3){ { __builtin_shufflevector(t0, t2, 0, 1, 4, 5),
+                        __builtin_shufflevector(t1, t3, 0, 1, 4, 5),
+                        __builtin_shufflevector(t0, t2, 2, 3, 6, 7) } };
+}
+/* M x = sum_k x_k (column k of M), from the columns as rows */
+MBD__INLINE mbd__v4 mbd__m3_cols_apply(mbd__m3 cols, mbd__v4 x)
+{
+    return cols.r[0] * MBD__LANE(x, 0) + cols.r[1] * MBD__LANE(x, 1) + cols.r[2] * MBD__LANE(x, 2);
+}
+
+MBD__INLINE void mbd__abi_from_inertia4(mbd__abi *IA, const mbd__inertia4 *I)
+{
+    const double *h = I->h, m = I->m;
+    MBD__UNROLL
+    for (int i = 0; i < 3; i++)
+        mbd__store4(IA->A[i], mbd__load4(I->J[i]));
+    mbd__store4(IA->B[0], mbd__lanes3(0.0, -h[2], h[1]));   /* B = [h]x */
+    mbd__store4(IA->B[1], mbd__lanes3(h[2], 0.0, -h[0]));
+    mbd__store4(IA->B[2], mbd__lanes3(-h[1], h[0], 0.0));
+    mbd__store4(IA->C[0], mbd__lanes3(m, 0.0, 0.0));
+    mbd__store4(IA->C[1], mbd__lanes3(0.0, m, 0.0));
+    mbd__store4(IA->C[2], mbd__lanes3(0.0, 0.0, m));
+}
+
+/* [ow; ov] = IA [w; v] = [A w + B v; B^T w + C v] */
+MBD__INLINE void mbd__abi_apply4(const mbd__abi *IA, mbd__v4 w, mbd__v4 v, mbd__v4 *ow,
+                                 mbd__v4 *ov)
+{
+    mbd__m3 B = mbd__m3_load(IA->B);
+    *ow = mbd__m3_cols_apply(mbd__m3_load(IA->A), w) + mbd__m3_cols_apply(mbd__m3_transpose(B), v);
+    *ov = mbd__m3_cols_apply(B, w) + mbd__m3_cols_apply(mbd__m3_load(IA->C), v);
+}
+
+/* IA -= W U^T: A -= W_w U_w^T, B -= W_w U_v^T, C -= W_v U_v^T */
+MBD__INLINE void mbd__abi_subtract4(mbd__abi *IA, mbd__v4 ww, mbd__v4 wv, mbd__v4 uw,
+                                    mbd__v4 uv)
+{
+    MBD__UNROLL
+    for (int s = 0; s < 3; s++) {
+        mbd__v4 a = mbd__bcast(ww[s]), c = mbd__bcast(wv[s]);
+        mbd__store4(IA->A[s], mbd__load4(IA->A[s]) - a * uw);
+        mbd__store4(IA->B[s], mbd__load4(IA->B[s]) - a * uv);
+        mbd__store4(IA->C[s], mbd__load4(IA->C[s]) - c * uv);
+    }
+}
+
+/* E^T M E for a general rotation E (row-major) */
+MBD__INLINE mbd__m3 mbd__m3_rotate_back(const double E[9], const double M[3][4])
+{
+    mbd__v4 e0 = mbd__load3(E), e1 = mbd__load3(E + 3), e2 = mbd__load3(E + 6);
+    mbd__m3 T, out;
+    MBD__UNROLL
+    for (int r = 0; r < 3; r++)   /* T = M E */
+        T.r[r] = mbd__bcast(M[r][0]) * e0 + mbd__bcast(M[r][1]) * e1 + mbd__bcast(M[r][2]) * e2;
+    MBD__UNROLL
+    for (int i = 0; i < 3; i++)   /* out = E^T T: row i is sum_k E_ki T_k */
+        out.r[i] = mbd__bcast(E[i]) * T.r[0] + mbd__bcast(E[3 + i]) * T.r[1]
+                 + mbd__bcast(E[6 + i]) * T.r[2];
+    return out;
+}
+
+/* the same for a turn by (c, s) in the plane (i1, i2) of e_k alone (articulated.h:
+ * mbd__rotate_back_plane): T = M E turns the columns, E^T T the rows */
+MBD__INLINE mbd__m3 mbd__m3_rotate_back_plane(const int k, double c, double s,
+                                              const double M[3][4])
+{
+    const int i1 = (k + 1) % 3, i2 = (k + 2) % 3;
+    const mbd__v4 dd = { k == 0 ? 1.0 : c, k == 1 ? 1.0 : c, k == 2 ? 1.0 : c, 0.0 };
+    const mbd__v4 qq = { i1 == 0 ? -s : i2 == 0 ? s : 0.0, i1 == 1 ? -s : i2 == 1 ? s : 0.0,
+                         i1 == 2 ? -s : i2 == 2 ? s : 0.0, 0.0 };
+    mbd__m3 T, out;
+    MBD__UNROLL
+    for (int r = 0; r < 3; r++) {
+        mbd__v4 x = mbd__load4(M[r]);
+        T.r[r] = dd * x + qq * MBD__SWAP4(k, x);
+    }
+    mbd__v4 cv = mbd__bcast(c), sv = mbd__bcast(s);
+    out.r[k] = T.r[k];
+    out.r[i1] = cv * T.r[i1] - sv * T.r[i2];
+    out.r[i2] = sv * T.r[i1] + cv * T.r[i2];
+    return out;
+}
+
+/* acc += the blocks (A, B, C), in the parent's axes at the body origin, moved to the
+ * parent's origin by r (articulated.h: mbd__abi_shift_add). With R = [r]x, a row times R is
+ * the row x r, so that B'' = B + R C and A'' = A + R B^T - B'' R = A - (B R)^T - B'' R. */
+MBD__INLINE void mbd__abi_shift_add4(mbd__abi *acc, const double r[3], mbd__m3 A, mbd__m3 B,
+                                     mbd__m3 C)
+{
+    const mbd__v4 rv = mbd__lanes3(r[0], r[1], r[2]), ryzx = MBD__YZX(rv);
+    const mbd__v4 rx = mbd__bcast(r[0]), ry = mbd__bcast(r[1]), rz = mbd__bcast(r[2]);
+#define MBD__TIMES_R(a) MBD__YZX((a) * ryzx - MBD__YZX(a) * rv)   /* a x r */
+    mbd__m3 Bs, BR, A2;
+    Bs.r[0] = B.r[0] - rz * C.r[1] + ry * C.r[2];
+    Bs.r[1] = B.r[1] + rz * C.r[0] - rx * C.r[2];
+    Bs.r[2] = B.r[2] - ry * C.r[0] + rx * C.r[1];
+    MBD__UNROLL
+    for (int i = 0; i < 3; i++)
+        BR.r[i] = MBD__TIMES_R(B.r[i]);
+    mbd__m3 BRt = mbd__m3_transpose(BR);
+    MBD__UNROLL
+    for (int i = 0; i < 3; i++)
+        A2.r[i] = A.r[i] - BRt.r[i] - MBD__TIMES_R(Bs.r[i]);
+#undef MBD__TIMES_R
+    mbd__m3_add_to(acc->A, A2);
+    mbd__m3_add_to(acc->B, Bs);
+    mbd__m3_add_to(acc->C, C);
+}
+
 /* t[2j], t[2j + 1] = s[j], c[j] for j = 0..3 */
 MBD__INLINE void mbd__interleave4(const double s[4], const double c[4], double t[8])
 {
@@ -362,7 +502,7 @@ static inline int mbd__all_finite(const double *x, int n)
         const int j_ = (j);                                                                     \
         if (j_ >= 0 && j_ < (m)->nbody && (m)->body[j_].parent >= 0 &&                          \
             (m)->body[j_].parent != j_ - 1)                                                     \
-            MBD__PREFETCH_ROW((rows)[(m)->body[j_].parent], sizeof (rows)[0], for_write);       \
+            MBD__PREFETCH_ROW(&(rows)[(m)->body[j_].parent], sizeof (rows)[0], for_write);      \
     } while (0)
 
 #endif

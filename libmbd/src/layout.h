@@ -96,7 +96,7 @@ struct mbd_data {
     int kin_valid;           /* v and a are true velocities/accelerations (mbd_kinematics) */
     int wrench_valid;        /* f holds joint wrenches (mbd_inverse_dynamics) */
     /* forward dynamics (aba.c, mass_factor.c) */
-    double (*IA)[27];        /* articulated inertias, blocks A, B, C (aba.c) */
+    mbd__abi *IA;            /* articulated inertias (aba.c, articulated.h) */
     double *U, *Dinv, *u;    /* U = IA S (6 per DOF); D^-1 of an aligned joint, else D's
                                 Cholesky factor (k x k at 6 vadr); u (per DOF) */
     double *Mrow;            /* tree-sparse M below the diagonal, then L (dof_row[nv]) */
