@@ -28,16 +28,20 @@
  * (D is singular or indefinite), else -1. */
 MBD__INLINE int spd_factor(const int k, const double *D, const double *scale, double *L)
 {
+    MBD__UNROLL
     for (int j = 0; j < k; j++) {
         double p = D[j * k + j];
+        MBD__UNROLL
         for (int l = 0; l < j; l++)
             p -= L[j * k + l] * L[j * k + l];
         if (!(p > PIVOT_TOL * scale[j]))
             return j;
         double inv = 1.0 / sqrt(p);
         L[j * k + j] = inv;
+        MBD__UNROLL
         for (int i = j + 1; i < k; i++) {
             double x = D[i * k + j];
+            MBD__UNROLL
             for (int l = 0; l < j; l++)
                 x -= L[i * k + l] * L[j * k + l];
             L[i * k + j] = x * inv;
@@ -49,14 +53,18 @@ MBD__INLINE int spd_factor(const int k, const double *D, const double *scale, do
 /* x = D^-1 x from spd_factor's L: L y = x, then L^T x = y */
 MBD__INLINE void spd_solve(const int k, const double *L, double *x)
 {
+    MBD__UNROLL
     for (int i = 0; i < k; i++) {
         double y = x[i];
+        MBD__UNROLL
         for (int l = 0; l < i; l++)
             y -= L[i * k + l] * x[l];
         x[i] = y * L[i * k + i];
     }
+    MBD__UNROLL
     for (int i = k - 1; i >= 0; i--) {
         double y = x[i];
+        MBD__UNROLL
         for (int l = i + 1; l < k; l++)
             y -= L[l * k + i] * x[l];
         x[i] = y * L[i * k + i];
