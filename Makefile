@@ -78,6 +78,10 @@ $(BUILD)/obj/libmbd/cli/main.o: CPPFLAGS_ALL += -DMBD_CLI_VERSION='"$(VERSION)"'
 # their 3-vectors into pairs, then shuffles and spills them. Where vectors pay, kernels.h and
 # kernels_trig.h write them out.
 $(LIB_OBJ): CFLAGS_ALL += -fno-tree-slp-vectorize
+# gcc's code hoisting moves the joint steps' address arithmetic ahead of their branches,
+# where it outlives the registers of the loop and is spilled
+NO_HOISTING := $(shell $(CC) -fno-code-hoisting -E -x c /dev/null >/dev/null 2>&1 && echo -fno-code-hoisting)
+$(LIB_OBJ): CFLAGS_ALL += $(NO_HOISTING)
 # the two kernel sets give the same bits where they share code only if neither fuses a * b + c
 # into one FMA; gcc does not in C11 mode, clang does unless told (an OPT that sets it wins)
 $(LIB_OBJ): CFLAGS_ALL += $(if $(findstring fp-contract,$(OPT)),,-ffp-contract=off)

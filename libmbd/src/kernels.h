@@ -347,7 +347,10 @@ MBD__INLINE void mbd__abi_subtract4(mbd__abi *IA, mbd__v4 ww, mbd__v4 wv, mbd__v
 /* E^T M E for a general rotation E (row-major) */
 MBD__INLINE mbd__m3 mbd__m3_rotate_back(const double E[9], const double M[3][4])
 {
-    mbd__v4 e0 = mbd__load3(E), e1 = mbd__load3(E + 3), e2 = mbd__load3(E + 6);
+    /* lanes3, not load3: E's entries are in registers too, and a vector built from a
+       register by load3 takes a move valgrind cannot decode */
+    mbd__v4 e0 = mbd__lanes3(E[0], E[1], E[2]), e1 = mbd__lanes3(E[3], E[4], E[5]),
+            e2 = mbd__lanes3(E[6], E[7], E[8]);
     mbd__m3 T, out;
     MBD__UNROLL
     for (int r = 0; r < 3; r++)   /* T = M E */
@@ -365,9 +368,11 @@ MBD__INLINE mbd__m3 mbd__m3_rotate_back_plane(const int k, double c, double s,
                                               const double M[3][4])
 {
     const int i1 = (k + 1) % 3, i2 = (k + 2) % 3;
-    const mbd__v4 dd = { k == 0 ? 1.0 : c, k == 1 ? 1.0 : c, k == 2 ? 1.0 : c, 0.0 };
-    const mbd__v4 qq = { i1 == 0 ? -s : i2 == 0 ? s : 0.0, i1 == 1 ? -s : i2 == 1 ? s : 0.0,
-                         i1 == 2 ? -s : i2 == 2 ? s : 0.0, 0.0 };
+    /* dd = c at i1 and i2, 1 at k; qq = -s at i1, s at i2: constant patterns times c and s */
+    const mbd__v4 ek = { k == 0, k == 1, k == 2, 0.0 };
+    const mbd__v4 mp = { i1 == 0 ? -1.0 : i2 == 0 ? 1.0 : 0.0, i1 == 1 ? -1.0 : i2 == 1 ? 1.0 : 0.0,
+                         i1 == 2 ? -1.0 : i2 == 2 ? 1.0 : 0.0, 0.0 };
+    const mbd__v4 dd = mbd__bcast(c) * (1.0 - ek) + ek, qq = mbd__bcast(s) * mp;
     mbd__m3 T, out;
     MBD__UNROLL
     for (int r = 0; r < 3; r++) {
