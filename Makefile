@@ -85,6 +85,8 @@ $(LIB_OBJ): CFLAGS_ALL += $(NO_HOISTING)
 # the two kernel sets give the same bits where they share code only if neither fuses a * b + c
 # into one FMA; gcc does not in C11 mode, clang does unless told (an OPT that sets it wins)
 $(LIB_OBJ): CFLAGS_ALL += $(if $(findstring fp-contract,$(OPT)),,-ffp-contract=off)
+# ABA's sets are held to 1e-12 of each other, not to the bit: its AVX2 set fuses
+$(BUILD)/obj/libmbd/src/aba.o: CFLAGS_ALL += $(if $(findstring fp-contract,$(OPT)),,-ffp-contract=fast)
 # libmbd.so exports what the public headers mark MBD_API and nothing else
 $(LIB_OBJ): CFLAGS_ALL += -fvisibility=hidden
 

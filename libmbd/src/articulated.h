@@ -212,7 +212,7 @@ MBD__INLINE void mbd__abi_subtract_of(const int ks, mbd__abi *IA, const double W
 {
 #if defined(MBD__HAVE_AVX2_SET)
     if (ks == MBD__KERNELS_AVX2) {
-        /* W and U are often in registers: lanes3, not load3, builds them without a move */
+        /* W and U are usually in registers: lanes3 (kernels.h) */
         mbd__abi_subtract4(IA, mbd__lanes3(W[0], W[1], W[2]), mbd__lanes3(W[3], W[4], W[5]),
                            mbd__lanes3(U[0], U[1], U[2]), mbd__lanes3(U[3], U[4], U[5]));
         return;

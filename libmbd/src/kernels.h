@@ -131,7 +131,8 @@ MBD__INLINE void mbd__store4(double p[4], mbd__v4 x)
 {
     memcpy(p, &x, sizeof x);
 }
-/* p[0..2] as one 16-byte and one 8-byte load (lane 3 zero) */
+/* p[0..2] as one 16-byte and one 8-byte load (lane 3 zero), for data in memory; values the
+ * compiler may hold in registers are put together by mbd__lanes3 */
 MBD__INLINE mbd__v4 mbd__load3(const double p[3])
 {
     typedef double v2 __attribute__((vector_size(16)));
@@ -310,16 +311,16 @@ MBD__INLINE mbd__v4 mbd__m3_cols_apply(mbd__m3 cols, mbd__v4 x)
 
 MBD__INLINE void mbd__abi_from_inertia4(mbd__abi *IA, const mbd__inertia4 *I)
 {
-    const double *h = I->h, m = I->m;
+    const mbd__v4 h = mbd__load4(I->h), nh = -h, m = mbd__bcast(I->m);   /* h[3] = 0 */
     MBD__UNROLL
     for (int i = 0; i < 3; i++)
         mbd__store4(IA->A[i], mbd__load4(I->J[i]));
-    mbd__store4(IA->B[0], mbd__lanes3(0.0, -h[2], h[1]));   /* B = [h]x */
-    mbd__store4(IA->B[1], mbd__lanes3(h[2], 0.0, -h[0]));
-    mbd__store4(IA->B[2], mbd__lanes3(-h[1], h[0], 0.0));
-    mbd__store4(IA->C[0], mbd__lanes3(m, 0.0, 0.0));
-    mbd__store4(IA->C[1], mbd__lanes3(0.0, m, 0.0));
-    mbd__store4(IA->C[2], mbd__lanes3(0.0, 0.0, m));
+    mbd__store4(IA->B[0], __builtin_shufflevector(h, nh, 3, 6, 1, 3));   /* B = [h]x */
+    mbd__store4(IA->B[1], __builtin_shufflevector(h, nh, 2, 3, 4, 3));
+    mbd__store4(IA->B[2], __builtin_shufflevector(h, nh, 5, 0, 3, 3));
+    mbd__store4(IA->C[0], m * (mbd__v4){ 1.0, 0.0, 0.0, 0.0 });
+    mbd__store4(IA->C[1], m * (mbd__v4){ 0.0, 1.0, 0.0, 0.0 });
+    mbd__store4(IA->C[2], m * (mbd__v4){ 0.0, 0.0, 1.0, 0.0 });
 }
 
 /* [ow; ov] = IA [w; v] = [A w + B v; B^T w + C v] */
@@ -347,8 +348,6 @@ MBD__INLINE void mbd__abi_subtract4(mbd__abi *IA, mbd__v4 ww, mbd__v4 wv, mbd__v
 /* E^T M E for a general rotation E (row-major) */
 MBD__INLINE mbd__m3 mbd__m3_rotate_back(const double E[9], const double M[3][4])
 {
-    /* lanes3, not load3: E's entries are in registers too, and a vector built from a
-       register by load3 takes a move valgrind cannot decode */
     mbd__v4 e0 = mbd__lanes3(E[0], E[1], E[2]), e1 = mbd__lanes3(E[3], E[4], E[5]),
             e2 = mbd__lanes3(E[6], E[7], E[8]);
     mbd__m3 T, out;
