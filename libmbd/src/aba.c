@@ -124,9 +124,9 @@ MBD__INLINE int articulate(const int ks, const mbd_model *m, mbd_data *d, int i,
         sq[l] = sqrt(fabs(IA->A[l][l]));
         sq[3 + l] = sqrt(fabs(IA->C[l][l]));
     }
+    mbd__abi_apply_columns_of(ks, U, IA, S, k);
     for (int j = 0; j < k; j++) {
         const double *s = S + 6 * j;
-        mbd__abi_apply_of(ks, U + 6 * j, IA, s);
         double sc = 0.0, x = 0.0;
         MBD__UNROLL
         for (int l = 0; l < 6; l++) {

@@ -207,6 +207,21 @@ MBD__INLINE void mbd__abi_apply_of(const int ks, double out[6], const mbd__abi *
     mbd__abi_apply(out, IA, x);
 }
 
+/* U = IA S for the k columns of S (6 apart; U's too) */
+MBD__INLINE void mbd__abi_apply_columns_of(const int ks, double *U, const mbd__abi *IA,
+                                           const double *S, int k)
+{
+#if defined(MBD__HAVE_AVX2_SET)
+    if (ks == MBD__KERNELS_AVX2) {
+        mbd__abi_apply_columns4(IA, S, k, U);
+        return;
+    }
+#endif
+    (void)ks;
+    for (int j = 0; j < k; j++)
+        mbd__abi_apply(U + 6 * j, IA, S + 6 * j);
+}
+
 MBD__INLINE void mbd__abi_subtract_of(const int ks, mbd__abi *IA, const double W[6],
                                       const double U[6])
 {

@@ -332,6 +332,18 @@ MBD__INLINE void mbd__abi_apply4(const mbd__abi *IA, mbd__v4 w, mbd__v4 v, mbd__
     *ov = mbd__m3_cols_apply(B, w) + mbd__m3_cols_apply(mbd__m3_load(IA->C), v);
 }
 
+/* U = IA S for the k columns of S, 6 apart, into U's, 6 apart */
+MBD__INLINE void mbd__abi_apply_columns4(const mbd__abi *IA, const double *S, int k, double *U)
+{
+    const mbd__m3 A = mbd__m3_load(IA->A), B = mbd__m3_load(IA->B), C = mbd__m3_load(IA->C);
+    const mbd__m3 Bt = mbd__m3_transpose(B);
+    for (int j = 0; j < k; j++) {
+        mbd__v4 w = mbd__load3(S + 6 * j), v = mbd__load3(S + 6 * j + 3);
+        mbd__store3(U + 6 * j, mbd__m3_cols_apply(A, w) + mbd__m3_cols_apply(Bt, v));
+        mbd__store3(U + 6 * j + 3, mbd__m3_cols_apply(B, w) + mbd__m3_cols_apply(C, v));
+    }
+}
+
 /* IA -= W U^T: A -= W_w U_w^T, B -= W_w U_v^T, C -= W_v U_v^T */
 MBD__INLINE void mbd__abi_subtract4(mbd__abi *IA, mbd__v4 ww, mbd__v4 wv, mbd__v4 uw,
                                     mbd__v4 uv)
