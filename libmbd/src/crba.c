@@ -71,7 +71,8 @@ MBD__INLINE void crba(const mbd_model *m, mbd_data *d, const double *q, double *
                 M[(size_t)(vi + r) * nv + vi + k] = x;
                 M[(size_t)(vi + k) * nv + vi + r] = x;
             }
-            rotate6(F + 6 * k, d->R0[i], f);
+            if (b->parent >= 0)   /* a root's F goes nowhere */
+                rotate6(F + 6 * k, d->R0[i], f);
         }
         for (int j = i; ni > 0 && m->body[j].parent >= 0;) {
             const double *arm = d->arm[j];
