@@ -66,6 +66,8 @@ static struct mj_api {
     void (*crb)(const mjModel *, mjData *);
     void (*rne)(const mjModel *, mjData *, int, mjtNum *);
     void (*fullM)(const mjModel *, mjtNum *, const mjtNum *);
+    void (*factorM)(const mjModel *, mjData *);
+    void (*solveM)(const mjModel *, mjData *, mjtNum *, const mjtNum *, int);
     void (*jac)(const mjModel *, const mjData *, mjtNum *, mjtNum *, const mjtNum *, int);
     int (*version)(void);
     int (*name2id)(const mjModel *, int, const char *);
@@ -115,6 +117,8 @@ static int mj_load(void)
     SYM(crb, "mj_crb");
     SYM(rne, "mj_rne");
     SYM(fullM, "mj_fullM");
+    SYM(factorM, "mj_factorM");
+    SYM(solveM, "mj_solveM");
     SYM(jac, "mj_jac");
     SYM(version, "mj_version");
     SYM(name2id, "mj_name2id");
@@ -713,6 +717,24 @@ static void run_mj_forward(void *c_, int k)
     mj.forward(c->mm, c->md);
 }
 
+/* MuJoCo's least work for the same accelerations: M by CRB and its factor, the bias forces
+   by RNE without accelerations, then qacc = M^-1 (0 - bias) */
+static void run_mj_forward_min(void *c_, int k)
+{
+    run_ctx *c = c_;
+    mjData *md = c->md;
+    set_mj_state(c, k, 1, 0);
+    mj.kinematics(c->mm, md);
+    mj.comPos(c->mm, md);
+    mj.crb(c->mm, md);
+    mj.factorM(c->mm, md);
+    mj.comVel(c->mm, md);
+    mj.rne(c->mm, md, 0, md->qfrc_bias);
+    for (int i = 0; i < c->mm->nv; i++)
+        md->qfrc_smooth[i] = -md->qfrc_bias[i];
+    mj.solveM(c->mm, md, md->qacc, md->qfrc_smooth, 1);
+}
+
 /* ---- agreement before timing --------------------------------------------------------------- */
 
 static double max_abs(const double *a, int n)
@@ -1219,6 +1241,19 @@ static void compare(int idx, int valgrind)
     } else {
         time_pair(run_mbd_fd, run_mj_forward, &c, POOL, &rm, &rj);
         emit(&b, "forward_dyn", &rm, &rj, -1, -1, &chk);
+        /* the minimal path must give the same accelerations before it is timed */
+        run_mj_forward_min(&c, 0);
+        mbd_forward_dynamics(b.m, c.d, c.q, c.qd, c.zero, NULL, 0, c.out);   /* state 0 again */
+        double min_err = 0.0;
+        for (int i = 0; i < c.nv; i++)
+            min_err = fmax(min_err, fabs(c.out[i] - c.md->qacc[b.mjv[i]]));
+        if (!(min_err <= chk.tol * fd_scale)) {
+            printf("%-16s forward_dyn minimal: no speed reported: qdd differs by %.1e\n",
+                   b.name, fd_scale > 0 ? min_err / fd_scale : min_err);
+        } else {
+            time_pair(run_mbd_fd, run_mj_forward_min, &c, POOL, &rm, &rj);
+            emit(&b, "  mj minimal fwd", &rm, &rj, -1, -1, &chk);
+        }
     }
 
     /* the last body's Jacobian: the same matrix first, then the times */
@@ -1258,7 +1293,9 @@ int main(int argc, char **argv)
            "mj_comVel + mj_rne(flg_acc=1);\n"
            "  mj_inverse = copy + mj_inverse (also CRB, factorisation, sensors); "
            "mass_matrix = copy q + mj_kinematics + mj_comPos + mj_crb + mj_fullM;\n"
-           "  forward_dyn = libmbd ABA (tau = 0) against copy q,qd + mj_forward (checked to agree first)\n"
+           "  forward_dyn = libmbd ABA (tau = 0) against copy q,qd + mj_forward (checked to agree first);\n"
+           "  mj minimal fwd = the same ABA against copy q,qd + mj_kinematics + mj_comPos + mj_crb +\n"
+           "  mj_factorM + mj_comVel + mj_rne(flg_acc=0) + mj_solveM (checked to agree first)\n"
            "  jacobian = mbd_point_jacobian (last body's origin, world axes) against copy q +\n"
            "  mj_kinematics + mj_comPos + mj_jac (checked to agree first)\n");
     printf("instructions per call (callgrind, %d calls): %s\n\n", 2000,
