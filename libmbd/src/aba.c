@@ -173,27 +173,14 @@ MBD__INLINE int articulate_aligned(const int ks, const mbd_model *m, mbd_data *d
     double sg;
     const int va = b->vadr, j = mbd__aligned_column(b, &sg);
     mbd__abi *IA = &d->IA[i];
-    double *pA = d->f[i], *U = d->U + 6 * va, col[6];
-    mbd__abi_column(col, IA, j);
-    double arm = m->armature ? m->armature[va] : 0.0, D = col[j] + arm;
-    if (!(D > PIVOT_TOL * (fabs(col[j]) + arm)))
+    double *pA = d->f[i], Djj = mbd__abi_diagonal(IA, j);
+    double arm = m->armature ? m->armature[va] : 0.0, D = Djj + arm;
+    if (!(D > PIVOT_TOL * (fabs(Djj) + arm)))
         return 0;
     double Dinv = 1.0 / D, u = tau[va] - sg * pA[j];
     d->Dinv[6 * va] = Dinv;
     d->u[va] = u;
-    MBD__UNROLL
-    for (int l = 0; l < 6; l++)
-        U[l] = sg * col[l];
-    if (b->parent < 0)
-        return -1;
-    double W[6];   /* U D^-1, and U D^-1 u = W sg u */
-    MBD__UNROLL
-    for (int l = 0; l < 6; l++)
-        W[l] = col[l] * Dinv;
-    mbd__abi_subtract_of(ks, IA, W, col);
-    MBD__UNROLL
-    for (int l = 0; l < 6; l++)
-        pA[l] += W[l] * (sg * u);
+    mbd__abi_aligned_step_of(ks, IA, j, sg, Dinv, u, b->parent >= 0, pA, d->U + 6 * va);
     return -1;
 }
 

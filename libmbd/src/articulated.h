@@ -57,6 +57,12 @@ MBD__INLINE void mbd__abi_column(double out[6], const mbd__abi *IA, int j)
     }
 }
 
+/* IA_jj */
+MBD__INLINE double mbd__abi_diagonal(const mbd__abi *IA, int j)
+{
+    return j < 3 ? IA->A[j][j] : IA->C[j - 3][j - 3];
+}
+
 /* IA -= W U^T for the symmetric update W = U / D, so that IA stays symmetric: the blocks
  * A -= W_w U_w^T and C -= W_v U_v^T (one triangle, mirrored), B -= W_w U_v^T */
 MBD__INLINE void mbd__abi_subtract(mbd__abi *IA, const double W[6], const double U[6])
@@ -177,6 +183,28 @@ MBD__INLINE void mbd__abi_add_to_parent_k(const int k, int revolute, double c, d
     mbd__abi_shift_add(acc, r, &T);
 }
 
+/* Pass 2 of an aligned joint, S = sg e_j (aba.c), after D: with col = IA e_j, U = sg col;
+ * and for a body with a parent, IA -= W col^T and pA += W sg u with W = col D^-1, which
+ * leaves IA - U D^-1 U^T and pA + U D^-1 u */
+MBD__INLINE void mbd__abi_aligned_step(mbd__abi *IA, int j, double sg, double Dinv, double u,
+                                       int has_parent, double pA[6], double U[6])
+{
+    double col[6], W[6];
+    mbd__abi_column(col, IA, j);
+    MBD__UNROLL
+    for (int l = 0; l < 6; l++)
+        U[l] = sg * col[l];
+    if (!has_parent)
+        return;
+    MBD__UNROLL
+    for (int l = 0; l < 6; l++)
+        W[l] = col[l] * Dinv;
+    mbd__abi_subtract(IA, W, col);
+    MBD__UNROLL
+    for (int l = 0; l < 6; l++)
+        pA[l] += W[l] * (sg * u);
+}
+
 /* ---- the kernel set's choice (ks: MBD__KERNELS_*) ---- */
 
 MBD__INLINE void mbd__abi_from_inertia_of(const int ks, mbd__abi *IA, const mbd_model *m, int i)
@@ -235,6 +263,20 @@ MBD__INLINE void mbd__abi_subtract_of(const int ks, mbd__abi *IA, const double W
 #endif
     (void)ks;
     mbd__abi_subtract(IA, W, U);
+}
+
+MBD__INLINE void mbd__abi_aligned_step_of(const int ks, mbd__abi *IA, int j, double sg,
+                                          double Dinv, double u, int has_parent, double pA[6],
+                                          double U[6])
+{
+#if defined(MBD__HAVE_AVX2_SET)
+    if (ks == MBD__KERNELS_AVX2) {
+        mbd__abi_aligned_step4(IA, j, sg, Dinv, u, has_parent, pA, U);
+        return;
+    }
+#endif
+    (void)ks;
+    mbd__abi_aligned_step(IA, j, sg, Dinv, u, has_parent, pA, U);
 }
 
 MBD__INLINE void mbd__abi_add_to_parent_of(const int ks, mbd__abi *acc, const mbd_xform *X,

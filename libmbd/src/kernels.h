@@ -357,6 +357,29 @@ MBD__INLINE void mbd__abi_subtract4(mbd__abi *IA, mbd__v4 ww, mbd__v4 wv, mbd__v
     }
 }
 
+/* articulated.h: mbd__abi_aligned_step, four wide */
+MBD__INLINE void mbd__abi_aligned_step4(mbd__abi *IA, int j, double sg, double Dinv, double u,
+                                        int has_parent, double pA[6], double U[6])
+{
+    mbd__v4 cw, cv;   /* column j of IA; A, C symmetric and B^T's columns B's rows */
+    if (j < 3) {
+        cw = mbd__load4(IA->A[j]);
+        cv = mbd__load4(IA->B[j]);
+    } else {
+        cw = mbd__lanes3(IA->B[0][j - 3], IA->B[1][j - 3], IA->B[2][j - 3]);
+        cv = mbd__load4(IA->C[j - 3]);
+    }
+    const mbd__v4 sgv = mbd__bcast(sg);
+    mbd__store3(U, sgv * cw);
+    mbd__store3(U + 3, sgv * cv);
+    if (!has_parent)
+        return;
+    const mbd__v4 dv = mbd__bcast(Dinv), ww = cw * dv, wv = cv * dv, su = mbd__bcast(sg * u);
+    mbd__abi_subtract4(IA, ww, wv, cw, cv);
+    mbd__store3(pA, mbd__load3(pA) + ww * su);
+    mbd__store3(pA + 3, mbd__load3(pA + 3) + wv * su);
+}
+
 /* E^T M E for a general rotation E (row-major) */
 MBD__INLINE mbd__m3 mbd__m3_rotate_back(const double E[9], const double M[3][4])
 {
