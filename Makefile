@@ -124,7 +124,7 @@ $(BUILD)/bench/mujoco-header.stamp: FORCE
 $(BUILD)/bench/bench_mujoco: $(BUILD)/bench/mujoco-header.stamp
 FORCE:
 
-# regenerate the H-drive's closed form from the paper's equations (needs SymPy, ~30 s)
+# regenerate the H-drive's closed form from the paper's equations (needs SymPy, ~1.5 min)
 closed-form:
 	@$(DEPS) closed-form
 	python3 examples/hdrive/gen_closed_form.py examples/hdrive/hdrive_closed_form.c

@@ -13,11 +13,15 @@ place of the MATLAB Symbolic Toolbox:
   - V from eq 6 with g = (0, 0, -gravity);
   - Lagrange's equations (eq 10): lefthand = d/dt dT/dqd - dT/dq + dV/dq;
     M = coefficients of qdd in lefthand, H = the rest (qdd = 0), lambda = lefthand
-    (eq 16 with W = I and tau = 0).
+    (eq 16 with W = I and tau = 0);
+  - the base wrench (what the bearings apply) from the momentum balance of the three
+    bodies, Newton and Euler on the same kinematics;
+  - the derivatives of lambda and of the base wrench with respect to q and qd (qdd held),
+    by forward differentiation of their cse'd expression graphs (graph_derivatives).
 The time derivative is the chain rule over q and qd (the paper's tdiff.m). simple() here is
 a cheap exact normal form modulo sin^2 + cos^2 = 1 used on the small expressions only;
 no simplify() on the big ones: they go straight to common-subexpression elimination
-(sympy.cse). The output is deterministic; generation takes about half a minute.
+(sympy.cse). The output is deterministic; generation takes about a minute.
 
 usage: python3 examples/hdrive/gen_closed_form.py [OUTPUT.c]   (stdout without a path)
        make closed-form   runs it into examples/hdrive/hdrive_closed_form.c
@@ -192,6 +196,25 @@ zero_qdd = {v: 0 for v in qdd}
 M = [[sp.diff(lefthand[i], qdd[j]) for j in range(NQ)] for i in range(NQ)]
 H = [lefthand[i].subs(zero_qdd) for i in range(NQ)]
 
+# ---- the base wrench: the momentum balance of the three bodies ---------------------------
+# What the world applies to the mechanism (the platform's bearings), world axes about the
+# world origin, [torque; force]: the rate of change of the momentum minus gravity,
+#   force  = sum m_i (a_i - g),   torque = sum r_i x m_i (a_i - g) + d/dt (A_i^T J_i w_i)
+# with a_i the centre of mass's acceleration and A_i^T J_i w_i the body's angular momentum
+# about its centre of mass in world components (w_i in body components, as in T). It comes
+# from Newton and Euler, not from Lagrange's equations: its force is lambda[0:3] only if both
+# derivations are right.
+g_col = g_vec.T
+base_force = sp.zeros(3, 1)
+base_torque = sp.zeros(3, 1)
+for m_i, r_i, rd_i, A_i, J_i, w_i in ((m1, r_CM1, r_CM1d, A1_0, J1, w1_body),
+                                      (m2, r_CM2, r_CM2d, A2_0, J2, w2_body),
+                                      (m3, r_CM3, r_CM3d, A3_0, J3, w3_body)):
+    f_i = m_i * (tdiff(rd_i) - g_col)
+    base_force += f_i
+    base_torque += r_i.cross(f_i) + tdiff(A_i.T * (J_i * w_i))
+base_wrench = list(base_torque) + list(base_force)
+
 
 # ---- C output --------------------------------------------------------------------------
 class Printer(C99CodePrinter):
@@ -231,18 +254,88 @@ def locals_for(exprs, extra_inputs):
     return lines
 
 
-def emit_function(signature, outputs, extra_inputs, doc):
-    """outputs: list of (C lvalue, sympy expression); cse over all of them together."""
-    exprs = [e for _, e in outputs]
-    replacements, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("t"), order="none",
-                                 optimizations="basic")
-    # declare only the parameters and inputs the code uses (-Werror: no unused locals)
-    body = locals_for([e for _, e in replacements] + reduced, extra_inputs)
-    for sym, e in replacements:
+def common_subexpressions(exprs):
+    return sp.cse(exprs, symbols=sp.numbered_symbols("t"), order="none",
+                  optimizations="basic")
+
+
+def function_text(signature, definitions, outputs, extra_inputs, doc):
+    """definitions: (symbol, expression) in the order they are computed; outputs:
+    (C lvalue, expression of the definitions and inputs)."""
+    # keep only the definitions the outputs need (a value whose derivatives alone are used
+    # is dead), then declare only the parameters and inputs the code uses (-Werror: no
+    # unused locals)
+    needed = set()
+    for _, e in outputs:
+        needed |= e.free_symbols
+    kept = []
+    for sym, e in reversed(definitions):
+        if sym in needed:
+            kept.append((sym, e))
+            needed |= e.free_symbols
+    definitions = kept[::-1]
+    body = locals_for([e for _, e in definitions] + [e for _, e in outputs], extra_inputs)
+    for sym, e in definitions:
         body.append("    const double %s = %s;" % (sym.name, c_expr(e)))
-    for (lhs, _), e in zip(outputs, reduced):
+    for lhs, e in outputs:
         body.append("    %s = %s;" % (lhs, c_expr(e) if e != 0 else "0.0"))
     return "/* %s */\n%s\n{\n%s\n}\n" % (doc, signature, "\n".join(body))
+
+
+def emit_function(signature, outputs, extra_inputs, doc, cse=None):
+    """outputs: list of (C lvalue, sympy expression); cse over all of them together (or the
+    given result of common_subexpressions on them)."""
+    replacements, reduced = cse or common_subexpressions([e for _, e in outputs])
+    return function_text(signature, replacements, [(lhs, e) for (lhs, _), e in
+                                                   zip(outputs, reduced)], extra_inputs, doc)
+
+
+def graph_derivatives(replacements, reduced, wrt):
+    """Forward-mode differentiation of a cse'd expression graph. Each definition
+    t = e(inputs, earlier t) gets dt/dv = sum over the symbols s of e of (de/ds) (ds/dv),
+    one new definition per nonzero dt/dv (de/ds is shared by all v when s depends on more
+    than one). This keeps the graph's sharing: differentiating the expanded expressions
+    and eliminating common subexpressions again gives code of the same size at many times
+    the cost. Returns the definitions (the graph's own, in order, with their derivatives
+    after each) and, for each reduced expression, {v: derivative} of its nonzero ones."""
+    deriv = {v: {v: sp.Integer(1)} for v in wrt}
+    definitions = []
+
+    def differentiate(e, tag):
+        out = {}
+        for s in sorted((s for s in e.free_symbols if deriv.get(s)), key=lambda s: s.name):
+            de_ds = sp.diff(e, s)
+            if len(deriv[s]) > 1 and not (de_ds.is_Symbol or de_ds.is_Number):
+                shared = sp.Symbol("p%s_%s" % (tag, s.name))
+                definitions.append((shared, de_ds))
+                de_ds = shared
+            for v, ds_dv in deriv[s].items():
+                out[v] = out.get(v, sp.S.Zero) + de_ds * ds_dv
+        return {v: out[v] for v in wrt if v in out and out[v] != 0}
+
+    for sym, e in replacements:
+        definitions.append((sym, e))
+        deriv[sym] = {}
+        for v, d in differentiate(e, sym.name).items():
+            if not (d.is_Symbol or d.is_Number):
+                named = sp.Symbol("d%s_%s" % (sym.name, v.name))
+                definitions.append((named, d))
+                d = named
+            deriv[sym][v] = d
+    return definitions, [differentiate(e, "o%d" % i) for i, e in enumerate(reduced)]
+
+
+def emit_derivatives(signature, cse, wrt_arrays, n_out, extra_inputs, doc):
+    """d out_i / d v for each (C array, variables) of wrt_arrays: array[len(vars) i + j] =
+    d out_i / d vars[j], row-major; cse: the cse'd graph of the n_out outputs."""
+    wrt = [v for _, vs in wrt_arrays for v in vs]
+    definitions, grads = graph_derivatives(cse[0], cse[1], wrt)
+    outputs = []
+    for arr, vs in wrt_arrays:
+        for i in range(n_out):
+            for j, v in enumerate(vs):
+                outputs.append(("%s[%d]" % (arr, len(vs) * i + j), grads[i].get(v, sp.S.Zero)))
+    return function_text(signature, definitions, outputs, extra_inputs, doc)
 
 
 def main():
@@ -266,12 +359,38 @@ def main():
         [("H[%d]" % i, H[i]) for i in range(NQ)], inputs_qqd,
         "H(q, qd): Lagrange's equations with qdd = 0 (centripetal, Coriolis, gravity)")
 
+    cse_L = common_subexpressions(lefthand)
     f_L = emit_function(
         "void hdrive_closed_form_lambda(const hdrive_params *p, const double q[8], "
         "const double qd[8],\n                               const double qdd[8], "
         "double lambda[8])",
         [("lambda[%d]" % i, lefthand[i]) for i in range(NQ)], inputs_all,
-        "lambda = M qdd + H (eq 16 with W = I, tau = 0): the generalised constraint forces")
+        "lambda = M qdd + H (eq 16 with W = I, tau = 0): the generalised constraint forces",
+        cse_L)
+    f_dL = emit_derivatives(
+        "void hdrive_closed_form_lambda_derivatives(const hdrive_params *p, const double q[8],"
+        "\n                                           const double qd[8], const double qdd[8],"
+        "\n                                           double dlambda_dq[64], "
+        "double dlambda_dqd[64])",
+        cse_L, [("dlambda_dq", q), ("dlambda_dqd", qd)], NQ, inputs_all,
+        "d lambda_i / d q_j and d lambda_i / d qd_j at [8 i + j]: the derivatives of the\n"
+        "   generalised forces lambda (with qdd held), by forward differentiation of its graph")
+
+    cse_W = common_subexpressions(base_wrench)
+    f_W = emit_function(
+        "void hdrive_closed_form_base_wrench(const hdrive_params *p, const double q[8], "
+        "const double qd[8],\n                                    const double qdd[8], "
+        "double w[6])",
+        [("w[%d]" % i, base_wrench[i]) for i in range(6)], inputs_all,
+        "the wrench the world applies to the mechanism, world axes about the world origin,\n"
+        "   [torque; force]: the momentum balance of the three bodies", cse_W)
+    f_dW = emit_derivatives(
+        "void hdrive_closed_form_base_wrench_derivatives(const hdrive_params *p, "
+        "const double q[8],\n                                                const double "
+        "qd[8], const double qdd[8],\n                                                "
+        "double dw_dq[48], double dw_dqd[48])",
+        cse_W, [("dw_dq", q), ("dw_dqd", qd)], 6, inputs_all,
+        "d w_i / d q_j and d w_i / d qd_j at [8 i + j] of the base wrench w (qdd held)")
 
     text = "\n".join([
         "/*",
@@ -286,13 +405,17 @@ def main():
         " * rotations (eqs 19-22, 27-29) and angular velocities (eqs 30-32); M = coefficients",
         " * of qdd, H = the rest. q = [x_p y_p z_p theta_p psi_p phi_p y_LM phi_RM] (eq 23).",
         " * Common subexpressions are eliminated by sympy.cse; the inertia tensors are taken",
-        " * as symmetric (upper triangle of J1, J2, J3).",
+        " * as symmetric (upper triangle of J1, J2, J3). The base wrench is the momentum",
+        " * balance of the three bodies; the derivatives d/dq, d/dqd (qdd held) of lambda and",
+        " * of the base wrench differentiate the cse'd graphs forward: dtK_v = d tK / d v, and",
+        " * ptK_s (poK_s) = the partial derivative of tK's (output K's) expression by its",
+        " * symbol s.",
         " */",
         "#include <math.h>",
         "",
         "#include \"hdrive.h\"",
         "",
-        f_M, f_H, f_L])
+        f_M, f_H, f_L, f_dL, f_W, f_dW])
     if out_path:
         with open(out_path, "w") as f:
             f.write(text)

@@ -79,6 +79,21 @@ void hdrive_closed_form_H(const hdrive_params *p, const double q[8], const doubl
 /* lambda from eq 16 with W = I: lambda = M qdd + H - S tau with tau = 0. */
 void hdrive_closed_form_lambda(const hdrive_params *p, const double q[8], const double qd[8],
                                const double qdd[8], double lambda[8]);
+/* Derivatives of lambda with qdd held, by SymPy from the same closed form, 8 x 8 row-major:
+ * dlambda_dq[8 i + j] = d lambda_i / d q_j, dlambda_dqd[8 i + j] = d lambda_i / d qd_j. */
+void hdrive_closed_form_lambda_derivatives(const hdrive_params *p, const double q[8],
+                                           const double qd[8], const double qdd[8],
+                                           double dlambda_dq[64], double dlambda_dqd[64]);
+/* The wrench the world applies to the mechanism (the platform's bearings), world axes about
+ * the world origin, [torque; force]: the rate of change of the three bodies' momentum minus
+ * gravity, from the same kinematics (Newton and Euler, not Lagrange's equations). */
+void hdrive_closed_form_base_wrench(const hdrive_params *p, const double q[8],
+                                    const double qd[8], const double qdd[8], double w[6]);
+/* Its derivatives with qdd held, 6 x 8 row-major: dw_dq[8 i + j] = d w_i / d q_j, and
+ * dw_dqd the same for qd. */
+void hdrive_closed_form_base_wrench_derivatives(const hdrive_params *p, const double q[8],
+                                                const double qd[8], const double qdd[8],
+                                                double dw_dq[48], double dw_dqd[48]);
 
 /* ---- the 2D model of appendix C (closed_form_2d.c) --------------------------------------
  * Platform in the y-z plane rotating by theta_p about e1, beam sliding along the platform's
