@@ -19,9 +19,12 @@
  *    between), a free joint three prismatic then the rotation R(quaternion), perturbed as
  *    R (1 + i h [e_k]x): the tangent convention of mbd_derivatives.h (a turn about the body's
  *    own axis k). Both the library model and the reference are built from one table of
- *    bodies. On random trees of every joint type with fixed and floating or free roots:
- *    tau and the base wrench (the real parts) to 1e-12, dtau/dq, dtau/dqd, dw/dq, dw/dqd to
- *    1e-13, and forward dynamics' dqdd/dq, dqdd/dqd, dqdd/dtau (the reference solves its
+ *    bodies. Loads of all four axes combinations are held as mbd_derivatives.h says: a
+ *    world point or vector reaches body axes through the (perturbed) pose, a body one does
+ *    not move. On random trees of every joint type with fixed and floating or free roots,
+ *    with up to four loads: tau and the base wrench (the real parts) to 1e-12, dtau/dq,
+ *    dtau/dqd, dw/dq, dw/dqd and the load derivatives (mbd_load_derivatives) to 1e-13, and
+ *    forward dynamics' dqdd/dq, dqdd/dqd, dqdd/dtau (the reference solves its
  *    complex M qdd = tau - h; its rounding grows with M's condition number) to 1e-10, all
  *    relative to max(1, the largest entry): a matrix that is zero but for rounding (a
  *    single revolute joint's dtau/dqd) has no scale of its own.
@@ -273,6 +276,7 @@ typedef struct ref_body {
 typedef struct ref_tree {
     int n, nv;
     ref_body b[MAXR];
+    int of_body[MAXT];     /* the reference body carrying table body i's mass */
     double gravity[3];
 } ref_tree;
 
@@ -281,6 +285,15 @@ typedef struct ref_config {
     cplx x[MAXR];
     cplx R[MAXR][9];
 } ref_config;
+
+#define MAXL 4
+
+/* loads as mbd_load, the vectors complex (for the step along them) */
+typedef struct ref_loads {
+    int n;
+    const mbd_load *lib;      /* body, axes and point of each */
+    cplx force[MAXL][3], torque[MAXL][3];
+} ref_loads;
 
 static int ref_add(ref_tree *r, int parent, int kind, const double axis[3], double pitch,
                    const double pos[3], const double RT[9], int dof, int qi)
@@ -306,7 +319,7 @@ static void build_reference(const tree *t, const mbd_model *m, ref_tree *r)
 {
     static const double ex[3] = {1, 0, 0}, ey[3] = {0, 1, 0}, ez[3] = {0, 0, 1};
     const double *e[3] = {ex, ey, ez};
-    int last[MAXT];   /* the reference body carrying table body i */
+    int *last = r->of_body;
     memset(r, 0, sizeof *r);
     memcpy(r->gravity, t->gravity, sizeof r->gravity);
     r->nv = mbd_model_nv(m);
@@ -548,24 +561,38 @@ static int ref_ndof(const ref_body *b)
 
 /* RBDA Table 5.1 in body coordinates, the world accelerating at -g (with_gravity):
  * v_i = X_i v_p + S qd_i, a_i = X_i a_p + S qdd_i + v_i x (S qd_i),
- * f_i = I_i a_i + v_i x* I_i v_i, tau_i = S^T f_i, f_p += X_i^T f_i; the roots' X_i^T f_i
- * summed are the base wrench (world axes about the world origin). */
+ * f_i = I_i a_i + v_i x* I_i v_i - (loads on i), tau_i = S^T f_i, f_p += X_i^T f_i; the
+ * roots' X_i^T f_i summed are the base wrench (world axes about the world origin). A load's
+ * world point or vectors reach body axes through the body's world pose R0, p0 (R0_i =
+ * R0_p E_i^T, p0_i = p0_p + R0_p r_i). loads may be NULL. */
 static void ref_rnea(const ref_tree *r, const ref_config *c, const cplx *qd, const cplx *qdd,
-                     int with_gravity, cplx *tau, cplx wrench[6])
+                     int with_gravity, const ref_loads *loads, cplx *tau, cplx wrench[6])
 {
     static cplx E[MAXR][9], rr[MAXR][3], v[MAXR][6], a[MAXR][6], f[MAXR][6];
+    static cplx R0[MAXR][9], p0[MAXR][3];
     for (int k = 0; k < 6; k++)
         wrench[k] = 0.0;
     for (int i = 0; i < r->n; i++) {
         const ref_body *b = &r->b[i];
         ref_transform(b, c, i, E[i], rr[i]);
         cplx vp[6] = {0, 0, 0, 0, 0, 0}, ap[6] = {0, 0, 0, 0, 0, 0};
+        cplx Rp[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, pp[3] = {0, 0, 0};
         if (b->parent >= 0) {
             memcpy(vp, v[b->parent], sizeof vp);
             memcpy(ap, a[b->parent], sizeof ap);
+            memcpy(Rp, R0[b->parent], sizeof Rp);
+            memcpy(pp, p0[b->parent], sizeof pp);
         } else if (with_gravity) {
             for (int k = 0; k < 3; k++)
                 ap[3 + k] = -r->gravity[k];
+        }
+        for (int row = 0; row < 3; row++) {
+            for (int col = 0; col < 3; col++)
+                R0[i][3 * row + col] = Rp[3 * row] * E[i][3 * col]
+                                       + Rp[3 * row + 1] * E[i][3 * col + 1]
+                                       + Rp[3 * row + 2] * E[i][3 * col + 2];
+            p0[i][row] = pp[row] + Rp[3 * row] * rr[i][0] + Rp[3 * row + 1] * rr[i][1]
+                         + Rp[3 * row + 2] * rr[i][2];
         }
         /* X v: [E w; E (v - r x w)] */
         cplx t[3], u[3];
@@ -600,6 +627,31 @@ static void ref_rnea(const ref_tree *r, const ref_config *c, const cplx *qd, con
         for (int k = 0; k < 6; k++)
             f[i][k] += gyro[k];
     }
+    for (int l = 0; with_gravity && loads && l < loads->n; l++) {
+        const mbd_load *ld = &loads->lib[l];
+        const int i = r->of_body[ld->body];
+        cplx P[3], F[3], T[3], d[3], n[3];
+        if (ld->point_axes == MBD_AXES_WORLD) {
+            for (int k = 0; k < 3; k++)
+                d[k] = ld->point[k] - p0[i][k];
+            c_matTvec(P, R0[i], d);
+        } else {
+            for (int k = 0; k < 3; k++)
+                P[k] = ld->point[k];
+        }
+        if (ld->vector_axes == MBD_AXES_WORLD) {
+            c_matTvec(F, R0[i], loads->force[l]);
+            c_matTvec(T, R0[i], loads->torque[l]);
+        } else {
+            memcpy(F, loads->force[l], sizeof F);
+            memcpy(T, loads->torque[l], sizeof T);
+        }
+        c_cross(n, P, F);
+        for (int k = 0; k < 3; k++) {
+            f[i][k] -= T[k] + n[k];
+            f[i][3 + k] -= F[k];
+        }
+    }
     for (int i = r->n - 1; i >= 0; i--) {
         const ref_body *b = &r->b[i];
         for (int s = 0; s < ref_ndof(b); s++) {
@@ -623,10 +675,11 @@ static void ref_rnea(const ref_tree *r, const ref_config *c, const cplx *qd, con
     }
 }
 
-/* qdd = M^-1 (tau - h) in complex arithmetic: M by columns of the reference RNEA without
- * gravity, elimination without pivoting (M's real part is positive definite). */
+/* qdd = M^-1 (tau - h) in complex arithmetic, h with gravity and the loads: M by columns
+ * of the reference RNEA without them, elimination without pivoting (M's real part is
+ * positive definite). */
 static void ref_forward_dynamics(const ref_tree *r, const ref_config *c, const cplx *qd,
-                                 const cplx *tau, cplx *qdd)
+                                 const cplx *tau, const ref_loads *loads, cplx *qdd)
 {
     static cplx M[MAXV * MAXV], rhs[MAXV], col[MAXV], e[MAXV], zero[MAXV], w[6];
     const int n = r->nv;
@@ -634,12 +687,12 @@ static void ref_forward_dynamics(const ref_tree *r, const ref_config *c, const c
         e[k] = zero[k] = 0.0;
     for (int k = 0; k < n; k++) {
         e[k] = 1.0;
-        ref_rnea(r, c, zero, e, 0, col, w);
+        ref_rnea(r, c, zero, e, 0, NULL, col, w);
         e[k] = 0.0;
         for (int i = 0; i < n; i++)
             M[n * i + k] = col[i];
     }
-    ref_rnea(r, c, qd, zero, 1, col, w);
+    ref_rnea(r, c, qd, zero, 1, loads, col, w);
     for (int i = 0; i < n; i++)
         rhs[i] = tau[i] - col[i];
     for (int k = 0; k < n; k++)
@@ -737,7 +790,32 @@ typedef struct cs_case {
     mbd_data *d;
     const ref_tree *r;
     const double *q, *qd, *qdd;
+    const mbd_load *lib_loads;
+    int nloads;
+    ref_loads loads;
 } cs_case;
+
+/* nloads random loads on the table's bodies, all four axes combinations; the case's
+ * reference copy of them */
+static void random_loads(unsigned *seed, int nbodies, mbd_load *loads, int nloads, cs_case *c)
+{
+    for (int l = 0; l < nloads; l++) {
+        mbd_load *ld = &loads[l];
+        ld->body = tu_uniform_int(seed, nbodies);
+        ld->point_axes = tu_uniform_int(seed, 2) ? MBD_AXES_WORLD : MBD_AXES_BODY;
+        ld->vector_axes = tu_uniform_int(seed, 2) ? MBD_AXES_WORLD : MBD_AXES_BODY;
+        tu_uniform_vec(seed, ld->point, 3, -0.5, 0.5);
+        tu_uniform_vec(seed, ld->force, 3, -5.0, 5.0);
+        tu_uniform_vec(seed, ld->torque, 3, -2.0, 2.0);
+        for (int k = 0; k < 3; k++) {
+            c->loads.force[l][k] = ld->force[k];
+            c->loads.torque[l][k] = ld->torque[k];
+        }
+    }
+    c->lib_loads = loads;
+    c->nloads = c->loads.n = nloads;
+    c->loads.lib = loads;
+}
 
 static double *cs_alloc(int n)
 {
@@ -763,12 +841,13 @@ static int cs_check_inverse(const cs_case *c)
     }
     /* the primal values first: the reference and the library agree on the conventions */
     ref_configure(r, c->q, -1, 0.0, &cfg);
-    ref_rnea(r, &cfg, qd, qdd, 1, tau, w);
+    ref_rnea(r, &cfg, qd, qdd, 1, &c->loads, tau, w);
     for (int k = 0; k < nv; k++)
         re[k] = creal(tau[k]);
     for (int k = 0; k < 6; k++)
         w_re[k] = creal(w[k]);
-    TU_OK(mbd_inverse_dynamics(c->m, c->d, c->q, c->qd, c->qdd, NULL, 0, tau_lib));
+    TU_OK(mbd_inverse_dynamics(c->m, c->d, c->q, c->qd, c->qdd, c->lib_loads, c->nloads,
+                               tau_lib));
     TU_OK(mbd_base_wrench(c->m, c->d, NULL, w_lib));
     ok &= tu_close("reference tau vs mbd_inverse_dynamics", re, tau_lib, nv, 1e-12, 1.0);
     ok &= tu_close("reference wrench vs mbd_base_wrench", w_re, w_lib, 6, 1e-12, 1.0);
@@ -776,7 +855,7 @@ static int cs_check_inverse(const cs_case *c)
     /* complex step along each coordinate (tangent) direction, then each velocity */
     for (int j = 0; j < nv; j++) {
         ref_configure(r, c->q, j, I * CS_STEP, &cfg);
-        ref_rnea(r, &cfg, qd, qdd, 1, tau, w);
+        ref_rnea(r, &cfg, qd, qdd, 1, &c->loads, tau, w);
         for (int i = 0; i < nv; i++)
             cdq[nv * i + j] = cimag(tau[i]) / CS_STEP;
         for (int i = 0; i < 6; i++)
@@ -785,19 +864,45 @@ static int cs_check_inverse(const cs_case *c)
     ref_configure(r, c->q, -1, 0.0, &cfg);
     for (int j = 0; j < nv; j++) {
         qd[j] += I * CS_STEP;
-        ref_rnea(r, &cfg, qd, qdd, 1, tau, w);
+        ref_rnea(r, &cfg, qd, qdd, 1, &c->loads, tau, w);
         qd[j] = c->qd[j];
         for (int i = 0; i < nv; i++)
             cdqd[nv * i + j] = cimag(tau[i]) / CS_STEP;
         for (int i = 0; i < 6; i++)
             cwqd[nv * i + j] = cimag(w[i]) / CS_STEP;
     }
-    TU_OK(mbd_inverse_dynamics_derivatives(c->m, c->d, c->q, c->qd, c->qdd, NULL, 0, dq, dqd));
-    TU_OK(mbd_base_wrench_derivatives(c->m, c->d, c->q, c->qd, c->qdd, NULL, 0, wq, wqd));
+    TU_OK(mbd_inverse_dynamics_derivatives(c->m, c->d, c->q, c->qd, c->qdd, c->lib_loads,
+                                           c->nloads, dq, dqd));
+    TU_OK(mbd_base_wrench_derivatives(c->m, c->d, c->q, c->qd, c->qdd, c->lib_loads, c->nloads,
+                                      wq, wqd));
     ok &= tu_close("dtau/dq vs complex step", dq, cdq, nv * nv, 1e-13, 1.0);
     ok &= tu_close("dtau/dqd vs complex step", dqd, cdqd, nv * nv, 1e-13, 1.0);
     ok &= tu_close("dw/dq vs complex step", wq, cwq, 6 * nv, 1e-13, 1.0);
     ok &= tu_close("dw/dqd vs complex step", wqd, cwqd, 6 * nv, 1e-13, 1.0);
+
+    /* along the loads' vectors: torque (x, y, z) then force of each, in its vector_axes */
+    if (c->nloads > 0) {
+        const int nl = 6 * c->nloads;
+        static ref_loads lp;
+        double *tl = cs_alloc(nv * nl), *wl = cs_alloc(6 * nl), *ctl = cs_alloc(nv * nl);
+        double *cwl = cs_alloc(6 * nl);
+        lp = c->loads;
+        for (int col = 0; col < nl; col++) {
+            cplx *x = col % 6 < 3 ? &lp.torque[col / 6][col % 3] : &lp.force[col / 6][col % 3];
+            const cplx keep = *x;
+            *x += I * CS_STEP;
+            ref_rnea(r, &cfg, qd, qdd, 1, &lp, tau, w);
+            *x = keep;
+            for (int i = 0; i < nv; i++)
+                ctl[nl * i + col] = cimag(tau[i]) / CS_STEP;
+            for (int i = 0; i < 6; i++)
+                cwl[nl * i + col] = cimag(w[i]) / CS_STEP;
+        }
+        TU_OK(mbd_load_derivatives(c->m, c->d, c->q, c->lib_loads, c->nloads, tl, wl));
+        ok &= tu_close("dtau/dload vs complex step", tl, ctl, nv * nl, 1e-13, 1.0);
+        ok &= tu_close("dw/dload vs complex step", wl, cwl, 6 * nl, 1e-13, 1.0);
+        free(tl), free(wl), free(ctl), free(cwl);
+    }
 
     free(tau_lib), free(re), free(dq), free(dqd), free(cdq), free(cdqd);
     free(wq), free(wqd), free(cwq), free(cwqd);
@@ -816,34 +921,35 @@ static int cs_check_forward(const cs_case *c)
     int ok = 1;
 
     /* tau of the state's qdd, so that forward dynamics returns to it */
-    TU_OK(mbd_inverse_dynamics(c->m, c->d, c->q, c->qd, c->qdd, NULL, 0, tau_lib));
-    TU_OK(mbd_forward_dynamics_derivatives(c->m, c->d, c->q, c->qd, tau_lib, NULL, 0, qdd_lib,
-                                           fq, fqd, ftau));
+    TU_OK(mbd_inverse_dynamics(c->m, c->d, c->q, c->qd, c->qdd, c->lib_loads, c->nloads,
+                               tau_lib));
+    TU_OK(mbd_forward_dynamics_derivatives(c->m, c->d, c->q, c->qd, tau_lib, c->lib_loads,
+                                           c->nloads, qdd_lib, fq, fqd, ftau));
     for (int k = 0; k < nv; k++) {
         qd[k] = c->qd[k];
         tau[k] = tau_lib[k];
     }
     ref_configure(r, c->q, -1, 0.0, &cfg);
-    ref_forward_dynamics(r, &cfg, qd, tau, qdd);
+    ref_forward_dynamics(r, &cfg, qd, tau, &c->loads, qdd);
     for (int k = 0; k < nv; k++)
         re[k] = creal(qdd[k]);
     ok &= tu_close("reference forward dynamics vs library", re, qdd_lib, nv, 1e-10, 1.0);
 
     for (int j = 0; j < nv; j++) {
         ref_configure(r, c->q, j, I * CS_STEP, &cfg);
-        ref_forward_dynamics(r, &cfg, qd, tau, qdd);
+        ref_forward_dynamics(r, &cfg, qd, tau, &c->loads, qdd);
         for (int i = 0; i < nv; i++)
             cq[nv * i + j] = cimag(qdd[i]) / CS_STEP;
     }
     ref_configure(r, c->q, -1, 0.0, &cfg);
     for (int j = 0; j < nv; j++) {
         qd[j] += I * CS_STEP;
-        ref_forward_dynamics(r, &cfg, qd, tau, qdd);
+        ref_forward_dynamics(r, &cfg, qd, tau, &c->loads, qdd);
         qd[j] = c->qd[j];
         for (int i = 0; i < nv; i++)
             cqd[nv * i + j] = cimag(qdd[i]) / CS_STEP;
         tau[j] += I * CS_STEP;
-        ref_forward_dynamics(r, &cfg, qd, tau, qdd);
+        ref_forward_dynamics(r, &cfg, qd, tau, &c->loads, qdd);
         tau[j] = tau_lib[j];
         for (int i = 0; i < nv; i++)
             ctau[nv * i + j] = cimag(qdd[i]) / CS_STEP;
@@ -871,7 +977,10 @@ static int cs_run(unsigned *seed, int nbodies, int root, int states, int forward
     double *q = cs_alloc(mbd_model_nq(m)), *qd = cs_alloc(r.nv), *qdd = cs_alloc(r.nv);
     for (int s = 0; s < states; s++) {
         random_state(seed, &t, m, q, qd, qdd);
-        cs_case c = {&t, m, d, &r, q, qd, qdd};
+        static cs_case c;
+        static mbd_load loads[MAXL];
+        c = (cs_case){&t, m, d, &r, q, qd, qdd, NULL, 0, {0}};
+        random_loads(seed, t.n, loads, tu_uniform_int(seed, MAXL + 1), &c);
         failures += !cs_check_inverse(&c);
         if (forward)
             failures += !cs_check_forward(&c);
@@ -934,11 +1043,15 @@ static void test_complex_step_hdrive(void **state)
     assert_non_null(d);
     build_reference(&t, m, &r);
     uint64_t rng = 0x5eed0021u;
+    unsigned seed = 0x19c7u;
     int failures = 0;
     for (int k = 0; k < 100; k++) {
         double q[NQ], qd[NQ], qdd[NQ];
         hdrive_random_state(&rng, q, qd, qdd);
-        cs_case c = {&t, m, d, &r, q, qd, qdd};
+        static cs_case c;
+        static mbd_load loads[MAXL];
+        c = (cs_case){&t, m, d, &r, q, qd, qdd, NULL, 0, {0}};
+        random_loads(&seed, t.n, loads, k % (MAXL + 1), &c);
         failures += !cs_check_inverse(&c);
         failures += !cs_check_forward(&c);
     }
