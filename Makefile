@@ -73,6 +73,9 @@ $(BUILD)/obj/%.o: %.c
 	$(CC) $(CPPFLAGS_ALL) $(CFLAGS_ALL) -MMD -MP -c $< -o $@
 
 $(EX_OBJ): CPPFLAGS_ALL += -Iexamples
+# the closed form's derivatives are only the tests' reference: their long straight-line
+# code is compiled without optimisation, which takes a second instead of half a minute
+$(BUILD)/obj/examples/hdrive/hdrive_closed_form_derivatives.o: CFLAGS_ALL += -O0
 $(BUILD)/obj/libmbd/cli/main.o: CPPFLAGS_ALL += -DMBD_CLI_VERSION='"$(VERSION)"'
 # the library's scalar kernels are written to stay in registers; the SLP vectoriser packs
 # their 3-vectors into pairs, then shuffles and spills them. Where vectors pay, kernels.h and
@@ -133,7 +136,8 @@ FORCE:
 # regenerate the H-drive's closed form from the paper's equations (needs SymPy, ~1.5 min)
 closed-form:
 	@$(DEPS) closed-form
-	python3 examples/hdrive/gen_closed_form.py examples/hdrive/hdrive_closed_form.c
+	python3 examples/hdrive/gen_closed_form.py examples/hdrive/hdrive_closed_form.c \
+	  examples/hdrive/hdrive_closed_form_derivatives.c
 
 demo: lib $(EX_BIN)
 	@$(DEPS) demo
