@@ -147,9 +147,12 @@ MBD__INLINE void mbd__store3(double p[3], mbd__v4 x)
     memcpy(p, &lo, sizeof lo);
     p[2] = x[2];
 }
+/* (x, x, x, x) as a shuffle: a constructor of four lanes would be split into halves here,
+ * in code compiled for the portable set, before it is inlined into an AVX2 kernel */
 MBD__INLINE mbd__v4 mbd__bcast(double x)
 {
-    return (mbd__v4){ x, x, x, x };
+    const mbd__v4 t = { x };
+    return __builtin_shufflevector(t, t, 0, 0, 0, 0);
 }
 /* (x, y, z, 0); the zero by a mask, so that it is not a separate move */
 MBD__INLINE mbd__v4 mbd__lanes3(double x, double y, double z)
