@@ -31,21 +31,17 @@ void mbd__deriv_free(struct mbd__deriv_ws *w)
     mbd__free(w->B);
     mbd__free(w->L);
     mbd__free(w->S);
-    mbd__free(w->psi);
-    mbd__free(w->chi);
-    mbd__free(w->phi);
-    mbd__free(w->G);
-    mbd__free(w->H);
-    mbd__free(w->IS);
-    mbd__free(w->BS);
-    mbd__free(w->LS);
+    mbd__free(w->colq);
+    mbd__free(w->cold);
+    mbd__free(w->rowR);
+    mbd__free(w->GH);
+    mbd__free(w->still);
     mbd__free(w->dof_body);
     mbd__free(w->rot_first);
+    mbd__free(w->run_start);
+    mbd__free(w->upper_first);
+    mbd__free(w->lower_last);
     mbd__free(w->scratch);
-    mbd__free(w->R);
-    mbd__free(w->P);
-    mbd__free(w->Sp);
-    mbd__free(w->GH);
     mbd__free(w);
 }
 
@@ -56,6 +52,9 @@ struct mbd__deriv_ws *mbd__deriv_workspace(const mbd_model *m, mbd_data *d)
     size_t n = (size_t)(m->nbody ? m->nbody : 1), nv = (size_t)(m->nv ? m->nv : 1);
     struct mbd__deriv_ws *w = mbd__calloc(1, sizeof *w);
     if (w) {
+        /* a run of columns is read four at a time from its first: up to 3 past nv */
+        w->cstride = (m->nv + 3 + 3) / 4 * 4;
+        const size_t cs = (size_t)w->cstride;
         w->v = mbd__calloc(n, sizeof *w->v);
         w->a = mbd__calloc(n, sizeof *w->a);
         w->f = mbd__calloc(n, sizeof *w->f);
@@ -63,25 +62,21 @@ struct mbd__deriv_ws *mbd__deriv_workspace(const mbd_model *m, mbd_data *d)
         w->B = mbd__calloc(n, sizeof *w->B);
         w->L = mbd__calloc(n, sizeof *w->L);
         w->S = mbd__calloc(6 * nv, sizeof *w->S);
-        w->psi = mbd__calloc(6 * nv, sizeof *w->psi);
-        w->chi = mbd__calloc(6 * nv, sizeof *w->chi);
-        w->phi = mbd__calloc(6 * nv, sizeof *w->phi);
-        w->G = mbd__calloc(6 * nv, sizeof *w->G);
-        w->H = mbd__calloc(6 * nv, sizeof *w->H);
-        w->IS = mbd__calloc(6 * nv, sizeof *w->IS);
-        w->BS = mbd__calloc(6 * nv, sizeof *w->BS);
-        w->LS = mbd__calloc(6 * nv, sizeof *w->LS);
+        w->colq = mbd__calloc(9 * cs, sizeof *w->colq);
+        w->cold = mbd__calloc(12 * cs, sizeof *w->cold);
+        w->rowR = mbd__calloc(16 * nv, sizeof *w->rowR);
+        w->GH = mbd__calloc(12 * nv, sizeof *w->GH);
+        w->still = mbd__calloc(nv, sizeof *w->still);
         w->dof_body = mbd__calloc(nv, sizeof *w->dof_body);
         w->rot_first = mbd__calloc(nv, sizeof *w->rot_first);
+        w->run_start = mbd__calloc(nv, sizeof *w->run_start);
+        w->upper_first = mbd__calloc(nv, sizeof *w->upper_first);
+        w->lower_last = mbd__calloc(nv, sizeof *w->lower_last);
         w->scratch = mbd__calloc(nv, sizeof *w->scratch);
-        w->R = mbd__calloc(12 * nv, sizeof *w->R);   /* zero padding stays zero */
-        w->P = mbd__calloc(24 * nv, sizeof *w->P);
-        w->Sp = mbd__calloc(8 * nv, sizeof *w->Sp);
-        w->GH = mbd__calloc(16 * nv, sizeof *w->GH);
     }
-    if (!w || !w->v || !w->a || !w->f || !w->Ic || !w->B || !w->L || !w->S || !w->psi ||
-        !w->chi || !w->phi || !w->G || !w->H || !w->IS || !w->BS || !w->LS || !w->dof_body ||
-        !w->rot_first || !w->scratch || !w->R || !w->P || !w->Sp || !w->GH) {
+    if (!w || !w->v || !w->a || !w->f || !w->Ic || !w->B || !w->L || !w->S || !w->colq ||
+        !w->cold || !w->rowR || !w->GH || !w->still || !w->dof_body || !w->rot_first ||
+        !w->run_start || !w->upper_first || !w->lower_last || !w->scratch) {
         mbd__deriv_free(w);
         mbd__fail(MBD_ERR_NOMEM, "derivatives: out of memory for the workspace");
         return NULL;
@@ -94,6 +89,14 @@ struct mbd__deriv_ws *mbd__deriv_workspace(const mbd_model *m, mbd_data *d)
             w->rot_first[b->vadr + k] = b->type == MBD_JOINT_FREE && k >= 3 ? b->vadr + 3 : -1;
         }
     }
+    w->dof_path = 1;
+    for (int j = 0; j < m->nv; j++) {
+        const int p = m->dof_parent[j], r = w->rot_first[j];
+        w->dof_path &= p == j - 1;
+        w->run_start[j] = j > 0 && p == j - 1 ? w->run_start[j - 1] : j;
+        w->upper_first[j] = r >= 0 ? m->dof_parent[r] : p;
+        w->lower_last[j] = r >= 0 ? r + 2 : j;
+    }
     d->deriv = w;
     return w;
 }
@@ -101,7 +104,7 @@ struct mbd__deriv_ws *mbd__deriv_workspace(const mbd_model *m, mbd_data *d)
 /* ---- small spatial helpers (outputs never alias inputs) ---- */
 
 /* out = v x* f = [w x n + u x g; w x g] */
-static inline void cross_force(double out[6], const double v[6], const double f[6])
+MBD__INLINE void cross_force(double out[6], const double v[6], const double f[6])
 {
     double t[3];
     mbd__cross3(out, v, f);
@@ -123,11 +126,121 @@ static inline void skew(double K[9], const double x[3])
     K[6] = -x[1]; K[7] = x[0];  K[8] = 0.0;
 }
 
+/* The body's inertia about the world origin in world axes, X^T I X with X the world ->
+ * body transform {R0^T, p0}: J0 = R0 J R0^T shifted to the origin, h0 = R0 h + m p0.
+ * J0 is symmetric: one triangle computed, mirrored. */
+MBD__INLINE void world_inertia(mbd_inertia *out, const double R0[9], const double p[3],
+                               const mbd_inertia *I)
+{
+    const double *J = I->I, m = I->m;
+    double h[3], T[9];
+    mbd__mat3_vec(h, R0, I->h);
+    mbd__mat3_mul(T, R0, J);
+    const double diag = m * mbd__dot3(p, p) + 2.0 * mbd__dot3(p, h);
+    MBD__UNROLL
+    for (int r = 0; r < 3; r++)
+        MBD__UNROLL
+        for (int c = r; c < 3; c++) {
+            double x = T[3 * r] * R0[3 * c] + T[3 * r + 1] * R0[3 * c + 1]
+                     + T[3 * r + 2] * R0[3 * c + 2] - m * p[r] * p[c] - h[r] * p[c]
+                     - p[r] * h[c];
+            if (r == c)
+                x += diag;
+            out->I[3 * r + c] = out->I[3 * c + r] = x;
+        }
+    MBD__UNROLL
+    for (int k = 0; k < 3; k++)
+        out->h[k] = h[k] + m * p[k];
+    out->m = m;
+}
+
+/* B(v) for one body, world axes: B x = v x* (I x) - I (v x x) + x x* (I v), the derivative
+ * of v x* I v + I a in the directions the recursion needs. Its blocks reduce to
+ * B = [B11, 0; -2 [beta], 0] with beta = (I v)_linear and
+ * B11 = [w] J - J [w] + 2 (u.h) 1 - u h^T - h u^T - [(I v)_angular] (theory.md), where
+ * -J [w] = ([w] J)^T for the symmetric J. */
+MBD__INLINE void body_B(double B[12], const mbd_inertia *I, const double v[6])
+{
+    const double *w = v, *u = v + 3, *J = I->I, *h = I->h;
+    double n[3], K[9];
+    mbd__cross3(n, h, u);
+    MBD__UNROLL
+    for (int r = 0; r < 3; r++)
+        n[r] += J[3 * r] * w[0] + J[3 * r + 1] * w[1] + J[3 * r + 2] * w[2];
+    mbd__cross3(B + 9, w, h);
+    MBD__UNROLL
+    for (int r = 0; r < 3; r++)
+        B[9 + r] = I->m * u[r] + B[9 + r];   /* m u - h x w */
+    MBD__UNROLL
+    for (int c = 0; c < 3; c++) {   /* K = [w] J, column by column: w x J_c */
+        K[c] = w[1] * J[6 + c] - w[2] * J[3 + c];
+        K[3 + c] = w[2] * J[c] - w[0] * J[6 + c];
+        K[6 + c] = w[0] * J[3 + c] - w[1] * J[c];
+    }
+    const double uh = 2.0 * mbd__dot3(u, h);
+    B[0] = 2.0 * K[0] + uh - 2.0 * u[0] * h[0];
+    B[4] = 2.0 * K[4] + uh - 2.0 * u[1] * h[1];
+    B[8] = 2.0 * K[8] + uh - 2.0 * u[2] * h[2];
+    const double s01 = K[1] + K[3] - u[0] * h[1] - h[0] * u[1];
+    const double s02 = K[2] + K[6] - u[0] * h[2] - h[0] * u[2];
+    const double s12 = K[5] + K[7] - u[1] * h[2] - h[1] * u[2];
+    B[1] = s01 + n[2]; B[3] = s01 - n[2];
+    B[2] = s02 - n[1]; B[6] = s02 + n[1];
+    B[5] = s12 + n[0]; B[7] = s12 - n[0];
+}
+
+/* out = Bc x = [B11 x_w; 2 x_w x beta] (x_w alone: 3 numbers) */
+MBD__INLINE void B_apply(double out[6], const double B[12], const double x[3])
+{
+    mbd__mat3_vec(out, B, x);
+    mbd__cross3(out + 3, x, B + 9);
+    out[3] *= 2.0; out[4] *= 2.0; out[5] *= 2.0;
+}
+
+/* out = (Bc^T y)_w = B11^T y_w + 2 beta x y_v (its linear part is zero) */
+MBD__INLINE void Bt_apply(double out[3], const double B[12], const double y[6])
+{
+    double t[3];
+    mbd__mat3t_vec(out, B, y);
+    mbd__cross3(t, B + 9, y + 3);
+    out[0] += 2.0 * t[0]; out[1] += 2.0 * t[1]; out[2] += 2.0 * t[2];
+}
+
+MBD__INLINE void mat6_vec(double out[6], const double A[36], const double x[6])
+{
+    MBD__UNROLL
+    for (int r = 0; r < 6; r++)
+        out[r] = dot6(A + 6 * r, x);
+}
+
+MBD__INLINE void mat6t_vec(double out[6], const double A[36], const double x[6])
+{
+    MBD__UNROLL
+    for (int c = 0; c < 6; c++)
+        out[c] = A[c] * x[0] + A[6 + c] * x[1] + A[12 + c] * x[2] + A[18 + c] * x[3]
+               + A[24 + c] * x[4] + A[30 + c] * x[5];
+}
+
+static inline int is_zero3(const double x[3])
+{
+    return x[0] == 0.0 && x[1] == 0.0 && x[2] == 0.0;
+}
+
 /* ---- the world-axes forward pass (shared with regressor.c) ---- */
 
-void mbd__deriv_forward(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w,
-                        const double *q, const double *qd, const double *qdd, int want_psi)
+/* Stores DOF j's column operands (one component each, cstride apart) */
+MBD__INLINE void store_column(double *col, int cs, int j, const double *x, int n)
 {
+    MBD__UNROLL
+    for (int r = 0; r < n; r++)
+        col[(size_t)r * cs + j] = x[r];
+}
+
+MBD__INLINE int forward_impl(const int ks, const int far, const mbd_model *m, mbd_data *d,
+                              struct mbd__deriv_ws *w, const double *q, const double *qd,
+                              const double *qdd, int want_psi)
+{
+    (void)ks, (void)far;   /* the same scalar code in every copy */
     static const double rest[6] = { 0 };
     const double grav[6] = { 0, 0, 0, -m->gravity[0], -m->gravity[1], -m->gravity[2] };
     if (!qd)
@@ -136,6 +249,9 @@ void mbd__deriv_forward(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w
         qdd = d->zero_rates;
     mbd__update_transforms(m, d, q);
     mbd__update_poses(m, d);
+    const int cs = w->cstride;
+    double *chiQ = w->colq, *psiQ = w->colq + 6 * (size_t)cs;
+    double *phiD = w->cold, *SD = w->cold + 6 * (size_t)cs;
     for (int i = 0; i < m->nbody; i++) {
         const mbd_body *b = &m->body[i];
         const int p = b->parent;
@@ -152,25 +268,40 @@ void mbd__deriv_forward(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w
             mbd__mat3_vec(t, R0, s + 3);
             mbd__cross3(S + 3, p0, S);
             S[3] += t[0]; S[4] += t[1]; S[5] += t[2];
+            if (want_psi)
+                store_column(SD, cs, b->vadr + k, S, 6);
         }
         /* the chain of DOFs: S_j moves with the frame before it (v^-, a^-), so dS_j/dt =
-           v^- x S_j = psi_j, chi_j = a^- x S_j + v^- x psi_j, phi_j = 2 psi_j */
+           v^- x S_j = psi_j, chi_j = a^- x S_j + v^- x psi_j, phi_j = 2 psi_j. Exact zeros
+           mark the DOFs that need less: psi = phi = 0 when v^- = 0, and chi = 0 too when
+           S_j and a^- have no angular part (a root's translations) */
         const int nchain = b->type == MBD_JOINT_FREE ? 3 : b->nv;
         for (int k = 0; k < nchain; k++) {
             const int j = b->vadr + k;
             const double *S = w->S + 6 * j;
-            double ps[6];
-            mbd__cross_motion(ps, vc, S);
+            double ps[6] = { 0 };
+            const int v_zero = is_zero3(vc) && is_zero3(vc + 3);
+            if (!v_zero)
+                mbd__cross_motion(ps, vc, S);
             if (want_psi) {
-                double *chi = w->chi + 6 * j;
-                memcpy(w->psi + 6 * j, ps, sizeof ps);
-                mbd__cross_motion(chi, ac, S);
-                mbd__cross_motion(t, vc, ps);
-                for (int r = 0; r < 6; r++) {
-                    chi[r] += t[r];
-                    w->phi[6 * j + r] = 2.0 * ps[r];
+                double chi[6] = { 0 };
+                const int still = v_zero ? 1 + (is_zero3(S) && is_zero3(ac)) : 0;
+                w->still[j] = (unsigned char)still;
+                if (still < 2)
+                    mbd__cross_motion(chi, ac, S);
+                if (!still) {
+                    mbd__cross_motion(t, vc, ps);
+                    MBD__UNROLL
+                    for (int r = 0; r < 6; r++)
+                        chi[r] += t[r];
                 }
+                store_column(chiQ, cs, j, chi, 6);
+                store_column(psiQ, cs, j, ps, 3);
+                MBD__UNROLL
+                for (int r = 0; r < 6; r++)
+                    phiD[(size_t)r * cs + j] = 2.0 * ps[r];
             }
+            MBD__UNROLL
             for (int r = 0; r < 6; r++) {
                 ac[r] += S[r] * qdd[j] + ps[r] * qd[j];
                 vc[r] += S[r] * qd[j];
@@ -182,35 +313,46 @@ void mbd__deriv_forward(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w
             double vt[6], at[6], wr[6];
             memcpy(vt, vc, sizeof vt);
             memcpy(at, ac, sizeof at);
+            MBD__UNROLL
             for (int k = 3; k < 6; k++) {
                 const int j = b->vadr + k;
                 const double *S = w->S + 6 * j;
+                MBD__UNROLL
                 for (int r = 0; r < 6; r++) {
                     vc[r] += S[r] * qd[j];
                     ac[r] += S[r] * qdd[j];
                 }
             }
+            MBD__UNROLL
             for (int r = 0; r < 6; r++)
                 wr[r] = vc[r] - vt[r];
             mbd__cross_motion(t, vt, wr);
+            MBD__UNROLL
             for (int r = 0; r < 6; r++)
                 ac[r] += t[r];
             if (want_psi) {
                 /* a turn about a body axis moves the frame after the translations' body:
                    psi = v^t x S, chi = a^t x S + v^t x psi, phi = (v^t + v) x S */
                 double vs[6];
+                MBD__UNROLL
                 for (int r = 0; r < 6; r++)
                     vs[r] = vt[r] + vc[r];
+                MBD__UNROLL
                 for (int k = 3; k < 6; k++) {
                     const int j = b->vadr + k;
                     const double *S = w->S + 6 * j;
-                    double *ps = w->psi + 6 * j, *chi = w->chi + 6 * j;
+                    double ps[6], chi[6], phi[6];
+                    w->still[j] = 0;
                     mbd__cross_motion(ps, vt, S);
                     mbd__cross_motion(chi, at, S);
                     mbd__cross_motion(t, vt, ps);
+                    MBD__UNROLL
                     for (int r = 0; r < 6; r++)
                         chi[r] += t[r];
-                    mbd__cross_motion(w->phi + 6 * j, vs, S);
+                    mbd__cross_motion(phi, vs, S);
+                    store_column(chiQ, cs, j, chi, 6);
+                    store_column(psiQ, cs, j, ps, 3);
+                    store_column(phiD, cs, j, phi, 6);
                 }
             }
         }
@@ -218,17 +360,22 @@ void mbd__deriv_forward(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w
         memcpy(w->a[i], ac, sizeof ac);
         if (!want_psi)
             continue;   /* the regressor needs only the motion */
-        /* the body's inertia about the world origin in world axes: X^T I X with X the
-           world -> body transform {R0^T, p0} */
-        mbd_xform X0;
-        for (int r = 0; r < 3; r++)
-            for (int c = 0; c < 3; c++)
-                X0.E[3 * r + c] = R0[3 * c + r];
-        memcpy(X0.r, p0, sizeof X0.r);
-        memset(&w->Ic[i], 0, sizeof w->Ic[i]);
-        mbd__inertia_add_to_parent(&w->Ic[i], &X0, &m->inertia[i]);
-        mbd__body_wrench(w->f[i], &w->Ic[i], w->v[i], w->a[i]);
+        world_inertia(&w->Ic[i], R0, p0, &m->inertia[i]);
+        mbd__body_wrench(w->f[i], &w->Ic[i], vc, ac);
+        body_B(w->B[i], &w->Ic[i], vc);
     }
+    return 0;
+}
+
+#define FORWARD_PARAMS const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w, \
+    const double *q, const double *qd, const double *qdd, int want_psi
+#define FORWARD_ARGS m, d, w, q, qd, qdd, want_psi
+MBD__KERNEL_COPIES(int, forward_dispatch, forward_impl, FORWARD_PARAMS, FORWARD_ARGS)
+
+void mbd__deriv_forward(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w,
+                        const double *q, const double *qd, const double *qdd, int want_psi)
+{
+    (void)forward_dispatch(m, d, w, q, qd, qdd, want_psi);
 }
 
 /* ---- loads ---- */
@@ -255,8 +402,10 @@ static void apply_loads(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w
         mbd__mat3_vec(ww, R0, wb);
         mbd__mat3_vec(ww + 3, R0, wb + 3);
         mbd__cross3(t, p0, ww + 3);
+        MBD__UNROLL
         for (int k = 0; k < 3; k++)
             ww[k] += t[k];
+        MBD__UNROLL
         for (int k = 0; k < 6; k++)
             w->f[i][k] -= ww[k];
         const int point_world = L->point_axes == MBD_AXES_WORLD;
@@ -270,6 +419,7 @@ static void apply_loads(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w
             memcpy(P, L->point, sizeof P);
         } else {
             mbd__mat3_vec(P, R0, L->point);
+            MBD__UNROLL
             for (int k = 0; k < 3; k++)
                 P[k] += p0[k];
         }
@@ -289,7 +439,9 @@ static void apply_loads(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w
             /* vectors fixed in the world, point moving: D S = [T x w + P x (F x w); F x w]
                for S = [w; v], i.e. [[T] + [P][F], 0; [F], 0] */
             mbd__mat3_mul(A, KP, KF);
+            MBD__UNROLL
             for (int r = 0; r < 3; r++)
+                MBD__UNROLL
                 for (int c = 0; c < 3; c++) {
                     D[6 * r + c] += KT[3 * r + c] + A[3 * r + c];
                     D[6 * (3 + r) + c] += KF[3 * r + c];
@@ -299,7 +451,9 @@ static void apply_loads(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w
             /* point fixed in the world, vectors turning: D S = [F x (v + w x P); 0], i.e.
                [[-[F][P], [F]]; 0] */
             mbd__mat3_mul(A, KF, KP);
+            MBD__UNROLL
             for (int r = 0; r < 3; r++)
+                MBD__UNROLL
                 for (int c = 0; c < 3; c++) {
                     D[6 * r + c] -= A[3 * r + c];
                     D[6 * r + 3 + c] += KF[3 * r + c];
@@ -309,58 +463,6 @@ static void apply_loads(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w
 }
 
 /* ---- the derivative algorithm ---- */
-
-/* B(v) for one body, world axes: B x = v x* (I x) - I (v x x) + x x* (I v), the derivative
- * of v x* I v + I a in the directions the recursion needs. Its blocks reduce to
- * B = [B11, 0; -2 [beta], 0] with beta = (I v)_linear and
- * B11 = [w] J - J [w] + 2 (u.h) 1 - u h^T - h u^T - [(I v)_angular] (theory.md). */
-static void body_B(double B[12], const mbd_inertia *I, const double v[6])
-{
-    const double *w = v, *u = v + 3, *J = I->I, *h = I->h;
-    double Iv[6], Kw[9], A1[9], A2[9], Kn[9];
-    mbd__inertia_apply(Iv, I, v);
-    skew(Kw, w);
-    mbd__mat3_mul(A1, Kw, J);
-    mbd__mat3_mul(A2, J, Kw);
-    skew(Kn, Iv);
-    double uh = 2.0 * mbd__dot3(u, h);
-    for (int r = 0; r < 3; r++)
-        for (int c = 0; c < 3; c++)
-            B[3 * r + c] = A1[3 * r + c] - A2[3 * r + c] - u[r] * h[c] - h[r] * u[c]
-                         - Kn[3 * r + c] + (r == c ? uh : 0.0);
-    B[9] = Iv[3]; B[10] = Iv[4]; B[11] = Iv[5];
-}
-
-/* out = Bc x = [B11 x_w; 2 x_w x beta] */
-static inline void B_apply(double out[6], const double B[12], const double x[6])
-{
-    mbd__mat3_vec(out, B, x);
-    mbd__cross3(out + 3, x, B + 9);
-    out[3] *= 2.0; out[4] *= 2.0; out[5] *= 2.0;
-}
-
-/* out = Bc^T y = [B11^T y_w + 2 beta x y_v; 0] */
-static inline void Bt_apply(double out[6], const double B[12], const double y[6])
-{
-    double t[3];
-    mbd__mat3t_vec(out, B, y);
-    mbd__cross3(t, B + 9, y + 3);
-    out[0] += 2.0 * t[0]; out[1] += 2.0 * t[1]; out[2] += 2.0 * t[2];
-    out[3] = out[4] = out[5] = 0.0;
-}
-
-static inline void mat6_vec(double out[6], const double A[36], const double x[6])
-{
-    for (int r = 0; r < 6; r++)
-        out[r] = dot6(A + 6 * r, x);
-}
-
-static inline void mat6t_vec(double out[6], const double A[36], const double x[6])
-{
-    for (int c = 0; c < 6; c++)
-        out[c] = A[c] * x[0] + A[6 + c] * x[1] + A[12 + c] * x[2] + A[18 + c] * x[3]
-               + A[24 + c] * x[4] + A[30 + c] * x[5];
-}
 
 static int check_inputs(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
                         const double *qdd, const mbd_load *loads, int nloads, const char *fn)
@@ -376,146 +478,275 @@ static int check_inputs(const mbd_model *m, mbd_data *d, const double *q, const 
     return rc;
 }
 
-/* The whole computation: G, H (the columns for ancestors, which are also the base wrench's
- * derivatives) and IS, BS, LS (the rows for descendants) in the workspace. */
+/* Leaves to root: each body's subtree sums F, Ic, Bc, Lc are complete when it is reached
+ * (plain additions in world axes); then its DOFs' row operands Ic S, (Bc^T S)_w, Lc^T S
+ * and G = S x* F + Bc psi + Ic chi - Lc S, H = Bc S + Ic phi, which are also the columns
+ * of the base wrench's derivatives. */
+MBD__INLINE int backward_impl(const int ks, const int far, const mbd_model *m,
+                               struct mbd__deriv_ws *w)
+{
+    (void)ks, (void)far;   /* the same scalar code in every copy */
+    const int use_L = w->has_world_loads;
+    const size_t cs = (size_t)w->cstride;
+    const double *chiQ = w->colq, *psiQ = w->colq + 6 * cs, *phiD = w->cold;
+    for (int i = m->nbody - 1; i >= 0; i--) {
+        const mbd_body *b = &m->body[i];
+        const double *F = w->f[i], *B = w->B[i], *L = w->L[i];
+        const mbd_inertia *I = &w->Ic[i];
+        for (int k = 0; k < b->nv; k++) {
+            const int j = b->vadr + k;
+            const double *S = w->S + 6 * j;
+            double *R = w->rowR + 16 * j, *G = w->GH + 12 * j, *H = G + 6, t[6], x[6];
+            mbd__inertia_apply(R, I, S);
+            Bt_apply(R + 6, B, S);
+            cross_force(G, S, F);
+            B_apply(H, B, S);
+            const int still = w->still[j];
+            if (still < 2) {
+                MBD__UNROLL
+                for (int r = 0; r < 6; r++)
+                    x[r] = chiQ[r * cs + j];
+                mbd__inertia_apply(t, I, x);
+                MBD__UNROLL
+                for (int r = 0; r < 6; r++)
+                    G[r] += t[r];
+            }
+            if (!still) {
+                MBD__UNROLL
+                for (int r = 0; r < 3; r++)
+                    x[r] = psiQ[r * cs + j];
+                B_apply(t, B, x);
+                MBD__UNROLL
+                for (int r = 0; r < 6; r++)
+                    G[r] += t[r];
+                MBD__UNROLL
+                for (int r = 0; r < 6; r++)
+                    x[r] = phiD[r * cs + j];
+                mbd__inertia_apply(t, I, x);
+                MBD__UNROLL
+                for (int r = 0; r < 6; r++)
+                    H[r] += t[r];
+            }
+            if (use_L) {
+                mat6_vec(t, L, S);
+                MBD__UNROLL
+                for (int r = 0; r < 6; r++)
+                    G[r] -= t[r];
+                mat6t_vec(R + 9, L, S);
+            }
+        }
+        const int p = b->parent;
+        if (p < 0)
+            continue;
+        MBD__UNROLL
+        for (int k = 0; k < 6; k++)
+            w->f[p][k] += F[k];
+        mbd_inertia *Ip = &w->Ic[p];
+        MBD__UNROLL
+        for (int k = 0; k < 9; k++)
+            Ip->I[k] += I->I[k];
+        MBD__UNROLL
+        for (int k = 0; k < 3; k++)
+            Ip->h[k] += I->h[k];
+        Ip->m += I->m;
+        MBD__UNROLL
+        for (int k = 0; k < 12; k++)
+            w->B[p][k] += B[k];
+        if (use_L)
+            MBD__UNROLL
+            for (int k = 0; k < 36; k++)
+                w->L[p][k] += L[k];
+    }
+    return 0;
+}
+
+#define BACKWARD_PARAMS const mbd_model *m, struct mbd__deriv_ws *w
+#define BACKWARD_ARGS m, w
+MBD__KERNEL_COPIES(int, backward_dispatch, backward_impl, BACKWARD_PARAMS, BACKWARD_ARGS)
+
+/* The whole computation: the column operands (forward) and the row operands (backward)
+ * in the workspace. */
 static void derivative_passes(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w,
                               const double *q, const double *qd, const double *qdd,
                               const mbd_load *loads, int nloads)
 {
-    mbd__deriv_forward(m, d, w, q, qd, qdd, 1);
+    (void)forward_dispatch(m, d, w, q, qd, qdd, 1);
     apply_loads(m, d, w, loads, nloads);
-    const int use_L = w->has_world_loads;
-    for (int i = 0; i < m->nbody; i++)
-        body_B(w->B[i], &w->Ic[i], w->v[i]);
-    /* subtree sums: plain additions in world axes */
-    for (int i = m->nbody - 1; i >= 0; i--) {
-        const int p = m->body[i].parent;
-        if (p < 0)
-            continue;
-        for (int k = 0; k < 6; k++)
-            w->f[p][k] += w->f[i][k];
-        mbd_inertia *Ip = &w->Ic[p];
-        const mbd_inertia *Ii = &w->Ic[i];
-        for (int k = 0; k < 9; k++)
-            Ip->I[k] += Ii->I[k];
-        for (int k = 0; k < 3; k++)
-            Ip->h[k] += Ii->h[k];
-        Ip->m += Ii->m;
-        for (int k = 0; k < 12; k++)
-            w->B[p][k] += w->B[i][k];
-        if (use_L)
-            for (int k = 0; k < 36; k++)
-                w->L[p][k] += w->L[i][k];
+    (void)backward_dispatch(m, w);
+}
+
+/* ---- the entries ----
+ * Row k of a column j that moves S_k (j = k, an ancestor, a free joint's other turn):
+ *   dq = R_k . [chi_j; psi_j,w] - (Lc^T S_k) . S_j,  dqd = R_k . [phi_j; S_j,w]
+ * with R_k = [Ic S_k; (Bc^T S_k)_w]; row k of a column j that leaves S_k alone (k an
+ * ancestor of j): S_k . G_j, S_k . H_j. Both kinds are walked along j's or k's path to
+ * the root in runs of consecutive DOFs, whose column operands are four-wide loads: the
+ * first kind fills runs of row k, the second runs of column k. */
+
+#if defined(MBD__HAVE_AVX2_SET)
+/* p[0..n) = lanes 0..n-1 of x (n >= 4: all four) */
+MBD__INLINE void store_lanes(double *p, mbd__v4 x, int n)
+{
+    if (n >= 4) {
+        mbd__store4(p, x);
+        return;
     }
-    for (int j = 0; j < m->nv; j++) {
-        const int i = w->dof_body[j];
-        const double *S = w->S + 6 * j;
-        double *G = w->G + 6 * j, *H = w->H + 6 * j, t[6];
-        /* G = S x* F + Bc psi + Ic chi - Lc S; H = Bc S + Ic phi */
-        cross_force(G, S, w->f[i]);
-        B_apply(t, w->B[i], w->psi + 6 * j);
-        for (int r = 0; r < 6; r++)
-            G[r] += t[r];
-        mbd__inertia_apply(t, &w->Ic[i], w->chi + 6 * j);
-        for (int r = 0; r < 6; r++)
-            G[r] += t[r];
-        B_apply(H, w->B[i], S);
-        mbd__inertia_apply(t, &w->Ic[i], w->phi + 6 * j);
-        for (int r = 0; r < 6; r++)
-            H[r] += t[r];
-        mbd__inertia_apply(w->IS + 6 * j, &w->Ic[i], S);
-        Bt_apply(w->BS + 6 * j, w->B[i], S);
-        if (use_L) {
-            mat6_vec(t, w->L[i], S);
-            for (int r = 0; r < 6; r++)
-                G[r] -= t[r];
-            mat6t_vec(w->LS + 6 * j, w->L[i], S);
+    p[0] = x[0];
+    if (n > 1)
+        p[1] = x[1];
+    if (n > 2)
+        p[2] = x[2];
+}
+#endif
+
+/* row k's entries in the columns lo..hi, which move S_k */
+MBD__INLINE void lower_run(const int ks, const int use_L, const struct mbd__deriv_ws *w,
+                           const double *R, int lo, int hi, double *rq, double *rqd)
+{
+    const size_t cs = (size_t)w->cstride;
+    const double *Q = w->colq, *D = w->cold;
+#if defined(MBD__HAVE_AVX2_SET)
+    if (ks == MBD__KERNELS_AVX2) {
+        mbd__v4 r[15];
+        MBD__UNROLL
+        for (int c = 0; c < 9; c++)
+            r[c] = mbd__bcast(R[c]);
+        if (use_L)
+            MBD__UNROLL
+            for (int c = 9; c < 15; c++)
+                r[c] = mbd__bcast(R[c]);
+        for (int j = lo; j <= hi; j += 4) {
+            mbd__v4 x = r[0] * mbd__load4(Q + j), y = r[0] * mbd__load4(D + j);
+            MBD__UNROLL
+            for (int c = 1; c < 9; c++) {
+                x += r[c] * mbd__load4(Q + c * cs + j);
+                y += r[c] * mbd__load4(D + c * cs + j);
+            }
+            if (use_L)
+                MBD__UNROLL
+                for (int c = 0; c < 6; c++)
+                    x -= r[9 + c] * mbd__load4(D + (6 + c) * cs + j);
+            if (rq)
+                store_lanes(rq + j, x, hi - j + 1);
+            if (rqd)
+                store_lanes(rqd + j, y, hi - j + 1);
         }
+        return;
     }
-}
-
-/* The entries, packed per DOF so that each is one short dot product:
- * row k of a column j that moves S_k (j = k, an ancestor, a free joint's other turn):
- *   dq = R_k . Pq_j, dqd = R_k . Pd_j with R_k = [Ic S_k; (Bc^T S_k)_w],
- *   Pq_j = [chi_j; psi_j,w], Pd_j = [phi_j; S_j,w] (minus Lc^T S_k . S_j with world loads);
- * row k of a column j that leaves S_k alone (k an ancestor of j): S_k . G_j, S_k . H_j.
- * Rows of 12 (R, Pq, Pd) and 8 (S, G, H) doubles, zero-padded, four at a time. */
-#define ROW 12
-#define SROW 8
-static void pack(const mbd_model *m, struct mbd__deriv_ws *w)
-{
-    for (int j = 0; j < m->nv; j++) {
-        double *R = w->R + ROW * j, *P = w->P + 2 * ROW * j, *Sp = w->Sp + SROW * j;
-        double *GH = w->GH + 2 * SROW * j;
-        memcpy(R, w->IS + 6 * j, 6 * sizeof *R);
-        memcpy(R + 6, w->BS + 6 * j, 3 * sizeof *R);
-        memcpy(P, w->chi + 6 * j, 6 * sizeof *P);
-        memcpy(P + 6, w->psi + 6 * j, 3 * sizeof *P);
-        memcpy(P + ROW, w->phi + 6 * j, 6 * sizeof *P);
-        memcpy(P + ROW + 6, w->S + 6 * j, 3 * sizeof *P);
-        memcpy(Sp, w->S + 6 * j, 6 * sizeof *Sp);
-        memcpy(GH, w->G + 6 * j, 6 * sizeof *GH);
-        memcpy(GH + SROW, w->H + 6 * j, 6 * sizeof *GH);
-    }
-}
-
-
-/* rq[j] = R . Pq_j, rqd[j] = R . Pd_j (either may be NULL) */
-static inline void descendant_entry(const struct mbd__deriv_ws *w, const double *R, int k,
-                                    int j, int use_L, double *rq, double *rqd)
-{
-    const double *P = w->P + 2 * ROW * j;
-    if (rq) {
-        double v = 0.0;
-        for (int i = 0; i < ROW; i++)
-            v += R[i] * P[i];
+#endif
+    (void)ks;
+    for (int j = lo; j <= hi; j++) {
+        double x = R[0] * Q[j], y = R[0] * D[j];
+        MBD__UNROLL
+        for (int c = 1; c < 9; c++) {
+            x += R[c] * Q[c * cs + j];
+            y += R[c] * D[c * cs + j];
+        }
         if (use_L)
-            v -= dot6(w->LS + 6 * k, w->S + 6 * j);
-        rq[j] = v;
-    }
-    if (rqd) {
-        double v = 0.0;
-        for (int i = 0; i < ROW; i++)
-            v += R[i] * P[ROW + i];
-        rqd[j] = v;
+            MBD__UNROLL
+            for (int c = 0; c < 6; c++)
+                x -= R[9 + c] * D[(6 + c) * cs + j];
+        if (rq)
+            rq[j] = x;
+        if (rqd)
+            rqd[j] = y;
     }
 }
 
-static void fill_matrices(const mbd_model *m, struct mbd__deriv_ws *w, double *dq,
-                          double *dqd)
+/* column k's entries in the rows lo..hi, ancestors of k that it leaves alone */
+MBD__INLINE void upper_run(const int ks, const struct mbd__deriv_ws *w, const double *G,
+                           int lo, int hi, int nv, int k, double *dq, double *dqd)
 {
-    const int nv = m->nv;
+    const size_t cs = (size_t)w->cstride;
+    const double *Sc = w->cold + 6 * cs;
+#if defined(MBD__HAVE_AVX2_SET)
+    if (ks == MBD__KERNELS_AVX2) {
+        mbd__v4 g[6], h[6];
+        MBD__UNROLL
+        for (int c = 0; c < 6; c++) {
+            g[c] = mbd__bcast(G[c]);
+            h[c] = mbd__bcast(G[6 + c]);
+        }
+        for (int j = lo; j <= hi; j += 4) {
+            mbd__v4 s = mbd__load4(Sc + j), x = g[0] * s, y = h[0] * s;
+            MBD__UNROLL
+            for (int c = 1; c < 6; c++) {
+                s = mbd__load4(Sc + c * cs + j);
+                x += g[c] * s;
+                y += h[c] * s;
+            }
+            const int n = hi - j + 1;
+            double *pq = dq ? dq + (size_t)j * nv + k : NULL;
+            double *pqd = dqd ? dqd + (size_t)j * nv + k : NULL;
+            MBD__UNROLL
+            for (int l = 0; l < 4; l++)
+                if (l < n) {
+                    if (pq)
+                        pq[(size_t)l * nv] = x[l];
+                    if (pqd)
+                        pqd[(size_t)l * nv] = y[l];
+                }
+        }
+        return;
+    }
+#endif
+    (void)ks;
+    for (int j = lo; j <= hi; j++) {
+        double x = G[0] * Sc[j], y = G[6] * Sc[j];
+        MBD__UNROLL
+        for (int c = 1; c < 6; c++) {
+            x += G[c] * Sc[c * cs + j];
+            y += G[6 + c] * Sc[c * cs + j];
+        }
+        if (dq)
+            dq[(size_t)j * nv + k] = x;
+        if (dqd)
+            dqd[(size_t)j * nv + k] = y;
+    }
+}
+
+/* Both matrices (either may be NULL); 1 if all their entries are finite */
+MBD__INLINE int fill_impl(const int ks, const int far, const mbd_model *m,
+                          const struct mbd__deriv_ws *w, double *dq, double *dqd)
+{
+    (void)far;
+    const int nv = m->nv, use_L = w->has_world_loads;
     const size_t nn = (size_t)nv * (size_t)nv;
-    const int use_L = w->has_world_loads;
-    if (dq)
-        memset(dq, 0, nn * sizeof *dq);
-    if (dqd)
-        memset(dqd, 0, nn * sizeof *dqd);
-    pack(m, w);
-    for (int k = 0; k < nv; k++) {
-        double *rq = dq ? dq + (size_t)k * nv : NULL, *rqd = dqd ? dqd + (size_t)k * nv : NULL;
-        const double *R = w->R + ROW * k;
-        /* columns that move S_k: k, its ancestors, and the rest of a free joint's turns */
-        for (int j = k; j >= 0; j = m->dof_parent[j])
-            descendant_entry(w, R, k, j, use_L, rq, rqd);
-        if (w->rot_first[k] >= 0)
-            for (int j = k + 1; j < w->rot_first[k] + 3; j++)
-                descendant_entry(w, R, k, j, use_L, rq, rqd);
+    if (!w->dof_path) {   /* on one path every pair is an ancestor and a descendant */
+        if (dq)
+            memset(dq, 0, nn * sizeof *dq);
+        if (dqd)
+            memset(dqd, 0, nn * sizeof *dqd);
     }
-    /* columns below k that leave S_k alone */
-    for (int j = 0; j < nv; j++) {
-        const double *GH = w->GH + 2 * SROW * j;
-        const int block = w->rot_first[j];
-        for (int k = m->dof_parent[j]; k >= 0; k = m->dof_parent[k]) {
-            if (block >= 0 && w->rot_first[k] == block)
-                continue;   /* the same free joint's turns: done above */
-            const double *Sk = w->Sp + SROW * k;
-            if (dq)
-                dq[(size_t)k * nv + j] = dot6(Sk, GH);
-            if (dqd)
-                dqd[(size_t)k * nv + j] = dot6(Sk, GH + SROW);
+    for (int k = 0; k < nv; k++) {
+        const double *R = w->rowR + 16 * k;
+        double *rq = dq ? dq + (size_t)k * nv : NULL, *rqd = dqd ? dqd + (size_t)k * nv : NULL;
+        for (int hi = w->lower_last[k], lo; hi >= 0; hi = m->dof_parent[lo]) {
+            lo = w->run_start[hi];
+            if (use_L)
+                lower_run(ks, 1, w, R, lo, hi, rq, rqd);
+            else
+                lower_run(ks, 0, w, R, lo, hi, rq, rqd);
+        }
+        for (int hi = w->upper_first[k], lo; hi >= 0; hi = m->dof_parent[lo]) {
+            lo = w->run_start[hi];
+            upper_run(ks, w, w->GH + 12 * k, lo, hi, nv, k, dq, dqd);
         }
     }
+    return (!dq || mbd__all_finite(dq, (int)nn)) && (!dqd || mbd__all_finite(dqd, (int)nn));
+}
+
+#define FILL_PARAMS const mbd_model *m, const struct mbd__deriv_ws *w, double *dq, double *dqd
+#define FILL_ARGS m, w, dq, dqd
+MBD__KERNEL_COPIES(int, fill_dispatch, fill_impl, FILL_PARAMS, FILL_ARGS)
+
+static int fill_matrices(const mbd_model *m, mbd_data *d, const struct mbd__deriv_ws *w,
+                         double *dq, double *dqd, const char *fn)
+{
+    d->wrench_valid = 0;
+    if (!fill_dispatch(m, w, dq, dqd))
+        return mbd__fail(MBD_ERR_NONFINITE, "%s: a derivative overflowed", fn);
+    return MBD_OK;
 }
 
 static void fill_base(const mbd_model *m, const struct mbd__deriv_ws *w, double *dq,
@@ -523,11 +754,12 @@ static void fill_base(const mbd_model *m, const struct mbd__deriv_ws *w, double 
 {
     const int nv = m->nv;
     for (int j = 0; j < nv; j++)
+        MBD__UNROLL
         for (int r = 0; r < 6; r++) {
             if (dq)
-                dq[(size_t)r * nv + j] = w->G[6 * j + r];
+                dq[(size_t)r * nv + j] = w->GH[12 * j + r];
             if (dqd)
-                dqd[(size_t)r * nv + j] = w->H[6 * j + r];
+                dqd[(size_t)r * nv + j] = w->GH[12 * j + 6 + r];
         }
 }
 
@@ -552,10 +784,7 @@ int mbd_inverse_dynamics_derivatives(const mbd_model *m, mbd_data *d, const doub
     if (!w)
         return MBD_ERR_NOMEM;
     derivative_passes(m, d, w, q, qd, qdd, loads, nloads);
-    fill_matrices(m, w, dtau_dq, dtau_dqd);
-    const size_t nn = (size_t)m->nv * (size_t)m->nv;
-    rc = finish(d, dtau_dq, nn, fn);
-    return rc ? rc : finish(d, dtau_dqd, nn, fn);
+    return fill_matrices(m, d, w, dtau_dq, dtau_dqd, fn);
 }
 
 int mbd_base_wrench_derivatives(const mbd_model *m, mbd_data *d, const double *q,
@@ -603,11 +832,14 @@ int mbd_load_derivatives(const mbd_model *m, mbd_data *d, const double *q,
             memcpy(P, L->point, sizeof P);
         } else {
             mbd__mat3_vec(P, R0, L->point);
+            MBD__UNROLL
             for (int k = 0; k < 3; k++)
                 P[k] += p0[k];
         }
+        MBD__UNROLL
         for (int r = 0; r < 9; r++)
             R[r] = L->vector_axes == MBD_AXES_WORLD ? (r % 4 == 0) : R0[r];
+        MBD__UNROLL
         for (int c = 0; c < 3; c++) {
             double e[3] = { R[c], R[3 + c], R[6 + c] };   /* column c of R */
             double *tc = cols[c], *fc = cols[3 + c];
@@ -616,8 +848,10 @@ int mbd_load_derivatives(const mbd_model *m, mbd_data *d, const double *q,
             fc[3] = e[0]; fc[4] = e[1]; fc[5] = e[2];
         }
         /* tau = ... - J^T w: -S_k . column for the DOFs k that carry the body */
+        MBD__UNROLL
         for (int c = 0; c < 6; c++) {
             if (dw_dload)
+                MBD__UNROLL
                 for (int r = 0; r < 6; r++)
                     dw_dload[(size_t)r * ncol + 6 * l + c] = -cols[c][r];
             if (!dtau_dload)
@@ -681,7 +915,8 @@ int mbd_forward_dynamics_derivatives(const mbd_model *m, mbd_data *d, const doub
         return rc;
     if (dqdd_dq || dqdd_dqd) {
         derivative_passes(m, d, w, q, qd, acc, loads, nloads);
-        fill_matrices(m, w, dqdd_dq, dqdd_dqd);
+        if ((rc = fill_matrices(m, d, w, dqdd_dq, dqdd_dqd, fn)) != MBD_OK)
+            return rc;
         if (dqdd_dq && (rc = solve_columns(m, d, dqdd_dq, -1.0)) != MBD_OK)
             return rc;
         if (dqdd_dqd && (rc = solve_columns(m, d, dqdd_dqd, -1.0)) != MBD_OK)

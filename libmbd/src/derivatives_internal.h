@@ -15,22 +15,32 @@ struct mbd__deriv_ws {
     mbd_inertia *Ic;          /* world inertia about the world origin, then composite */
     double (*B)[12];          /* B11 (row-major 3x3) and beta of B(v) (derivatives.c), composite */
     double (*L)[36];          /* loads' derivative matrices D (row-major 6x6), composite */
-    /* per DOF, 6 each: the motion subspace in world axes and psi, chi, phi (derivatives.c) */
-    double *S, *psi, *chi, *phi;
-    double *G, *H;            /* the columns' force vectors for ancestors (derivatives.c) */
-    double *IS, *BS, *LS;     /* Ic S, Bc^T S, Lc^T S for descendants' rows */
+    double *S;                /* per DOF, 6 each: the motion subspace in world axes */
+    /* The entries' operands (derivatives.c). A DOF's column operands are stored by
+       component, cstride apart, so that four neighbouring DOFs are one four-wide load:
+       colq rows 0-5 chi, 6-8 psi's angular part; cold rows 0-5 phi, 6-11 S. Its row
+       operands are stored by DOF: rowR 16 each (Ic S, (Bc^T S) angular, Lc^T S, a spare),
+       GH 12 each (G, H). */
+    double *colq, *cold, *rowR, *GH;
+    int cstride;              /* >= nv + 3, a multiple of 4; the columns past nv stay zero */
+    unsigned char *still;     /* per DOF: 2 psi = chi = phi = 0, 1 psi = phi = 0, 0 neither */
     int *dof_body;            /* per DOF: its body */
     int *rot_first;           /* per DOF: first DOF of its free joint's turns, or -1 */
+    int *run_start;           /* per DOF: first DOF of the run j, j+1, ... each the next's
+                                 parent that ends at it */
+    int *upper_first;         /* per DOF: its nearest ancestor outside its free joint's
+                                 turns, or -1 */
+    int *lower_last;          /* per DOF: itself, or the last of its free joint's turns */
+    int dof_path;             /* every DOF's parent is the DOF before it: one path */
     double *scratch;          /* nv doubles */
-    double *R, *P, *Sp, *GH;  /* the same packed for the entries: 12, 24, 8, 16 per DOF */
     int has_world_loads;
 };
 
 /* The workspace, allocated on first use (NULL and a message when out of memory). */
 struct mbd__deriv_ws *mbd__deriv_workspace(const mbd_model *m, mbd_data *d);
 /* World-axes forward pass at (q, qd, qdd): X, S, poses; world S, v, a (with gravity), and
- * with want_psi psi, chi, phi, world inertias Ic (not yet composite) and body wrenches f
- * (without loads). qd, qdd may be NULL. */
+ * with want_psi psi, chi, phi (colq, cold), world inertias Ic (not yet composite), B and
+ * body wrenches f (without loads). qd, qdd may be NULL. */
 void mbd__deriv_forward(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w,
                         const double *q, const double *qd, const double *qdd, int want_psi);
 
