@@ -35,6 +35,7 @@ void mbd__deriv_free(struct mbd__deriv_ws *w)
     mbd__free(w->cold);
     mbd__free(w->rowR);
     mbd__free(w->GH);
+    mbd__free(w->mot);
     mbd__free(w->still);
     mbd__free(w->dof_body);
     mbd__free(w->rot_first);
@@ -66,6 +67,7 @@ struct mbd__deriv_ws *mbd__deriv_workspace(const mbd_model *m, mbd_data *d)
         w->cold = mbd__calloc(12 * cs, sizeof *w->cold);
         w->rowR = mbd__calloc(16 * nv, sizeof *w->rowR);
         w->GH = mbd__calloc(12 * nv, sizeof *w->GH);
+        w->mot = mbd__calloc(20 * nv, sizeof *w->mot);
         w->still = mbd__calloc(nv, sizeof *w->still);
         w->dof_body = mbd__calloc(nv, sizeof *w->dof_body);
         w->rot_first = mbd__calloc(nv, sizeof *w->rot_first);
@@ -75,7 +77,7 @@ struct mbd__deriv_ws *mbd__deriv_workspace(const mbd_model *m, mbd_data *d)
         w->scratch = mbd__calloc(nv, sizeof *w->scratch);
     }
     if (!w || !w->v || !w->a || !w->f || !w->Ic || !w->B || !w->L || !w->S || !w->colq ||
-        !w->cold || !w->rowR || !w->GH || !w->still || !w->dof_body || !w->rot_first ||
+        !w->cold || !w->rowR || !w->GH || !w->mot || !w->still || !w->dof_body || !w->rot_first ||
         !w->run_start || !w->upper_first || !w->lower_last || !w->scratch) {
         mbd__deriv_free(w);
         mbd__fail(MBD_ERR_NOMEM, "derivatives: out of memory for the workspace");
@@ -157,20 +159,22 @@ MBD__INLINE void world_inertia(mbd_inertia *out, const double R0[9], const doubl
 /* B(v) for one body, world axes: B x = v x* (I x) - I (v x x) + x x* (I v), the derivative
  * of v x* I v + I a in the directions the recursion needs. Its blocks reduce to
  * B = [B11, 0; -2 [beta], 0] with beta = (I v)_linear and
- * B11 = [w] J - J [w] + 2 (u.h) 1 - u h^T - h u^T - [(I v)_angular] (theory.md), where
- * -J [w] = ([w] J)^T for the symmetric J. */
-MBD__INLINE void body_B(double B[12], const mbd_inertia *I, const double v[6])
+ * B11 = [w] J - J [w] + 2 (u.h) 1 - u h^T - h u^T - [n], n = (I v)_angular (theory.md),
+ * kept as its symmetric part Ms = K + K^T + 2 (u.h) 1 - u h^T - h u^T with K = [w] J
+ * (-J [w] = K^T for the symmetric J) and n: B[0..8] Ms (row-major), B[9..11] n,
+ * B[12..14] beta, B[15] a spare (four-wide loads). */
+MBD__INLINE void body_B(double B[16], const mbd_inertia *I, const double v[6])
 {
     const double *w = v, *u = v + 3, *J = I->I, *h = I->h;
-    double n[3], K[9];
+    double *n = B + 9, *beta = B + 12, K[9];
     mbd__cross3(n, h, u);
     MBD__UNROLL
     for (int r = 0; r < 3; r++)
         n[r] += J[3 * r] * w[0] + J[3 * r + 1] * w[1] + J[3 * r + 2] * w[2];
-    mbd__cross3(B + 9, w, h);
+    mbd__cross3(beta, w, h);
     MBD__UNROLL
     for (int r = 0; r < 3; r++)
-        B[9 + r] = I->m * u[r] + B[9 + r];   /* m u - h x w */
+        beta[r] += I->m * u[r];   /* m u - h x w */
     MBD__UNROLL
     for (int c = 0; c < 3; c++) {   /* K = [w] J, column by column: w x J_c */
         K[c] = w[1] * J[6 + c] - w[2] * J[3 + c];
@@ -178,32 +182,34 @@ MBD__INLINE void body_B(double B[12], const mbd_inertia *I, const double v[6])
         K[6 + c] = w[0] * J[3 + c] - w[1] * J[c];
     }
     const double uh = 2.0 * mbd__dot3(u, h);
-    B[0] = 2.0 * K[0] + uh - 2.0 * u[0] * h[0];
-    B[4] = 2.0 * K[4] + uh - 2.0 * u[1] * h[1];
-    B[8] = 2.0 * K[8] + uh - 2.0 * u[2] * h[2];
-    const double s01 = K[1] + K[3] - u[0] * h[1] - h[0] * u[1];
-    const double s02 = K[2] + K[6] - u[0] * h[2] - h[0] * u[2];
-    const double s12 = K[5] + K[7] - u[1] * h[2] - h[1] * u[2];
-    B[1] = s01 + n[2]; B[3] = s01 - n[2];
-    B[2] = s02 - n[1]; B[6] = s02 + n[1];
-    B[5] = s12 + n[0]; B[7] = s12 - n[0];
+    B[0] = 2.0 * (K[0] - u[0] * h[0]) + uh;
+    B[4] = 2.0 * (K[4] - u[1] * h[1]) + uh;
+    B[8] = 2.0 * (K[8] - u[2] * h[2]) + uh;
+    B[1] = B[3] = K[1] + K[3] - u[0] * h[1] - h[0] * u[1];
+    B[2] = B[6] = K[2] + K[6] - u[0] * h[2] - h[0] * u[2];
+    B[5] = B[7] = K[5] + K[7] - u[1] * h[2] - h[1] * u[2];
+    B[15] = 0.0;
 }
 
-/* out = Bc x = [B11 x_w; 2 x_w x beta] (x_w alone: 3 numbers) */
-MBD__INLINE void B_apply(double out[6], const double B[12], const double x[3])
+/* out = Bc x = [Ms x_w - n x x_w; 2 x_w x beta] (x_w alone: 3 numbers) */
+MBD__INLINE void B_apply(double out[6], const double B[16], const double x[3])
 {
+    double t[3];
     mbd__mat3_vec(out, B, x);
-    mbd__cross3(out + 3, x, B + 9);
+    mbd__cross3(t, B + 9, x);
+    out[0] -= t[0]; out[1] -= t[1]; out[2] -= t[2];
+    mbd__cross3(out + 3, x, B + 12);
     out[3] *= 2.0; out[4] *= 2.0; out[5] *= 2.0;
 }
 
-/* out = (Bc^T y)_w = B11^T y_w + 2 beta x y_v (its linear part is zero) */
-MBD__INLINE void Bt_apply(double out[3], const double B[12], const double y[6])
+/* out = (Bc^T y)_w = Ms y_w + n x y_w + 2 beta x y_v (its linear part is zero) */
+MBD__INLINE void Bt_apply(double out[3], const double B[16], const double y[6])
 {
-    double t[3];
-    mbd__mat3t_vec(out, B, y);
-    mbd__cross3(t, B + 9, y + 3);
-    out[0] += 2.0 * t[0]; out[1] += 2.0 * t[1]; out[2] += 2.0 * t[2];
+    double t[3], t2[3];
+    mbd__mat3_vec(out, B, y);
+    mbd__cross3(t, B + 9, y);
+    mbd__cross3(t2, B + 12, y + 3);
+    out[0] += t[0] + 2.0 * t2[0]; out[1] += t[1] + 2.0 * t2[1]; out[2] += t[2] + 2.0 * t2[2];
 }
 
 MBD__INLINE void mat6_vec(double out[6], const double A[36], const double x[6])
@@ -236,11 +242,171 @@ MBD__INLINE void store_column(double *col, int cs, int j, const double *x, int n
         col[(size_t)r * cs + j] = x[r];
 }
 
-MBD__INLINE int forward_impl(const int ks, const int far, const mbd_model *m, mbd_data *d,
-                              struct mbd__deriv_ws *w, const double *q, const double *qd,
-                              const double *qdd, int want_psi)
+/* DOF j's motion terms: in mot (20 each: chi_w, chi_v, psi_w, phi_w, phi_v, four apart)
+ * for the backward pass, and by component (colq, cold) for the entries */
+MBD__INLINE void store_motion(struct mbd__deriv_ws *w, int j, const double chi[6],
+                              const double psi[6], const double phi[6])
 {
-    (void)ks, (void)far;   /* the same scalar code in every copy */
+    const int cs = w->cstride;
+    double *mo = w->mot + 20 * (size_t)j;
+    MBD__UNROLL
+    for (int r = 0; r < 3; r++) {
+        mo[r] = chi[r];
+        mo[4 + r] = chi[3 + r];
+        mo[8 + r] = psi[r];
+        mo[12 + r] = phi[r];
+        mo[16 + r] = phi[3 + r];
+    }
+    store_column(w->colq, cs, j, chi, 6);
+    store_column(w->colq + 6 * (size_t)cs, cs, j, psi, 3);
+    store_column(w->cold, cs, j, phi, 6);
+}
+
+#if defined(MBD__HAVE_AVX2_SET)
+/* The chain of DOFs of a joint other than free, in vector registers (AVX2 set): the same
+ * as the scalar loop in forward_impl. v, a: the motion before the joint in, after out. */
+MBD__INLINE void chain_motion4(struct mbd__deriv_ws *w, const mbd_data *d, const mbd_body *b,
+                               const double R0[9], const double p0[3], const double *qd,
+                               const double *qdd, int want_psi, int v_zero, int w_zero,
+                               double v[8], double a[8])
+{
+    const int cs = w->cstride;
+    double *SD = w->cold + 6 * (size_t)cs;
+    const mbd__v4 c0 = mbd__lanes3(R0[0], R0[3], R0[6]), c1 = mbd__lanes3(R0[1], R0[4], R0[7]);
+    const mbd__v4 c2 = mbd__lanes3(R0[2], R0[5], R0[8]), p = mbd__lanes3(p0[0], p0[1], p0[2]);
+    mbd__v4 vw = mbd__load4(v), vu = mbd__load4(v + 3), aw = mbd__load4(a), au = mbd__load4(a + 3);
+    for (int k = 0; k < b->nv; k++) {
+        const int j = b->vadr + k;
+        const double *s = d->S + 6 * j;
+        const mbd__v4 sw = mbd__load3(s), sv = mbd__load3(s + 3);
+        const mbd__v4 Sw = c0 * MBD__LANE(sw, 0) + c1 * MBD__LANE(sw, 1) + c2 * MBD__LANE(sw, 2);
+        const mbd__v4 Sv = MBD__CROSS4(p, Sw) + c0 * MBD__LANE(sv, 0) + c1 * MBD__LANE(sv, 1)
+                         + c2 * MBD__LANE(sv, 2);
+        double *S = w->S + 6 * j;
+        mbd__store4(S, Sw);
+        mbd__store3(S + 3, Sv);
+        const int s_turns = !is_zero3(s);
+        mbd__v4 pw = mbd__bcast(0.0), pv = pw;
+        if (!v_zero && !(w_zero && !s_turns)) {
+            pw = MBD__CROSS4(vw, Sw);
+            pv = MBD__CROSS4(vw, Sv) + MBD__CROSS4(vu, Sw);
+        }
+        if (want_psi) {
+            const int still = w_zero && !s_turns ? 2 : v_zero;
+            mbd__v4 cw = mbd__bcast(0.0), cv = cw;
+            if (still < 2) {
+                cw = MBD__CROSS4(aw, Sw);
+                cv = MBD__CROSS4(aw, Sv) + MBD__CROSS4(au, Sw);
+            }
+            if (!still) {
+                cw += MBD__CROSS4(vw, pw);
+                cv += MBD__CROSS4(vw, pv) + MBD__CROSS4(vu, pw);
+            }
+            w->still[j] = (unsigned char)still;
+            double *mo = w->mot + 20 * (size_t)j;
+            const mbd__v4 fw = pw + pw, fv = pv + pv;
+            mbd__store4(mo, cw);
+            mbd__store4(mo + 4, cv);
+            mbd__store4(mo + 8, pw);
+            mbd__store4(mo + 12, fw);
+            mbd__store4(mo + 16, fv);
+            double *cq = w->colq + j, *cd = w->cold + j;
+            MBD__UNROLL
+            for (int r = 0; r < 3; r++) {
+                cq[r * cs] = cw[r];
+                cq[(3 + r) * cs] = cv[r];
+                cq[(6 + r) * cs] = pw[r];
+                cd[r * cs] = fw[r];
+                cd[(3 + r) * cs] = fv[r];
+                SD[r * cs + j] = Sw[r];
+                SD[(3 + r) * cs + j] = Sv[r];
+            }
+        }
+        const mbd__v4 x = mbd__bcast(qd[j]), y = mbd__bcast(qdd[j]);
+        aw += Sw * y + pw * x;
+        au += Sv * y + pv * x;
+        vw += Sw * x;
+        vu += Sv * x;
+        v_zero = v_zero && qd[j] == 0.0;
+        w_zero = w_zero && !s_turns;
+    }
+    mbd__store4(v, vw);
+    mbd__store4(v + 3, vu);   /* v[6] takes the spare lane */
+    mbd__store4(a, aw);
+    mbd__store4(a + 3, au);
+}
+#endif
+
+#if defined(MBD__HAVE_AVX2_SET)
+/* world_inertia, mbd__body_wrench and body_B of body i in vector registers (AVX2 set) */
+MBD__INLINE void body_terms4(struct mbd__deriv_ws *w, int i, const double R0[9],
+                             const double p0[3], const mbd_inertia *Ib)
+{
+    const mbd__v4 c0 = mbd__lanes3(R0[0], R0[3], R0[6]), c1 = mbd__lanes3(R0[1], R0[4], R0[7]);
+    const mbd__v4 c2 = mbd__lanes3(R0[2], R0[5], R0[8]), p = mbd__lanes3(p0[0], p0[1], p0[2]);
+    const mbd__v4 Jb0 = mbd__load4(Ib->I), Jb1 = mbd__load4(Ib->I + 3), Jb2 = mbd__load3(Ib->I + 6);
+    const mbd__v4 hb = mbd__load3(Ib->h), mass = mbd__bcast(Ib->m);
+    /* J0 = R0 J R0^T: row r of T = R0 J is sum_k R0_rk J_k, row r of T R0^T sum_k T_rk c_k */
+    mbd__v4 J[3];
+    MBD__UNROLL
+    for (int r = 0; r < 3; r++) {
+        const mbd__v4 T = Jb0 * mbd__bcast(R0[3 * r]) + Jb1 * mbd__bcast(R0[3 * r + 1])
+                        + Jb2 * mbd__bcast(R0[3 * r + 2]);
+        J[r] = c0 * MBD__LANE(T, 0) + c1 * MBD__LANE(T, 1) + c2 * MBD__LANE(T, 2);
+    }
+    const mbd__v4 h = c0 * MBD__LANE(hb, 0) + c1 * MBD__LANE(hb, 1) + c2 * MBD__LANE(hb, 2);
+    /* the shift to the origin: - (m p + h) p^T - p h^T + (m |p|^2 + 2 p.h) 1 */
+    const mbd__v4 mph = mass * p + h, pp = p * (mass * p + h + h);
+    const double diag = pp[0] + pp[1] + pp[2];
+    mbd__inertia4 I4;
+    MBD__UNROLL
+    for (int r = 0; r < 3; r++) {
+        const mbd__v4 er = { r == 0, r == 1, r == 2, 0.0 };
+        J[r] += er * mbd__bcast(diag) - mbd__bcast(mph[r]) * p - mbd__bcast(p[r]) * h;
+        mbd__store4(I4.J[r], J[r]);
+    }
+    const mbd__v4 h0 = mph;   /* R0 h + m p */
+    mbd__store4(I4.h, h0);
+    I4.m = Ib->m;
+    mbd_inertia *Ic = &w->Ic[i];
+    mbd__store4(Ic->I, J[0]);
+    mbd__store4(Ic->I + 3, J[1]);
+    mbd__store3(Ic->I + 6, J[2]);
+    mbd__store3(Ic->h, h0);
+    Ic->m = Ib->m;
+    const double *v = w->v[i], *a = w->a[i];
+    /* v, a are 8 wide: four-wide loads (the spare lanes are never read) */
+    const mbd__v4 vw = mbd__load4(v), vu = mbd__load4(v + 3);
+    mbd__body_wrench4(w->f[i], &I4, vw, vu, mbd__load4(a), mbd__load4(a + 3));
+    /* body_B: n, beta = I v; Ms row r = K_r + (K^T)_r - u_r h - h_r u + 2 (u.h) e_r with
+       K = [w] J: its rows from J's rows, its columns w x J_c (J symmetric) */
+    double *B = w->B[i];
+    const mbd__v4 n = J[0] * MBD__LANE(vw, 0) + J[1] * MBD__LANE(vw, 1)
+                    + J[2] * MBD__LANE(vw, 2) + MBD__CROSS4(h0, vu);
+    const mbd__v4 beta = mass * vu - MBD__CROSS4(h0, vw);
+    const mbd__v4 uhv = vu * h0;
+    const double uh = 2.0 * (uhv[0] + uhv[1] + uhv[2]);
+    const mbd__v4 K0 = J[2] * MBD__LANE(vw, 1) - J[1] * MBD__LANE(vw, 2);
+    const mbd__v4 K1 = J[0] * MBD__LANE(vw, 2) - J[2] * MBD__LANE(vw, 0);
+    const mbd__v4 K2 = J[1] * MBD__LANE(vw, 0) - J[0] * MBD__LANE(vw, 1);
+    const mbd__v4 Kr[3] = { K0, K1, K2 };
+    MBD__UNROLL
+    for (int r = 0; r < 3; r++) {
+        const mbd__v4 er = { r == 0, r == 1, r == 2, 0.0 };
+        const mbd__v4 Ms = Kr[r] + MBD__CROSS4(vw, J[r]) - mbd__bcast(vu[r]) * h0
+                         - mbd__bcast(h0[r]) * vu + er * mbd__bcast(uh);
+        mbd__store4(B + 3 * r, Ms);   /* lane 3 overwritten by the next store */
+    }
+    mbd__store4(B + 9, n);
+    mbd__store3(B + 12, beta);
+}
+#endif
+
+MBD__INLINE int forward_impl(const int ks, const int far, const mbd_model *m, mbd_data *d,
+                             struct mbd__deriv_ws *w, const double *q, const double *qd,
+                             const double *qdd, int want_psi)
+{
+    (void)ks, (void)far;
     static const double rest[6] = { 0 };
     const double grav[6] = { 0, 0, 0, -m->gravity[0], -m->gravity[1], -m->gravity[2] };
     if (!qd)
@@ -250,16 +416,27 @@ MBD__INLINE int forward_impl(const int ks, const int far, const mbd_model *m, mb
     mbd__update_transforms(m, d, q);
     mbd__update_poses(m, d);
     const int cs = w->cstride;
-    double *chiQ = w->colq, *psiQ = w->colq + 6 * (size_t)cs;
-    double *phiD = w->cold, *SD = w->cold + 6 * (size_t)cs;
+    double *SD = w->cold + 6 * (size_t)cs;
     for (int i = 0; i < m->nbody; i++) {
         const mbd_body *b = &m->body[i];
         const int p = b->parent;
         const double *vp = p < 0 ? rest : w->v[p], *ap = p < 0 ? grav : w->a[p];
         const double *R0 = d->R0[i], *p0 = d->p0[i];
-        double vc[6], ac[6], t[6];
-        memcpy(vc, vp, sizeof vc);
-        memcpy(ac, ap, sizeof ac);
+        double *vc = w->v[i], *ac = w->a[i], t[6];
+        /* the chain of DOFs: S_j moves with the frame before it (v^-, a^-), so dS_j/dt =
+           v^- x S_j = psi_j, chi_j = a^- x S_j + v^- x psi_j, phi_j = 2 psi_j. Known
+           zeros mark the DOFs that need less (still): psi = phi = 0 while a root's frame
+           has not moved (v^- = 0), and chi = 0 too for a translation while it has not
+           turned (v^-, a^- without angular part: a root's first translations) */
+        int v_zero = p < 0, w_zero = p < 0;
+        memcpy(vc, vp, 6 * sizeof *vc);
+        memcpy(ac, ap, 6 * sizeof *ac);
+#if defined(MBD__HAVE_AVX2_SET)
+        if (ks == MBD__KERNELS_AVX2 && b->type != MBD_JOINT_FREE) {
+            chain_motion4(w, d, b, R0, p0, qd, qdd, want_psi, v_zero, w_zero, vc, ac);
+            goto body_terms;
+        }
+#endif
         /* S in world axes about the world origin: [R0 s_w; p0 x (R0 s_w) + R0 s_v] */
         for (int k = 0; k < b->nv; k++) {
             const double *s = d->S + 6 * (b->vadr + k);
@@ -271,21 +448,17 @@ MBD__INLINE int forward_impl(const int ks, const int far, const mbd_model *m, mb
             if (want_psi)
                 store_column(SD, cs, b->vadr + k, S, 6);
         }
-        /* the chain of DOFs: S_j moves with the frame before it (v^-, a^-), so dS_j/dt =
-           v^- x S_j = psi_j, chi_j = a^- x S_j + v^- x psi_j, phi_j = 2 psi_j. Exact zeros
-           mark the DOFs that need less: psi = phi = 0 when v^- = 0, and chi = 0 too when
-           S_j and a^- have no angular part (a root's translations) */
         const int nchain = b->type == MBD_JOINT_FREE ? 3 : b->nv;
         for (int k = 0; k < nchain; k++) {
             const int j = b->vadr + k;
             const double *S = w->S + 6 * j;
+            const int s_turns = !is_zero3(d->S + 6 * j);
             double ps[6] = { 0 };
-            const int v_zero = is_zero3(vc) && is_zero3(vc + 3);
-            if (!v_zero)
+            if (!v_zero && !(w_zero && !s_turns))
                 mbd__cross_motion(ps, vc, S);
             if (want_psi) {
-                double chi[6] = { 0 };
-                const int still = v_zero ? 1 + (is_zero3(S) && is_zero3(ac)) : 0;
+                double chi[6] = { 0 }, phi[6];
+                const int still = w_zero && !s_turns ? 2 : v_zero;
                 w->still[j] = (unsigned char)still;
                 if (still < 2)
                     mbd__cross_motion(chi, ac, S);
@@ -295,17 +468,18 @@ MBD__INLINE int forward_impl(const int ks, const int far, const mbd_model *m, mb
                     for (int r = 0; r < 6; r++)
                         chi[r] += t[r];
                 }
-                store_column(chiQ, cs, j, chi, 6);
-                store_column(psiQ, cs, j, ps, 3);
                 MBD__UNROLL
                 for (int r = 0; r < 6; r++)
-                    phiD[(size_t)r * cs + j] = 2.0 * ps[r];
+                    phi[r] = 2.0 * ps[r];
+                store_motion(w, j, chi, ps, phi);
             }
             MBD__UNROLL
             for (int r = 0; r < 6; r++) {
                 ac[r] += S[r] * qdd[j] + ps[r] * qd[j];
                 vc[r] += S[r] * qd[j];
             }
+            v_zero = v_zero && qd[j] == 0.0;
+            w_zero = w_zero && !s_turns;
         }
         if (b->type == MBD_JOINT_FREE) {
             /* body-fixed rotation axes: dS/dt = v x S, so a = a^t + S wd + v^t x (v - v^t),
@@ -313,7 +487,6 @@ MBD__INLINE int forward_impl(const int ks, const int far, const mbd_model *m, mb
             double vt[6], at[6], wr[6];
             memcpy(vt, vc, sizeof vt);
             memcpy(at, ac, sizeof at);
-            MBD__UNROLL
             for (int k = 3; k < 6; k++) {
                 const int j = b->vadr + k;
                 const double *S = w->S + 6 * j;
@@ -337,7 +510,6 @@ MBD__INLINE int forward_impl(const int ks, const int far, const mbd_model *m, mb
                 MBD__UNROLL
                 for (int r = 0; r < 6; r++)
                     vs[r] = vt[r] + vc[r];
-                MBD__UNROLL
                 for (int k = 3; k < 6; k++) {
                     const int j = b->vadr + k;
                     const double *S = w->S + 6 * j;
@@ -350,16 +522,21 @@ MBD__INLINE int forward_impl(const int ks, const int far, const mbd_model *m, mb
                     for (int r = 0; r < 6; r++)
                         chi[r] += t[r];
                     mbd__cross_motion(phi, vs, S);
-                    store_column(chiQ, cs, j, chi, 6);
-                    store_column(psiQ, cs, j, ps, 3);
-                    store_column(phiD, cs, j, phi, 6);
+                    store_motion(w, j, chi, ps, phi);
                 }
             }
         }
-        memcpy(w->v[i], vc, sizeof vc);
-        memcpy(w->a[i], ac, sizeof ac);
+#if defined(MBD__HAVE_AVX2_SET)
+    body_terms:
+#endif
         if (!want_psi)
             continue;   /* the regressor needs only the motion */
+#if defined(MBD__HAVE_AVX2_SET)
+        if (ks == MBD__KERNELS_AVX2) {
+            body_terms4(w, i, R0, p0, &m->inertia[i]);
+            continue;
+        }
+#endif
         world_inertia(&w->Ic[i], R0, p0, &m->inertia[i]);
         mbd__body_wrench(w->f[i], &w->Ic[i], vc, ac);
         body_B(w->B[i], &w->Ic[i], vc);
@@ -482,20 +659,75 @@ static int check_inputs(const mbd_model *m, mbd_data *d, const double *q, const 
  * (plain additions in world axes); then its DOFs' row operands Ic S, (Bc^T S)_w, Lc^T S
  * and G = S x* F + Bc psi + Ic chi - Lc S, H = Bc S + Ic phi, which are also the columns
  * of the base wrench's derivatives. */
-MBD__INLINE int backward_impl(const int ks, const int far, const mbd_model *m,
-                               struct mbd__deriv_ws *w)
+#if defined(MBD__HAVE_AVX2_SET)
+/* body i's DOFs' row operands in vector registers (AVX2 set): the same as the scalar loop
+ * in backward_impl */
+MBD__INLINE void body_rows4(struct mbd__deriv_ws *w, const mbd_body *b, const double *F,
+                            const double *B, const mbd_inertia *I)
 {
-    (void)ks, (void)far;   /* the same scalar code in every copy */
+    const mbd__v4 J0 = mbd__load4(I->I), J1 = mbd__load4(I->I + 3), J2 = mbd__load3(I->I + 6);
+    const mbd__v4 h = mbd__load3(I->h), mass = mbd__bcast(I->m);
+    const mbd__v4 M0 = mbd__load4(B), M1 = mbd__load4(B + 3), M2 = mbd__load4(B + 6);
+    const mbd__v4 n = mbd__load4(B + 9), beta2 = mbd__load4(B + 12) * 2.0;
+    const mbd__v4 Fw = mbd__load4(F), Fv = mbd__load3(F + 3);
+    /* I x = [J x_w + h x x_v; m x_v - h x x_w]; Ms x for the symmetric Ms */
+#define IX_W(xw, xv) (J0 * MBD__LANE(xw, 0) + J1 * MBD__LANE(xw, 1) + J2 * MBD__LANE(xw, 2) \
+                      + MBD__CROSS4(h, xv))
+#define IX_V(xw, xv) (mass * (xv) - MBD__CROSS4(h, xw))
+#define MS_X(x) (M0 * MBD__LANE(x, 0) + M1 * MBD__LANE(x, 1) + M2 * MBD__LANE(x, 2))
+    for (int k = 0; k < b->nv; k++) {
+        const int j = b->vadr + k;
+        const double *S = w->S + 6 * j, *mo = w->mot + 20 * (size_t)j;
+        double *R = w->rowR + 16 * j, *G = w->GH + 12 * j;
+        const mbd__v4 Sw = mbd__load4(S), Sv = mbd__load3(S + 3);
+        const mbd__v4 MSw = MS_X(Sw), nSw = MBD__CROSS4(n, Sw);
+        mbd__v4 Gw = MBD__CROSS4(Sw, Fw) + MBD__CROSS4(Sv, Fv), Gv = MBD__CROSS4(Sw, Fv);
+        mbd__v4 Hw = MSw - nSw, Hv = MBD__CROSS4(Sw, beta2);
+        const int still = w->still[j];
+        if (still < 2) {
+            const mbd__v4 cw = mbd__load4(mo), cv = mbd__load4(mo + 4);
+            Gw += IX_W(cw, cv);
+            Gv += IX_V(cw, cv);
+        }
+        if (!still) {
+            const mbd__v4 pw = mbd__load4(mo + 8), fw = mbd__load4(mo + 12);
+            const mbd__v4 fv = mbd__load4(mo + 16);
+            Gw += MS_X(pw) - MBD__CROSS4(n, pw);
+            Gv += MBD__CROSS4(pw, beta2);
+            Hw += IX_W(fw, fv);
+            Hv += IX_V(fw, fv);
+        }
+        mbd__store4(R, IX_W(Sw, Sv));
+        mbd__store4(R + 3, IX_V(Sw, Sv));
+        mbd__store4(R + 6, MSw + nSw + MBD__CROSS4(beta2, Sv));
+        mbd__store4(G, Gw);
+        mbd__store4(G + 3, Gv);
+        mbd__store4(G + 6, Hw);
+        mbd__store3(G + 9, Hv);
+    }
+#undef IX_W
+#undef IX_V
+#undef MS_X
+}
+#endif
+
+MBD__INLINE int backward_impl(const int ks, const int far, const mbd_model *m,
+                              struct mbd__deriv_ws *w)
+{
+    (void)ks, (void)far;
     const int use_L = w->has_world_loads;
-    const size_t cs = (size_t)w->cstride;
-    const double *chiQ = w->colq, *psiQ = w->colq + 6 * cs, *phiD = w->cold;
     for (int i = m->nbody - 1; i >= 0; i--) {
         const mbd_body *b = &m->body[i];
         const double *F = w->f[i], *B = w->B[i], *L = w->L[i];
         const mbd_inertia *I = &w->Ic[i];
+#if defined(MBD__HAVE_AVX2_SET)
+        if (ks == MBD__KERNELS_AVX2)
+            body_rows4(w, b, F, B, I);
+        else
+#endif
         for (int k = 0; k < b->nv; k++) {
             const int j = b->vadr + k;
-            const double *S = w->S + 6 * j;
+            const double *S = w->S + 6 * j, *mo = w->mot + 20 * (size_t)j;
             double *R = w->rowR + 16 * j, *G = w->GH + 12 * j, *H = G + 6, t[6], x[6];
             mbd__inertia_apply(R, I, S);
             Bt_apply(R + 6, B, S);
@@ -504,37 +736,42 @@ MBD__INLINE int backward_impl(const int ks, const int far, const mbd_model *m,
             const int still = w->still[j];
             if (still < 2) {
                 MBD__UNROLL
-                for (int r = 0; r < 6; r++)
-                    x[r] = chiQ[r * cs + j];
+                for (int r = 0; r < 3; r++) {
+                    x[r] = mo[r];
+                    x[3 + r] = mo[4 + r];
+                }
                 mbd__inertia_apply(t, I, x);
                 MBD__UNROLL
                 for (int r = 0; r < 6; r++)
                     G[r] += t[r];
             }
             if (!still) {
-                MBD__UNROLL
-                for (int r = 0; r < 3; r++)
-                    x[r] = psiQ[r * cs + j];
-                B_apply(t, B, x);
+                B_apply(t, B, mo + 8);
                 MBD__UNROLL
                 for (int r = 0; r < 6; r++)
                     G[r] += t[r];
                 MBD__UNROLL
-                for (int r = 0; r < 6; r++)
-                    x[r] = phiD[r * cs + j];
+                for (int r = 0; r < 3; r++) {
+                    x[r] = mo[12 + r];
+                    x[3 + r] = mo[16 + r];
+                }
                 mbd__inertia_apply(t, I, x);
                 MBD__UNROLL
                 for (int r = 0; r < 6; r++)
                     H[r] += t[r];
             }
-            if (use_L) {
+        }
+        if (use_L)
+            for (int k = 0; k < b->nv; k++) {
+                const int j = b->vadr + k;
+                const double *S = w->S + 6 * j;
+                double *R = w->rowR + 16 * j, *G = w->GH + 12 * j, t[6];
                 mat6_vec(t, L, S);
                 MBD__UNROLL
                 for (int r = 0; r < 6; r++)
                     G[r] -= t[r];
                 mat6t_vec(R + 9, L, S);
             }
-        }
         const int p = b->parent;
         if (p < 0)
             continue;
@@ -550,7 +787,7 @@ MBD__INLINE int backward_impl(const int ks, const int far, const mbd_model *m,
             Ip->h[k] += I->h[k];
         Ip->m += I->m;
         MBD__UNROLL
-        for (int k = 0; k < 12; k++)
+        for (int k = 0; k < 15; k++)
             w->B[p][k] += B[k];
         if (use_L)
             MBD__UNROLL

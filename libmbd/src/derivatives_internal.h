@@ -13,7 +13,7 @@ struct mbd__deriv_ws {
                                  body wrench reads one double past each 3-vector) */
     double (*f)[6];           /* body wrench, then the subtree's sum (the joint wrench) */
     mbd_inertia *Ic;          /* world inertia about the world origin, then composite */
-    double (*B)[12];          /* B11 (row-major 3x3) and beta of B(v) (derivatives.c), composite */
+    double (*B)[16];          /* B(v) (derivatives.c: body_B), then composite */
     double (*L)[36];          /* loads' derivative matrices D (row-major 6x6), composite */
     double *S;                /* per DOF, 6 each: the motion subspace in world axes */
     /* The entries' operands (derivatives.c). A DOF's column operands are stored by
@@ -22,6 +22,7 @@ struct mbd__deriv_ws {
        operands are stored by DOF: rowR 16 each (Ic S, (Bc^T S) angular, Lc^T S, a spare),
        GH 12 each (G, H). */
     double *colq, *cold, *rowR, *GH;
+    double *mot;              /* per DOF, 20 each: chi_w, chi_v, psi_w, phi_w, phi_v (four apart) */
     int cstride;              /* >= nv + 3, a multiple of 4; the columns past nv stay zero */
     unsigned char *still;     /* per DOF: 2 psi = chi = phi = 0, 1 psi = phi = 0, 0 neither */
     int *dof_body;            /* per DOF: its body */
