@@ -24,6 +24,7 @@
 #include "models/models.h"
 #include "hdrive/hdrive.h"
 #include "testutil.h"
+#include "internal_access.h"
 
 /* 6th-order central differences: truncation ~ h^6, rounding ~ 1e-16 / h */
 #define H_FD 1e-3
@@ -306,6 +307,148 @@ static void test_arm_and_hdrive(void **state)
     mbd_model_free(m);
 }
 
+/* max |a - b| over n entries, relative to 1 + max |b| */
+static double rel_diff(const double *a, const double *b, size_t n)
+{
+    double d = 0.0, s = 0.0;
+    for (size_t i = 0; i < n; i++) {
+        d = fmax(d, fabs(a[i] - b[i]));
+        s = fmax(s, fabs(b[i]));
+    }
+    return d / (1.0 + s);
+}
+
+/* The derivatives, the base wrench's and forward dynamics' at one random state with
+ * nloads random loads, in one kernel set: out holds 2 nv^2 + 12 nv + 2 nv^2 doubles */
+static void all_derivatives(mbd_model *m, mbd_data *d, int avx2, unsigned seed, int nloads,
+                            double *out)
+{
+    const int nv = mbd_model_nv(m), nq = mbd_model_nq(m);
+    const size_t nn = (size_t)nv * (size_t)nv;
+    double *q = tu_alloc(nq), *qd = tu_alloc(nv ? nv : 1), *qdd = tu_alloc(nv ? nv : 1);
+    mbd_load loads[4];
+    unsigned s = seed;
+    models_random_state(m, &s, q, qd, qdd);
+    random_loads(m, &s, loads, nloads);
+    tu_internal_set_kernels(m, avx2);
+    TU_OK(mbd_inverse_dynamics_derivatives(m, d, q, qd, qdd, loads, nloads, out, out + nn));
+    TU_OK(mbd_base_wrench_derivatives(m, d, q, qd, qdd, loads, nloads, out + 2 * nn,
+                                      out + 2 * nn + 6 * nv));
+    TU_OK(mbd_forward_dynamics_derivatives(m, d, q, qd, qdd, loads, nloads, NULL,
+                                           out + 2 * nn + 12 * nv,
+                                           out + 3 * nn + 12 * nv, NULL));
+    free(q); free(qd); free(qdd);
+}
+
+static void check_sets_agree(mbd_model *m, unsigned seed, int nloads, const char *label)
+{
+    const int nv = mbd_model_nv(m);
+    const size_t n = 4 * (size_t)nv * (size_t)nv + 12 * (size_t)nv;
+    double *a = tu_alloc(n ? n : 1), *p = tu_alloc(n ? n : 1);
+    mbd_data *d = mbd_data_create(m);
+    assert_non_null(d);
+    all_derivatives(m, d, 1, seed, nloads, a);
+    all_derivatives(m, d, 0, seed, nloads, p);
+    /* the inverse-dynamics and base-wrench ones to 1e-12; forward dynamics' through M^-1,
+       which scales the rounding by M's condition */
+    const size_t nid = 2 * (size_t)nv * (size_t)nv + 12 * (size_t)nv;
+    double e = rel_diff(a, p, nid), efd = rel_diff(a + nid, p + nid, n - nid);
+    if (!(e <= 1e-12) || !(efd <= 1e-10))
+        fail_msg("%s: AVX2 and portable derivatives differ by %.3g (forward dynamics %.3g)",
+                 label, e, efd);
+    mbd_data_free(d);
+    free(a); free(p);
+}
+
+/* The AVX2 set's vector passes against the portable scalar ones, on every model kind */
+static void test_kernel_sets_agree(void **state)
+{
+    (void)state;
+    if (!tu_internal_avx2_set_runs())
+        skip();
+    for (int k = 0; k < tu_case_count(); k++) {
+        tu_case c;
+        mbd_model *m;
+        mbd_data *d;
+        tu_case_build(k, &c, &m, &d);
+        mbd_data_free(d);
+        check_sets_agree(m, c.seed ^ 0x51u, (k & 1) ? 4 : 0, c.label);
+        mbd_model *f = with_free_joints(m);
+        check_sets_agree(f, c.seed ^ 0x52u, (k & 1) ? 0 : 4, c.label);
+        mbd_model_free(f);
+        mbd_model_free(m);
+    }
+    mbd_model *m = NULL;
+    TU_OK(models_chain(30, MBD_JOINT_REVOLUTE, &m));
+    check_sets_agree(m, 3u, 0, "chain30");
+    check_sets_agree(m, 4u, 4, "chain30 loads");
+    mbd_model_free(m);
+    hdrive_params p;
+    hdrive_default_params(&p);
+    TU_OK(hdrive_build_model(&p, &m));
+    check_sets_agree(m, 5u, 4, "hdrive");
+    mbd_model_free(m);
+}
+
+/* One path of DOFs (every pair related: no zeroing) against the same chain with a second
+ * root appended (runs that end at the roots, zeros between the two): the chain's block
+ * agrees and the blocks between them vanish */
+static void test_path_and_tree(void **state)
+{
+    (void)state;
+    mbd_model *c = NULL, *t = mbd_model_create();
+    TU_OK(models_chain(9, MBD_JOINT_REVOLUTE, &c));
+    assert_non_null(t);
+    double g[3];
+    mbd_model_gravity(c, g);
+    TU_OK(mbd_model_set_gravity(t, g));
+    const int nb = mbd_model_body_count(c);
+    for (int i = 0; i < nb; i++) {
+        mbd_body_def def;
+        TU_OK(mbd_body_def_get(c, i, &def));
+        TU_OK(mbd_model_add_body(t, &def, NULL));
+    }
+    mbd_body_def extra;
+    TU_OK(mbd_body_def_get(c, nb - 1, &extra));
+    extra.parent = MBD_WORLD;
+    extra.name = "extra";
+    extra.joint_name = "extra";
+    TU_OK(mbd_model_add_body(t, &extra, NULL));
+    TU_OK(mbd_model_finalize(t));
+    const int nv = mbd_model_nv(c), nt = mbd_model_nv(t);
+    assert_int_equal(nt, nv + 1);
+    double *q = tu_alloc(nt), *qd = tu_alloc(nt), *qdd = tu_alloc(nt);
+    double *A = tu_alloc(nv * nv), *B = tu_alloc(nv * nv), *At = tu_alloc(nt * nt),
+           *Bt = tu_alloc(nt * nt);
+    unsigned s = 77u;
+    models_random_state(t, &s, q, qd, qdd);
+    mbd_data *dc = mbd_data_create(c), *dt = mbd_data_create(t);
+    for (int avx2 = 0; avx2 <= tu_internal_avx2_set_runs(); avx2++) {
+        tu_internal_set_kernels(c, avx2);
+        tu_internal_set_kernels(t, avx2);
+        TU_OK(mbd_inverse_dynamics_derivatives(c, dc, q, qd, qdd, NULL, 0, A, B));
+        for (int k = 0; k < nt * nt; k++)
+            At[k] = Bt[k] = NAN;   /* every entry must be written */
+        TU_OK(mbd_inverse_dynamics_derivatives(t, dt, q, qd, qdd, NULL, 0, At, Bt));
+        double e = 0.0;
+        for (int r = 0; r < nt; r++)
+            for (int k = 0; k < nt; k++) {
+                const int in = r < nv && k < nv;
+                const double x = in ? A[r * nv + k] : 0.0, y = in ? B[r * nv + k] : 0.0;
+                if (r == nv && k == nv)
+                    continue;   /* the extra body's own entry */
+                e = fmax(e, fmax(fabs(At[r * nt + k] - x), fabs(Bt[r * nt + k] - y)));
+            }
+        assert_true(isfinite(At[nt * nt - 1]) && isfinite(Bt[nt * nt - 1]));
+        if (!(e <= 1e-12 * (1.0 + tu_max_abs(A, nv * nv) + tu_max_abs(B, nv * nv))))
+            fail_msg("path and tree differ by %.3g (avx2 %d)", e, avx2);
+    }
+    mbd_data_free(dc); mbd_data_free(dt);
+    free(q); free(qd); free(qdd); free(A); free(B); free(At); free(Bt);
+    mbd_model_free(c);
+    mbd_model_free(t);
+}
+
 /* dtau/dqd is linear in qd and vanishes at rest; at rest dtau/dq is the gravity term's
  * derivative alone, which qdd changes only through M(q) */
 static void test_rest_and_errors(void **state)
@@ -336,6 +479,8 @@ int main(void)
         cmocka_unit_test(test_free_joints),
         cmocka_unit_test(test_arm_and_hdrive),
         cmocka_unit_test(test_rest_and_errors),
+        cmocka_unit_test(test_kernel_sets_agree),
+        cmocka_unit_test(test_path_and_tree),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     tu_print_margins();
