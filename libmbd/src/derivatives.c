@@ -18,6 +18,8 @@
 #include "mimic.h"
 #include "mbd_derivatives.h"
 
+enum { NQ = 9, ND = 12 };   /* the column operands' components: colq, cold */
+
 /* ---- workspace ---- */
 
 void mbd__deriv_free(struct mbd__deriv_ws *w)
@@ -53,9 +55,7 @@ struct mbd__deriv_ws *mbd__deriv_workspace(const mbd_model *m, mbd_data *d)
     size_t n = (size_t)(m->nbody ? m->nbody : 1), nv = (size_t)(m->nv ? m->nv : 1);
     struct mbd__deriv_ws *w = mbd__calloc(1, sizeof *w);
     if (w) {
-        /* a run of columns is read four at a time from its first: up to 3 past nv */
-        w->cstride = (m->nv + 3 + 3) / 4 * 4;
-        const size_t cs = (size_t)w->cstride;
+        const size_t ng = (nv + 3) / 4;   /* groups of four DOFs */
         w->v = mbd__calloc(n, sizeof *w->v);
         w->a = mbd__calloc(n, sizeof *w->a);
         w->f = mbd__calloc(n, sizeof *w->f);
@@ -63,8 +63,8 @@ struct mbd__deriv_ws *mbd__deriv_workspace(const mbd_model *m, mbd_data *d)
         w->B = mbd__calloc(n, sizeof *w->B);
         w->L = mbd__calloc(n, sizeof *w->L);
         w->S = mbd__calloc(6 * nv, sizeof *w->S);
-        w->colq = mbd__calloc(9 * cs, sizeof *w->colq);
-        w->cold = mbd__calloc(12 * cs, sizeof *w->cold);
+        w->colq = mbd__calloc(4 * NQ * ng, sizeof *w->colq);
+        w->cold = mbd__calloc(4 * ND * ng, sizeof *w->cold);
         w->rowR = mbd__calloc(16 * nv, sizeof *w->rowR);
         w->GH = mbd__calloc(12 * nv, sizeof *w->GH);
         w->mot = mbd__calloc(20 * nv, sizeof *w->mot);
@@ -234,21 +234,19 @@ static inline int is_zero3(const double x[3])
 
 /* ---- the world-axes forward pass (shared with regressor.c) ---- */
 
-/* Stores DOF j's column operands (one component each, cstride apart) */
-MBD__INLINE void store_column(double *col, int cs, int j, const double *x, int n)
+/* DOF j's slot of component 0 in a column block of nc components (derivatives_internal.h) */
+MBD__INLINE size_t column_at(int nc, int j)
 {
-    MBD__UNROLL
-    for (int r = 0; r < n; r++)
-        col[(size_t)r * cs + j] = x[r];
+    return 4 * (size_t)nc * (size_t)(j >> 2) + (size_t)(j & 3);
 }
 
 /* DOF j's motion terms: in mot (20 each: chi_w, chi_v, psi_w, phi_w, phi_v, four apart)
- * for the backward pass, and by component (colq, cold) for the entries */
+ * for the backward pass, and as column operands (colq, cold) for the entries */
 MBD__INLINE void store_motion(struct mbd__deriv_ws *w, int j, const double chi[6],
                               const double psi[6], const double phi[6])
 {
-    const int cs = w->cstride;
     double *mo = w->mot + 20 * (size_t)j;
+    double *cq = w->colq + column_at(NQ, j), *cd = w->cold + column_at(ND, j);
     MBD__UNROLL
     for (int r = 0; r < 3; r++) {
         mo[r] = chi[r];
@@ -256,10 +254,12 @@ MBD__INLINE void store_motion(struct mbd__deriv_ws *w, int j, const double chi[6
         mo[8 + r] = psi[r];
         mo[12 + r] = phi[r];
         mo[16 + r] = phi[3 + r];
+        cq[4 * r] = chi[r];
+        cq[4 * (3 + r)] = chi[3 + r];
+        cq[4 * (6 + r)] = psi[r];
+        cd[4 * r] = phi[r];
+        cd[4 * (3 + r)] = phi[3 + r];
     }
-    store_column(w->colq, cs, j, chi, 6);
-    store_column(w->colq + 6 * (size_t)cs, cs, j, psi, 3);
-    store_column(w->cold, cs, j, phi, 6);
 }
 
 #if defined(MBD__HAVE_AVX2_SET)
@@ -270,8 +270,6 @@ MBD__INLINE void chain_motion4(struct mbd__deriv_ws *w, const mbd_data *d, const
                                const double *qdd, int want_psi, int v_zero, int w_zero,
                                double v[8], double a[8])
 {
-    const int cs = w->cstride;
-    double *SD = w->cold + 6 * (size_t)cs;
     const mbd__v4 c0 = mbd__lanes3(R0[0], R0[3], R0[6]), c1 = mbd__lanes3(R0[1], R0[4], R0[7]);
     const mbd__v4 c2 = mbd__lanes3(R0[2], R0[5], R0[8]), p = mbd__lanes3(p0[0], p0[1], p0[2]);
     mbd__v4 vw = mbd__load4(v), vu = mbd__load4(v + 3), aw = mbd__load4(a), au = mbd__load4(a + 3);
@@ -310,16 +308,16 @@ MBD__INLINE void chain_motion4(struct mbd__deriv_ws *w, const mbd_data *d, const
             mbd__store4(mo + 8, pw);
             mbd__store4(mo + 12, fw);
             mbd__store4(mo + 16, fv);
-            double *cq = w->colq + j, *cd = w->cold + j;
+            double *cq = w->colq + column_at(NQ, j), *cd = w->cold + column_at(ND, j);
             MBD__UNROLL
             for (int r = 0; r < 3; r++) {
-                cq[r * cs] = cw[r];
-                cq[(3 + r) * cs] = cv[r];
-                cq[(6 + r) * cs] = pw[r];
-                cd[r * cs] = fw[r];
-                cd[(3 + r) * cs] = fv[r];
-                SD[r * cs + j] = Sw[r];
-                SD[(3 + r) * cs + j] = Sv[r];
+                cq[4 * r] = cw[r];
+                cq[4 * (3 + r)] = cv[r];
+                cq[4 * (6 + r)] = pw[r];
+                cd[4 * r] = fw[r];
+                cd[4 * (3 + r)] = fv[r];
+                cd[4 * (6 + r)] = Sw[r];
+                cd[4 * (9 + r)] = Sv[r];
             }
         }
         const mbd__v4 x = mbd__bcast(qd[j]), y = mbd__bcast(qdd[j]);
@@ -415,8 +413,6 @@ MBD__INLINE int forward_impl(const int ks, const int far, const mbd_model *m, mb
         qdd = d->zero_rates;
     mbd__update_transforms(m, d, q);
     mbd__update_poses(m, d);
-    const int cs = w->cstride;
-    double *SD = w->cold + 6 * (size_t)cs;
     for (int i = 0; i < m->nbody; i++) {
         const mbd_body *b = &m->body[i];
         const int p = b->parent;
@@ -445,8 +441,12 @@ MBD__INLINE int forward_impl(const int ks, const int far, const mbd_model *m, mb
             mbd__mat3_vec(t, R0, s + 3);
             mbd__cross3(S + 3, p0, S);
             S[3] += t[0]; S[4] += t[1]; S[5] += t[2];
-            if (want_psi)
-                store_column(SD, cs, b->vadr + k, S, 6);
+            if (want_psi) {
+                double *cd = w->cold + column_at(ND, b->vadr + k);
+                MBD__UNROLL
+                for (int r = 0; r < 6; r++)
+                    cd[4 * (6 + r)] = S[r];
+            }
         }
         const int nchain = b->type == MBD_JOINT_FREE ? 3 : b->nv;
         for (int k = 0; k < nchain; k++) {
@@ -820,28 +820,11 @@ static void derivative_passes(const mbd_model *m, mbd_data *d, struct mbd__deriv
  * the root in runs of consecutive DOFs, whose column operands are four-wide loads: the
  * first kind fills runs of row k, the second runs of column k. */
 
-#if defined(MBD__HAVE_AVX2_SET)
-/* p[0..n) = lanes 0..n-1 of x (n >= 4: all four) */
-MBD__INLINE void store_lanes(double *p, mbd__v4 x, int n)
-{
-    if (n >= 4) {
-        mbd__store4(p, x);
-        return;
-    }
-    p[0] = x[0];
-    if (n > 1)
-        p[1] = x[1];
-    if (n > 2)
-        p[2] = x[2];
-}
-#endif
-
-/* row k's entries in the columns lo..hi, which move S_k */
+/* row k's entries in the columns lo..hi, which move S_k: group by group, the lanes of a
+ * group outside lo..hi computed and not stored */
 MBD__INLINE void lower_run(const int ks, const int use_L, const struct mbd__deriv_ws *w,
                            const double *R, int lo, int hi, double *rq, double *rqd)
 {
-    const size_t cs = (size_t)w->cstride;
-    const double *Q = w->colq, *D = w->cold;
 #if defined(MBD__HAVE_AVX2_SET)
     if (ks == MBD__KERNELS_AVX2) {
         mbd__v4 r[15];
@@ -852,37 +835,50 @@ MBD__INLINE void lower_run(const int ks, const int use_L, const struct mbd__deri
             MBD__UNROLL
             for (int c = 9; c < 15; c++)
                 r[c] = mbd__bcast(R[c]);
-        for (int j = lo; j <= hi; j += 4) {
-            mbd__v4 x = r[0] * mbd__load4(Q + j), y = r[0] * mbd__load4(D + j);
+        for (int g = lo >> 2; g <= hi >> 2; g++) {
+            const double *Q = w->colq + 4 * NQ * (size_t)g, *D = w->cold + 4 * ND * (size_t)g;
+            mbd__v4 x = r[0] * mbd__load4(Q), y = r[0] * mbd__load4(D);
             MBD__UNROLL
             for (int c = 1; c < 9; c++) {
-                x += r[c] * mbd__load4(Q + c * cs + j);
-                y += r[c] * mbd__load4(D + c * cs + j);
+                x += r[c] * mbd__load4(Q + 4 * c);
+                y += r[c] * mbd__load4(D + 4 * c);
             }
             if (use_L)
                 MBD__UNROLL
                 for (int c = 0; c < 6; c++)
-                    x -= r[9 + c] * mbd__load4(D + (6 + c) * cs + j);
-            if (rq)
-                store_lanes(rq + j, x, hi - j + 1);
-            if (rqd)
-                store_lanes(rqd + j, y, hi - j + 1);
+                    x -= r[9 + c] * mbd__load4(D + 4 * (6 + c));
+            const int j0 = 4 * g, a = lo > j0 ? lo - j0 : 0, b = hi < j0 + 3 ? hi - j0 : 3;
+            if (a == 0 && b == 3 && rq && rqd) {
+                mbd__store4(rq + j0, x);
+                mbd__store4(rqd + j0, y);
+                continue;
+            }
+            MBD__UNROLL
+            for (int l = 0; l < 4; l++)
+                if (l >= a && l <= b) {
+                    if (rq)
+                        rq[j0 + l] = x[l];
+                    if (rqd)
+                        rqd[j0 + l] = y[l];
+                }
         }
         return;
     }
 #endif
     (void)ks;
     for (int j = lo; j <= hi; j++) {
-        double x = R[0] * Q[j], y = R[0] * D[j];
+        const double *Q = w->colq + column_at(NQ, j);
+        const double *D = w->cold + column_at(ND, j);
+        double x = R[0] * Q[0], y = R[0] * D[0];
         MBD__UNROLL
         for (int c = 1; c < 9; c++) {
-            x += R[c] * Q[c * cs + j];
-            y += R[c] * D[c * cs + j];
+            x += R[c] * Q[4 * c];
+            y += R[c] * D[4 * c];
         }
         if (use_L)
             MBD__UNROLL
             for (int c = 0; c < 6; c++)
-                x -= R[9 + c] * D[(6 + c) * cs + j];
+                x -= R[9 + c] * D[4 * (6 + c)];
         if (rq)
             rq[j] = x;
         if (rqd)
@@ -894,8 +890,6 @@ MBD__INLINE void lower_run(const int ks, const int use_L, const struct mbd__deri
 MBD__INLINE void upper_run(const int ks, const struct mbd__deriv_ws *w, const double *G,
                            int lo, int hi, int nv, int k, double *dq, double *dqd)
 {
-    const size_t cs = (size_t)w->cstride;
-    const double *Sc = w->cold + 6 * cs;
 #if defined(MBD__HAVE_AVX2_SET)
     if (ks == MBD__KERNELS_AVX2) {
         mbd__v4 g[6], h[6];
@@ -904,20 +898,21 @@ MBD__INLINE void upper_run(const int ks, const struct mbd__deriv_ws *w, const do
             g[c] = mbd__bcast(G[c]);
             h[c] = mbd__bcast(G[6 + c]);
         }
-        for (int j = lo; j <= hi; j += 4) {
-            mbd__v4 s = mbd__load4(Sc + j), x = g[0] * s, y = h[0] * s;
+        for (int gr = lo >> 2; gr <= hi >> 2; gr++) {
+            const double *Sc = w->cold + 4 * ND * (size_t)gr + 4 * 6;
+            mbd__v4 s = mbd__load4(Sc), x = g[0] * s, y = h[0] * s;
             MBD__UNROLL
             for (int c = 1; c < 6; c++) {
-                s = mbd__load4(Sc + c * cs + j);
+                s = mbd__load4(Sc + 4 * c);
                 x += g[c] * s;
                 y += h[c] * s;
             }
-            const int n = hi - j + 1;
-            double *pq = dq ? dq + (size_t)j * nv + k : NULL;
-            double *pqd = dqd ? dqd + (size_t)j * nv + k : NULL;
+            const int j0 = 4 * gr, a = lo > j0 ? lo - j0 : 0, b = hi < j0 + 3 ? hi - j0 : 3;
+            double *pq = dq ? dq + (size_t)j0 * nv + k : NULL;
+            double *pqd = dqd ? dqd + (size_t)j0 * nv + k : NULL;
             MBD__UNROLL
             for (int l = 0; l < 4; l++)
-                if (l < n) {
+                if (l >= a && l <= b) {
                     if (pq)
                         pq[(size_t)l * nv] = x[l];
                     if (pqd)
@@ -929,11 +924,12 @@ MBD__INLINE void upper_run(const int ks, const struct mbd__deriv_ws *w, const do
 #endif
     (void)ks;
     for (int j = lo; j <= hi; j++) {
-        double x = G[0] * Sc[j], y = G[6] * Sc[j];
+        const double *Sc = w->cold + column_at(ND, j) + 4 * 6;
+        double x = G[0] * Sc[0], y = G[6] * Sc[0];
         MBD__UNROLL
         for (int c = 1; c < 6; c++) {
-            x += G[c] * Sc[c * cs + j];
-            y += G[6 + c] * Sc[c * cs + j];
+            x += G[c] * Sc[4 * c];
+            y += G[6 + c] * Sc[4 * c];
         }
         if (dq)
             dq[(size_t)j * nv + k] = x;

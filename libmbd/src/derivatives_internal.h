@@ -16,14 +16,14 @@ struct mbd__deriv_ws {
     double (*B)[16];          /* B(v) (derivatives.c: body_B), then composite */
     double (*L)[36];          /* loads' derivative matrices D (row-major 6x6), composite */
     double *S;                /* per DOF, 6 each: the motion subspace in world axes */
-    /* The entries' operands (derivatives.c). A DOF's column operands are stored by
-       component, cstride apart, so that four neighbouring DOFs are one four-wide load:
-       colq rows 0-5 chi, 6-8 psi's angular part; cold rows 0-5 phi, 6-11 S. Its row
-       operands are stored by DOF: rowR 16 each (Ic S, (Bc^T S) angular, Lc^T S, a spare),
-       GH 12 each (G, H). */
+    /* The entries' operands (derivatives.c). A DOF's column operands are stored in groups
+       of four DOFs, component by component (DOF j's component c at group j / 4, slot
+       4 c + j % 4), so that one component of four neighbouring DOFs is one four-wide load:
+       colq 9 components (chi, psi's angular part), cold 12 (phi, S); the slots past nv
+       stay zero. Its row operands are stored by DOF: rowR 16 each (Ic S, (Bc^T S)
+       angular, Lc^T S, a spare), GH 12 each (G, H). */
     double *colq, *cold, *rowR, *GH;
     double *mot;              /* per DOF, 20 each: chi_w, chi_v, psi_w, phi_w, phi_v (four apart) */
-    int cstride;              /* >= nv + 3, a multiple of 4; the columns past nv stay zero */
     unsigned char *still;     /* per DOF: 2 psi = chi = phi = 0, 1 psi = phi = 0, 0 neither */
     int *dof_body;            /* per DOF: its body */
     int *rot_first;           /* per DOF: first DOF of its free joint's turns, or -1 */
