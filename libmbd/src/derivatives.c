@@ -35,6 +35,8 @@ void mbd__deriv_free(struct mbd__deriv_ws *w)
     mbd__free(w->S);
     mbd__free(w->colq);
     mbd__free(w->cold);
+    mbd__free(w->colg);
+    mbd__free(w->subtree_last);
     mbd__free(w->rowR);
     mbd__free(w->GH);
     mbd__free(w->mot);
@@ -65,6 +67,8 @@ struct mbd__deriv_ws *mbd__deriv_workspace(const mbd_model *m, mbd_data *d)
         w->S = mbd__calloc(6 * nv, sizeof *w->S);
         w->colq = mbd__calloc(4 * NQ * ng, sizeof *w->colq);
         w->cold = mbd__calloc(4 * ND * ng, sizeof *w->cold);
+        w->colg = mbd__calloc(4 * ND * ng, sizeof *w->colg);
+        w->subtree_last = mbd__calloc(nv, sizeof *w->subtree_last);
         w->rowR = mbd__calloc(16 * nv, sizeof *w->rowR);
         w->GH = mbd__calloc(12 * nv, sizeof *w->GH);
         w->mot = mbd__calloc(20 * nv, sizeof *w->mot);
@@ -77,7 +81,7 @@ struct mbd__deriv_ws *mbd__deriv_workspace(const mbd_model *m, mbd_data *d)
         w->scratch = mbd__calloc(nv, sizeof *w->scratch);
     }
     if (!w || !w->v || !w->a || !w->f || !w->Ic || !w->B || !w->L || !w->S || !w->colq ||
-        !w->cold || !w->rowR || !w->GH || !w->mot || !w->still || !w->dof_body || !w->rot_first ||
+        !w->cold || !w->colg || !w->subtree_last || !w->rowR || !w->GH || !w->mot || !w->still || !w->dof_body || !w->rot_first ||
         !w->run_start || !w->upper_first || !w->lower_last || !w->scratch) {
         mbd__deriv_free(w);
         mbd__fail(MBD_ERR_NOMEM, "derivatives: out of memory for the workspace");
@@ -98,7 +102,20 @@ struct mbd__deriv_ws *mbd__deriv_workspace(const mbd_model *m, mbd_data *d)
         w->run_start[j] = j > 0 && p == j - 1 ? w->run_start[j - 1] : j;
         w->upper_first[j] = r >= 0 ? m->dof_parent[r] : p;
         w->lower_last[j] = r >= 0 ? r + 2 : j;
+        w->subtree_last[j] = j;
+        w->scratch[j] = 1.0;   /* the subtree's size, while the workspace is new */
     }
+    for (int j = m->nv - 1; j >= 0; j--) {
+        const int p = m->dof_parent[j];
+        if (p >= 0) {
+            if (w->subtree_last[j] > w->subtree_last[p])
+                w->subtree_last[p] = w->subtree_last[j];
+            w->scratch[p] += w->scratch[j];
+        }
+    }
+    w->dof_dfs = 1;
+    for (int j = 0; j < m->nv; j++)
+        w->dof_dfs &= w->subtree_last[j] - j + 1 == (int)w->scratch[j];
     d->deriv = w;
     return w;
 }
@@ -704,6 +721,14 @@ MBD__INLINE void body_rows4(struct mbd__deriv_ws *w, const mbd_body *b, const do
         mbd__store4(G + 3, Gv);
         mbd__store4(G + 6, Hw);
         mbd__store3(G + 9, Hv);
+        double *cg = w->colg + column_at(ND, j);
+        MBD__UNROLL
+        for (int r = 0; r < 3; r++) {
+            cg[4 * r] = Gw[r];
+            cg[4 * (3 + r)] = Gv[r];
+            cg[4 * (6 + r)] = Hw[r];
+            cg[4 * (9 + r)] = Hv[r];
+        }
     }
 #undef IX_W
 #undef IX_V
@@ -772,6 +797,16 @@ MBD__INLINE int backward_impl(const int ks, const int far, const mbd_model *m,
                     G[r] -= t[r];
                 mat6t_vec(R + 9, L, S);
             }
+#if defined(MBD__HAVE_AVX2_SET)
+        if (ks != MBD__KERNELS_AVX2 || use_L)
+#endif
+            for (int k = 0; k < b->nv; k++) {   /* G, H as column operands too */
+                const int j = b->vadr + k;
+                double *cg = w->colg + column_at(ND, j);
+                MBD__UNROLL
+                for (int r = 0; r < 12; r++)
+                    cg[4 * r] = w->GH[12 * j + r];
+            }
         const int p = b->parent;
         if (p < 0)
             continue;
@@ -820,10 +855,61 @@ static void derivative_passes(const mbd_model *m, mbd_data *d, struct mbd__deriv
  * the root in runs of consecutive DOFs, whose column operands are four-wide loads: the
  * first kind fills runs of row k, the second runs of column k. */
 
+/* The finiteness of the entries written, summed as they are: x - x is +0 for a finite x
+ * and NaN otherwise */
+typedef struct finite_sum {
+    double s;
+#if defined(MBD__HAVE_AVX2_SET)
+    mbd__v4 v;
+#endif
+} finite_sum;
+
+#if defined(MBD__HAVE_AVX2_SET)
+/* lanes a..b of x and y into p[0..3], q[0..3] (either NULL: not stored) */
+MBD__INLINE void store_lanes(double *p, double *q, mbd__v4 x, mbd__v4 y, int a, int b,
+                             finite_sum *fin)
+{
+    if (a == 0 && b == 3 && p && q) {
+        mbd__store4(p, x);
+        mbd__store4(q, y);
+        fin->v += (x - x) + (y - y);
+        return;
+    }
+    MBD__UNROLL
+    for (int l = 0; l < 4; l++)
+        if (l >= a && l <= b) {
+            if (p) {
+                p[l] = x[l];
+                fin->s += x[l] - x[l];
+            }
+            if (q) {
+                q[l] = y[l];
+                fin->s += y[l] - y[l];
+            }
+        }
+}
+#endif
+
+/* GROUP(g, a, b) for the groups of four DOFs that hold lo..hi, with a..b the lanes of
+ * group g in lo..hi: the first and the last group apart, the ones between whole */
+#define GROUPS(GROUP)                                                                           \
+    do {                                                                                        \
+        const int g0_ = lo >> 2, g1_ = hi >> 2;                                                 \
+        if (g0_ == g1_) {                                                                       \
+            GROUP(g0_, lo & 3, hi & 3);                                                         \
+            break;                                                                              \
+        }                                                                                       \
+        GROUP(g0_, lo & 3, 3);                                                                  \
+        for (int g_ = g0_ + 1; g_ < g1_; g_++)                                                  \
+            GROUP(g_, 0, 3);                                                                    \
+        GROUP(g1_, 0, hi & 3);                                                                  \
+    } while (0)
+
 /* row k's entries in the columns lo..hi, which move S_k: group by group, the lanes of a
  * group outside lo..hi computed and not stored */
 MBD__INLINE void lower_run(const int ks, const int use_L, const struct mbd__deriv_ws *w,
-                           const double *R, int lo, int hi, double *rq, double *rqd)
+                           const double *R, int lo, int hi, double *rq, double *rqd,
+                           finite_sum *fin)
 {
 #if defined(MBD__HAVE_AVX2_SET)
     if (ks == MBD__KERNELS_AVX2) {
@@ -835,40 +921,29 @@ MBD__INLINE void lower_run(const int ks, const int use_L, const struct mbd__deri
             MBD__UNROLL
             for (int c = 9; c < 15; c++)
                 r[c] = mbd__bcast(R[c]);
-        for (int g = lo >> 2; g <= hi >> 2; g++) {
-            const double *Q = w->colq + 4 * NQ * (size_t)g, *D = w->cold + 4 * ND * (size_t)g;
-            mbd__v4 x = r[0] * mbd__load4(Q), y = r[0] * mbd__load4(D);
-            MBD__UNROLL
-            for (int c = 1; c < 9; c++) {
-                x += r[c] * mbd__load4(Q + 4 * c);
-                y += r[c] * mbd__load4(D + 4 * c);
-            }
-            if (use_L)
-                MBD__UNROLL
-                for (int c = 0; c < 6; c++)
-                    x -= r[9 + c] * mbd__load4(D + 4 * (6 + c));
-            const int j0 = 4 * g, a = lo > j0 ? lo - j0 : 0, b = hi < j0 + 3 ? hi - j0 : 3;
-            if (a == 0 && b == 3 && rq && rqd) {
-                mbd__store4(rq + j0, x);
-                mbd__store4(rqd + j0, y);
-                continue;
-            }
-            MBD__UNROLL
-            for (int l = 0; l < 4; l++)
-                if (l >= a && l <= b) {
-                    if (rq)
-                        rq[j0 + l] = x[l];
-                    if (rqd)
-                        rqd[j0 + l] = y[l];
-                }
-        }
+#define LOWER_GROUP(g, a, b)                                                                    \
+        do {                                                                                    \
+            const double *Q = w->colq + 4 * NQ * (size_t)(g), *D = w->cold + 4 * ND * (size_t)(g); \
+            mbd__v4 x = r[0] * mbd__load4(Q), y = r[0] * mbd__load4(D);                         \
+            MBD__UNROLL                                                                         \
+            for (int c = 1; c < 9; c++) {                                                       \
+                x += r[c] * mbd__load4(Q + 4 * c);                                              \
+                y += r[c] * mbd__load4(D + 4 * c);                                              \
+            }                                                                                   \
+            if (use_L)                                                                          \
+                MBD__UNROLL                                                                     \
+                for (int c = 0; c < 6; c++)                                                     \
+                    x -= r[9 + c] * mbd__load4(D + 4 * (6 + c));                                \
+            store_lanes(rq ? rq + 4 * (g) : NULL, rqd ? rqd + 4 * (g) : NULL, x, y, a, b, fin); \
+        } while (0)
+        GROUPS(LOWER_GROUP);
+#undef LOWER_GROUP
         return;
     }
 #endif
     (void)ks;
     for (int j = lo; j <= hi; j++) {
-        const double *Q = w->colq + column_at(NQ, j);
-        const double *D = w->cold + column_at(ND, j);
+        const double *Q = w->colq + column_at(NQ, j), *D = w->cold + column_at(ND, j);
         double x = R[0] * Q[0], y = R[0] * D[0];
         MBD__UNROLL
         for (int c = 1; c < 9; c++) {
@@ -879,16 +954,69 @@ MBD__INLINE void lower_run(const int ks, const int use_L, const struct mbd__deri
             MBD__UNROLL
             for (int c = 0; c < 6; c++)
                 x -= R[9 + c] * D[4 * (6 + c)];
-        if (rq)
+        if (rq) {
             rq[j] = x;
-        if (rqd)
+            fin->s += x - x;
+        }
+        if (rqd) {
             rqd[j] = y;
+            fin->s += y - y;
+        }
     }
 }
 
-/* column k's entries in the rows lo..hi, ancestors of k that it leaves alone */
+/* row k's entries in the columns lo..hi, descendants of k that leave S_k alone (the DOFs
+ * in depth-first order: a subtree is a range of columns) */
+MBD__INLINE void upper_row(const int ks, const struct mbd__deriv_ws *w, const double *S,
+                           int lo, int hi, double *rq, double *rqd, finite_sum *fin)
+{
+#if defined(MBD__HAVE_AVX2_SET)
+    if (ks == MBD__KERNELS_AVX2) {
+        mbd__v4 s[6];
+        MBD__UNROLL
+        for (int c = 0; c < 6; c++)
+            s[c] = mbd__bcast(S[c]);
+#define UPPER_GROUP(g, a, b)                                                                    \
+        do {                                                                                    \
+            const double *GH = w->colg + 4 * ND * (size_t)(g);                                  \
+            mbd__v4 x = s[0] * mbd__load4(GH), y = s[0] * mbd__load4(GH + 24);                  \
+            MBD__UNROLL                                                                         \
+            for (int c = 1; c < 6; c++) {                                                       \
+                x += s[c] * mbd__load4(GH + 4 * c);                                             \
+                y += s[c] * mbd__load4(GH + 24 + 4 * c);                                        \
+            }                                                                                   \
+            store_lanes(rq ? rq + 4 * (g) : NULL, rqd ? rqd + 4 * (g) : NULL, x, y, a, b, fin); \
+        } while (0)
+        GROUPS(UPPER_GROUP);
+#undef UPPER_GROUP
+        return;
+    }
+#endif
+    (void)ks;
+    for (int j = lo; j <= hi; j++) {
+        const double *GH = w->colg + column_at(ND, j);
+        double x = S[0] * GH[0], y = S[0] * GH[24];
+        MBD__UNROLL
+        for (int c = 1; c < 6; c++) {
+            x += S[c] * GH[4 * c];
+            y += S[c] * GH[24 + 4 * c];
+        }
+        if (rq) {
+            rq[j] = x;
+            fin->s += x - x;
+        }
+        if (rqd) {
+            rqd[j] = y;
+            fin->s += y - y;
+        }
+    }
+}
+
+/* column k's entries in the rows lo..hi, ancestors of k that it leaves alone (any order
+ * of the DOFs) */
 MBD__INLINE void upper_run(const int ks, const struct mbd__deriv_ws *w, const double *G,
-                           int lo, int hi, int nv, int k, double *dq, double *dqd)
+                           int lo, int hi, int nv, int k, double *dq, double *dqd,
+                           finite_sum *fin)
 {
 #if defined(MBD__HAVE_AVX2_SET)
     if (ks == MBD__KERNELS_AVX2) {
@@ -918,6 +1046,7 @@ MBD__INLINE void upper_run(const int ks, const struct mbd__deriv_ws *w, const do
                     if (pqd)
                         pqd[(size_t)l * nv] = y[l];
                 }
+            fin->v += (x - x) + (y - y);   /* lanes not stored are entries' too */
         }
         return;
     }
@@ -935,6 +1064,7 @@ MBD__INLINE void upper_run(const int ks, const struct mbd__deriv_ws *w, const do
             dq[(size_t)j * nv + k] = x;
         if (dqd)
             dqd[(size_t)j * nv + k] = y;
+        fin->s += (x - x) + (y - y);
     }
 }
 
@@ -951,22 +1081,36 @@ MBD__INLINE int fill_impl(const int ks, const int far, const mbd_model *m,
         if (dqd)
             memset(dqd, 0, nn * sizeof *dqd);
     }
+    finite_sum fin;
+    fin.s = 0.0;
+#if defined(MBD__HAVE_AVX2_SET)
+    fin.v = mbd__bcast(0.0);
+#endif
     for (int k = 0; k < nv; k++) {
         const double *R = w->rowR + 16 * k;
         double *rq = dq ? dq + (size_t)k * nv : NULL, *rqd = dqd ? dqd + (size_t)k * nv : NULL;
         for (int hi = w->lower_last[k], lo; hi >= 0; hi = m->dof_parent[lo]) {
             lo = w->run_start[hi];
             if (use_L)
-                lower_run(ks, 1, w, R, lo, hi, rq, rqd);
+                lower_run(ks, 1, w, R, lo, hi, rq, rqd, &fin);
             else
-                lower_run(ks, 0, w, R, lo, hi, rq, rqd);
+                lower_run(ks, 0, w, R, lo, hi, rq, rqd, &fin);
+        }
+        if (w->dof_dfs) {
+            if (w->subtree_last[k] > w->lower_last[k])
+                upper_row(ks, w, w->S + 6 * k, w->lower_last[k] + 1, w->subtree_last[k], rq,
+                          rqd, &fin);
+            continue;
         }
         for (int hi = w->upper_first[k], lo; hi >= 0; hi = m->dof_parent[lo]) {
             lo = w->run_start[hi];
-            upper_run(ks, w, w->GH + 12 * k, lo, hi, nv, k, dq, dqd);
+            upper_run(ks, w, w->GH + 12 * k, lo, hi, nv, k, dq, dqd, &fin);
         }
     }
-    return (!dq || mbd__all_finite(dq, (int)nn)) && (!dqd || mbd__all_finite(dqd, (int)nn));
+#if defined(MBD__HAVE_AVX2_SET)
+    fin.s += (fin.v[0] + fin.v[1]) + (fin.v[2] + fin.v[3]);
+#endif
+    return fin.s == 0.0;
 }
 
 #define FILL_PARAMS const mbd_model *m, const struct mbd__deriv_ws *w, double *dq, double *dqd

@@ -19,10 +19,10 @@ struct mbd__deriv_ws {
     /* The entries' operands (derivatives.c). A DOF's column operands are stored in groups
        of four DOFs, component by component (DOF j's component c at group j / 4, slot
        4 c + j % 4), so that one component of four neighbouring DOFs is one four-wide load:
-       colq 9 components (chi, psi's angular part), cold 12 (phi, S); the slots past nv
-       stay zero. Its row operands are stored by DOF: rowR 16 each (Ic S, (Bc^T S)
+       colq 9 components (chi, psi's angular part), cold 12 (phi, S), colg 12 (G, H); the
+       slots past nv stay zero. Its row operands are stored by DOF: rowR 16 each (Ic S, (Bc^T S)
        angular, Lc^T S, a spare), GH 12 each (G, H). */
-    double *colq, *cold, *rowR, *GH;
+    double *colq, *cold, *colg, *rowR, *GH;
     double *mot;              /* per DOF, 20 each: chi_w, chi_v, psi_w, phi_w, phi_v (four apart) */
     unsigned char *still;     /* per DOF: 2 psi = chi = phi = 0, 1 psi = phi = 0, 0 neither */
     int *dof_body;            /* per DOF: its body */
@@ -32,7 +32,9 @@ struct mbd__deriv_ws {
     int *upper_first;         /* per DOF: its nearest ancestor outside its free joint's
                                  turns, or -1 */
     int *lower_last;          /* per DOF: itself, or the last of its free joint's turns */
+    int *subtree_last;        /* per DOF: the last DOF of its subtree */
     int dof_path;             /* every DOF's parent is the DOF before it: one path */
+    int dof_dfs;              /* every DOF's subtree is the DOFs from it to subtree_last */
     double *scratch;          /* nv doubles */
     int has_world_loads;
 };
