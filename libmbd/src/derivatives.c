@@ -371,34 +371,37 @@ MBD__INLINE void body_terms4(struct mbd__deriv_ws *w, int i, const double R0[9],
     }
     const mbd__v4 h = c0 * MBD__LANE(hb, 0) + c1 * MBD__LANE(hb, 1) + c2 * MBD__LANE(hb, 2);
     /* the shift to the origin: - (m p + h) p^T - p h^T + (m |p|^2 + 2 p.h) 1 */
-    const mbd__v4 mph = mass * p + h, pp = p * (mass * p + h + h);
+    const mbd__v4 h0 = mass * p + h, pp = p * (h0 + h);   /* h0 = R0 h + m p */
     const double diag = pp[0] + pp[1] + pp[2];
-    mbd__inertia4 I4;
     MBD__UNROLL
     for (int r = 0; r < 3; r++) {
         const mbd__v4 er = { r == 0, r == 1, r == 2, 0.0 };
-        J[r] += er * mbd__bcast(diag) - mbd__bcast(mph[r]) * p - mbd__bcast(p[r]) * h;
-        mbd__store4(I4.J[r], J[r]);
+        J[r] += er * mbd__bcast(diag) - mbd__bcast(h0[r]) * p - mbd__bcast(p[r]) * h;
     }
-    const mbd__v4 h0 = mph;   /* R0 h + m p */
-    mbd__store4(I4.h, h0);
-    I4.m = Ib->m;
     mbd_inertia *Ic = &w->Ic[i];
     mbd__store4(Ic->I, J[0]);
     mbd__store4(Ic->I + 3, J[1]);
     mbd__store3(Ic->I + 6, J[2]);
     mbd__store3(Ic->h, h0);
     Ic->m = Ib->m;
-    const double *v = w->v[i], *a = w->a[i];
     /* v, a are 8 wide: four-wide loads (the spare lanes are never read) */
+    const double *v = w->v[i], *a = w->a[i];
     const mbd__v4 vw = mbd__load4(v), vu = mbd__load4(v + 3);
-    mbd__body_wrench4(w->f[i], &I4, vw, vu, mbd__load4(a), mbd__load4(a + 3));
-    /* body_B: n, beta = I v; Ms row r = K_r + (K^T)_r - u_r h - h_r u + 2 (u.h) e_r with
-       K = [w] J: its rows from J's rows, its columns w x J_c (J symmetric) */
-    double *B = w->B[i];
+    const mbd__v4 aw = mbd__load4(a), au = mbd__load4(a + 3);
+    /* I v = [n; beta], f = I a + v x* I v = [J a_w + h x a_v + w x n + u x beta;
+       m a_v - h x a_w + w x beta] */
     const mbd__v4 n = J[0] * MBD__LANE(vw, 0) + J[1] * MBD__LANE(vw, 1)
                     + J[2] * MBD__LANE(vw, 2) + MBD__CROSS4(h0, vu);
     const mbd__v4 beta = mass * vu - MBD__CROSS4(h0, vw);
+    const mbd__v4 fw = J[0] * MBD__LANE(aw, 0) + J[1] * MBD__LANE(aw, 1) + J[2] * MBD__LANE(aw, 2)
+                     + MBD__CROSS4(h0, au) + MBD__CROSS4(vw, n) + MBD__CROSS4(vu, beta);
+    const mbd__v4 fv = mass * au - MBD__CROSS4(h0, aw) + MBD__CROSS4(vw, beta);
+    double *f = w->f[i];
+    mbd__store4(f, fw);
+    mbd__store3(f + 3, fv);
+    /* body_B: Ms row r = K_r + (K^T)_r - u_r h - h_r u + 2 (u.h) e_r with K = [w] J: its
+       rows from J's rows, its columns w x J_c (J symmetric) */
+    double *B = w->B[i];
     const mbd__v4 uhv = vu * h0;
     const double uh = 2.0 * (uhv[0] + uhv[1] + uhv[2]);
     const mbd__v4 K0 = J[2] * MBD__LANE(vw, 1) - J[1] * MBD__LANE(vw, 2);
@@ -810,6 +813,32 @@ MBD__INLINE int backward_impl(const int ks, const int far, const mbd_model *m,
         const int p = b->parent;
         if (p < 0)
             continue;
+#if defined(MBD__HAVE_AVX2_SET)
+        if (ks == MBD__KERNELS_AVX2) {
+            /* the same sums four wide: B's 16 (its spare too), f's first four and the
+               inertia's I[0..7] */
+            double *fp = w->f[p], *Bp = w->B[p];
+            mbd_inertia *Ip = &w->Ic[p];
+            mbd__store4(fp, mbd__load4(fp) + mbd__load4(F));
+            fp[4] += F[4];
+            fp[5] += F[5];
+            MBD__UNROLL
+            for (int k = 0; k < 16; k += 4)
+                mbd__store4(Bp + k, mbd__load4(Bp + k) + mbd__load4(B + k));
+            mbd__store4(Ip->I, mbd__load4(Ip->I) + mbd__load4(I->I));
+            mbd__store4(Ip->I + 4, mbd__load4(Ip->I + 4) + mbd__load4(I->I + 4));
+            Ip->I[8] += I->I[8];
+            MBD__UNROLL
+            for (int k = 0; k < 3; k++)
+                Ip->h[k] += I->h[k];
+            Ip->m += I->m;
+            if (use_L)
+                MBD__UNROLL
+                for (int k = 0; k < 36; k += 4)
+                    mbd__store4(w->L[p] + k, mbd__load4(w->L[p] + k) + mbd__load4(L + k));
+            continue;
+        }
+#endif
         MBD__UNROLL
         for (int k = 0; k < 6; k++)
             w->f[p][k] += F[k];
