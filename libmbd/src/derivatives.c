@@ -285,11 +285,13 @@ MBD__INLINE void store_motion(struct mbd__deriv_ws *w, int j, const double chi[6
 MBD__INLINE void chain_motion4(struct mbd__deriv_ws *w, const mbd_data *d, const mbd_body *b,
                                const double R0[9], const double p0[3], const double *qd,
                                const double *qdd, int want_psi, int v_zero, int w_zero,
-                               double v[8], double a[8])
+                               const double vp[8], const double ap[8], double v[8],
+                               double a[8], mbd__v4 motion[4])
 {
     const mbd__v4 c0 = mbd__lanes3(R0[0], R0[3], R0[6]), c1 = mbd__lanes3(R0[1], R0[4], R0[7]);
     const mbd__v4 c2 = mbd__lanes3(R0[2], R0[5], R0[8]), p = mbd__lanes3(p0[0], p0[1], p0[2]);
-    mbd__v4 vw = mbd__load4(v), vu = mbd__load4(v + 3), aw = mbd__load4(a), au = mbd__load4(a + 3);
+    mbd__v4 vw = mbd__load4(vp), vu = mbd__load4(vp + 3), aw = mbd__load4(ap);
+    mbd__v4 au = mbd__load4(ap + 3);
     for (int k = 0; k < b->nv; k++) {
         const int j = b->vadr + k;
         const double *s = d->S + 6 * j;
@@ -349,13 +351,14 @@ MBD__INLINE void chain_motion4(struct mbd__deriv_ws *w, const mbd_data *d, const
     mbd__store4(v + 3, vu);   /* v[6] takes the spare lane */
     mbd__store4(a, aw);
     mbd__store4(a + 3, au);
+    motion[0] = vw; motion[1] = vu; motion[2] = aw; motion[3] = au;
 }
 #endif
 
 #if defined(MBD__HAVE_AVX2_SET)
 /* world_inertia, mbd__body_wrench and body_B of body i in vector registers (AVX2 set) */
 MBD__INLINE void body_terms4(struct mbd__deriv_ws *w, int i, const double R0[9],
-                             const double p0[3], const mbd_inertia *Ib)
+                             const double p0[3], const mbd_inertia *Ib, const mbd__v4 motion[4])
 {
     const mbd__v4 c0 = mbd__lanes3(R0[0], R0[3], R0[6]), c1 = mbd__lanes3(R0[1], R0[4], R0[7]);
     const mbd__v4 c2 = mbd__lanes3(R0[2], R0[5], R0[8]), p = mbd__lanes3(p0[0], p0[1], p0[2]);
@@ -384,10 +387,7 @@ MBD__INLINE void body_terms4(struct mbd__deriv_ws *w, int i, const double R0[9],
     mbd__store3(Ic->I + 6, J[2]);
     mbd__store3(Ic->h, h0);
     Ic->m = Ib->m;
-    /* v, a are 8 wide: four-wide loads (the spare lanes are never read) */
-    const double *v = w->v[i], *a = w->a[i];
-    const mbd__v4 vw = mbd__load4(v), vu = mbd__load4(v + 3);
-    const mbd__v4 aw = mbd__load4(a), au = mbd__load4(a + 3);
+    const mbd__v4 vw = motion[0], vu = motion[1], aw = motion[2], au = motion[3];
     /* I v = [n; beta], f = I a + v x* I v = [J a_w + h x a_v + w x n + u x beta;
        m a_v - h x a_w + w x beta] */
     const mbd__v4 n = J[0] * MBD__LANE(vw, 0) + J[1] * MBD__LANE(vw, 1)
@@ -425,8 +425,8 @@ MBD__INLINE int forward_impl(const int ks, const int far, const mbd_model *m, mb
                              const double *qdd, int want_psi)
 {
     (void)ks, (void)far;
-    static const double rest[6] = { 0 };
-    const double grav[6] = { 0, 0, 0, -m->gravity[0], -m->gravity[1], -m->gravity[2] };
+    static const double rest[8] = { 0 };   /* 8 wide as w->v, w->a */
+    const double grav[8] = { 0, 0, 0, -m->gravity[0], -m->gravity[1], -m->gravity[2], 0, 0 };
     if (!qd)
         qd = d->zero_rates;
     if (!qdd)
@@ -445,14 +445,20 @@ MBD__INLINE int forward_impl(const int ks, const int far, const mbd_model *m, mb
            has not moved (v^- = 0), and chi = 0 too for a translation while it has not
            turned (v^-, a^- without angular part: a root's first translations) */
         int v_zero = p < 0, w_zero = p < 0;
-        memcpy(vc, vp, 6 * sizeof *vc);
-        memcpy(ac, ap, 6 * sizeof *ac);
 #if defined(MBD__HAVE_AVX2_SET)
         if (ks == MBD__KERNELS_AVX2 && b->type != MBD_JOINT_FREE) {
-            chain_motion4(w, d, b, R0, p0, qd, qdd, want_psi, v_zero, w_zero, vc, ac);
-            goto body_terms;
+            mbd__v4 motion[4];
+            if (p < 0)
+                chain_motion4(w, d, b, R0, p0, qd, qdd, want_psi, 1, 1, vp, ap, vc, ac, motion);
+            else
+                chain_motion4(w, d, b, R0, p0, qd, qdd, want_psi, 0, 0, vp, ap, vc, ac, motion);
+            if (want_psi)
+                body_terms4(w, i, R0, p0, &m->inertia[i], motion);
+            continue;
         }
 #endif
+        memcpy(vc, vp, 6 * sizeof *vc);
+        memcpy(ac, ap, 6 * sizeof *ac);
         /* S in world axes about the world origin: [R0 s_w; p0 x (R0 s_w) + R0 s_v] */
         for (int k = 0; k < b->nv; k++) {
             const double *s = d->S + 6 * (b->vadr + k);
@@ -546,14 +552,13 @@ MBD__INLINE int forward_impl(const int ks, const int far, const mbd_model *m, mb
                 }
             }
         }
-#if defined(MBD__HAVE_AVX2_SET)
-    body_terms:
-#endif
         if (!want_psi)
             continue;   /* the regressor needs only the motion */
 #if defined(MBD__HAVE_AVX2_SET)
         if (ks == MBD__KERNELS_AVX2) {
-            body_terms4(w, i, R0, p0, &m->inertia[i]);
+            const mbd__v4 motion[4] = { mbd__load4(vc), mbd__load4(vc + 3), mbd__load4(ac),
+                                        mbd__load4(ac + 3) };
+            body_terms4(w, i, R0, p0, &m->inertia[i], motion);
             continue;
         }
 #endif
