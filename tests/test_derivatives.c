@@ -379,6 +379,16 @@ static void test_kernel_sets_agree(void **state)
         mbd_model_free(m);
     }
     mbd_model *m = NULL;
+    /* short paths: the rows' last groups of four DOFs partly outside the matrix */
+    for (int n = 1; n <= 9; n++)
+        for (int prismatic = 0; prismatic <= 1; prismatic++) {
+            char label[32];
+            snprintf(label, sizeof label, "chain%d%s", n, prismatic ? " prismatic" : "");
+            TU_OK(models_chain(n, prismatic ? MBD_JOINT_PRISMATIC : MBD_JOINT_REVOLUTE, &m));
+            check_sets_agree(m, 40u + (unsigned)n, prismatic ? 4 : 0, label);
+            mbd_model_free(m);
+            m = NULL;
+        }
     TU_OK(models_chain(30, MBD_JOINT_REVOLUTE, &m));
     check_sets_agree(m, 3u, 0, "chain30");
     check_sets_agree(m, 4u, 4, "chain30 loads");

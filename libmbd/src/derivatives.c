@@ -1102,6 +1102,97 @@ MBD__INLINE void upper_run(const int ks, const struct mbd__deriv_ws *w, const do
     }
 }
 
+#if defined(MBD__HAVE_AVX2_SET)
+/* Row k of both matrices when the DOFs form one path (AVX2 set): columns 0..hi = the
+ * lower_last of k move S_k, the rest are k's descendants, so the row is lower_run's groups,
+ * then upper_row's, the group across hi blended from both. Every group is stored whole:
+ * the lanes past nv fall into row k + 1, written after this one (the last row's are not
+ * stored), and are left out of the finiteness. */
+MBD__INLINE void path_row4(const int use_L, const struct mbd__deriv_ws *w, int k, int nv,
+                           double *rq, double *rqd, finite_sum *fin)
+{
+    typedef long long v4i __attribute__((vector_size(32)));
+    static const long long below[5][4] = { { 0, 0, 0, 0 }, { -1, 0, 0, 0 }, { -1, -1, 0, 0 },
+                                           { -1, -1, -1, 0 }, { -1, -1, -1, -1 } };
+    const double *R = w->rowR + 16 * k, *S = w->S + 6 * k;
+    const int hi = w->lower_last[k], gb = hi >> 2, glast = (nv - 1) >> 2;
+    mbd__v4 bx, by;   /* the boundary group's lower entries */
+    {
+        mbd__v4 r[15];
+        MBD__UNROLL
+        for (int c = 0; c < 9; c++)
+            r[c] = mbd__bcast(R[c]);
+        if (use_L)
+            MBD__UNROLL
+            for (int c = 9; c < 15; c++)
+                r[c] = mbd__bcast(R[c]);
+        for (int g = 0;; g++) {
+            const double *Q = w->colq + 4 * NQ * (size_t)g, *D = w->cold + 4 * ND * (size_t)g;
+            mbd__v4 x = r[0] * mbd__load4(Q), y = r[0] * mbd__load4(D);
+            MBD__UNROLL
+            for (int c = 1; c < 9; c++) {
+                x += r[c] * mbd__load4(Q + 4 * c);
+                y += r[c] * mbd__load4(D + 4 * c);
+            }
+            if (use_L)
+                MBD__UNROLL
+                for (int c = 0; c < 6; c++)
+                    x -= r[9 + c] * mbd__load4(D + 4 * (6 + c));
+            if (g == gb) {
+                bx = x;
+                by = y;
+                break;
+            }
+            mbd__store4(rq + 4 * g, x);
+            mbd__store4(rqd + 4 * g, y);
+            fin->v += (x - x) + (y - y);
+        }
+    }
+    mbd__v4 s[6];
+    MBD__UNROLL
+    for (int c = 0; c < 6; c++)
+        s[c] = mbd__bcast(S[c]);
+    for (int g = gb; g <= glast; g++) {
+        mbd__v4 x = bx, y = by;
+        if (g > gb || (hi & 3) != 3) {
+            const double *GH = w->colg + 4 * ND * (size_t)g;
+            mbd__v4 ux = s[0] * mbd__load4(GH), uy = s[0] * mbd__load4(GH + 24);
+            MBD__UNROLL
+            for (int c = 1; c < 6; c++) {
+                ux += s[c] * mbd__load4(GH + 4 * c);
+                uy += s[c] * mbd__load4(GH + 24 + 4 * c);
+            }
+            if (g > gb) {
+                x = ux;
+                y = uy;
+            } else {   /* lanes <= hi lower, the others upper */
+                v4i m;
+                memcpy(&m, below[(hi & 3) + 1], sizeof m);
+                x = (mbd__v4)(((v4i)bx & m) | ((v4i)ux & ~m));
+                y = (mbd__v4)(((v4i)by & m) | ((v4i)uy & ~m));
+            }
+        }
+        mbd__v4 e = (x - x) + (y - y);
+        if (g == glast) {   /* lanes past nv: none of this row's entries */
+            v4i m;
+            memcpy(&m, below[nv - 4 * glast], sizeof m);
+            e = (mbd__v4)((v4i)e & m);
+            if (k == nv - 1 && nv - 4 * glast < 4) {
+                for (int l = 0; l < nv - 4 * glast; l++) {
+                    rq[4 * g + l] = x[l];
+                    rqd[4 * g + l] = y[l];
+                }
+                fin->v += e;
+                break;
+            }
+        }
+        mbd__store4(rq + 4 * g, x);
+        mbd__store4(rqd + 4 * g, y);
+        fin->v += e;
+    }
+}
+#endif
+
 /* Both matrices (either may be NULL); 1 if all their entries are finite */
 MBD__INLINE int fill_impl(const int ks, const int far, const mbd_model *m,
                           const struct mbd__deriv_ws *w, double *dq, double *dqd)
@@ -1123,6 +1214,15 @@ MBD__INLINE int fill_impl(const int ks, const int far, const mbd_model *m,
     for (int k = 0; k < nv; k++) {
         const double *R = w->rowR + 16 * k;
         double *rq = dq ? dq + (size_t)k * nv : NULL, *rqd = dqd ? dqd + (size_t)k * nv : NULL;
+#if defined(MBD__HAVE_AVX2_SET)
+        if (ks == MBD__KERNELS_AVX2 && w->dof_path && dq && dqd) {
+            if (use_L)
+                path_row4(1, w, k, nv, rq, rqd, &fin);
+            else
+                path_row4(0, w, k, nv, rq, rqd, &fin);
+            continue;
+        }
+#endif
         for (int hi = w->lower_last[k], lo; hi >= 0; hi = m->dof_parent[lo]) {
             lo = w->run_start[hi];
             if (use_L)
