@@ -10,7 +10,13 @@
  * changes its velocity and acceleration by psi_j and psi_j x v + chi_j beyond that;
  * dv/dqd_j = S_j and da/dqd_j = S_j x v + phi_j. With the composite inertia Ic, the
  * composite B (the derivative of v x* I v) and the loads' Lc of a subtree, each entry is one
- * dot product (theory.md). The cost is O(n d) for n DOFs at depth d. */
+ * dot product (theory.md). The cost is O(n d) for n DOFs at depth d.
+ *
+ * Three passes, each compiled into both kernel sets (kernels.h): forward (motion, psi, chi,
+ * phi, the world inertias, wrenches and B; the entries' column operands), backward (the
+ * subtree sums and each DOF's row operands, as soon as its body's sums are complete) and
+ * the entries, along each DOF's path four DOFs at a time. The AVX2 set keeps 3-vectors in
+ * four-wide registers; the portable set runs the same equations in scalar code. */
 #include <math.h>
 #include <string.h>
 
