@@ -982,25 +982,36 @@ MBD__INLINE void lower_run(const int ks, const int use_L, const struct mbd__deri
     }
 #endif
     (void)ks;
-    for (int j = lo; j <= hi; j++) {
-        const double *Q = w->colq + column_at(NQ, j), *D = w->cold + column_at(ND, j);
-        double x = R[0] * Q[0], y = R[0] * D[0];
+    double r[15];
+    MBD__UNROLL
+    for (int c = 0; c < 9; c++)
+        r[c] = R[c];
+    if (use_L)
         MBD__UNROLL
-        for (int c = 1; c < 9; c++) {
-            x += R[c] * Q[4 * c];
-            y += R[c] * D[4 * c];
-        }
-        if (use_L)
+        for (int c = 9; c < 15; c++)
+            r[c] = R[c];
+    for (int g = lo >> 2; g <= hi >> 2; g++) {
+        const double *Q = w->colq + 4 * NQ * (size_t)g, *D = w->cold + 4 * ND * (size_t)g;
+        const int a = g == lo >> 2 ? lo & 3 : 0, b = g == hi >> 2 ? hi & 3 : 3;
+        for (int l = a; l <= b; l++) {
+            double x = r[0] * Q[l], y = r[0] * D[l];
             MBD__UNROLL
-            for (int c = 0; c < 6; c++)
-                x -= R[9 + c] * D[4 * (6 + c)];
-        if (rq) {
-            rq[j] = x;
-            fin->s += x - x;
-        }
-        if (rqd) {
-            rqd[j] = y;
-            fin->s += y - y;
+            for (int c = 1; c < 9; c++) {
+                x += r[c] * Q[4 * c + l];
+                y += r[c] * D[4 * c + l];
+            }
+            if (use_L)
+                MBD__UNROLL
+                for (int c = 0; c < 6; c++)
+                    x -= r[9 + c] * D[4 * (6 + c) + l];
+            if (rq) {
+                rq[4 * g + l] = x;
+                fin->s += x - x;
+            }
+            if (rqd) {
+                rqd[4 * g + l] = y;
+                fin->s += y - y;
+            }
         }
     }
 }
@@ -1033,21 +1044,28 @@ MBD__INLINE void upper_row(const int ks, const struct mbd__deriv_ws *w, const do
     }
 #endif
     (void)ks;
-    for (int j = lo; j <= hi; j++) {
-        const double *GH = w->colg + column_at(ND, j);
-        double x = S[0] * GH[0], y = S[0] * GH[24];
-        MBD__UNROLL
-        for (int c = 1; c < 6; c++) {
-            x += S[c] * GH[4 * c];
-            y += S[c] * GH[24 + 4 * c];
-        }
-        if (rq) {
-            rq[j] = x;
-            fin->s += x - x;
-        }
-        if (rqd) {
-            rqd[j] = y;
-            fin->s += y - y;
+    double s[6];
+    MBD__UNROLL
+    for (int c = 0; c < 6; c++)
+        s[c] = S[c];
+    for (int g = lo >> 2; g <= hi >> 2; g++) {
+        const double *GH = w->colg + 4 * ND * (size_t)g;
+        const int a = g == lo >> 2 ? lo & 3 : 0, b = g == hi >> 2 ? hi & 3 : 3;
+        for (int l = a; l <= b; l++) {
+            double x = s[0] * GH[l], y = s[0] * GH[24 + l];
+            MBD__UNROLL
+            for (int c = 1; c < 6; c++) {
+                x += s[c] * GH[4 * c + l];
+                y += s[c] * GH[24 + 4 * c + l];
+            }
+            if (rq) {
+                rq[4 * g + l] = x;
+                fin->s += x - x;
+            }
+            if (rqd) {
+                rqd[4 * g + l] = y;
+                fin->s += y - y;
+            }
         }
     }
 }
