@@ -42,6 +42,7 @@ void mbd__deriv_free(struct mbd__deriv_ws *w)
     mbd__free(w->colq);
     mbd__free(w->cold);
     mbd__free(w->colg);
+    mbd__free(w->pose);
     mbd__free(w->subtree_last);
     mbd__free(w->rowR);
     mbd__free(w->GH);
@@ -74,6 +75,7 @@ struct mbd__deriv_ws *mbd__deriv_workspace(const mbd_model *m, mbd_data *d)
         w->colq = mbd__calloc(4 * NQ * ng, sizeof *w->colq);
         w->cold = mbd__calloc(4 * ND * ng, sizeof *w->cold);
         w->colg = mbd__calloc(4 * ND * ng, sizeof *w->colg);
+        w->pose = mbd__calloc(n, sizeof *w->pose);
         w->subtree_last = mbd__calloc(nv, sizeof *w->subtree_last);
         w->rowR = mbd__calloc(16 * nv, sizeof *w->rowR);
         w->GH = mbd__calloc(12 * nv, sizeof *w->GH);
@@ -87,7 +89,7 @@ struct mbd__deriv_ws *mbd__deriv_workspace(const mbd_model *m, mbd_data *d)
         w->scratch = mbd__calloc(nv, sizeof *w->scratch);
     }
     if (!w || !w->v || !w->a || !w->f || !w->Ic || !w->B || !w->L || !w->S || !w->colq ||
-        !w->cold || !w->colg || !w->subtree_last || !w->rowR || !w->GH || !w->mot || !w->still || !w->dof_body || !w->rot_first ||
+        !w->cold || !w->colg || !w->pose || !w->subtree_last || !w->rowR || !w->GH || !w->mot || !w->still || !w->dof_body || !w->rot_first ||
         !w->run_start || !w->upper_first || !w->lower_last || !w->scratch) {
         mbd__deriv_free(w);
         mbd__fail(MBD_ERR_NOMEM, "derivatives: out of memory for the workspace");
@@ -97,6 +99,7 @@ struct mbd__deriv_ws *mbd__deriv_workspace(const mbd_model *m, mbd_data *d)
         const mbd_body *b = &m->body[i];
         for (int k = 0; k < b->nv; k++) {
             w->dof_body[b->vadr + k] = i;
+            w->has_free |= b->type == MBD_JOINT_FREE;
             /* a free joint's rotations (its DOFs 3-5) form one block of mutual ancestors */
             w->rot_first[b->vadr + k] = b->type == MBD_JOINT_FREE && k >= 3 ? b->vadr + 3 : -1;
         }
@@ -287,15 +290,15 @@ MBD__INLINE void store_motion(struct mbd__deriv_ws *w, int j, const double chi[6
 
 #if defined(MBD__HAVE_AVX2_SET)
 /* The chain of DOFs of a joint other than free, in vector registers (AVX2 set): the same
- * as the scalar loop in forward_impl. v, a: the motion before the joint in, after out. */
+ * as the scalar loop in forward_impl. pose: R0's columns and p0; vp, ap: the motion before
+ * the joint; v, a and motion: after it. */
 MBD__INLINE void chain_motion4(struct mbd__deriv_ws *w, const mbd_data *d, const mbd_body *b,
-                               const double R0[9], const double p0[3], const double *qd,
-                               const double *qdd, int want_psi, int v_zero, int w_zero,
-                               const double vp[8], const double ap[8], double v[8],
-                               double a[8], mbd__v4 motion[4])
+                               const mbd__v4 pose[4], const double *qd, const double *qdd,
+                               int want_psi, int v_zero, int w_zero, const double vp[8],
+                               const double ap[8], double v[8], double a[8],
+                               mbd__v4 motion[4])
 {
-    const mbd__v4 c0 = mbd__lanes3(R0[0], R0[3], R0[6]), c1 = mbd__lanes3(R0[1], R0[4], R0[7]);
-    const mbd__v4 c2 = mbd__lanes3(R0[2], R0[5], R0[8]), p = mbd__lanes3(p0[0], p0[1], p0[2]);
+    const mbd__v4 c0 = pose[0], c1 = pose[1], c2 = pose[2], p = pose[3];
     mbd__v4 vw = mbd__load4(vp), vu = mbd__load4(vp + 3), aw = mbd__load4(ap);
     mbd__v4 au = mbd__load4(ap + 3);
     for (int k = 0; k < b->nv; k++) {
@@ -363,19 +366,18 @@ MBD__INLINE void chain_motion4(struct mbd__deriv_ws *w, const mbd_data *d, const
 
 #if defined(MBD__HAVE_AVX2_SET)
 /* world_inertia, mbd__body_wrench and body_B of body i in vector registers (AVX2 set) */
-MBD__INLINE void body_terms4(struct mbd__deriv_ws *w, int i, const double R0[9],
-                             const double p0[3], const mbd_inertia *Ib, const mbd__v4 motion[4])
+MBD__INLINE void body_terms4(struct mbd__deriv_ws *w, int i, const mbd__v4 pose[4],
+                             const mbd_inertia *Ib, const mbd__v4 motion[4])
 {
-    const mbd__v4 c0 = mbd__lanes3(R0[0], R0[3], R0[6]), c1 = mbd__lanes3(R0[1], R0[4], R0[7]);
-    const mbd__v4 c2 = mbd__lanes3(R0[2], R0[5], R0[8]), p = mbd__lanes3(p0[0], p0[1], p0[2]);
+    const mbd__v4 c0 = pose[0], c1 = pose[1], c2 = pose[2], p = pose[3];
     const mbd__v4 Jb0 = mbd__load4(Ib->I), Jb1 = mbd__load4(Ib->I + 3), Jb2 = mbd__load3(Ib->I + 6);
     const mbd__v4 hb = mbd__load3(Ib->h), mass = mbd__bcast(Ib->m);
     /* J0 = R0 J R0^T: row r of T = R0 J is sum_k R0_rk J_k, row r of T R0^T sum_k T_rk c_k */
     mbd__v4 J[3];
     MBD__UNROLL
     for (int r = 0; r < 3; r++) {
-        const mbd__v4 T = Jb0 * mbd__bcast(R0[3 * r]) + Jb1 * mbd__bcast(R0[3 * r + 1])
-                        + Jb2 * mbd__bcast(R0[3 * r + 2]);
+        const mbd__v4 T = Jb0 * mbd__bcast(c0[r]) + Jb1 * mbd__bcast(c1[r])
+                        + Jb2 * mbd__bcast(c2[r]);
         J[r] = c0 * MBD__LANE(T, 0) + c1 * MBD__LANE(T, 1) + c2 * MBD__LANE(T, 2);
     }
     const mbd__v4 h = c0 * MBD__LANE(hb, 0) + c1 * MBD__LANE(hb, 1) + c2 * MBD__LANE(hb, 2);
@@ -426,11 +428,59 @@ MBD__INLINE void body_terms4(struct mbd__deriv_ws *w, int i, const double R0[9],
 }
 #endif
 
+#if defined(MBD__HAVE_AVX2_SET)
+/* Body i's world pose as R0's columns and p0, four wide: from the world poses (poses
+ * nonzero) or, as mbd__update_poses has them, R0 = R0_p E^T, p0 = p0_p + R0_p r from the
+ * parent's, kept in w->pose */
+MBD__INLINE void pose4(struct mbd__deriv_ws *w, const mbd_model *m, const mbd_data *d, int i,
+                       int own, mbd__v4 pose[4])
+{
+    if (!own) {
+        const double *R0 = d->R0[i], *p0 = d->p0[i];
+        pose[0] = mbd__lanes3(R0[0], R0[3], R0[6]);
+        pose[1] = mbd__lanes3(R0[1], R0[4], R0[7]);
+        pose[2] = mbd__lanes3(R0[2], R0[5], R0[8]);
+        pose[3] = mbd__lanes3(p0[0], p0[1], p0[2]);
+        return;
+    }
+    const mbd_xform *X = &d->X[i];
+    const double *E = X->E;
+    const int p = m->body[i].parent;
+    if (p < 0) {   /* R0 = E^T: its columns are E's rows */
+        pose[0] = mbd__lanes3(E[0], E[1], E[2]);
+        pose[1] = mbd__lanes3(E[3], E[4], E[5]);
+        pose[2] = mbd__lanes3(E[6], E[7], E[8]);
+        pose[3] = mbd__lanes3(X->r[0], X->r[1], X->r[2]);
+    } else {
+        const double *P = w->pose[p];
+        const mbd__v4 P0 = mbd__load4(P), P1 = mbd__load4(P + 4), P2 = mbd__load4(P + 8);
+        MBD__UNROLL
+        for (int c = 0; c < 3; c++)   /* column c of R0_p E^T is R0_p times E's row c */
+            pose[c] = P0 * mbd__bcast(E[3 * c]) + P1 * mbd__bcast(E[3 * c + 1])
+                    + P2 * mbd__bcast(E[3 * c + 2]);
+        pose[3] = mbd__load4(P + 12) + P0 * mbd__bcast(X->r[0]) + P1 * mbd__bcast(X->r[1])
+                + P2 * mbd__bcast(X->r[2]);
+    }
+    double *Q = w->pose[i];
+    MBD__UNROLL
+    for (int c = 0; c < 4; c++)
+        mbd__store4(Q + 4 * c, pose[c]);
+}
+#endif
+
 MBD__INLINE int forward_impl(const int ks, const int far, const mbd_model *m, mbd_data *d,
                              struct mbd__deriv_ws *w, const double *q, const double *qd,
-                             const double *qdd, int want_psi)
+                             const double *qdd, int want_psi, int need_poses)
 {
     (void)ks, (void)far;
+    /* the AVX2 set takes the poses it needs on its way when no one else reads them (loads,
+       the regressor, a free joint's scalar steps): d's stay marked stale */
+    int own_poses = 0;
+#if defined(MBD__HAVE_AVX2_SET)
+    own_poses = ks == MBD__KERNELS_AVX2 && want_psi && !need_poses && !w->has_free;
+#else
+    (void)need_poses;
+#endif
     static const double rest[8] = { 0 };   /* 8 wide as w->v, w->a */
     const double grav[8] = { 0, 0, 0, -m->gravity[0], -m->gravity[1], -m->gravity[2], 0, 0 };
     if (!qd)
@@ -438,12 +488,12 @@ MBD__INLINE int forward_impl(const int ks, const int far, const mbd_model *m, mb
     if (!qdd)
         qdd = d->zero_rates;
     mbd__update_transforms(m, d, q);
-    mbd__update_poses(m, d);
+    if (!own_poses)
+        mbd__update_poses(m, d);
     for (int i = 0; i < m->nbody; i++) {
         const mbd_body *b = &m->body[i];
         const int p = b->parent;
         const double *vp = p < 0 ? rest : w->v[p], *ap = p < 0 ? grav : w->a[p];
-        const double *R0 = d->R0[i], *p0 = d->p0[i];
         double *vc = w->v[i], *ac = w->a[i], t[6];
         /* the chain of DOFs: S_j moves with the frame before it (v^-, a^-), so dS_j/dt =
            v^- x S_j = psi_j, chi_j = a^- x S_j + v^- x psi_j, phi_j = 2 psi_j. Known
@@ -453,16 +503,18 @@ MBD__INLINE int forward_impl(const int ks, const int far, const mbd_model *m, mb
         int v_zero = p < 0, w_zero = p < 0;
 #if defined(MBD__HAVE_AVX2_SET)
         if (ks == MBD__KERNELS_AVX2 && b->type != MBD_JOINT_FREE) {
-            mbd__v4 motion[4];
+            mbd__v4 motion[4], pose[4];
+            pose4(w, m, d, i, own_poses, pose);
             if (p < 0)
-                chain_motion4(w, d, b, R0, p0, qd, qdd, want_psi, 1, 1, vp, ap, vc, ac, motion);
+                chain_motion4(w, d, b, pose, qd, qdd, want_psi, 1, 1, vp, ap, vc, ac, motion);
             else
-                chain_motion4(w, d, b, R0, p0, qd, qdd, want_psi, 0, 0, vp, ap, vc, ac, motion);
+                chain_motion4(w, d, b, pose, qd, qdd, want_psi, 0, 0, vp, ap, vc, ac, motion);
             if (want_psi)
-                body_terms4(w, i, R0, p0, &m->inertia[i], motion);
+                body_terms4(w, i, pose, &m->inertia[i], motion);
             continue;
         }
 #endif
+        const double *R0 = d->R0[i], *p0 = d->p0[i];
         memcpy(vc, vp, 6 * sizeof *vc);
         memcpy(ac, ap, 6 * sizeof *ac);
         /* S in world axes about the world origin: [R0 s_w; p0 x (R0 s_w) + R0 s_v] */
@@ -564,7 +616,9 @@ MBD__INLINE int forward_impl(const int ks, const int far, const mbd_model *m, mb
         if (ks == MBD__KERNELS_AVX2) {
             const mbd__v4 motion[4] = { mbd__load4(vc), mbd__load4(vc + 3), mbd__load4(ac),
                                         mbd__load4(ac + 3) };
-            body_terms4(w, i, R0, p0, &m->inertia[i], motion);
+            mbd__v4 pose[4];
+            pose4(w, m, d, i, 0, pose);
+            body_terms4(w, i, pose, &m->inertia[i], motion);
             continue;
         }
 #endif
@@ -576,14 +630,14 @@ MBD__INLINE int forward_impl(const int ks, const int far, const mbd_model *m, mb
 }
 
 #define FORWARD_PARAMS const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w, \
-    const double *q, const double *qd, const double *qdd, int want_psi
-#define FORWARD_ARGS m, d, w, q, qd, qdd, want_psi
+    const double *q, const double *qd, const double *qdd, int want_psi, int need_poses
+#define FORWARD_ARGS m, d, w, q, qd, qdd, want_psi, need_poses
 MBD__KERNEL_COPIES(int, forward_dispatch, forward_impl, FORWARD_PARAMS, FORWARD_ARGS)
 
 void mbd__deriv_forward(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w,
                         const double *q, const double *qd, const double *qdd, int want_psi)
 {
-    (void)forward_dispatch(m, d, w, q, qd, qdd, want_psi);
+    (void)forward_dispatch(m, d, w, q, qd, qdd, want_psi, 1);
 }
 
 /* ---- loads ---- */
@@ -882,7 +936,7 @@ static void derivative_passes(const mbd_model *m, mbd_data *d, struct mbd__deriv
                               const double *q, const double *qd, const double *qdd,
                               const mbd_load *loads, int nloads)
 {
-    (void)forward_dispatch(m, d, w, q, qd, qdd, 1);
+    (void)forward_dispatch(m, d, w, q, qd, qdd, 1, nloads > 0);
     apply_loads(m, d, w, loads, nloads);
     (void)backward_dispatch(m, w);
 }

@@ -15,6 +15,7 @@ struct mbd__deriv_ws {
     mbd_inertia *Ic;          /* world inertia about the world origin, then composite */
     double (*B)[16];          /* B(v) (derivatives.c: body_B), then composite */
     double (*L)[36];          /* loads' derivative matrices D (row-major 6x6), composite */
+    double (*pose)[16];       /* world pose: R0's columns and p0, four wide (AVX2 set) */
     double *S;                /* per DOF, 6 each: the motion subspace in world axes */
     /* The entries' operands (derivatives.c). A DOF's column operands are stored in groups
        of four DOFs, component by component (DOF j's component c at group j / 4, slot
@@ -37,6 +38,7 @@ struct mbd__deriv_ws {
     int dof_dfs;              /* every DOF's subtree is the DOFs from it to subtree_last */
     double *scratch;          /* nv doubles */
     int has_world_loads;
+    int has_free;             /* some joint is free */
 };
 
 /* The workspace, allocated on first use (NULL and a message when out of memory). */
