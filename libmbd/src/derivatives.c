@@ -1256,10 +1256,13 @@ MBD__INLINE void path_row4(const int use_L, const struct mbd__deriv_ws *w, int k
             memcpy(&m, below[nv - 4 * glast], sizeof m);
             e = (mbd__v4)((v4i)e & m);
             if (k == nv - 1 && nv - 4 * glast < 4) {
-                for (int l = 0; l < nv - 4 * glast; l++) {
-                    rq[4 * g + l] = x[l];
-                    rqd[4 * g + l] = y[l];
-                }
+                const int n = nv - 4 * glast;
+                MBD__UNROLL
+                for (int l = 0; l < 3; l++)   /* constant lanes: x, y stay in registers */
+                    if (l < n) {
+                        rq[4 * g + l] = x[l];
+                        rqd[4 * g + l] = y[l];
+                    }
                 fin->v += e;
                 break;
             }
