@@ -459,6 +459,43 @@ static void test_path_and_tree(void **state)
     mbd_model_free(t);
 }
 
+/* finite rates so large that dtau/dq overflows: MBD_ERR_NONFINITE from every entry kernel
+ * (one path: both matrices at once, or one; a tree), in both kernel sets */
+static void test_overflow_is_reported(void **state)
+{
+    (void)state;
+    mbd_model *models[3] = { NULL, NULL, NULL };
+    TU_OK(models_chain(3, MBD_JOINT_REVOLUTE, &models[0]));
+    TU_OK(models_chain(6, MBD_JOINT_REVOLUTE, &models[1]));
+    TU_OK(models_random_tree(7, 11u, 0x1e, 0, &models[2]));
+    for (int i = 0; i < 3; i++) {
+        mbd_model *m = models[i];
+        const int nv = mbd_model_nv(m), nq = mbd_model_nq(m);
+        double *q = tu_alloc(nq), *qd = tu_alloc(nv), *qdd = tu_alloc(nv);
+        double *A = tu_alloc(nv * nv), *B = tu_alloc(nv * nv);
+        unsigned seed = 5u;
+        models_random_state(m, &seed, q, qd, qdd);
+        qd[nv - 1] = 1e160;   /* the last DOF: its row's entries, reached by every kernel */
+        mbd_data *d = mbd_data_create(m);
+        assert_non_null(d);
+        for (int avx2 = 0; avx2 <= tu_internal_avx2_set_runs(); avx2++) {
+            tu_internal_set_kernels(m, avx2);
+            assert_int_equal(mbd_inverse_dynamics_derivatives(m, d, q, qd, qdd, NULL, 0, A, B),
+                             MBD_ERR_NONFINITE);
+            assert_int_equal(mbd_inverse_dynamics_derivatives(m, d, q, qd, qdd, NULL, 0, A,
+                                                              NULL), MBD_ERR_NONFINITE);
+            /* dtau/dqd is linear in qd: it alone does not overflow */
+            TU_OK(mbd_inverse_dynamics_derivatives(m, d, q, qd, qdd, NULL, 0, NULL, B));
+            assert_true(tu_max_abs(B, nv * nv) > 1e150 && tu_max_abs(B, nv * nv) < 1e200);
+        }
+        qd[nv - 1] = 1.0;
+        TU_OK(mbd_inverse_dynamics_derivatives(m, d, q, qd, qdd, NULL, 0, A, B));
+        mbd_data_free(d);
+        free(q); free(qd); free(qdd); free(A); free(B);
+        mbd_model_free(m);
+    }
+}
+
 /* dtau/dqd is linear in qd and vanishes at rest; at rest dtau/dq is the gravity term's
  * derivative alone, which qdd changes only through M(q) */
 static void test_rest_and_errors(void **state)
@@ -491,6 +528,7 @@ int main(void)
         cmocka_unit_test(test_rest_and_errors),
         cmocka_unit_test(test_kernel_sets_agree),
         cmocka_unit_test(test_path_and_tree),
+        cmocka_unit_test(test_overflow_is_reported),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     tu_print_margins();
