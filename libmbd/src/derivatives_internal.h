@@ -10,7 +10,7 @@
 struct mbd__deriv_ws {
     /* per body */
     double (*v)[8], (*a)[8];  /* world velocity, acceleration with gravity (8 wide: the AVX2
-                                 body wrench reads one double past each 3-vector) */
+                                 passes read and write four at 0 and at 3) */
     double (*f)[6];           /* body wrench, then the subtree's sum (the joint wrench) */
     mbd_inertia *Ic;          /* world inertia about the world origin, then composite */
     double (*B)[16];          /* B(v) (derivatives.c: body_B), then composite */
@@ -21,8 +21,8 @@ struct mbd__deriv_ws {
        of four DOFs, component by component (DOF j's component c at group j / 4, slot
        4 c + j % 4), so that one component of four neighbouring DOFs is one four-wide load:
        colq 9 components (chi, psi's angular part), cold 12 (phi, S), colg 12 (G, H); the
-       slots past nv stay zero. Its row operands are stored by DOF: rowR 16 each (Ic S, (Bc^T S)
-       angular, Lc^T S, a spare), GH 12 each (G, H). */
+       slots past nv stay zero. Its row operands are stored by DOF: rowR 16 each (Ic S,
+       (Bc^T S) angular, Lc^T S, a spare), GH 12 each (G, H). */
     double *colq, *cold, *colg, *rowR, *GH;
     double *mot;              /* per DOF, 20 each: chi_w, chi_v, psi_w, phi_w, phi_v (four apart) */
     unsigned char *still;     /* per DOF: 2 psi = chi = phi = 0, 1 psi = phi = 0, 0 neither */
@@ -36,16 +36,17 @@ struct mbd__deriv_ws {
     int *subtree_last;        /* per DOF: the last DOF of its subtree */
     int dof_path;             /* every DOF's parent is the DOF before it: one path */
     int dof_dfs;              /* every DOF's subtree is the DOFs from it to subtree_last */
-    double *scratch;          /* nv doubles */
+    double *scratch;          /* nv doubles (first the subtree sizes, while the workspace
+                                 is built) */
     int has_world_loads;
     int has_free;             /* some joint is free */
 };
 
 /* The workspace, allocated on first use (NULL and a message when out of memory). */
 struct mbd__deriv_ws *mbd__deriv_workspace(const mbd_model *m, mbd_data *d);
-/* World-axes forward pass at (q, qd, qdd): X, S, poses; world S, v, a (with gravity), and
- * with want_psi psi, chi, phi (colq, cold), world inertias Ic (not yet composite), B and
- * body wrenches f (without loads). qd, qdd may be NULL. */
+/* World-axes forward pass at (q, qd, qdd): X, S, poses (d->R0, d->p0); world S, v, a (with
+ * gravity), and with want_psi psi, chi, phi (mot, colq, cold), world inertias Ic (not yet
+ * composite), B and body wrenches f (without loads). qd, qdd may be NULL. */
 void mbd__deriv_forward(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w,
                         const double *q, const double *qd, const double *qdd, int want_psi);
 
