@@ -48,7 +48,6 @@ void mbd__deriv_free(struct mbd__deriv_ws *w)
     mbd__free(w->GH);
     mbd__free(w->mot);
     mbd__free(w->still);
-    mbd__free(w->dof_body);
     mbd__free(w->rot_first);
     mbd__free(w->run_start);
     mbd__free(w->upper_first);
@@ -81,16 +80,16 @@ struct mbd__deriv_ws *mbd__deriv_workspace(const mbd_model *m, mbd_data *d)
         w->GH = mbd__calloc(12 * nv, sizeof *w->GH);
         w->mot = mbd__calloc(20 * nv, sizeof *w->mot);
         w->still = mbd__calloc(nv, sizeof *w->still);
-        w->dof_body = mbd__calloc(nv, sizeof *w->dof_body);
         w->rot_first = mbd__calloc(nv, sizeof *w->rot_first);
         w->run_start = mbd__calloc(nv, sizeof *w->run_start);
         w->upper_first = mbd__calloc(nv, sizeof *w->upper_first);
         w->lower_last = mbd__calloc(nv, sizeof *w->lower_last);
         w->scratch = mbd__calloc(nv, sizeof *w->scratch);
     }
-    if (!w || !w->v || !w->a || !w->f || !w->Ic || !w->B || !w->L || !w->S || !w->colq ||
-        !w->cold || !w->colg || !w->pose || !w->subtree_last || !w->rowR || !w->GH || !w->mot || !w->still || !w->dof_body || !w->rot_first ||
-        !w->run_start || !w->upper_first || !w->lower_last || !w->scratch) {
+    if (!w || !w->v || !w->a || !w->f || !w->Ic || !w->B || !w->L || !w->pose || !w->S ||
+        !w->colq || !w->cold || !w->colg || !w->rowR || !w->GH || !w->mot || !w->still ||
+        !w->rot_first || !w->run_start || !w->upper_first || !w->lower_last ||
+        !w->subtree_last || !w->scratch) {
         mbd__deriv_free(w);
         mbd__fail(MBD_ERR_NOMEM, "derivatives: out of memory for the workspace");
         return NULL;
@@ -98,7 +97,6 @@ struct mbd__deriv_ws *mbd__deriv_workspace(const mbd_model *m, mbd_data *d)
     for (int i = 0; i < m->nbody; i++) {
         const mbd_body *b = &m->body[i];
         for (int k = 0; k < b->nv; k++) {
-            w->dof_body[b->vadr + k] = i;
             w->has_free |= b->type == MBD_JOINT_FREE;
             /* a free joint's rotations (its DOFs 3-5) form one block of mutual ancestors */
             w->rot_first[b->vadr + k] = b->type == MBD_JOINT_FREE && k >= 3 ? b->vadr + 3 : -1;

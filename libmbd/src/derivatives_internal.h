@@ -26,7 +26,6 @@ struct mbd__deriv_ws {
     double *colq, *cold, *colg, *rowR, *GH;
     double *mot;              /* per DOF, 20 each: chi_w, chi_v, psi_w, phi_w, phi_v (four apart) */
     unsigned char *still;     /* per DOF: 2 psi = chi = phi = 0, 1 psi = phi = 0, 0 neither */
-    int *dof_body;            /* per DOF: its body */
     int *rot_first;           /* per DOF: first DOF of its free joint's turns, or -1 */
     int *run_start;           /* per DOF: first DOF of the run j, j+1, ... each the next's
                                  parent that ends at it */
