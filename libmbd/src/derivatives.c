@@ -10,13 +10,21 @@
  * changes its velocity and acceleration by psi_j and psi_j x v + chi_j beyond that;
  * dv/dqd_j = S_j and da/dqd_j = S_j x v + phi_j. With the composite inertia Ic, the
  * composite B (the derivative of v x* I v) and the loads' Lc of a subtree, each entry is one
- * dot product (theory.md). The cost is O(n d) for n DOFs at depth d. */
+ * dot product (theory.md). The cost is O(n d) for n DOFs at depth d.
+ *
+ * Three passes, each compiled into both kernel sets (kernels.h): forward (motion, psi, chi,
+ * phi, the world inertias, wrenches and B; the entries' column operands), backward (the
+ * subtree sums and each DOF's row operands, as soon as its body's sums are complete) and
+ * the entries, along each DOF's path four DOFs at a time. The AVX2 set keeps 3-vectors in
+ * four-wide registers; the portable set runs the same equations in scalar code. */
 #include <math.h>
 #include <string.h>
 
 #include "derivatives_internal.h"
 #include "mimic.h"
 #include "mbd_derivatives.h"
+
+enum { NQ = 9, ND = 12 };   /* the column operands' components: colq, cold */
 
 /* ---- workspace ---- */
 
@@ -31,21 +39,20 @@ void mbd__deriv_free(struct mbd__deriv_ws *w)
     mbd__free(w->B);
     mbd__free(w->L);
     mbd__free(w->S);
-    mbd__free(w->psi);
-    mbd__free(w->chi);
-    mbd__free(w->phi);
-    mbd__free(w->G);
-    mbd__free(w->H);
-    mbd__free(w->IS);
-    mbd__free(w->BS);
-    mbd__free(w->LS);
-    mbd__free(w->dof_body);
-    mbd__free(w->rot_first);
-    mbd__free(w->scratch);
-    mbd__free(w->R);
-    mbd__free(w->P);
-    mbd__free(w->Sp);
+    mbd__free(w->colq);
+    mbd__free(w->cold);
+    mbd__free(w->colg);
+    mbd__free(w->pose);
+    mbd__free(w->subtree_last);
+    mbd__free(w->rowR);
     mbd__free(w->GH);
+    mbd__free(w->mot);
+    mbd__free(w->still);
+    mbd__free(w->rot_first);
+    mbd__free(w->run_start);
+    mbd__free(w->upper_first);
+    mbd__free(w->lower_last);
+    mbd__free(w->scratch);
     mbd__free(w);
 }
 
@@ -56,6 +63,7 @@ struct mbd__deriv_ws *mbd__deriv_workspace(const mbd_model *m, mbd_data *d)
     size_t n = (size_t)(m->nbody ? m->nbody : 1), nv = (size_t)(m->nv ? m->nv : 1);
     struct mbd__deriv_ws *w = mbd__calloc(1, sizeof *w);
     if (w) {
+        const size_t ng = (nv + 3) / 4;   /* groups of four DOFs */
         w->v = mbd__calloc(n, sizeof *w->v);
         w->a = mbd__calloc(n, sizeof *w->a);
         w->f = mbd__calloc(n, sizeof *w->f);
@@ -63,25 +71,25 @@ struct mbd__deriv_ws *mbd__deriv_workspace(const mbd_model *m, mbd_data *d)
         w->B = mbd__calloc(n, sizeof *w->B);
         w->L = mbd__calloc(n, sizeof *w->L);
         w->S = mbd__calloc(6 * nv, sizeof *w->S);
-        w->psi = mbd__calloc(6 * nv, sizeof *w->psi);
-        w->chi = mbd__calloc(6 * nv, sizeof *w->chi);
-        w->phi = mbd__calloc(6 * nv, sizeof *w->phi);
-        w->G = mbd__calloc(6 * nv, sizeof *w->G);
-        w->H = mbd__calloc(6 * nv, sizeof *w->H);
-        w->IS = mbd__calloc(6 * nv, sizeof *w->IS);
-        w->BS = mbd__calloc(6 * nv, sizeof *w->BS);
-        w->LS = mbd__calloc(6 * nv, sizeof *w->LS);
-        w->dof_body = mbd__calloc(nv, sizeof *w->dof_body);
+        w->colq = mbd__calloc(4 * NQ * ng, sizeof *w->colq);
+        w->cold = mbd__calloc(4 * ND * ng, sizeof *w->cold);
+        w->colg = mbd__calloc(4 * ND * ng, sizeof *w->colg);
+        w->pose = mbd__calloc(n, sizeof *w->pose);
+        w->subtree_last = mbd__calloc(nv, sizeof *w->subtree_last);
+        w->rowR = mbd__calloc(16 * nv, sizeof *w->rowR);
+        w->GH = mbd__calloc(12 * nv, sizeof *w->GH);
+        w->mot = mbd__calloc(20 * nv, sizeof *w->mot);
+        w->still = mbd__calloc(nv, sizeof *w->still);
         w->rot_first = mbd__calloc(nv, sizeof *w->rot_first);
+        w->run_start = mbd__calloc(nv, sizeof *w->run_start);
+        w->upper_first = mbd__calloc(nv, sizeof *w->upper_first);
+        w->lower_last = mbd__calloc(nv, sizeof *w->lower_last);
         w->scratch = mbd__calloc(nv, sizeof *w->scratch);
-        w->R = mbd__calloc(12 * nv, sizeof *w->R);   /* zero padding stays zero */
-        w->P = mbd__calloc(24 * nv, sizeof *w->P);
-        w->Sp = mbd__calloc(8 * nv, sizeof *w->Sp);
-        w->GH = mbd__calloc(16 * nv, sizeof *w->GH);
     }
-    if (!w || !w->v || !w->a || !w->f || !w->Ic || !w->B || !w->L || !w->S || !w->psi ||
-        !w->chi || !w->phi || !w->G || !w->H || !w->IS || !w->BS || !w->LS || !w->dof_body ||
-        !w->rot_first || !w->scratch || !w->R || !w->P || !w->Sp || !w->GH) {
+    if (!w || !w->v || !w->a || !w->f || !w->Ic || !w->B || !w->L || !w->pose || !w->S ||
+        !w->colq || !w->cold || !w->colg || !w->rowR || !w->GH || !w->mot || !w->still ||
+        !w->rot_first || !w->run_start || !w->upper_first || !w->lower_last ||
+        !w->subtree_last || !w->scratch) {
         mbd__deriv_free(w);
         mbd__fail(MBD_ERR_NOMEM, "derivatives: out of memory for the workspace");
         return NULL;
@@ -89,11 +97,32 @@ struct mbd__deriv_ws *mbd__deriv_workspace(const mbd_model *m, mbd_data *d)
     for (int i = 0; i < m->nbody; i++) {
         const mbd_body *b = &m->body[i];
         for (int k = 0; k < b->nv; k++) {
-            w->dof_body[b->vadr + k] = i;
+            w->has_free |= b->type == MBD_JOINT_FREE;
             /* a free joint's rotations (its DOFs 3-5) form one block of mutual ancestors */
             w->rot_first[b->vadr + k] = b->type == MBD_JOINT_FREE && k >= 3 ? b->vadr + 3 : -1;
         }
     }
+    w->dof_path = 1;
+    for (int j = 0; j < m->nv; j++) {
+        const int p = m->dof_parent[j], r = w->rot_first[j];
+        w->dof_path &= p == j - 1;
+        w->run_start[j] = j > 0 && p == j - 1 ? w->run_start[j - 1] : j;
+        w->upper_first[j] = r >= 0 ? m->dof_parent[r] : p;
+        w->lower_last[j] = r >= 0 ? r + 2 : j;
+        w->subtree_last[j] = j;
+        w->scratch[j] = 1.0;   /* the subtree's size, while the workspace is new */
+    }
+    for (int j = m->nv - 1; j >= 0; j--) {
+        const int p = m->dof_parent[j];
+        if (p >= 0) {
+            if (w->subtree_last[j] > w->subtree_last[p])
+                w->subtree_last[p] = w->subtree_last[j];
+            w->scratch[p] += w->scratch[j];
+        }
+    }
+    w->dof_dfs = 1;
+    for (int j = 0; j < m->nv; j++)
+        w->dof_dfs &= w->subtree_last[j] - j + 1 == (int)w->scratch[j];
     d->deriv = w;
     return w;
 }
@@ -101,7 +130,7 @@ struct mbd__deriv_ws *mbd__deriv_workspace(const mbd_model *m, mbd_data *d)
 /* ---- small spatial helpers (outputs never alias inputs) ---- */
 
 /* out = v x* f = [w x n + u x g; w x g] */
-static inline void cross_force(double out[6], const double v[6], const double f[6])
+MBD__INLINE void cross_force(double out[6], const double v[6], const double f[6])
 {
     double t[3];
     mbd__cross3(out, v, f);
@@ -123,27 +152,369 @@ static inline void skew(double K[9], const double x[3])
     K[6] = -x[1]; K[7] = x[0];  K[8] = 0.0;
 }
 
+/* The body's inertia about the world origin in world axes, X^T I X with X the world ->
+ * body transform {R0^T, p0}: J0 = R0 J R0^T shifted to the origin, h0 = R0 h + m p0.
+ * J0 is symmetric: one triangle computed, mirrored. */
+MBD__INLINE void world_inertia(mbd_inertia *out, const double R0[9], const double p[3],
+                               const mbd_inertia *I)
+{
+    const double *J = I->I, m = I->m;
+    double h[3], T[9];
+    mbd__mat3_vec(h, R0, I->h);
+    mbd__mat3_mul(T, R0, J);
+    const double diag = m * mbd__dot3(p, p) + 2.0 * mbd__dot3(p, h);
+    MBD__UNROLL
+    for (int r = 0; r < 3; r++)
+        MBD__UNROLL
+        for (int c = r; c < 3; c++) {
+            double x = T[3 * r] * R0[3 * c] + T[3 * r + 1] * R0[3 * c + 1]
+                     + T[3 * r + 2] * R0[3 * c + 2] - m * p[r] * p[c] - h[r] * p[c]
+                     - p[r] * h[c];
+            if (r == c)
+                x += diag;
+            out->I[3 * r + c] = out->I[3 * c + r] = x;
+        }
+    MBD__UNROLL
+    for (int k = 0; k < 3; k++)
+        out->h[k] = h[k] + m * p[k];
+    out->m = m;
+}
+
+/* B(v) for one body, world axes: B x = v x* (I x) - I (v x x) + x x* (I v), the derivative
+ * of v x* I v + I a in the directions the recursion needs. Its blocks reduce to
+ * B = [B11, 0; -2 [beta], 0] with beta = (I v)_linear and
+ * B11 = [w] J - J [w] + 2 (u.h) 1 - u h^T - h u^T - [n], n = (I v)_angular (theory.md),
+ * kept as its symmetric part Ms = K + K^T + 2 (u.h) 1 - u h^T - h u^T with K = [w] J
+ * (-J [w] = K^T for the symmetric J) and n: B[0..8] Ms (row-major), B[9..11] n,
+ * B[12..14] beta, B[15] a spare (four-wide loads). */
+MBD__INLINE void body_B(double B[16], const mbd_inertia *I, const double v[6])
+{
+    const double *w = v, *u = v + 3, *J = I->I, *h = I->h;
+    double *n = B + 9, *beta = B + 12, K[9];
+    mbd__cross3(n, h, u);
+    MBD__UNROLL
+    for (int r = 0; r < 3; r++)
+        n[r] += J[3 * r] * w[0] + J[3 * r + 1] * w[1] + J[3 * r + 2] * w[2];
+    mbd__cross3(beta, w, h);
+    MBD__UNROLL
+    for (int r = 0; r < 3; r++)
+        beta[r] += I->m * u[r];   /* m u - h x w */
+    MBD__UNROLL
+    for (int c = 0; c < 3; c++) {   /* K = [w] J, column by column: w x J_c */
+        K[c] = w[1] * J[6 + c] - w[2] * J[3 + c];
+        K[3 + c] = w[2] * J[c] - w[0] * J[6 + c];
+        K[6 + c] = w[0] * J[3 + c] - w[1] * J[c];
+    }
+    const double uh = 2.0 * mbd__dot3(u, h);
+    B[0] = 2.0 * (K[0] - u[0] * h[0]) + uh;
+    B[4] = 2.0 * (K[4] - u[1] * h[1]) + uh;
+    B[8] = 2.0 * (K[8] - u[2] * h[2]) + uh;
+    B[1] = B[3] = K[1] + K[3] - u[0] * h[1] - h[0] * u[1];
+    B[2] = B[6] = K[2] + K[6] - u[0] * h[2] - h[0] * u[2];
+    B[5] = B[7] = K[5] + K[7] - u[1] * h[2] - h[1] * u[2];
+    B[15] = 0.0;
+}
+
+/* out = Bc x = [Ms x_w - n x x_w; 2 x_w x beta] (x_w alone: 3 numbers) */
+MBD__INLINE void B_apply(double out[6], const double B[16], const double x[3])
+{
+    double t[3];
+    mbd__mat3_vec(out, B, x);
+    mbd__cross3(t, B + 9, x);
+    out[0] -= t[0]; out[1] -= t[1]; out[2] -= t[2];
+    mbd__cross3(out + 3, x, B + 12);
+    out[3] *= 2.0; out[4] *= 2.0; out[5] *= 2.0;
+}
+
+/* out = (Bc^T y)_w = Ms y_w + n x y_w + 2 beta x y_v (its linear part is zero) */
+MBD__INLINE void Bt_apply(double out[3], const double B[16], const double y[6])
+{
+    double t[3], t2[3];
+    mbd__mat3_vec(out, B, y);
+    mbd__cross3(t, B + 9, y);
+    mbd__cross3(t2, B + 12, y + 3);
+    out[0] += t[0] + 2.0 * t2[0]; out[1] += t[1] + 2.0 * t2[1]; out[2] += t[2] + 2.0 * t2[2];
+}
+
+MBD__INLINE void mat6_vec(double out[6], const double A[36], const double x[6])
+{
+    MBD__UNROLL
+    for (int r = 0; r < 6; r++)
+        out[r] = dot6(A + 6 * r, x);
+}
+
+MBD__INLINE void mat6t_vec(double out[6], const double A[36], const double x[6])
+{
+    MBD__UNROLL
+    for (int c = 0; c < 6; c++)
+        out[c] = A[c] * x[0] + A[6 + c] * x[1] + A[12 + c] * x[2] + A[18 + c] * x[3]
+               + A[24 + c] * x[4] + A[30 + c] * x[5];
+}
+
+static inline int is_zero3(const double x[3])
+{
+    return x[0] == 0.0 && x[1] == 0.0 && x[2] == 0.0;
+}
+
 /* ---- the world-axes forward pass (shared with regressor.c) ---- */
 
-void mbd__deriv_forward(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w,
-                        const double *q, const double *qd, const double *qdd, int want_psi)
+/* DOF j's slot of component 0 in a column block of nc components (derivatives_internal.h) */
+MBD__INLINE size_t column_at(int nc, int j)
 {
-    static const double rest[6] = { 0 };
-    const double grav[6] = { 0, 0, 0, -m->gravity[0], -m->gravity[1], -m->gravity[2] };
+    return 4 * (size_t)nc * (size_t)(j >> 2) + (size_t)(j & 3);
+}
+
+/* DOF j's motion terms: in mot (20 each: chi_w, chi_v, psi_w, phi_w, phi_v, four apart)
+ * for the backward pass, and as column operands (colq, cold) for the entries */
+MBD__INLINE void store_motion(struct mbd__deriv_ws *w, int j, const double chi[6],
+                              const double psi[6], const double phi[6])
+{
+    double *mo = w->mot + 20 * (size_t)j;
+    double *cq = w->colq + column_at(NQ, j), *cd = w->cold + column_at(ND, j);
+    MBD__UNROLL
+    for (int r = 0; r < 3; r++) {
+        mo[r] = chi[r];
+        mo[4 + r] = chi[3 + r];
+        mo[8 + r] = psi[r];
+        mo[12 + r] = phi[r];
+        mo[16 + r] = phi[3 + r];
+        cq[4 * r] = chi[r];
+        cq[4 * (3 + r)] = chi[3 + r];
+        cq[4 * (6 + r)] = psi[r];
+        cd[4 * r] = phi[r];
+        cd[4 * (3 + r)] = phi[3 + r];
+    }
+}
+
+#if defined(MBD__HAVE_AVX2_SET)
+/* The chain of DOFs of a joint other than free, in vector registers (AVX2 set): the same
+ * as the scalar loop in forward_impl. pose: R0's columns and p0; vp, ap: the motion before
+ * the joint; v, a and motion: after it. */
+MBD__INLINE void chain_motion4(struct mbd__deriv_ws *w, const mbd_data *d, const mbd_body *b,
+                               const mbd__v4 pose[4], const double *qd, const double *qdd,
+                               int want_psi, int v_zero, int w_zero, const double vp[8],
+                               const double ap[8], double v[8], double a[8],
+                               mbd__v4 motion[4])
+{
+    const mbd__v4 c0 = pose[0], c1 = pose[1], c2 = pose[2], p = pose[3];
+    mbd__v4 vw = mbd__load4(vp), vu = mbd__load4(vp + 3), aw = mbd__load4(ap);
+    mbd__v4 au = mbd__load4(ap + 3);
+    for (int k = 0; k < b->nv; k++) {
+        const int j = b->vadr + k;
+        const double *s = d->S + 6 * j;
+        const mbd__v4 sw = mbd__load3(s), sv = mbd__load3(s + 3);
+        const mbd__v4 Sw = c0 * MBD__LANE(sw, 0) + c1 * MBD__LANE(sw, 1) + c2 * MBD__LANE(sw, 2);
+        const mbd__v4 Sv = MBD__CROSS4(p, Sw) + c0 * MBD__LANE(sv, 0) + c1 * MBD__LANE(sv, 1)
+                         + c2 * MBD__LANE(sv, 2);
+        double *S = w->S + 6 * j;
+        mbd__store4(S, Sw);
+        mbd__store3(S + 3, Sv);
+        const int s_turns = !is_zero3(s);
+        mbd__v4 pw = mbd__bcast(0.0), pv = pw;
+        if (!v_zero && !(w_zero && !s_turns)) {
+            pw = MBD__CROSS4(vw, Sw);
+            pv = MBD__CROSS4(vw, Sv) + MBD__CROSS4(vu, Sw);
+        }
+        if (want_psi) {
+            const int still = w_zero && !s_turns ? 2 : v_zero;
+            mbd__v4 cw = mbd__bcast(0.0), cv = cw;
+            if (still < 2) {
+                cw = MBD__CROSS4(aw, Sw);
+                cv = MBD__CROSS4(aw, Sv) + MBD__CROSS4(au, Sw);
+            }
+            if (!still) {
+                cw += MBD__CROSS4(vw, pw);
+                cv += MBD__CROSS4(vw, pv) + MBD__CROSS4(vu, pw);
+            }
+            w->still[j] = (unsigned char)still;
+            double *mo = w->mot + 20 * (size_t)j;
+            const mbd__v4 fw = pw + pw, fv = pv + pv;
+            mbd__store4(mo, cw);
+            mbd__store4(mo + 4, cv);
+            mbd__store4(mo + 8, pw);
+            mbd__store4(mo + 12, fw);
+            mbd__store4(mo + 16, fv);
+            double *cq = w->colq + column_at(NQ, j), *cd = w->cold + column_at(ND, j);
+            MBD__UNROLL
+            for (int r = 0; r < 3; r++) {
+                cq[4 * r] = cw[r];
+                cq[4 * (3 + r)] = cv[r];
+                cq[4 * (6 + r)] = pw[r];
+                cd[4 * r] = fw[r];
+                cd[4 * (3 + r)] = fv[r];
+                cd[4 * (6 + r)] = Sw[r];
+                cd[4 * (9 + r)] = Sv[r];
+            }
+        }
+        const mbd__v4 x = mbd__bcast(qd[j]), y = mbd__bcast(qdd[j]);
+        aw += Sw * y + pw * x;
+        au += Sv * y + pv * x;
+        vw += Sw * x;
+        vu += Sv * x;
+        v_zero = v_zero && qd[j] == 0.0;
+        w_zero = w_zero && !s_turns;
+    }
+    mbd__store4(v, vw);
+    mbd__store4(v + 3, vu);   /* v[6] takes the spare lane */
+    mbd__store4(a, aw);
+    mbd__store4(a + 3, au);
+    motion[0] = vw; motion[1] = vu; motion[2] = aw; motion[3] = au;
+}
+#endif
+
+#if defined(MBD__HAVE_AVX2_SET)
+/* world_inertia, mbd__body_wrench and body_B of body i in vector registers (AVX2 set) */
+MBD__INLINE void body_terms4(struct mbd__deriv_ws *w, int i, const mbd__v4 pose[4],
+                             const mbd_inertia *Ib, const mbd__v4 motion[4])
+{
+    const mbd__v4 c0 = pose[0], c1 = pose[1], c2 = pose[2], p = pose[3];
+    const mbd__v4 Jb0 = mbd__load4(Ib->I), Jb1 = mbd__load4(Ib->I + 3), Jb2 = mbd__load3(Ib->I + 6);
+    const mbd__v4 hb = mbd__load3(Ib->h), mass = mbd__bcast(Ib->m);
+    /* J0 = R0 J R0^T: row r of T = R0 J is sum_k R0_rk J_k, row r of T R0^T sum_k T_rk c_k */
+    mbd__v4 J[3];
+    MBD__UNROLL
+    for (int r = 0; r < 3; r++) {
+        const mbd__v4 T = Jb0 * mbd__bcast(c0[r]) + Jb1 * mbd__bcast(c1[r])
+                        + Jb2 * mbd__bcast(c2[r]);
+        J[r] = c0 * MBD__LANE(T, 0) + c1 * MBD__LANE(T, 1) + c2 * MBD__LANE(T, 2);
+    }
+    const mbd__v4 h = c0 * MBD__LANE(hb, 0) + c1 * MBD__LANE(hb, 1) + c2 * MBD__LANE(hb, 2);
+    /* the shift to the origin: - (m p + h) p^T - p h^T + (m |p|^2 + 2 p.h) 1 */
+    const mbd__v4 h0 = mass * p + h, pp = p * (h0 + h);   /* h0 = R0 h + m p */
+    const double diag = pp[0] + pp[1] + pp[2];
+    MBD__UNROLL
+    for (int r = 0; r < 3; r++) {
+        const mbd__v4 er = { r == 0, r == 1, r == 2, 0.0 };
+        J[r] += er * mbd__bcast(diag) - mbd__bcast(h0[r]) * p - mbd__bcast(p[r]) * h;
+    }
+    mbd_inertia *Ic = &w->Ic[i];
+    mbd__store4(Ic->I, J[0]);
+    mbd__store4(Ic->I + 3, J[1]);
+    mbd__store3(Ic->I + 6, J[2]);
+    mbd__store3(Ic->h, h0);
+    Ic->m = Ib->m;
+    const mbd__v4 vw = motion[0], vu = motion[1], aw = motion[2], au = motion[3];
+    /* I v = [n; beta], f = I a + v x* I v = [J a_w + h x a_v + w x n + u x beta;
+       m a_v - h x a_w + w x beta] */
+    const mbd__v4 n = J[0] * MBD__LANE(vw, 0) + J[1] * MBD__LANE(vw, 1)
+                    + J[2] * MBD__LANE(vw, 2) + MBD__CROSS4(h0, vu);
+    const mbd__v4 beta = mass * vu - MBD__CROSS4(h0, vw);
+    const mbd__v4 fw = J[0] * MBD__LANE(aw, 0) + J[1] * MBD__LANE(aw, 1) + J[2] * MBD__LANE(aw, 2)
+                     + MBD__CROSS4(h0, au) + MBD__CROSS4(vw, n) + MBD__CROSS4(vu, beta);
+    const mbd__v4 fv = mass * au - MBD__CROSS4(h0, aw) + MBD__CROSS4(vw, beta);
+    double *f = w->f[i];
+    mbd__store4(f, fw);
+    mbd__store3(f + 3, fv);
+    /* body_B: Ms row r = K_r + (K^T)_r - u_r h - h_r u + 2 (u.h) e_r with K = [w] J: its
+       rows from J's rows, its columns w x J_c (J symmetric) */
+    double *B = w->B[i];
+    const mbd__v4 uhv = vu * h0;
+    const double uh = 2.0 * (uhv[0] + uhv[1] + uhv[2]);
+    const mbd__v4 K0 = J[2] * MBD__LANE(vw, 1) - J[1] * MBD__LANE(vw, 2);
+    const mbd__v4 K1 = J[0] * MBD__LANE(vw, 2) - J[2] * MBD__LANE(vw, 0);
+    const mbd__v4 K2 = J[1] * MBD__LANE(vw, 0) - J[0] * MBD__LANE(vw, 1);
+    const mbd__v4 Kr[3] = { K0, K1, K2 };
+    MBD__UNROLL
+    for (int r = 0; r < 3; r++) {
+        const mbd__v4 er = { r == 0, r == 1, r == 2, 0.0 };
+        const mbd__v4 Ms = Kr[r] + MBD__CROSS4(vw, J[r]) - mbd__bcast(vu[r]) * h0
+                         - mbd__bcast(h0[r]) * vu + er * mbd__bcast(uh);
+        mbd__store4(B + 3 * r, Ms);   /* lane 3 overwritten by the next store */
+    }
+    mbd__store4(B + 9, n);
+    mbd__store3(B + 12, beta);
+}
+#endif
+
+#if defined(MBD__HAVE_AVX2_SET)
+/* Body i's world pose as R0's columns and p0, four wide: from the world poses (poses
+ * nonzero) or, as mbd__update_poses has them, R0 = R0_p E^T, p0 = p0_p + R0_p r from the
+ * parent's, kept in w->pose */
+MBD__INLINE void pose4(struct mbd__deriv_ws *w, const mbd_model *m, const mbd_data *d, int i,
+                       int own, mbd__v4 pose[4])
+{
+    if (!own) {
+        const double *R0 = d->R0[i], *p0 = d->p0[i];
+        pose[0] = mbd__lanes3(R0[0], R0[3], R0[6]);
+        pose[1] = mbd__lanes3(R0[1], R0[4], R0[7]);
+        pose[2] = mbd__lanes3(R0[2], R0[5], R0[8]);
+        pose[3] = mbd__lanes3(p0[0], p0[1], p0[2]);
+        return;
+    }
+    const mbd_xform *X = &d->X[i];
+    const double *E = X->E;
+    const int p = m->body[i].parent;
+    if (p < 0) {   /* R0 = E^T: its columns are E's rows */
+        pose[0] = mbd__lanes3(E[0], E[1], E[2]);
+        pose[1] = mbd__lanes3(E[3], E[4], E[5]);
+        pose[2] = mbd__lanes3(E[6], E[7], E[8]);
+        pose[3] = mbd__lanes3(X->r[0], X->r[1], X->r[2]);
+    } else {
+        const double *P = w->pose[p];
+        const mbd__v4 P0 = mbd__load4(P), P1 = mbd__load4(P + 4), P2 = mbd__load4(P + 8);
+        MBD__UNROLL
+        for (int c = 0; c < 3; c++)   /* column c of R0_p E^T is R0_p times E's row c */
+            pose[c] = P0 * mbd__bcast(E[3 * c]) + P1 * mbd__bcast(E[3 * c + 1])
+                    + P2 * mbd__bcast(E[3 * c + 2]);
+        pose[3] = mbd__load4(P + 12) + P0 * mbd__bcast(X->r[0]) + P1 * mbd__bcast(X->r[1])
+                + P2 * mbd__bcast(X->r[2]);
+    }
+    double *Q = w->pose[i];
+    MBD__UNROLL
+    for (int c = 0; c < 4; c++)
+        mbd__store4(Q + 4 * c, pose[c]);
+}
+#endif
+
+MBD__INLINE int forward_impl(const int ks, const int far, const mbd_model *m, mbd_data *d,
+                             struct mbd__deriv_ws *w, const double *q, const double *qd,
+                             const double *qdd, int want_psi, int need_poses)
+{
+    (void)ks, (void)far;
+    /* the AVX2 set takes the poses it needs on its way when no one else reads them (loads,
+       the regressor, a free joint's scalar steps): d's stay marked stale */
+    int own_poses = 0;
+#if defined(MBD__HAVE_AVX2_SET)
+    own_poses = ks == MBD__KERNELS_AVX2 && want_psi && !need_poses && !w->has_free;
+#else
+    (void)need_poses;
+#endif
+    static const double rest[8] = { 0 };   /* 8 wide as w->v, w->a */
+    const double grav[8] = { 0, 0, 0, -m->gravity[0], -m->gravity[1], -m->gravity[2], 0, 0 };
     if (!qd)
         qd = d->zero_rates;
     if (!qdd)
         qdd = d->zero_rates;
     mbd__update_transforms(m, d, q);
-    mbd__update_poses(m, d);
+    if (!own_poses)
+        mbd__update_poses(m, d);
     for (int i = 0; i < m->nbody; i++) {
         const mbd_body *b = &m->body[i];
         const int p = b->parent;
         const double *vp = p < 0 ? rest : w->v[p], *ap = p < 0 ? grav : w->a[p];
+        double *vc = w->v[i], *ac = w->a[i], t[6];
+        /* the chain of DOFs: S_j moves with the frame before it (v^-, a^-), so dS_j/dt =
+           v^- x S_j = psi_j, chi_j = a^- x S_j + v^- x psi_j, phi_j = 2 psi_j. Known
+           zeros mark the DOFs that need less (still): psi = phi = 0 while a root's frame
+           has not moved (v^- = 0), and chi = 0 too for a translation while it has not
+           turned (v^-, a^- without angular part: a root's first translations) */
+        int v_zero = p < 0, w_zero = p < 0;
+#if defined(MBD__HAVE_AVX2_SET)
+        if (ks == MBD__KERNELS_AVX2 && b->type != MBD_JOINT_FREE) {
+            mbd__v4 motion[4], pose[4];
+            pose4(w, m, d, i, own_poses, pose);
+            if (p < 0)
+                chain_motion4(w, d, b, pose, qd, qdd, want_psi, 1, 1, vp, ap, vc, ac, motion);
+            else
+                chain_motion4(w, d, b, pose, qd, qdd, want_psi, 0, 0, vp, ap, vc, ac, motion);
+            if (want_psi)
+                body_terms4(w, i, pose, &m->inertia[i], motion);
+            continue;
+        }
+#endif
         const double *R0 = d->R0[i], *p0 = d->p0[i];
-        double vc[6], ac[6], t[6];
-        memcpy(vc, vp, sizeof vc);
-        memcpy(ac, ap, sizeof ac);
+        memcpy(vc, vp, 6 * sizeof *vc);
+        memcpy(ac, ap, 6 * sizeof *ac);
         /* S in world axes about the world origin: [R0 s_w; p0 x (R0 s_w) + R0 s_v] */
         for (int k = 0; k < b->nv; k++) {
             const double *s = d->S + 6 * (b->vadr + k);
@@ -152,29 +523,45 @@ void mbd__deriv_forward(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w
             mbd__mat3_vec(t, R0, s + 3);
             mbd__cross3(S + 3, p0, S);
             S[3] += t[0]; S[4] += t[1]; S[5] += t[2];
+            if (want_psi) {
+                double *cd = w->cold + column_at(ND, b->vadr + k);
+                MBD__UNROLL
+                for (int r = 0; r < 6; r++)
+                    cd[4 * (6 + r)] = S[r];
+            }
         }
-        /* the chain of DOFs: S_j moves with the frame before it (v^-, a^-), so dS_j/dt =
-           v^- x S_j = psi_j, chi_j = a^- x S_j + v^- x psi_j, phi_j = 2 psi_j */
         const int nchain = b->type == MBD_JOINT_FREE ? 3 : b->nv;
         for (int k = 0; k < nchain; k++) {
             const int j = b->vadr + k;
             const double *S = w->S + 6 * j;
-            double ps[6];
-            mbd__cross_motion(ps, vc, S);
+            const int s_turns = !is_zero3(d->S + 6 * j);
+            double ps[6] = { 0 };
+            if (!v_zero && !(w_zero && !s_turns))
+                mbd__cross_motion(ps, vc, S);
             if (want_psi) {
-                double *chi = w->chi + 6 * j;
-                memcpy(w->psi + 6 * j, ps, sizeof ps);
-                mbd__cross_motion(chi, ac, S);
-                mbd__cross_motion(t, vc, ps);
-                for (int r = 0; r < 6; r++) {
-                    chi[r] += t[r];
-                    w->phi[6 * j + r] = 2.0 * ps[r];
+                double chi[6] = { 0 }, phi[6];
+                const int still = w_zero && !s_turns ? 2 : v_zero;
+                w->still[j] = (unsigned char)still;
+                if (still < 2)
+                    mbd__cross_motion(chi, ac, S);
+                if (!still) {
+                    mbd__cross_motion(t, vc, ps);
+                    MBD__UNROLL
+                    for (int r = 0; r < 6; r++)
+                        chi[r] += t[r];
                 }
+                MBD__UNROLL
+                for (int r = 0; r < 6; r++)
+                    phi[r] = 2.0 * ps[r];
+                store_motion(w, j, chi, ps, phi);
             }
+            MBD__UNROLL
             for (int r = 0; r < 6; r++) {
                 ac[r] += S[r] * qdd[j] + ps[r] * qd[j];
                 vc[r] += S[r] * qd[j];
             }
+            v_zero = v_zero && qd[j] == 0.0;
+            w_zero = w_zero && !s_turns;
         }
         if (b->type == MBD_JOINT_FREE) {
             /* body-fixed rotation axes: dS/dt = v x S, so a = a^t + S wd + v^t x (v - v^t),
@@ -185,50 +572,70 @@ void mbd__deriv_forward(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w
             for (int k = 3; k < 6; k++) {
                 const int j = b->vadr + k;
                 const double *S = w->S + 6 * j;
+                MBD__UNROLL
                 for (int r = 0; r < 6; r++) {
                     vc[r] += S[r] * qd[j];
                     ac[r] += S[r] * qdd[j];
                 }
             }
+            MBD__UNROLL
             for (int r = 0; r < 6; r++)
                 wr[r] = vc[r] - vt[r];
             mbd__cross_motion(t, vt, wr);
+            MBD__UNROLL
             for (int r = 0; r < 6; r++)
                 ac[r] += t[r];
             if (want_psi) {
                 /* a turn about a body axis moves the frame after the translations' body:
                    psi = v^t x S, chi = a^t x S + v^t x psi, phi = (v^t + v) x S */
                 double vs[6];
+                MBD__UNROLL
                 for (int r = 0; r < 6; r++)
                     vs[r] = vt[r] + vc[r];
                 for (int k = 3; k < 6; k++) {
                     const int j = b->vadr + k;
                     const double *S = w->S + 6 * j;
-                    double *ps = w->psi + 6 * j, *chi = w->chi + 6 * j;
+                    double ps[6], chi[6], phi[6];
+                    w->still[j] = 0;
                     mbd__cross_motion(ps, vt, S);
                     mbd__cross_motion(chi, at, S);
                     mbd__cross_motion(t, vt, ps);
+                    MBD__UNROLL
                     for (int r = 0; r < 6; r++)
                         chi[r] += t[r];
-                    mbd__cross_motion(w->phi + 6 * j, vs, S);
+                    mbd__cross_motion(phi, vs, S);
+                    store_motion(w, j, chi, ps, phi);
                 }
             }
         }
-        memcpy(w->v[i], vc, sizeof vc);
-        memcpy(w->a[i], ac, sizeof ac);
         if (!want_psi)
             continue;   /* the regressor needs only the motion */
-        /* the body's inertia about the world origin in world axes: X^T I X with X the
-           world -> body transform {R0^T, p0} */
-        mbd_xform X0;
-        for (int r = 0; r < 3; r++)
-            for (int c = 0; c < 3; c++)
-                X0.E[3 * r + c] = R0[3 * c + r];
-        memcpy(X0.r, p0, sizeof X0.r);
-        memset(&w->Ic[i], 0, sizeof w->Ic[i]);
-        mbd__inertia_add_to_parent(&w->Ic[i], &X0, &m->inertia[i]);
-        mbd__body_wrench(w->f[i], &w->Ic[i], w->v[i], w->a[i]);
+#if defined(MBD__HAVE_AVX2_SET)
+        if (ks == MBD__KERNELS_AVX2) {
+            const mbd__v4 motion[4] = { mbd__load4(vc), mbd__load4(vc + 3), mbd__load4(ac),
+                                        mbd__load4(ac + 3) };
+            mbd__v4 pose[4];
+            pose4(w, m, d, i, 0, pose);
+            body_terms4(w, i, pose, &m->inertia[i], motion);
+            continue;
+        }
+#endif
+        world_inertia(&w->Ic[i], R0, p0, &m->inertia[i]);
+        mbd__body_wrench(w->f[i], &w->Ic[i], vc, ac);
+        body_B(w->B[i], &w->Ic[i], vc);
     }
+    return 0;
+}
+
+#define FORWARD_PARAMS const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w, \
+    const double *q, const double *qd, const double *qdd, int want_psi, int need_poses
+#define FORWARD_ARGS m, d, w, q, qd, qdd, want_psi, need_poses
+MBD__KERNEL_COPIES(int, forward_dispatch, forward_impl, FORWARD_PARAMS, FORWARD_ARGS)
+
+void mbd__deriv_forward(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w,
+                        const double *q, const double *qd, const double *qdd, int want_psi)
+{
+    (void)forward_dispatch(m, d, w, q, qd, qdd, want_psi, 1);
 }
 
 /* ---- loads ---- */
@@ -255,8 +662,10 @@ static void apply_loads(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w
         mbd__mat3_vec(ww, R0, wb);
         mbd__mat3_vec(ww + 3, R0, wb + 3);
         mbd__cross3(t, p0, ww + 3);
+        MBD__UNROLL
         for (int k = 0; k < 3; k++)
             ww[k] += t[k];
+        MBD__UNROLL
         for (int k = 0; k < 6; k++)
             w->f[i][k] -= ww[k];
         const int point_world = L->point_axes == MBD_AXES_WORLD;
@@ -270,6 +679,7 @@ static void apply_loads(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w
             memcpy(P, L->point, sizeof P);
         } else {
             mbd__mat3_vec(P, R0, L->point);
+            MBD__UNROLL
             for (int k = 0; k < 3; k++)
                 P[k] += p0[k];
         }
@@ -289,7 +699,9 @@ static void apply_loads(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w
             /* vectors fixed in the world, point moving: D S = [T x w + P x (F x w); F x w]
                for S = [w; v], i.e. [[T] + [P][F], 0; [F], 0] */
             mbd__mat3_mul(A, KP, KF);
+            MBD__UNROLL
             for (int r = 0; r < 3; r++)
+                MBD__UNROLL
                 for (int c = 0; c < 3; c++) {
                     D[6 * r + c] += KT[3 * r + c] + A[3 * r + c];
                     D[6 * (3 + r) + c] += KF[3 * r + c];
@@ -299,7 +711,9 @@ static void apply_loads(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w
             /* point fixed in the world, vectors turning: D S = [F x (v + w x P); 0], i.e.
                [[-[F][P], [F]]; 0] */
             mbd__mat3_mul(A, KF, KP);
+            MBD__UNROLL
             for (int r = 0; r < 3; r++)
+                MBD__UNROLL
                 for (int c = 0; c < 3; c++) {
                     D[6 * r + c] -= A[3 * r + c];
                     D[6 * r + 3 + c] += KF[3 * r + c];
@@ -309,58 +723,6 @@ static void apply_loads(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w
 }
 
 /* ---- the derivative algorithm ---- */
-
-/* B(v) for one body, world axes: B x = v x* (I x) - I (v x x) + x x* (I v), the derivative
- * of v x* I v + I a in the directions the recursion needs. Its blocks reduce to
- * B = [B11, 0; -2 [beta], 0] with beta = (I v)_linear and
- * B11 = [w] J - J [w] + 2 (u.h) 1 - u h^T - h u^T - [(I v)_angular] (theory.md). */
-static void body_B(double B[12], const mbd_inertia *I, const double v[6])
-{
-    const double *w = v, *u = v + 3, *J = I->I, *h = I->h;
-    double Iv[6], Kw[9], A1[9], A2[9], Kn[9];
-    mbd__inertia_apply(Iv, I, v);
-    skew(Kw, w);
-    mbd__mat3_mul(A1, Kw, J);
-    mbd__mat3_mul(A2, J, Kw);
-    skew(Kn, Iv);
-    double uh = 2.0 * mbd__dot3(u, h);
-    for (int r = 0; r < 3; r++)
-        for (int c = 0; c < 3; c++)
-            B[3 * r + c] = A1[3 * r + c] - A2[3 * r + c] - u[r] * h[c] - h[r] * u[c]
-                         - Kn[3 * r + c] + (r == c ? uh : 0.0);
-    B[9] = Iv[3]; B[10] = Iv[4]; B[11] = Iv[5];
-}
-
-/* out = Bc x = [B11 x_w; 2 x_w x beta] */
-static inline void B_apply(double out[6], const double B[12], const double x[6])
-{
-    mbd__mat3_vec(out, B, x);
-    mbd__cross3(out + 3, x, B + 9);
-    out[3] *= 2.0; out[4] *= 2.0; out[5] *= 2.0;
-}
-
-/* out = Bc^T y = [B11^T y_w + 2 beta x y_v; 0] */
-static inline void Bt_apply(double out[6], const double B[12], const double y[6])
-{
-    double t[3];
-    mbd__mat3t_vec(out, B, y);
-    mbd__cross3(t, B + 9, y + 3);
-    out[0] += 2.0 * t[0]; out[1] += 2.0 * t[1]; out[2] += 2.0 * t[2];
-    out[3] = out[4] = out[5] = 0.0;
-}
-
-static inline void mat6_vec(double out[6], const double A[36], const double x[6])
-{
-    for (int r = 0; r < 6; r++)
-        out[r] = dot6(A + 6 * r, x);
-}
-
-static inline void mat6t_vec(double out[6], const double A[36], const double x[6])
-{
-    for (int c = 0; c < 6; c++)
-        out[c] = A[c] * x[0] + A[6 + c] * x[1] + A[12 + c] * x[2] + A[18 + c] * x[3]
-               + A[24 + c] * x[4] + A[30 + c] * x[5];
-}
 
 static int check_inputs(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
                         const double *qdd, const mbd_load *loads, int nloads, const char *fn)
@@ -376,146 +738,605 @@ static int check_inputs(const mbd_model *m, mbd_data *d, const double *q, const 
     return rc;
 }
 
-/* The whole computation: G, H (the columns for ancestors, which are also the base wrench's
- * derivatives) and IS, BS, LS (the rows for descendants) in the workspace. */
+/* Leaves to root: each body's subtree sums F, Ic, Bc, Lc are complete when it is reached
+ * (plain additions in world axes); then its DOFs' row operands Ic S, (Bc^T S)_w, Lc^T S
+ * and G = S x* F + Bc psi + Ic chi - Lc S, H = Bc S + Ic phi, which are also the columns
+ * of the base wrench's derivatives. */
+#if defined(MBD__HAVE_AVX2_SET)
+/* body i's DOFs' row operands in vector registers (AVX2 set): the same as the scalar loop
+ * in backward_impl */
+MBD__INLINE void body_rows4(struct mbd__deriv_ws *w, const mbd_body *b, const double *F,
+                            const double *B, const mbd_inertia *I)
+{
+    const mbd__v4 J0 = mbd__load4(I->I), J1 = mbd__load4(I->I + 3), J2 = mbd__load3(I->I + 6);
+    const mbd__v4 h = mbd__load3(I->h), mass = mbd__bcast(I->m);
+    const mbd__v4 M0 = mbd__load4(B), M1 = mbd__load4(B + 3), M2 = mbd__load4(B + 6);
+    const mbd__v4 n = mbd__load4(B + 9), beta2 = mbd__load4(B + 12) * 2.0;
+    const mbd__v4 Fw = mbd__load4(F), Fv = mbd__load3(F + 3);
+    /* I x = [J x_w + h x x_v; m x_v - h x x_w]; Ms x for the symmetric Ms */
+#define IX_W(xw, xv) (J0 * MBD__LANE(xw, 0) + J1 * MBD__LANE(xw, 1) + J2 * MBD__LANE(xw, 2) \
+                      + MBD__CROSS4(h, xv))
+#define IX_V(xw, xv) (mass * (xv) - MBD__CROSS4(h, xw))
+#define MS_X(x) (M0 * MBD__LANE(x, 0) + M1 * MBD__LANE(x, 1) + M2 * MBD__LANE(x, 2))
+    for (int k = 0; k < b->nv; k++) {
+        const int j = b->vadr + k;
+        const double *S = w->S + 6 * j, *mo = w->mot + 20 * (size_t)j;
+        double *R = w->rowR + 16 * j, *G = w->GH + 12 * j;
+        const mbd__v4 Sw = mbd__load4(S), Sv = mbd__load3(S + 3);
+        const mbd__v4 MSw = MS_X(Sw), nSw = MBD__CROSS4(n, Sw);
+        mbd__v4 Gw = MBD__CROSS4(Sw, Fw) + MBD__CROSS4(Sv, Fv), Gv = MBD__CROSS4(Sw, Fv);
+        mbd__v4 Hw = MSw - nSw, Hv = MBD__CROSS4(Sw, beta2);
+        const int still = w->still[j];
+        if (still < 2) {
+            const mbd__v4 cw = mbd__load4(mo), cv = mbd__load4(mo + 4);
+            Gw += IX_W(cw, cv);
+            Gv += IX_V(cw, cv);
+        }
+        if (!still) {
+            const mbd__v4 pw = mbd__load4(mo + 8), fw = mbd__load4(mo + 12);
+            const mbd__v4 fv = mbd__load4(mo + 16);
+            Gw += MS_X(pw) - MBD__CROSS4(n, pw);
+            Gv += MBD__CROSS4(pw, beta2);
+            Hw += IX_W(fw, fv);
+            Hv += IX_V(fw, fv);
+        }
+        mbd__store4(R, IX_W(Sw, Sv));
+        mbd__store4(R + 3, IX_V(Sw, Sv));
+        mbd__store4(R + 6, MSw + nSw + MBD__CROSS4(beta2, Sv));
+        mbd__store4(G, Gw);
+        mbd__store4(G + 3, Gv);
+        mbd__store4(G + 6, Hw);
+        mbd__store3(G + 9, Hv);
+        double *cg = w->colg + column_at(ND, j);
+        MBD__UNROLL
+        for (int r = 0; r < 3; r++) {
+            cg[4 * r] = Gw[r];
+            cg[4 * (3 + r)] = Gv[r];
+            cg[4 * (6 + r)] = Hw[r];
+            cg[4 * (9 + r)] = Hv[r];
+        }
+    }
+#undef IX_W
+#undef IX_V
+#undef MS_X
+}
+#endif
+
+MBD__INLINE int backward_impl(const int ks, const int far, const mbd_model *m,
+                              struct mbd__deriv_ws *w)
+{
+    (void)ks, (void)far;
+    const int use_L = w->has_world_loads;
+    for (int i = m->nbody - 1; i >= 0; i--) {
+        const mbd_body *b = &m->body[i];
+        const double *F = w->f[i], *B = w->B[i], *L = w->L[i];
+        const mbd_inertia *I = &w->Ic[i];
+#if defined(MBD__HAVE_AVX2_SET)
+        if (ks == MBD__KERNELS_AVX2)
+            body_rows4(w, b, F, B, I);
+        else
+#endif
+        for (int k = 0; k < b->nv; k++) {
+            const int j = b->vadr + k;
+            const double *S = w->S + 6 * j, *mo = w->mot + 20 * (size_t)j;
+            double *R = w->rowR + 16 * j, *G = w->GH + 12 * j, *H = G + 6, t[6], x[6];
+            mbd__inertia_apply(R, I, S);
+            Bt_apply(R + 6, B, S);
+            cross_force(G, S, F);
+            B_apply(H, B, S);
+            const int still = w->still[j];
+            if (still < 2) {
+                MBD__UNROLL
+                for (int r = 0; r < 3; r++) {
+                    x[r] = mo[r];
+                    x[3 + r] = mo[4 + r];
+                }
+                mbd__inertia_apply(t, I, x);
+                MBD__UNROLL
+                for (int r = 0; r < 6; r++)
+                    G[r] += t[r];
+            }
+            if (!still) {
+                B_apply(t, B, mo + 8);
+                MBD__UNROLL
+                for (int r = 0; r < 6; r++)
+                    G[r] += t[r];
+                MBD__UNROLL
+                for (int r = 0; r < 3; r++) {
+                    x[r] = mo[12 + r];
+                    x[3 + r] = mo[16 + r];
+                }
+                mbd__inertia_apply(t, I, x);
+                MBD__UNROLL
+                for (int r = 0; r < 6; r++)
+                    H[r] += t[r];
+            }
+        }
+        if (use_L)
+            for (int k = 0; k < b->nv; k++) {
+                const int j = b->vadr + k;
+                const double *S = w->S + 6 * j;
+                double *R = w->rowR + 16 * j, *G = w->GH + 12 * j, t[6];
+                mat6_vec(t, L, S);
+                MBD__UNROLL
+                for (int r = 0; r < 6; r++)
+                    G[r] -= t[r];
+                mat6t_vec(R + 9, L, S);
+            }
+#if defined(MBD__HAVE_AVX2_SET)
+        if (ks != MBD__KERNELS_AVX2 || use_L)
+#endif
+            for (int k = 0; k < b->nv; k++) {   /* G, H as column operands too */
+                const int j = b->vadr + k;
+                double *cg = w->colg + column_at(ND, j);
+                MBD__UNROLL
+                for (int r = 0; r < 12; r++)
+                    cg[4 * r] = w->GH[12 * j + r];
+            }
+        const int p = b->parent;
+        if (p < 0)
+            continue;
+#if defined(MBD__HAVE_AVX2_SET)
+        if (ks == MBD__KERNELS_AVX2) {
+            /* the same sums four wide: B's 16 (its spare too), f's first four and the
+               inertia's I[0..7] */
+            double *fp = w->f[p], *Bp = w->B[p];
+            mbd_inertia *Ip = &w->Ic[p];
+            mbd__store4(fp, mbd__load4(fp) + mbd__load4(F));
+            fp[4] += F[4];
+            fp[5] += F[5];
+            MBD__UNROLL
+            for (int k = 0; k < 16; k += 4)
+                mbd__store4(Bp + k, mbd__load4(Bp + k) + mbd__load4(B + k));
+            mbd__store4(Ip->I, mbd__load4(Ip->I) + mbd__load4(I->I));
+            mbd__store4(Ip->I + 4, mbd__load4(Ip->I + 4) + mbd__load4(I->I + 4));
+            Ip->I[8] += I->I[8];
+            MBD__UNROLL
+            for (int k = 0; k < 3; k++)
+                Ip->h[k] += I->h[k];
+            Ip->m += I->m;
+            if (use_L)
+                MBD__UNROLL
+                for (int k = 0; k < 36; k += 4)
+                    mbd__store4(w->L[p] + k, mbd__load4(w->L[p] + k) + mbd__load4(L + k));
+            continue;
+        }
+#endif
+        MBD__UNROLL
+        for (int k = 0; k < 6; k++)
+            w->f[p][k] += F[k];
+        mbd_inertia *Ip = &w->Ic[p];
+        MBD__UNROLL
+        for (int k = 0; k < 9; k++)
+            Ip->I[k] += I->I[k];
+        MBD__UNROLL
+        for (int k = 0; k < 3; k++)
+            Ip->h[k] += I->h[k];
+        Ip->m += I->m;
+        MBD__UNROLL
+        for (int k = 0; k < 15; k++)
+            w->B[p][k] += B[k];
+        if (use_L)
+            MBD__UNROLL
+            for (int k = 0; k < 36; k++)
+                w->L[p][k] += L[k];
+    }
+    return 0;
+}
+
+#define BACKWARD_PARAMS const mbd_model *m, struct mbd__deriv_ws *w
+#define BACKWARD_ARGS m, w
+MBD__KERNEL_COPIES(int, backward_dispatch, backward_impl, BACKWARD_PARAMS, BACKWARD_ARGS)
+
+/* The whole computation: the column operands (forward) and the row operands (backward)
+ * in the workspace. */
 static void derivative_passes(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w,
                               const double *q, const double *qd, const double *qdd,
                               const mbd_load *loads, int nloads)
 {
-    mbd__deriv_forward(m, d, w, q, qd, qdd, 1);
+    (void)forward_dispatch(m, d, w, q, qd, qdd, 1, nloads > 0);
     apply_loads(m, d, w, loads, nloads);
-    const int use_L = w->has_world_loads;
-    for (int i = 0; i < m->nbody; i++)
-        body_B(w->B[i], &w->Ic[i], w->v[i]);
-    /* subtree sums: plain additions in world axes */
-    for (int i = m->nbody - 1; i >= 0; i--) {
-        const int p = m->body[i].parent;
-        if (p < 0)
-            continue;
-        for (int k = 0; k < 6; k++)
-            w->f[p][k] += w->f[i][k];
-        mbd_inertia *Ip = &w->Ic[p];
-        const mbd_inertia *Ii = &w->Ic[i];
-        for (int k = 0; k < 9; k++)
-            Ip->I[k] += Ii->I[k];
-        for (int k = 0; k < 3; k++)
-            Ip->h[k] += Ii->h[k];
-        Ip->m += Ii->m;
-        for (int k = 0; k < 12; k++)
-            w->B[p][k] += w->B[i][k];
-        if (use_L)
-            for (int k = 0; k < 36; k++)
-                w->L[p][k] += w->L[i][k];
+    (void)backward_dispatch(m, w);
+}
+
+/* ---- the entries ----
+ * Row k of a column j that moves S_k (j = k, an ancestor, a free joint's other turn):
+ *   dq = R_k . [chi_j; psi_j,w] - (Lc^T S_k) . S_j,  dqd = R_k . [phi_j; S_j,w]
+ * with R_k = [Ic S_k; (Bc^T S_k)_w]; row k of a column j that leaves S_k alone (k an
+ * ancestor of j): S_k . G_j, S_k . H_j. Both kinds are walked along j's or k's path to
+ * the root in runs of consecutive DOFs, whose column operands are four-wide loads: the
+ * first kind fills runs of row k, the second runs of column k. */
+
+/* The finiteness of the entries written, summed as they are: x - x is +0 for a finite x
+ * and NaN otherwise */
+typedef struct finite_sum {
+    double s;
+#if defined(MBD__HAVE_AVX2_SET)
+    mbd__v4 v;
+#endif
+} finite_sum;
+
+#if defined(MBD__HAVE_AVX2_SET)
+/* lanes a..b of x and y into p[0..3], q[0..3] (either NULL: not stored) */
+MBD__INLINE void store_lanes(double *p, double *q, mbd__v4 x, mbd__v4 y, int a, int b,
+                             finite_sum *fin)
+{
+    if (a == 0 && b == 3 && p && q) {
+        mbd__store4(p, x);
+        mbd__store4(q, y);
+        fin->v += (x - x) + (y - y);
+        return;
     }
-    for (int j = 0; j < m->nv; j++) {
-        const int i = w->dof_body[j];
-        const double *S = w->S + 6 * j;
-        double *G = w->G + 6 * j, *H = w->H + 6 * j, t[6];
-        /* G = S x* F + Bc psi + Ic chi - Lc S; H = Bc S + Ic phi */
-        cross_force(G, S, w->f[i]);
-        B_apply(t, w->B[i], w->psi + 6 * j);
-        for (int r = 0; r < 6; r++)
-            G[r] += t[r];
-        mbd__inertia_apply(t, &w->Ic[i], w->chi + 6 * j);
-        for (int r = 0; r < 6; r++)
-            G[r] += t[r];
-        B_apply(H, w->B[i], S);
-        mbd__inertia_apply(t, &w->Ic[i], w->phi + 6 * j);
-        for (int r = 0; r < 6; r++)
-            H[r] += t[r];
-        mbd__inertia_apply(w->IS + 6 * j, &w->Ic[i], S);
-        Bt_apply(w->BS + 6 * j, w->B[i], S);
-        if (use_L) {
-            mat6_vec(t, w->L[i], S);
-            for (int r = 0; r < 6; r++)
-                G[r] -= t[r];
-            mat6t_vec(w->LS + 6 * j, w->L[i], S);
+    MBD__UNROLL
+    for (int l = 0; l < 4; l++)
+        if (l >= a && l <= b) {
+            if (p) {
+                p[l] = x[l];
+                fin->s += x[l] - x[l];
+            }
+            if (q) {
+                q[l] = y[l];
+                fin->s += y[l] - y[l];
+            }
+        }
+}
+#endif
+
+/* GROUP(g, a, b) for the groups of four DOFs that hold lo..hi, with a..b the lanes of
+ * group g in lo..hi: the first and the last group apart, the ones between whole */
+#define GROUPS(GROUP)                                                                           \
+    do {                                                                                        \
+        const int g0_ = lo >> 2, g1_ = hi >> 2;                                                 \
+        if (g0_ == g1_) {                                                                       \
+            GROUP(g0_, lo & 3, hi & 3);                                                         \
+            break;                                                                              \
+        }                                                                                       \
+        GROUP(g0_, lo & 3, 3);                                                                  \
+        for (int g_ = g0_ + 1; g_ < g1_; g_++)                                                  \
+            GROUP(g_, 0, 3);                                                                    \
+        GROUP(g1_, 0, hi & 3);                                                                  \
+    } while (0)
+
+/* row k's entries in the columns lo..hi, which move S_k: group by group, the lanes of a
+ * group outside lo..hi computed and not stored */
+MBD__INLINE void lower_run(const int ks, const int use_L, const struct mbd__deriv_ws *w,
+                           const double *R, int lo, int hi, double *rq, double *rqd,
+                           finite_sum *fin)
+{
+#if defined(MBD__HAVE_AVX2_SET)
+    if (ks == MBD__KERNELS_AVX2) {
+        mbd__v4 r[15];
+        MBD__UNROLL
+        for (int c = 0; c < 9; c++)
+            r[c] = mbd__bcast(R[c]);
+        if (use_L)
+            MBD__UNROLL
+            for (int c = 9; c < 15; c++)
+                r[c] = mbd__bcast(R[c]);
+#define LOWER_GROUP(g, a, b)                                                                    \
+        do {                                                                                    \
+            const double *Q = w->colq + 4 * NQ * (size_t)(g), *D = w->cold + 4 * ND * (size_t)(g); \
+            mbd__v4 x = r[0] * mbd__load4(Q), y = r[0] * mbd__load4(D);                         \
+            MBD__UNROLL                                                                         \
+            for (int c = 1; c < 9; c++) {                                                       \
+                x += r[c] * mbd__load4(Q + 4 * c);                                              \
+                y += r[c] * mbd__load4(D + 4 * c);                                              \
+            }                                                                                   \
+            if (use_L)                                                                          \
+                MBD__UNROLL                                                                     \
+                for (int c = 0; c < 6; c++)                                                     \
+                    x -= r[9 + c] * mbd__load4(D + 4 * (6 + c));                                \
+            store_lanes(rq ? rq + 4 * (g) : NULL, rqd ? rqd + 4 * (g) : NULL, x, y, a, b, fin); \
+        } while (0)
+        GROUPS(LOWER_GROUP);
+#undef LOWER_GROUP
+        return;
+    }
+#endif
+    (void)ks;
+    double r[15];
+    MBD__UNROLL
+    for (int c = 0; c < 9; c++)
+        r[c] = R[c];
+    if (use_L)
+        MBD__UNROLL
+        for (int c = 9; c < 15; c++)
+            r[c] = R[c];
+    for (int g = lo >> 2; g <= hi >> 2; g++) {
+        const double *Q = w->colq + 4 * NQ * (size_t)g, *D = w->cold + 4 * ND * (size_t)g;
+        const int a = g == lo >> 2 ? lo & 3 : 0, b = g == hi >> 2 ? hi & 3 : 3;
+        for (int l = a; l <= b; l++) {
+            double x = r[0] * Q[l], y = r[0] * D[l];
+            MBD__UNROLL
+            for (int c = 1; c < 9; c++) {
+                x += r[c] * Q[4 * c + l];
+                y += r[c] * D[4 * c + l];
+            }
+            if (use_L)
+                MBD__UNROLL
+                for (int c = 0; c < 6; c++)
+                    x -= r[9 + c] * D[4 * (6 + c) + l];
+            if (rq) {
+                rq[4 * g + l] = x;
+                fin->s += x - x;
+            }
+            if (rqd) {
+                rqd[4 * g + l] = y;
+                fin->s += y - y;
+            }
         }
     }
 }
 
-/* The entries, packed per DOF so that each is one short dot product:
- * row k of a column j that moves S_k (j = k, an ancestor, a free joint's other turn):
- *   dq = R_k . Pq_j, dqd = R_k . Pd_j with R_k = [Ic S_k; (Bc^T S_k)_w],
- *   Pq_j = [chi_j; psi_j,w], Pd_j = [phi_j; S_j,w] (minus Lc^T S_k . S_j with world loads);
- * row k of a column j that leaves S_k alone (k an ancestor of j): S_k . G_j, S_k . H_j.
- * Rows of 12 (R, Pq, Pd) and 8 (S, G, H) doubles, zero-padded, four at a time. */
-#define ROW 12
-#define SROW 8
-static void pack(const mbd_model *m, struct mbd__deriv_ws *w)
+/* row k's entries in the columns lo..hi, descendants of k that leave S_k alone (the DOFs
+ * in depth-first order: a subtree is a range of columns) */
+MBD__INLINE void upper_row(const int ks, const struct mbd__deriv_ws *w, const double *S,
+                           int lo, int hi, double *rq, double *rqd, finite_sum *fin)
 {
-    for (int j = 0; j < m->nv; j++) {
-        double *R = w->R + ROW * j, *P = w->P + 2 * ROW * j, *Sp = w->Sp + SROW * j;
-        double *GH = w->GH + 2 * SROW * j;
-        memcpy(R, w->IS + 6 * j, 6 * sizeof *R);
-        memcpy(R + 6, w->BS + 6 * j, 3 * sizeof *R);
-        memcpy(P, w->chi + 6 * j, 6 * sizeof *P);
-        memcpy(P + 6, w->psi + 6 * j, 3 * sizeof *P);
-        memcpy(P + ROW, w->phi + 6 * j, 6 * sizeof *P);
-        memcpy(P + ROW + 6, w->S + 6 * j, 3 * sizeof *P);
-        memcpy(Sp, w->S + 6 * j, 6 * sizeof *Sp);
-        memcpy(GH, w->G + 6 * j, 6 * sizeof *GH);
-        memcpy(GH + SROW, w->H + 6 * j, 6 * sizeof *GH);
+#if defined(MBD__HAVE_AVX2_SET)
+    if (ks == MBD__KERNELS_AVX2) {
+        mbd__v4 s[6];
+        MBD__UNROLL
+        for (int c = 0; c < 6; c++)
+            s[c] = mbd__bcast(S[c]);
+#define UPPER_GROUP(g, a, b)                                                                    \
+        do {                                                                                    \
+            const double *GH = w->colg + 4 * ND * (size_t)(g);                                  \
+            mbd__v4 x = s[0] * mbd__load4(GH), y = s[0] * mbd__load4(GH + 24);                  \
+            MBD__UNROLL                                                                         \
+            for (int c = 1; c < 6; c++) {                                                       \
+                x += s[c] * mbd__load4(GH + 4 * c);                                             \
+                y += s[c] * mbd__load4(GH + 24 + 4 * c);                                        \
+            }                                                                                   \
+            store_lanes(rq ? rq + 4 * (g) : NULL, rqd ? rqd + 4 * (g) : NULL, x, y, a, b, fin); \
+        } while (0)
+        GROUPS(UPPER_GROUP);
+#undef UPPER_GROUP
+        return;
+    }
+#endif
+    (void)ks;
+    double s[6];
+    MBD__UNROLL
+    for (int c = 0; c < 6; c++)
+        s[c] = S[c];
+    for (int g = lo >> 2; g <= hi >> 2; g++) {
+        const double *GH = w->colg + 4 * ND * (size_t)g;
+        const int a = g == lo >> 2 ? lo & 3 : 0, b = g == hi >> 2 ? hi & 3 : 3;
+        for (int l = a; l <= b; l++) {
+            double x = s[0] * GH[l], y = s[0] * GH[24 + l];
+            MBD__UNROLL
+            for (int c = 1; c < 6; c++) {
+                x += s[c] * GH[4 * c + l];
+                y += s[c] * GH[24 + 4 * c + l];
+            }
+            if (rq) {
+                rq[4 * g + l] = x;
+                fin->s += x - x;
+            }
+            if (rqd) {
+                rqd[4 * g + l] = y;
+                fin->s += y - y;
+            }
+        }
     }
 }
 
-
-/* rq[j] = R . Pq_j, rqd[j] = R . Pd_j (either may be NULL) */
-static inline void descendant_entry(const struct mbd__deriv_ws *w, const double *R, int k,
-                                    int j, int use_L, double *rq, double *rqd)
+/* column k's entries in the rows lo..hi, ancestors of k that it leaves alone (any order
+ * of the DOFs) */
+MBD__INLINE void upper_run(const int ks, const struct mbd__deriv_ws *w, const double *G,
+                           int lo, int hi, int nv, int k, double *dq, double *dqd,
+                           finite_sum *fin)
 {
-    const double *P = w->P + 2 * ROW * j;
-    if (rq) {
-        double v = 0.0;
-        for (int i = 0; i < ROW; i++)
-            v += R[i] * P[i];
+#if defined(MBD__HAVE_AVX2_SET)
+    if (ks == MBD__KERNELS_AVX2) {
+        mbd__v4 g[6], h[6];
+        MBD__UNROLL
+        for (int c = 0; c < 6; c++) {
+            g[c] = mbd__bcast(G[c]);
+            h[c] = mbd__bcast(G[6 + c]);
+        }
+        for (int gr = lo >> 2; gr <= hi >> 2; gr++) {
+            const double *Sc = w->cold + 4 * ND * (size_t)gr + 4 * 6;
+            mbd__v4 s = mbd__load4(Sc), x = g[0] * s, y = h[0] * s;
+            MBD__UNROLL
+            for (int c = 1; c < 6; c++) {
+                s = mbd__load4(Sc + 4 * c);
+                x += g[c] * s;
+                y += h[c] * s;
+            }
+            const int j0 = 4 * gr, a = lo > j0 ? lo - j0 : 0, b = hi < j0 + 3 ? hi - j0 : 3;
+            double *pq = dq ? dq + (size_t)j0 * nv + k : NULL;
+            double *pqd = dqd ? dqd + (size_t)j0 * nv + k : NULL;
+            MBD__UNROLL
+            for (int l = 0; l < 4; l++)
+                if (l >= a && l <= b) {
+                    if (pq)
+                        pq[(size_t)l * nv] = x[l];
+                    if (pqd)
+                        pqd[(size_t)l * nv] = y[l];
+                }
+            fin->v += (x - x) + (y - y);   /* lanes not stored are entries' too */
+        }
+        return;
+    }
+#endif
+    (void)ks;
+    for (int j = lo; j <= hi; j++) {
+        const double *Sc = w->cold + column_at(ND, j) + 4 * 6;
+        double x = G[0] * Sc[0], y = G[6] * Sc[0];
+        MBD__UNROLL
+        for (int c = 1; c < 6; c++) {
+            x += G[c] * Sc[4 * c];
+            y += G[6 + c] * Sc[4 * c];
+        }
+        if (dq)
+            dq[(size_t)j * nv + k] = x;
+        if (dqd)
+            dqd[(size_t)j * nv + k] = y;
+        fin->s += (x - x) + (y - y);
+    }
+}
+
+#if defined(MBD__HAVE_AVX2_SET)
+/* Row k of both matrices when the DOFs form one path (AVX2 set): columns 0..hi = the
+ * lower_last of k move S_k, the rest are k's descendants, so the row is lower_run's groups,
+ * then upper_row's, the group across hi blended from both. Every group is stored whole:
+ * the lanes past nv fall into row k + 1, written after this one (the last row's are not
+ * stored), and are left out of the finiteness. */
+MBD__INLINE void path_row4(const int use_L, const struct mbd__deriv_ws *w, int k, int nv,
+                           double *rq, double *rqd, finite_sum *fin)
+{
+    typedef long long v4i __attribute__((vector_size(32)));
+    static const long long below[5][4] = { { 0, 0, 0, 0 }, { -1, 0, 0, 0 }, { -1, -1, 0, 0 },
+                                           { -1, -1, -1, 0 }, { -1, -1, -1, -1 } };
+    const double *R = w->rowR + 16 * k, *S = w->S + 6 * k;
+    const int hi = w->lower_last[k], gb = hi >> 2, glast = (nv - 1) >> 2;
+    mbd__v4 bx, by;   /* the boundary group's lower entries */
+    {
+        mbd__v4 r[15];
+        MBD__UNROLL
+        for (int c = 0; c < 9; c++)
+            r[c] = mbd__bcast(R[c]);
         if (use_L)
-            v -= dot6(w->LS + 6 * k, w->S + 6 * j);
-        rq[j] = v;
+            MBD__UNROLL
+            for (int c = 9; c < 15; c++)
+                r[c] = mbd__bcast(R[c]);
+        for (int g = 0;; g++) {
+            const double *Q = w->colq + 4 * NQ * (size_t)g, *D = w->cold + 4 * ND * (size_t)g;
+            mbd__v4 x = r[0] * mbd__load4(Q), y = r[0] * mbd__load4(D);
+            MBD__UNROLL
+            for (int c = 1; c < 9; c++) {
+                x += r[c] * mbd__load4(Q + 4 * c);
+                y += r[c] * mbd__load4(D + 4 * c);
+            }
+            if (use_L)
+                MBD__UNROLL
+                for (int c = 0; c < 6; c++)
+                    x -= r[9 + c] * mbd__load4(D + 4 * (6 + c));
+            if (g == gb) {
+                bx = x;
+                by = y;
+                break;
+            }
+            mbd__store4(rq + 4 * g, x);
+            mbd__store4(rqd + 4 * g, y);
+            fin->v += (x - x) + (y - y);
+        }
     }
-    if (rqd) {
-        double v = 0.0;
-        for (int i = 0; i < ROW; i++)
-            v += R[i] * P[ROW + i];
-        rqd[j] = v;
+    mbd__v4 s[6];
+    MBD__UNROLL
+    for (int c = 0; c < 6; c++)
+        s[c] = mbd__bcast(S[c]);
+    for (int g = gb; g <= glast; g++) {
+        mbd__v4 x = bx, y = by;
+        if (g > gb || (hi & 3) != 3) {
+            const double *GH = w->colg + 4 * ND * (size_t)g;
+            mbd__v4 ux = s[0] * mbd__load4(GH), uy = s[0] * mbd__load4(GH + 24);
+            MBD__UNROLL
+            for (int c = 1; c < 6; c++) {
+                ux += s[c] * mbd__load4(GH + 4 * c);
+                uy += s[c] * mbd__load4(GH + 24 + 4 * c);
+            }
+            if (g > gb) {
+                x = ux;
+                y = uy;
+            } else {   /* lanes <= hi lower, the others upper */
+                v4i m;
+                memcpy(&m, below[(hi & 3) + 1], sizeof m);
+                x = (mbd__v4)(((v4i)bx & m) | ((v4i)ux & ~m));
+                y = (mbd__v4)(((v4i)by & m) | ((v4i)uy & ~m));
+            }
+        }
+        mbd__v4 e = (x - x) + (y - y);
+        if (g == glast) {   /* lanes past nv: none of this row's entries */
+            v4i m;
+            memcpy(&m, below[nv - 4 * glast], sizeof m);
+            e = (mbd__v4)((v4i)e & m);
+            if (k == nv - 1 && nv - 4 * glast < 4) {
+                const int n = nv - 4 * glast;
+                MBD__UNROLL
+                for (int l = 0; l < 3; l++)   /* constant lanes: x, y stay in registers */
+                    if (l < n) {
+                        rq[4 * g + l] = x[l];
+                        rqd[4 * g + l] = y[l];
+                    }
+                fin->v += e;
+                break;
+            }
+        }
+        mbd__store4(rq + 4 * g, x);
+        mbd__store4(rqd + 4 * g, y);
+        fin->v += e;
     }
 }
+#endif
 
-static void fill_matrices(const mbd_model *m, struct mbd__deriv_ws *w, double *dq,
-                          double *dqd)
+/* Both matrices (either may be NULL); 1 if all their entries are finite */
+MBD__INLINE int fill_impl(const int ks, const int far, const mbd_model *m,
+                          const struct mbd__deriv_ws *w, double *dq, double *dqd)
 {
-    const int nv = m->nv;
+    (void)far;
+    const int nv = m->nv, use_L = w->has_world_loads;
     const size_t nn = (size_t)nv * (size_t)nv;
-    const int use_L = w->has_world_loads;
-    if (dq)
-        memset(dq, 0, nn * sizeof *dq);
-    if (dqd)
-        memset(dqd, 0, nn * sizeof *dqd);
-    pack(m, w);
-    for (int k = 0; k < nv; k++) {
-        double *rq = dq ? dq + (size_t)k * nv : NULL, *rqd = dqd ? dqd + (size_t)k * nv : NULL;
-        const double *R = w->R + ROW * k;
-        /* columns that move S_k: k, its ancestors, and the rest of a free joint's turns */
-        for (int j = k; j >= 0; j = m->dof_parent[j])
-            descendant_entry(w, R, k, j, use_L, rq, rqd);
-        if (w->rot_first[k] >= 0)
-            for (int j = k + 1; j < w->rot_first[k] + 3; j++)
-                descendant_entry(w, R, k, j, use_L, rq, rqd);
+    if (!w->dof_path) {   /* on one path every pair is an ancestor and a descendant */
+        if (dq)
+            memset(dq, 0, nn * sizeof *dq);
+        if (dqd)
+            memset(dqd, 0, nn * sizeof *dqd);
     }
-    /* columns below k that leave S_k alone */
-    for (int j = 0; j < nv; j++) {
-        const double *GH = w->GH + 2 * SROW * j;
-        const int block = w->rot_first[j];
-        for (int k = m->dof_parent[j]; k >= 0; k = m->dof_parent[k]) {
-            if (block >= 0 && w->rot_first[k] == block)
-                continue;   /* the same free joint's turns: done above */
-            const double *Sk = w->Sp + SROW * k;
-            if (dq)
-                dq[(size_t)k * nv + j] = dot6(Sk, GH);
-            if (dqd)
-                dqd[(size_t)k * nv + j] = dot6(Sk, GH + SROW);
+    finite_sum fin;
+    fin.s = 0.0;
+#if defined(MBD__HAVE_AVX2_SET)
+    fin.v = mbd__bcast(0.0);
+#endif
+    for (int k = 0; k < nv; k++) {
+        const double *R = w->rowR + 16 * k;
+        double *rq = dq ? dq + (size_t)k * nv : NULL, *rqd = dqd ? dqd + (size_t)k * nv : NULL;
+#if defined(MBD__HAVE_AVX2_SET)
+        if (ks == MBD__KERNELS_AVX2 && w->dof_path && dq && dqd) {
+            if (use_L)
+                path_row4(1, w, k, nv, rq, rqd, &fin);
+            else
+                path_row4(0, w, k, nv, rq, rqd, &fin);
+            continue;
+        }
+#endif
+        for (int hi = w->lower_last[k], lo; hi >= 0; hi = m->dof_parent[lo]) {
+            lo = w->run_start[hi];
+            if (use_L)
+                lower_run(ks, 1, w, R, lo, hi, rq, rqd, &fin);
+            else
+                lower_run(ks, 0, w, R, lo, hi, rq, rqd, &fin);
+        }
+        if (w->dof_dfs) {
+            if (w->subtree_last[k] > w->lower_last[k])
+                upper_row(ks, w, w->S + 6 * k, w->lower_last[k] + 1, w->subtree_last[k], rq,
+                          rqd, &fin);
+            continue;
+        }
+        for (int hi = w->upper_first[k], lo; hi >= 0; hi = m->dof_parent[lo]) {
+            lo = w->run_start[hi];
+            upper_run(ks, w, w->GH + 12 * k, lo, hi, nv, k, dq, dqd, &fin);
         }
     }
+#if defined(MBD__HAVE_AVX2_SET)
+    fin.s += (fin.v[0] + fin.v[1]) + (fin.v[2] + fin.v[3]);
+#endif
+    return fin.s == 0.0;
+}
+
+#define FILL_PARAMS const mbd_model *m, const struct mbd__deriv_ws *w, double *dq, double *dqd
+#define FILL_ARGS m, w, dq, dqd
+MBD__KERNEL_COPIES(int, fill_dispatch, fill_impl, FILL_PARAMS, FILL_ARGS)
+
+static int fill_matrices(const mbd_model *m, mbd_data *d, const struct mbd__deriv_ws *w,
+                         double *dq, double *dqd, const char *fn)
+{
+    d->wrench_valid = 0;
+    if (!fill_dispatch(m, w, dq, dqd))
+        return mbd__fail(MBD_ERR_NONFINITE, "%s: a derivative overflowed", fn);
+    return MBD_OK;
 }
 
 static void fill_base(const mbd_model *m, const struct mbd__deriv_ws *w, double *dq,
@@ -523,11 +1344,12 @@ static void fill_base(const mbd_model *m, const struct mbd__deriv_ws *w, double 
 {
     const int nv = m->nv;
     for (int j = 0; j < nv; j++)
+        MBD__UNROLL
         for (int r = 0; r < 6; r++) {
             if (dq)
-                dq[(size_t)r * nv + j] = w->G[6 * j + r];
+                dq[(size_t)r * nv + j] = w->GH[12 * j + r];
             if (dqd)
-                dqd[(size_t)r * nv + j] = w->H[6 * j + r];
+                dqd[(size_t)r * nv + j] = w->GH[12 * j + 6 + r];
         }
 }
 
@@ -552,10 +1374,7 @@ int mbd_inverse_dynamics_derivatives(const mbd_model *m, mbd_data *d, const doub
     if (!w)
         return MBD_ERR_NOMEM;
     derivative_passes(m, d, w, q, qd, qdd, loads, nloads);
-    fill_matrices(m, w, dtau_dq, dtau_dqd);
-    const size_t nn = (size_t)m->nv * (size_t)m->nv;
-    rc = finish(d, dtau_dq, nn, fn);
-    return rc ? rc : finish(d, dtau_dqd, nn, fn);
+    return fill_matrices(m, d, w, dtau_dq, dtau_dqd, fn);
 }
 
 int mbd_base_wrench_derivatives(const mbd_model *m, mbd_data *d, const double *q,
@@ -603,11 +1422,14 @@ int mbd_load_derivatives(const mbd_model *m, mbd_data *d, const double *q,
             memcpy(P, L->point, sizeof P);
         } else {
             mbd__mat3_vec(P, R0, L->point);
+            MBD__UNROLL
             for (int k = 0; k < 3; k++)
                 P[k] += p0[k];
         }
+        MBD__UNROLL
         for (int r = 0; r < 9; r++)
             R[r] = L->vector_axes == MBD_AXES_WORLD ? (r % 4 == 0) : R0[r];
+        MBD__UNROLL
         for (int c = 0; c < 3; c++) {
             double e[3] = { R[c], R[3 + c], R[6 + c] };   /* column c of R */
             double *tc = cols[c], *fc = cols[3 + c];
@@ -616,8 +1438,10 @@ int mbd_load_derivatives(const mbd_model *m, mbd_data *d, const double *q,
             fc[3] = e[0]; fc[4] = e[1]; fc[5] = e[2];
         }
         /* tau = ... - J^T w: -S_k . column for the DOFs k that carry the body */
+        MBD__UNROLL
         for (int c = 0; c < 6; c++) {
             if (dw_dload)
+                MBD__UNROLL
                 for (int r = 0; r < 6; r++)
                     dw_dload[(size_t)r * ncol + 6 * l + c] = -cols[c][r];
             if (!dtau_dload)
@@ -681,7 +1505,8 @@ int mbd_forward_dynamics_derivatives(const mbd_model *m, mbd_data *d, const doub
         return rc;
     if (dqdd_dq || dqdd_dqd) {
         derivative_passes(m, d, w, q, qd, acc, loads, nloads);
-        fill_matrices(m, w, dqdd_dq, dqdd_dqd);
+        if ((rc = fill_matrices(m, d, w, dqdd_dq, dqdd_dqd, fn)) != MBD_OK)
+            return rc;
         if (dqdd_dq && (rc = solve_columns(m, d, dqdd_dq, -1.0)) != MBD_OK)
             return rc;
         if (dqdd_dqd && (rc = solve_columns(m, d, dqdd_dqd, -1.0)) != MBD_OK)

@@ -10,27 +10,42 @@
 struct mbd__deriv_ws {
     /* per body */
     double (*v)[8], (*a)[8];  /* world velocity, acceleration with gravity (8 wide: the AVX2
-                                 body wrench reads one double past each 3-vector) */
+                                 passes read and write four at 0 and at 3) */
     double (*f)[6];           /* body wrench, then the subtree's sum (the joint wrench) */
     mbd_inertia *Ic;          /* world inertia about the world origin, then composite */
-    double (*B)[12];          /* B11 (row-major 3x3) and beta of B(v) (derivatives.c), composite */
+    double (*B)[16];          /* B(v) (derivatives.c: body_B), then composite */
     double (*L)[36];          /* loads' derivative matrices D (row-major 6x6), composite */
-    /* per DOF, 6 each: the motion subspace in world axes and psi, chi, phi (derivatives.c) */
-    double *S, *psi, *chi, *phi;
-    double *G, *H;            /* the columns' force vectors for ancestors (derivatives.c) */
-    double *IS, *BS, *LS;     /* Ic S, Bc^T S, Lc^T S for descendants' rows */
-    int *dof_body;            /* per DOF: its body */
+    double (*pose)[16];       /* world pose: R0's columns and p0, four wide (AVX2 set) */
+    double *S;                /* per DOF, 6 each: the motion subspace in world axes */
+    /* The entries' operands (derivatives.c). A DOF's column operands are stored in groups
+       of four DOFs, component by component (DOF j's component c at group j / 4, slot
+       4 c + j % 4), so that one component of four neighbouring DOFs is one four-wide load:
+       colq 9 components (chi, psi's angular part), cold 12 (phi, S), colg 12 (G, H); the
+       slots past nv stay zero. Its row operands are stored by DOF: rowR 16 each (Ic S,
+       (Bc^T S) angular, Lc^T S, a spare), GH 12 each (G, H). */
+    double *colq, *cold, *colg, *rowR, *GH;
+    double *mot;              /* per DOF, 20 each: chi_w, chi_v, psi_w, phi_w, phi_v (four apart) */
+    unsigned char *still;     /* per DOF: 2 psi = chi = phi = 0, 1 psi = phi = 0, 0 neither */
     int *rot_first;           /* per DOF: first DOF of its free joint's turns, or -1 */
-    double *scratch;          /* nv doubles */
-    double *R, *P, *Sp, *GH;  /* the same packed for the entries: 12, 24, 8, 16 per DOF */
+    int *run_start;           /* per DOF: first DOF of the run j, j+1, ... each the next's
+                                 parent that ends at it */
+    int *upper_first;         /* per DOF: its nearest ancestor outside its free joint's
+                                 turns, or -1 */
+    int *lower_last;          /* per DOF: itself, or the last of its free joint's turns */
+    int *subtree_last;        /* per DOF: the last DOF of its subtree */
+    int dof_path;             /* every DOF's parent is the DOF before it: one path */
+    int dof_dfs;              /* every DOF's subtree is the DOFs from it to subtree_last */
+    double *scratch;          /* nv doubles (first the subtree sizes, while the workspace
+                                 is built) */
     int has_world_loads;
+    int has_free;             /* some joint is free */
 };
 
 /* The workspace, allocated on first use (NULL and a message when out of memory). */
 struct mbd__deriv_ws *mbd__deriv_workspace(const mbd_model *m, mbd_data *d);
-/* World-axes forward pass at (q, qd, qdd): X, S, poses; world S, v, a (with gravity), and
- * with want_psi psi, chi, phi, world inertias Ic (not yet composite) and body wrenches f
- * (without loads). qd, qdd may be NULL. */
+/* World-axes forward pass at (q, qd, qdd): X, S, poses (d->R0, d->p0); world S, v, a (with
+ * gravity), and with want_psi psi, chi, phi (mot, colq, cold), world inertias Ic (not yet
+ * composite), B and body wrenches f (without loads). qd, qdd may be NULL. */
 void mbd__deriv_forward(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w,
                         const double *q, const double *qd, const double *qdd, int want_psi);
 
