@@ -3,7 +3,10 @@
  * (Y pi = tau, Y_base pi = w to 1e-12 on random trees of every joint type, free joints
  * included, the arm and the H-drive), the parameter vector and its round trip through a
  * model, and the regressor's structure (a body's columns vanish in the rows of DOFs that
- * do not carry it).
+ * do not carry it); every column against central differences of RNEA and of the base
+ * wrench in that parameter (models rebuilt by mbd_model_with_parameters: tau is linear in
+ * pi, so the differences are exact but for rounding), and the two kernel sets against each
+ * other.
  */
 #include <stdarg.h>
 #include <stddef.h>
@@ -20,6 +23,7 @@
 #include "mbd_derivatives.h"
 #include "models/models.h"
 #include "hdrive/hdrive.h"
+#include "internal_access.h"
 #include "testutil.h"
 
 #define RTOL_EXACT 1e-12
@@ -150,6 +154,140 @@ static void test_bad_parameters(void **state)
     mbd_model_free(m);
 }
 
+
+/* Column c of Y and Y_base against (tau(pi + h e_c) - tau(pi - h e_c)) / 2h and the same of
+ * the base wrench, at one state. Linear in pi: compared as differences, 2 h Y e_c against
+ * tau+ - tau-, relative to |tau| (the rounding of tau+ and tau-). */
+static void check_columns_by_differences(const mbd_model *m, unsigned seed, const char *label)
+{
+    mbd_data *d = mbd_data_create(m);
+    assert_non_null(d);
+    const int nv = mbd_model_nv(m), nq = mbd_model_nq(m), np = 10 * mbd_model_body_count(m);
+    double *q = tu_alloc(nq), *qd = tu_alloc(nv), *qdd = tu_alloc(nv);
+    double *Y = tu_alloc(nv * np), *Yb = tu_alloc(6 * np), *pi = tu_alloc(np);
+    double *got = tu_alloc((nv + 6) * np), *want = tu_alloc((nv + 6) * np);
+    double *tp = tu_alloc(nv), *tm = tu_alloc(nv), wp[6], wm[6], big = 1.0;
+    models_random_state(m, &seed, q, qd, qdd);
+    TU_OK(mbd_model_parameters(m, pi));
+    TU_OK(mbd_regressor(m, d, q, qd, qdd, Y, Yb));
+    for (int c = 0; c < np; c++) {
+        const double *blk = pi + 10 * (c / 10);
+        double h = 1e-3 * (fabs(pi[c]) + 1e-2 * tu_max_abs(blk, 10)), p0 = pi[c];
+        mbd_model *mp = NULL, *mm = NULL;
+        /* a step small enough to keep both models physical */
+        for (int tries = 0; tries < 8; tries++, h *= 0.1) {
+            pi[c] = p0 + h;
+            int rp = mbd_model_with_parameters(m, pi, &mp);
+            pi[c] = p0 - h;
+            int rm = mbd_model_with_parameters(m, pi, &mm);
+            pi[c] = p0;
+            if (rp >= 0 && rm >= 0)
+                break;
+            mbd_model_free(mp);
+            mbd_model_free(mm);
+            mp = mm = NULL;
+        }
+        assert_non_null(mp);
+        assert_non_null(mm);
+        mbd_data *dp = mbd_data_create(mp), *dm = mbd_data_create(mm);
+        assert_true(mbd_inverse_dynamics(mp, dp, q, qd, qdd, NULL, 0, tp) >= 0);
+        TU_OK(mbd_base_wrench(mp, dp, NULL, wp));
+        assert_true(mbd_inverse_dynamics(mm, dm, q, qd, qdd, NULL, 0, tm) >= 0);
+        TU_OK(mbd_base_wrench(mm, dm, NULL, wm));
+        for (int r = 0; r < nv; r++) {
+            got[(size_t)r * np + c] = 2.0 * h * Y[(size_t)r * np + c];
+            want[(size_t)r * np + c] = tp[r] - tm[r];
+            big = fmax(big, fmax(fabs(tp[r]), fabs(tm[r])));
+        }
+        for (int r = 0; r < 6; r++) {
+            got[(size_t)(nv + r) * np + c] = 2.0 * h * Yb[(size_t)r * np + c];
+            want[(size_t)(nv + r) * np + c] = wp[r] - wm[r];
+            big = fmax(big, fmax(fabs(wp[r]), fabs(wm[r])));
+        }
+        mbd_data_free(dp);
+        mbd_data_free(dm);
+        mbd_model_free(mp);
+        mbd_model_free(mm);
+    }
+    char what[160];
+    snprintf(what, sizeof what, "Y, Y_base columns by differences %s", label);
+    TU_ASSERT_CLOSE(what, got, want, (nv + 6) * np, 1e-12, big);
+    free(q); free(qd); free(qdd); free(Y); free(Yb); free(pi); free(got); free(want);
+    free(tp); free(tm);
+    mbd_data_free(d);
+}
+
+static void test_columns_by_differences(void **state)
+{
+    (void)state;
+    mbd_model *m = NULL;
+    TU_OK(models_arm7(&m));
+    check_columns_by_differences(m, 11u, "arm7");
+    mbd_model_free(m);
+    hdrive_params p;
+    hdrive_default_params(&p);
+    TU_OK(hdrive_build_model(&p, &m));
+    check_columns_by_differences(m, 12u, "hdrive");
+    mbd_model_free(m);
+    for (int k = 0; k < tu_case_count(); k += 5) {
+        tu_case c;
+        mbd_data *d;
+        tu_case_build(k, &c, &m, &d);
+        mbd_data_free(d);
+        check_columns_by_differences(m, c.seed, c.label);
+        mbd_model_free(m);
+    }
+}
+
+/* the AVX2 set's Y and Y_base against the portable set's, where the CPU runs both */
+static void test_kernel_sets_agree(void **state)
+{
+    (void)state;
+    if (!tu_internal_avx2_set_runs())
+        skip();
+    for (int k = 0; k < tu_case_count(); k++) {
+        tu_case c;
+        mbd_model *m;
+        mbd_data *d;
+        tu_case_build(k, &c, &m, &d);
+        const int nv = mbd_model_nv(m), nq = mbd_model_nq(m), np = 10 * mbd_model_body_count(m);
+        double *q = tu_alloc(nq), *qd = tu_alloc(nv), *qdd = tu_alloc(nv);
+        double *Y1 = tu_alloc((nv + 6) * np), *Y2 = tu_alloc((nv + 6) * np);
+        unsigned seed = c.seed;
+        models_random_state(m, &seed, q, qd, qdd);
+        tu_internal_set_kernels(m, 1);
+        TU_OK(mbd_regressor(m, d, q, qd, qdd, Y1, Y1 + (size_t)nv * np));
+        tu_internal_set_kernels(m, 0);
+        TU_OK(mbd_regressor(m, d, q, qd, qdd, Y2, Y2 + (size_t)nv * np));
+        char what[160];
+        snprintf(what, sizeof what, "AVX2 set against portable %s", c.label);
+        TU_ASSERT_CLOSE(what, Y1, Y2, (nv + 6) * np, 1e-12, 1.0);
+        free(q); free(qd); free(qdd); free(Y1); free(Y2);
+        mbd_data_free(d);
+        mbd_model_free(m);
+    }
+}
+
+/* outputs that overflow are an error, not infinities (the cheap bound fails, the scan
+   finds them) */
+static void test_overflow(void **state)
+{
+    (void)state;
+    mbd_model *m = NULL;
+    TU_OK(models_arm7(&m));
+    mbd_data *d = mbd_data_create(m);
+    double q[7] = { 0 }, qd[7], Y[7 * 70];
+    for (int k = 0; k < 7; k++)
+        qd[k] = 1e160;
+    assert_int_equal(mbd_regressor(m, d, q, qd, NULL, Y, NULL), MBD_ERR_NONFINITE);
+    assert_non_null(strstr(mbd_last_message(), "mbd_regressor"));
+    for (int k = 0; k < 7; k++)
+        qd[k] = 1e100;   /* large, finite: the bound fails but the scan passes */
+    TU_OK(mbd_regressor(m, d, q, qd, NULL, Y, NULL));
+    mbd_data_free(d);
+    mbd_model_free(m);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -157,6 +295,9 @@ int main(void)
         cmocka_unit_test(test_free_joint),
         cmocka_unit_test(test_arm_and_hdrive),
         cmocka_unit_test(test_bad_parameters),
+        cmocka_unit_test(test_columns_by_differences),
+        cmocka_unit_test(test_kernel_sets_agree),
+        cmocka_unit_test(test_overflow),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     tu_print_margins();

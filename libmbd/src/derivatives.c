@@ -45,6 +45,7 @@ void mbd__deriv_free(struct mbd__deriv_ws *w)
     mbd__free(w->R);
     mbd__free(w->P);
     mbd__free(w->Sp);
+    mbd__free(w->Sb);
     mbd__free(w->GH);
     mbd__free(w);
 }
@@ -78,10 +79,12 @@ struct mbd__deriv_ws *mbd__deriv_workspace(const mbd_model *m, mbd_data *d)
         w->P = mbd__calloc(24 * nv, sizeof *w->P);
         w->Sp = mbd__calloc(8 * nv, sizeof *w->Sp);
         w->GH = mbd__calloc(16 * nv, sizeof *w->GH);
+        w->Sb = mbd__calloc(24 * nv, sizeof *w->Sb);
     }
     if (!w || !w->v || !w->a || !w->f || !w->Ic || !w->B || !w->L || !w->S || !w->psi ||
         !w->chi || !w->phi || !w->G || !w->H || !w->IS || !w->BS || !w->LS || !w->dof_body ||
-        !w->rot_first || !w->scratch || !w->R || !w->P || !w->Sp || !w->GH) {
+        !w->rot_first || !w->scratch || !w->R || !w->P || !w->Sp || !w->GH ||
+        !w->Sb) {
         mbd__deriv_free(w);
         mbd__fail(MBD_ERR_NOMEM, "derivatives: out of memory for the workspace");
         return NULL;

@@ -23,6 +23,7 @@ struct mbd__deriv_ws {
     int *rot_first;           /* per DOF: first DOF of its free joint's turns, or -1 */
     double *scratch;          /* nv doubles */
     double *R, *P, *Sp, *GH;  /* the same packed for the entries: 12, 24, 8, 16 per DOF */
+    double *Sb;               /* regressor.c: the world S, each entry four times (24 per DOF) */
     int has_world_loads;
 };
 

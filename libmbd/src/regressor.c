@@ -2,11 +2,29 @@
  * "The regressor"), the parameter vector of a model and a model from parameters.
  *
  * A body's wrench f = I a + v x* I v is linear in its ten parameters (m, m c, the inertia
- * about the body origin), in body axes: f = A(v, a) pi_i with v, a the body's velocity and
- * acceleration (gravity included) in body axes. A's ten columns, carried to world axes
- * about the world origin, are the body's columns of the base wrench's regressor, and their
- * dot products with the world-axes S of the DOFs that carry the body (its own and its
- * ancestors') are its columns of Y: O(n d) dot products after an O(n) pass. */
+ * about the body origin): in world axes about the world origin, f = A pi_i, A's ten columns
+ * the body's columns of Y_base, and row j of Y in those columns is S_j^T A for the world S_j
+ * of each DOF j that carries the body (its own and its ancestors'), zero for the others.
+ * One pass over the bodies: the forward step (body axes), the world pose, the world S of
+ * the body's DOFs, A, and the body's columns of every row of Y. No 6 x 10 block moves up
+ * the tree.
+ *
+ * A is built by rows (one spatial component over the columns), so that each entry of Y is
+ * a six-term dot product of S_j with a column of rows, four columns at a time. With R the
+ * body's rotation to world (rows R_r, columns C_k: the body axes), p its origin, w, al the
+ * angular velocity and acceleration and c' the origin's classical acceleration (gravity
+ * included), all world, and wb, alb the same in body axes:
+ *   m:     f = c',                              n = p x c'
+ *   m c_k: f_k = al x C_k + w wb_k - |w|^2 C_k,  n_k = C_k x c' + p x f_k
+ *   I_kl:  f = 0, n = C_k alb_l + C_l alb_k + (w x C_k) wb_l + (w x C_l) wb_k (k != l;
+ *          I_kk: the first and third terms only)
+ * The rows of the four columns (m, m c_x, m c_y, m c_z) are frc_r = (c'_r, F_r) with
+ * F_r = al_{r+1} R_{r+2} - al_{r+2} R_{r+1} + w_r wb - |w|^2 R_r, and
+ * trq_r = p_{r+1} frc_{r+2} - p_{r+2} frc_{r+1} + c'_{r+2} Rs_{r+1} - c'_{r+1} Rs_{r+2} with
+ * Rs_r = (0, R_r) (indices mod 3); the inertia columns' torque rows in two groups of four,
+ * (xx, xy, xz, yy) and (xz, yy, yz, zz), from R_r and G_r = w_{r+1} R_{r+2} - w_{r+2} R_{r+1}
+ * (row r of the w x C_k). A row of Y: (trq . s_w + frc . s_v) in columns 0-3, the torque
+ * groups . s_w in 4-7 and 6-9 (the overlap written twice with the same value). */
 #include <math.h>
 #include <string.h>
 
@@ -14,44 +32,371 @@
 #include "mimic.h"
 #include "mbd_derivatives.h"
 
-/* the ten columns of A(v, a) in body axes, col[c] a wrench [n; f] about the body origin */
-static void body_columns(const double v[6], const double a[6], double col[10][6])
+/* the last DOF of the bodies that carry body i (its own, else its nearest ancestor's with
+   any), or -1: the rows carrying i are this one and its dof_parent chain, descending */
+static inline int carrying_dof(const mbd_model *m, int i)
 {
-    const double *w = v, *u = v + 3, *al = a;
-    double cp[3], t[3];
-    mbd__cross3(t, w, u);
-    for (int k = 0; k < 3; k++)
-        cp[k] = a[3 + k] + t[k];   /* the origin's classical acceleration (and gravity) */
-    memset(col, 0, 10 * sizeof col[0]);
-    /* m: [0; c'] */
-    col[0][3] = cp[0]; col[0][4] = cp[1]; col[0][5] = cp[2];
-    /* h = m c: n = h x c' = e_k x c' per unit h_k, f = al x e_k + w x (w x e_k) */
-    for (int k = 0; k < 3; k++) {
-        double e[3] = { k == 0, k == 1, k == 2 }, x[3];
-        mbd__cross3(col[1 + k], e, cp);
-        mbd__cross3(col[1 + k] + 3, al, e);
-        mbd__cross3(t, w, e);
-        mbd__cross3(x, w, t);
-        col[1 + k][3] += x[0]; col[1 + k][4] += x[1]; col[1 + k][5] += x[2];
-    }
-    /* inertia (xx, xy, xz, yy, yz, zz): n = I al + w x (I w), I x = L(x) pi_I */
-    static const int rows[6][2][2] = {   /* for each parameter: (row, component of x) pairs */
-        { { 0, 0 }, { -1, -1 } }, { { 0, 1 }, { 1, 0 } }, { { 0, 2 }, { 2, 0 } },
-        { { 1, 1 }, { -1, -1 } }, { { 1, 2 }, { 2, 1 } }, { { 2, 2 }, { -1, -1 } } };
-    for (int p = 0; p < 6; p++) {
-        double La[3] = { 0 }, Lw[3] = { 0 }, x[3];
-        for (int e = 0; e < 2; e++) {
-            int r = rows[p][e][0], c = rows[p][e][1];
-            if (r < 0)
-                continue;
-            La[r] += al[c];
-            Lw[r] += w[c];
+    for (int b = i; b >= 0; b = m->body[b].parent)
+        if (m->body[b].nv)
+            return m->body[b].vadr + m->body[b].nv - 1;
+    return -1;
+}
+
+/* ---- the portable set: the same arithmetic, one lane at a time ---- */
+
+/* the inertia columns of a group: lane c is I_{K[c] L[c]}; diag[c] marks k == l */
+static const int group_k[2][4] = { { 0, 0, 0, 1 }, { 0, 1, 1, 2 } };
+static const int group_l[2][4] = { { 0, 1, 2, 1 }, { 2, 1, 2, 2 } };
+static const double group_off[2][4] = { { 0, 1, 1, 0 }, { 1, 0, 1, 0 } };
+
+/* body i's columns of Y and Y_base (either may be NULL) from its motion, v at va[0..5]
+   and a at va[6..11] (body axes); writes its world pose and its DOFs' world S (w->Sb, each
+   entry four times); adds to sums the squares of S, of c', al and |w|^2, and of p
+   (regressor) */
+MBD__INLINE void body_columns1(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w,
+                               int i, const double *va, double *Y, double *Yb, double sums[3])
+{
+    const mbd_body *b = &m->body[i];
+    const int p = b->parent, nv = m->nv;
+    const size_t np = 10 * (size_t)m->nbody;
+    const mbd_xform *X = &d->X[i];
+    double C[3][3], pos[3], R[3][4];
+    if (p < 0) {   /* R0 = E^T: its columns are E's rows */
+        for (int k = 0; k < 3; k++) {
+            for (int r = 0; r < 3; r++)
+                C[k][r] = X->E[3 * k + r];
+            pos[k] = X->r[k];
         }
-        mbd__cross3(x, w, Lw);
-        double *n = col[4 + p];
-        n[0] = La[0] + x[0]; n[1] = La[1] + x[1]; n[2] = La[2] + x[2];
+    } else {   /* R0 = R0_p E^T, p0 = p0_p + R0_p r */
+        const double *Rp = d->R0[p];
+        MBD__UNROLL
+        for (int r = 0; r < 3; r++) {
+            for (int k = 0; k < 3; k++)
+                C[k][r] = Rp[3 * r] * X->E[3 * k] + Rp[3 * r + 1] * X->E[3 * k + 1]
+                        + Rp[3 * r + 2] * X->E[3 * k + 2];
+            pos[r] = d->p0[p][r] + Rp[3 * r] * X->r[0] + Rp[3 * r + 1] * X->r[1]
+                   + Rp[3 * r + 2] * X->r[2];
+        }
+    }
+    MBD__UNROLL
+    for (int r = 0; r < 3; r++) {
+        for (int k = 0; k < 3; k++)
+            R[r][k] = d->R0[i][3 * r + k] = C[k][r];
+        R[r][3] = 0.0;
+        d->p0[i][r] = pos[r];
+    }
+    for (int k = 0; k < b->nv; k++) {
+        const double *s = d->S + 6 * (b->vadr + k);
+        double *o = w->Sb + 24 * (b->vadr + k), sw[3], sv[3];
+        for (int r = 0; r < 3; r++)
+            sw[r] = C[0][r] * s[0] + C[1][r] * s[1] + C[2][r] * s[2];
+        mbd__cross3(sv, pos, sw);
+        for (int r = 0; r < 3; r++)
+            sv[r] += C[0][r] * s[3] + C[1][r] * s[4] + C[2][r] * s[5];
+        for (int r = 0; r < 3; r++) {
+            for (int c = 0; c < 4; c++) {
+                o[4 * r + c] = sw[r];
+                o[12 + 4 * r + c] = sv[r];
+            }
+            sums[0] += sw[r] * sw[r] + sv[r] * sv[r];
+        }
+    }
+    const double *v = va, *a = va + 6;
+    double cb[3], om[3], al[3], cp[3];
+    mbd__cross3(cb, v, v + 3);
+    for (int k = 0; k < 3; k++)
+        cb[k] += a[3 + k];
+    for (int r = 0; r < 3; r++) {
+        om[r] = mbd__dot3(R[r], v);
+        al[r] = mbd__dot3(R[r], a);
+        cp[r] = mbd__dot3(R[r], cb);
+    }
+    const double ww = mbd__dot3(v, v);
+    sums[1] += mbd__dot3(cp, cp) + mbd__dot3(al, al) + ww * ww;
+    sums[2] += mbd__dot3(pos, pos);
+    double frc[3][4], trq[3][4], in[2][3][4];
+    MBD__UNROLL
+    for (int r = 0; r < 3; r++) {
+        const int r1 = (r + 1) % 3, r2 = (r + 2) % 3;
+        frc[r][0] = cp[r];
+        for (int k = 0; k < 3; k++)
+            frc[r][1 + k] = al[r1] * R[r2][k] - al[r2] * R[r1][k] + om[r] * v[k] - ww * R[r][k];
+    }
+    MBD__UNROLL
+    for (int r = 0; r < 3; r++) {
+        const int r1 = (r + 1) % 3, r2 = (r + 2) % 3;
+        double G[3];
+        for (int c = 0; c < 4; c++) {
+            double rs1 = c ? R[r1][c - 1] : 0.0, rs2 = c ? R[r2][c - 1] : 0.0;
+            trq[r][c] = pos[r1] * frc[r2][c] - pos[r2] * frc[r1][c] + cp[r2] * rs1 - cp[r1] * rs2;
+        }
+        for (int k = 0; k < 3; k++)
+            G[k] = om[r1] * R[r2][k] - om[r2] * R[r1][k];
+        for (int g = 0; g < 2; g++)
+            for (int c = 0; c < 4; c++) {
+                const int k = group_k[g][c], l = group_l[g][c];
+                const double off = group_off[g][c];
+                in[g][r][c] = R[r][k] * a[l] + R[r][l] * (a[k] * off) + G[k] * v[l]
+                            + G[l] * (v[k] * off);
+            }
+    }
+    if (Yb) {
+        for (int r = 0; r < 3; r++) {
+            double *t = Yb + (size_t)r * np + 10 * i, *f = t + 3 * np;
+            memcpy(t, trq[r], 4 * sizeof *t);
+            memcpy(t + 4, in[0][r], 4 * sizeof *t);
+            memcpy(t + 6, in[1][r], 4 * sizeof *t);
+            memcpy(f, frc[r], 4 * sizeof *f);
+            memset(f + 4, 0, 6 * sizeof *f);
+        }
+    }
+    if (!Y)
+        return;
+    int carry = carrying_dof(m, i);
+    double *y = Y + (size_t)(nv - 1) * np + 10 * i;
+    for (int j = nv - 1; j >= 0; j--, y -= np) {
+        if (j != carry) {
+            memset(y, 0, 10 * sizeof *y);
+            continue;
+        }
+        carry = m->dof_parent[j];
+        const double *o = w->Sb + 24 * j;
+        const double s[6] = { o[0], o[4], o[8], o[12], o[16], o[20] };   /* one of each four */
+        MBD__UNROLL
+        for (int c = 0; c < 4; c++) {
+            y[c] = s[0] * trq[0][c] + s[1] * trq[1][c] + s[2] * trq[2][c] + s[3] * frc[0][c]
+                 + s[4] * frc[1][c] + s[5] * frc[2][c];
+            y[4 + c] = s[0] * in[0][0][c] + s[1] * in[0][1][c] + s[2] * in[0][2][c];
+        }
+        y[8] = s[0] * in[1][0][2] + s[1] * in[1][1][2] + s[2] * in[1][2][2];
+        y[9] = s[0] * in[1][0][3] + s[1] * in[1][1][3] + s[2] * in[1][2][3];
     }
 }
+
+#if defined(MBD__HAVE_AVX2_SET)
+/* ---- the AVX2 set: four columns (or four components) per register ---- */
+
+/* the rows of (a b c) given as columns, lane 3 of each zero */
+MBD__INLINE void transpose3(mbd__v4 a, mbd__v4 b, mbd__v4 c, mbd__v4 out[3])
+{
+    mbd__v4 lo = __builtin_shufflevector(a, b, 0, 4, 2, 6);   /* a0 b0 a2 b2 */
+    mbd__v4 hi = __builtin_shufflevector(a, b, 1, 5, 3, 7);   /* a1 b1 a3 b3 */
+    out[0] = __builtin_shufflevector(lo, c, 0, 1, 4, 7);
+    out[1] = __builtin_shufflevector(hi, c, 0, 1, 5, 7);
+    out[2] = __builtin_shufflevector(lo, c, 2, 3, 6, 7);
+}
+
+#define GK1(x) __builtin_shufflevector(x, x, 0, 0, 0, 1)
+#define GL1(x) __builtin_shufflevector(x, x, 0, 1, 2, 1)
+#define GK2(x) __builtin_shufflevector(x, x, 0, 1, 1, 2)
+#define GL2(x) __builtin_shufflevector(x, x, 2, 1, 2, 2)
+#define RSH(x) __builtin_shufflevector(x, x, 3, 0, 1, 2)
+
+/* as body_columns1; sums[0] gathers the squares of S, sums[1] and sums[2]
+   those of the magnitudes that bound the columns (regressor) */
+MBD__INLINE void body_columns4(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w,
+                               int i, const double *va, double *Y, double *Yb, mbd__v4 sums[3])
+{
+    const mbd_body *b = &m->body[i];
+    const int p = b->parent, nv = m->nv;
+    const size_t np = 10 * (size_t)m->nbody;
+    const mbd_xform *X = &d->X[i];
+    const double *E = X->E;
+    /* loads the size of the stores just made (X by the step, the parent's pose), which the
+       CPU forwards without waiting for them to reach the cache */
+    mbd__v4 c0, c1, c2, pos, R[3];   /* the body's axes, origin and rows, world */
+    if (p < 0) {   /* R0 = E^T: its columns are E's rows */
+        c0 = mbd__lanes3(E[0], E[1], E[2]);
+        c1 = mbd__lanes3(E[3], E[4], E[5]);
+        c2 = mbd__lanes3(E[6], E[7], E[8]);
+        pos = mbd__lanes3(X->r[0], X->r[1], X->r[2]);
+    } else {   /* column k of R0 = R0_p E^T is sum_l E_kl (column l of R0_p) */
+        mbd__v4 P[3];
+        transpose3(mbd__load3(d->R0[p]), mbd__load3(d->R0[p] + 3), mbd__load3(d->R0[p] + 6), P);
+        c0 = P[0] * mbd__bcast(E[0]) + P[1] * mbd__bcast(E[1]) + P[2] * mbd__bcast(E[2]);
+        c1 = P[0] * mbd__bcast(E[3]) + P[1] * mbd__bcast(E[4]) + P[2] * mbd__bcast(E[5]);
+        c2 = P[0] * mbd__bcast(E[6]) + P[1] * mbd__bcast(E[7]) + P[2] * mbd__bcast(E[8]);
+        pos = mbd__load3(d->p0[p]) + P[0] * mbd__bcast(X->r[0]) + P[1] * mbd__bcast(X->r[1])
+            + P[2] * mbd__bcast(X->r[2]);
+    }
+    transpose3(c0, c1, c2, R);
+    mbd__store3(d->R0[i], R[0]);
+    mbd__store3(d->R0[i] + 3, R[1]);
+    mbd__store3(d->R0[i] + 6, R[2]);
+    mbd__store3(d->p0[i], pos);
+    for (int k = 0; k < b->nv; k++) {
+        const double *s = d->S + 6 * (b->vadr + k);
+        const mbd__v4 sa = mbd__load4(s), sb = mbd__load4(s + 2);   /* s[0..3], s[2..5] */
+        double *o = w->Sb + 24 * (b->vadr + k);
+        const mbd__v4 sw = c0 * MBD__LANE(sa, 0) + c1 * MBD__LANE(sa, 1) + c2 * MBD__LANE(sa, 2);
+        const mbd__v4 sv = MBD__CROSS4(pos, sw) + c0 * MBD__LANE(sb, 1) + c1 * MBD__LANE(sb, 2)
+                         + c2 * MBD__LANE(sb, 3);
+        mbd__store4(o, MBD__LANE(sw, 0));
+        mbd__store4(o + 4, MBD__LANE(sw, 1));
+        mbd__store4(o + 8, MBD__LANE(sw, 2));
+        mbd__store4(o + 12, MBD__LANE(sv, 0));
+        mbd__store4(o + 16, MBD__LANE(sv, 1));
+        mbd__store4(o + 20, MBD__LANE(sv, 2));
+        sums[0] += sw * sw + sv * sv;
+    }
+    /* the motion w, u, al, li in body axes */
+    const mbd__v4 wb = mbd__load3(va), alb = mbd__load3(va + 6);
+    const mbd__v4 cb = mbd__load3(va + 9) + MBD__CROSS4(wb, mbd__load3(va + 3));
+    const mbd__v4 om = c0 * MBD__LANE(wb, 0) + c1 * MBD__LANE(wb, 1) + c2 * MBD__LANE(wb, 2);
+    const mbd__v4 al = c0 * MBD__LANE(alb, 0) + c1 * MBD__LANE(alb, 1) + c2 * MBD__LANE(alb, 2);
+    const mbd__v4 cp = c0 * MBD__LANE(cb, 0) + c1 * MBD__LANE(cb, 1) + c2 * MBD__LANE(cb, 2);
+    const mbd__v4 w2 = om * om;
+    const mbd__v4 ww = MBD__LANE(w2, 0) + MBD__LANE(w2, 1) + MBD__LANE(w2, 2);
+    sums[1] += cp * cp + al * al + ww * ww;
+    sums[2] += pos * pos;
+    const mbd__v4 al0 = MBD__LANE(al, 0), al1 = MBD__LANE(al, 1), al2 = MBD__LANE(al, 2);
+    const mbd__v4 om0 = MBD__LANE(om, 0), om1 = MBD__LANE(om, 1), om2 = MBD__LANE(om, 2);
+    mbd__v4 frc[3], trq[3], in1[3], in2[3];
+    frc[0] = al1 * R[2] - al2 * R[1] + om0 * wb - ww * R[0];
+    frc[1] = al2 * R[0] - al0 * R[2] + om1 * wb - ww * R[1];
+    frc[2] = al0 * R[1] - al1 * R[0] + om2 * wb - ww * R[2];
+    frc[0] = __builtin_shufflevector(cp, frc[0], 0, 4, 5, 6);
+    frc[1] = __builtin_shufflevector(cp, frc[1], 1, 4, 5, 6);
+    frc[2] = __builtin_shufflevector(cp, frc[2], 2, 4, 5, 6);
+    const mbd__v4 h0 = RSH(R[0]), h1 = RSH(R[1]), h2 = RSH(R[2]);
+    const mbd__v4 p0 = MBD__LANE(pos, 0), p1 = MBD__LANE(pos, 1), p2 = MBD__LANE(pos, 2);
+    const mbd__v4 cp0 = MBD__LANE(cp, 0), cp1 = MBD__LANE(cp, 1), cp2 = MBD__LANE(cp, 2);
+    trq[0] = p1 * frc[2] - p2 * frc[1] + cp2 * h1 - cp1 * h2;
+    trq[1] = p2 * frc[0] - p0 * frc[2] + cp0 * h2 - cp2 * h0;
+    trq[2] = p0 * frc[1] - p1 * frc[0] + cp1 * h0 - cp0 * h1;
+    const mbd__v4 off1 = { 0, 1, 1, 0 }, off2 = { 1, 0, 1, 0 };
+    const mbd__v4 aL1 = GL1(alb), aK1 = GK1(alb) * off1, wL1 = GL1(wb), wK1 = GK1(wb) * off1;
+    const mbd__v4 aL2 = GL2(alb), aK2 = GK2(alb) * off2, wL2 = GL2(wb), wK2 = GK2(wb) * off2;
+#define INERTIA_ROWS(r, G) do {                                                                 \
+        in1[r] = GK1(R[r]) * aL1 + GL1(R[r]) * aK1 + GK1(G) * wL1 + GL1(G) * wK1;              \
+        in2[r] = GK2(R[r]) * aL2 + GL2(R[r]) * aK2 + GK2(G) * wL2 + GL2(G) * wK2;              \
+    } while (0)
+    INERTIA_ROWS(0, om1 * R[2] - om2 * R[1]);
+    INERTIA_ROWS(1, om2 * R[0] - om0 * R[2]);
+    INERTIA_ROWS(2, om0 * R[1] - om1 * R[0]);
+#undef INERTIA_ROWS
+    if (Yb) {
+        const mbd__v4 zero = mbd__bcast(0.0);
+        for (int r = 0; r < 3; r++) {
+            double *t = Yb + (size_t)r * np + 10 * i, *f = t + 3 * np;
+            mbd__store4(t, trq[r]);
+            mbd__store4(t + 4, in1[r]);
+            mbd__store4(t + 6, in2[r]);
+            mbd__store4(f, frc[r]);
+            mbd__store4(f + 4, zero);
+            mbd__store4(f + 6, zero);
+        }
+    }
+    if (!Y)
+        return;
+    /* the rows that carry body i, descending, and zeros in the rows between them; a run of
+       consecutive rows (a chain, a multi-DOF joint) steps by pointers */
+    const mbd__v4 zero = mbd__bcast(0.0);
+    const int *up = m->dof_parent;
+    double *col = Y + 10 * i;
+    int j = carrying_dof(m, i);
+    for (double *z = col + (size_t)(nv - 1) * np, *end = col + (ptrdiff_t)j * (ptrdiff_t)np;
+         z > end; z -= np) {
+        mbd__store4(z, zero);
+        mbd__store4(z + 4, zero);
+        mbd__store4(z + 6, zero);
+    }
+    if (j < 0)
+        return;
+    double *y = col + (size_t)j * np;
+    const double *s = w->Sb + 24 * (size_t)j;
+    for (;;) {
+        const mbd__v4 s0 = mbd__load4(s), s1 = mbd__load4(s + 4), s2 = mbd__load4(s + 8);
+        mbd__store4(y, s0 * trq[0] + s1 * trq[1] + s2 * trq[2] + mbd__load4(s + 12) * frc[0]
+                       + mbd__load4(s + 16) * frc[1] + mbd__load4(s + 20) * frc[2]);
+        mbd__store4(y + 4, s0 * in1[0] + s1 * in1[1] + s2 * in1[2]);
+        mbd__store4(y + 6, s0 * in2[0] + s1 * in2[1] + s2 * in2[2]);
+        const int k = up[j];
+        if (k == j - 1 && k >= 0) {
+            j = k;
+            y -= np;
+            s -= 24;
+            continue;
+        }
+        for (double *z = y - np, *end = col + (ptrdiff_t)k * (ptrdiff_t)np; z > end; z -= np) {
+            mbd__store4(z, zero);
+            mbd__store4(z + 4, zero);
+            mbd__store4(z + 6, zero);
+        }
+        if (k < 0)
+            return;
+        j = k;
+        y = col + (size_t)j * np;
+        s = w->Sb + 24 * (size_t)j;
+    }
+}
+#undef GK1
+#undef GL1
+#undef GK2
+#undef GL2
+#undef RSH
+#endif
+
+/* the regressor in kernel set ks: the forward steps, then each body's columns */
+MBD__INLINE int regressor(const int ks, const int far, const mbd_model *m, mbd_data *d,
+                          struct mbd__deriv_ws *w, const double *q, const double *qd,
+                          const double *qdd, double *Y, double *Yb)
+{
+    (void)far;
+    const double base_acc[6] = { 0, 0, 0, -m->gravity[0], -m->gravity[1], -m->gravity[2] };
+    qd = qd ? qd : d->zero_rates;
+    qdd = qdd ? qdd : d->zero_rates;
+    MBD__ASSUME(qd && qdd);
+    double sums[3] = { 0.0, 0.0, 0.0 };   /* squares of S and of the columns' bounds */
+#if defined(MBD__HAVE_AVX2_SET)
+    mbd__v4 sums4[3] = { mbd__bcast(0.0), mbd__bcast(0.0), mbd__bcast(0.0) };
+#endif
+    mbd__joint_angles(m, d, q);
+    for (int i = 0; i < m->nbody; i++) {
+        /* v and a in the model's motion slots, as RNEA keeps them */
+        const int *slot = m->motion_slot[i];
+        double *va = d->va[slot[0]];
+        const double *pva = slot[1] >= 0 ? d->va[slot[1]] : NULL;
+        MBD__ASSUME(va != NULL);
+        mbd__body_step(ks, m, d, i, q, qd, qdd, pva, pva ? pva + 6 : base_acc, va, va + 6,
+                       NULL, va);
+#if defined(MBD__HAVE_AVX2_SET)
+        if (ks == MBD__KERNELS_AVX2) {
+            body_columns4(m, d, w, i, va, Y, Yb, sums4);
+            continue;
+        }
+#endif
+        body_columns1(m, d, w, i, va, Y, Yb, sums);
+    }
+#if defined(MBD__HAVE_AVX2_SET)
+    if (ks == MBD__KERNELS_AVX2)
+        for (int k = 0; k < 4; k++) {
+            sums[0] += sums4[0][k];
+            sums[1] += sums4[1][k];
+            sums[2] += sums4[2][k];
+        }
+#endif
+    d->q_valid = 1;
+    d->poses_valid = 1;
+    d->kin_valid = 0;
+    d->wrench_valid = 0;
+    /* With T = |c'| + |al| + |w|^2 and P = |p| of a body, each entry of its columns is at most
+       6 T (1 + P) in magnitude (the formulas above, |C_k| = 1), and each entry of Y at most
+       six times that times the largest entry of S. The sums bound T^2 / 3, P^2 and |S|^2
+       over all bodies and DOFs: when they are small (and not NaN) every output is finite,
+       and only otherwise are the outputs read again. */
+    if (sums[1] * (1.0 + sums[2]) < 1e280 && sums[0] * sums[1] * (1.0 + sums[2]) < 1e280)
+        return MBD_OK;
+    const int nv = m->nv, np = 10 * m->nbody;
+    if ((Y && !mbd__all_finite(Y, nv * np)) || (Yb && !mbd__all_finite(Yb, 6 * np)))
+        return MBD_ERR_NONFINITE;
+    return MBD_OK;
+}
+
+#define REGRESSOR_PARAMS const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w, \
+    const double *q, const double *qd, const double *qdd, double *Y, double *Yb
+#define REGRESSOR_ARGS m, d, w, q, qd, qdd, Y, Yb
+MBD__KERNEL_COPIES(int, regressor_dispatch, regressor, REGRESSOR_PARAMS, REGRESSOR_ARGS)
 
 int mbd_regressor(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
                   const double *qdd, double *Y, double *Y_base)
@@ -67,53 +412,7 @@ int mbd_regressor(const mbd_model *m, mbd_data *d, const double *q, const double
     struct mbd__deriv_ws *w = mbd__deriv_workspace(m, d);
     if (!w)
         return MBD_ERR_NOMEM;
-    mbd__deriv_forward(m, d, w, q, qd, qdd, 0);
-    const int nv = m->nv, np = 10 * m->nbody;
-    if (Y)
-        memset(Y, 0, (size_t)nv * (size_t)np * sizeof *Y);
-    for (int i = 0; i < m->nbody; i++) {
-        const double *R0 = d->R0[i], *p0 = d->p0[i];
-        mbd_xform X0;   /* world -> body */
-        for (int r = 0; r < 3; r++)
-            for (int c = 0; c < 3; c++)
-                X0.E[3 * r + c] = R0[3 * c + r];
-        memcpy(X0.r, p0, sizeof X0.r);
-        double vb[6], ab[6], col[10][6];
-        mbd__xform_motion(vb, &X0, w->v[i]);
-        mbd__xform_motion(ab, &X0, w->a[i]);
-        body_columns(vb, ab, col);
-        /* the columns in world axes about the world origin, [R0 n + p0 x R0 f; R0 f],
-           stored by component: cw[r][c] is component r of column c */
-        double cw[6][10];
-        for (int c = 0; c < 10; c++) {
-            double x[6], t[3];
-            mbd__mat3_vec(x, R0, col[c]);
-            mbd__mat3_vec(x + 3, R0, col[c] + 3);
-            mbd__cross3(t, p0, x + 3);
-            cw[0][c] = x[0] + t[0]; cw[1][c] = x[1] + t[1]; cw[2][c] = x[2] + t[2];
-            cw[3][c] = x[3]; cw[4][c] = x[4]; cw[5][c] = x[5];
-        }
-        if (Y_base)
-            for (int r = 0; r < 6; r++)
-                memcpy(Y_base + (size_t)r * np + 10 * i, cw[r], sizeof cw[r]);
-        if (!Y)
-            continue;
-        /* rows of the DOFs that carry the body: S^T times the columns, ten at a time */
-        for (int b = i; b >= 0; b = m->body[b].parent)
-            for (int k = 0; k < m->body[b].nv; k++) {
-                const int j = m->body[b].vadr + k;
-                const double *S = w->S + 6 * j;
-                const double s0 = S[0], s1 = S[1], s2 = S[2], s3 = S[3], s4 = S[4], s5 = S[5];
-                double *y = Y + (size_t)j * np + 10 * i;
-                for (int c = 0; c < 10; c++)
-                    y[c] = s0 * cw[0][c] + s1 * cw[1][c] + s2 * cw[2][c] + s3 * cw[3][c]
-                         + s4 * cw[4][c] + s5 * cw[5][c];
-            }
-    }
-    d->wrench_valid = 0;
-    if (Y && !mbd__all_finite(Y, nv * np))
-        return mbd__fail(MBD_ERR_NONFINITE, "%s: the regressor overflowed", fn);
-    if (Y_base && !mbd__all_finite(Y_base, 6 * np))
+    if (regressor_dispatch(m, d, w, q, qd, qdd, Y, Y_base))
         return mbd__fail(MBD_ERR_NONFINITE, "%s: the regressor overflowed", fn);
     return MBD_OK;
 }
