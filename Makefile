@@ -26,7 +26,7 @@ CHOLMOD_LIBS   := $(call pkg,--libs,-lcholmod)
 EXPAT_CFLAGS   := $(shell $(PKG_CONFIG) --cflags expat 2>/dev/null)
 EXPAT_LIBS     := $(shell $(PKG_CONFIG) --libs expat 2>/dev/null || echo -lexpat)
 CMOCKA_LIBS    := $(shell $(PKG_CONFIG) --libs cmocka 2>/dev/null || echo -lcmocka)
-DEP_LIBS = $(EXPAT_LIBS) $(CHOLMOD_LIBS) -lm
+DEP_LIBS = $(EXPAT_LIBS) -lspqr $(CHOLMOD_LIBS) -lm
 CPPFLAGS_ALL = -D_POSIX_C_SOURCE=200809L -Ilibmbd/include $(CHOLMOD_CFLAGS) $(EXPAT_CFLAGS) $(CPPFLAGS)
 CFLAGS_ALL   = $(WARN) $(OPT) -fPIC $(CFLAGS)
 LIBS     = $(DEP_LIBS) -pthread

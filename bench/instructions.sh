@@ -17,7 +17,7 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 for b in build build/v3; do
     cc -O2 -std=c11 -D_POSIX_C_SOURCE=200809L -Ilibmbd/include -Iexamples bench/tools/icount.c \
-        $b/libmbd_examples.a $b/libmbd.a -lexpat -lcholmod -lm -o "$tmp/icount.$(echo $b | tr / _)"
+        $b/libmbd_examples.a $b/libmbd.a -lexpat -lspqr -lcholmod -lm -o "$tmp/icount.$(echo $b | tr / _)"
 done
 count() { # BINARY ENV MODEL ALG
     env $2 valgrind --tool=callgrind --callgrind-out-file="$tmp/cg" --toggle-collect=counted_loop \

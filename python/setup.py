@@ -27,7 +27,7 @@ core = Extension(
                   numpy.get_include(), sysconfig.get_paths()["include"]],
     extra_compile_args=["-std=c11", "-O2", "-Wall", "-Wextra"],
     extra_objects=[STATIC],
-    libraries=["expat", "cholmod", "m"],
+    libraries=["expat", "spqr", "cholmod", "m"],
     extra_link_args=["-Wl,--exclude-libs,ALL"],
 )
 

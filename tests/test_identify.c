@@ -2,7 +2,10 @@
  * test_identify.c - base parameters and identification: the planar two-link arm's base
  * parameters against the textbook closed form, the H-drive's base parameters recovered from
  * noise-free platform wrenches and from noise-free motor forces (1e-9 relative), and the
- * physical projection of a fit that is not physical.
+ * physical projection of a fit that is not physical; the SuiteSparseQR path for large
+ * stacks against the dense one on the same stacks (rank-deficient and full-rank: the same
+ * rank, independent columns and mapping; the same fit), and an identification on a stack
+ * above the default threshold.
  */
 #include <stdarg.h>
 #include <stddef.h>
@@ -22,6 +25,7 @@
 #include "models/models.h"
 #include "hdrive/hdrive.h"
 #include "identify/hdrive_identify.h"
+#include "internal_access.h"
 #include "testutil.h"
 
 /* the rank of a row-major matrix by the library's pivoted QR */
@@ -304,6 +308,152 @@ static void test_identified_model(void **state)
     mbd_model_free(id);
 }
 
+
+/* A stack of ns samples of the arm's Y (7 rows each, 70 columns): rank deficient, as a
+ * regressor is. */
+static double *arm_stack(int ns, int *rows, int *cols)
+{
+    mbd_model *m = NULL;
+    TU_OK(models_arm7(&m));
+    mbd_data *d = mbd_data_create(m);
+    const int np = 70;
+    double *W = tu_alloc(7 * ns * np);
+    unsigned seed = 21u;
+    for (int s = 0; s < ns; s++) {
+        double q[7], qd[7], qdd[7];
+        models_random_state(m, &seed, q, qd, qdd);
+        TU_OK(mbd_regressor(m, d, q, qd, qdd, W + (size_t)7 * s * np, NULL));
+    }
+    *rows = 7 * ns;
+    *cols = np;
+    mbd_data_free(d);
+    mbd_model_free(m);
+    return W;
+}
+
+/* both paths' base parameters of one stack: the same rank and columns, K to 1e-9 of its
+   largest entry */
+static void compare_paths(const double *W, int rows, int cols, const char *label)
+{
+    const long saved = tu_internal_spqr_min_entries();
+    int r1, r2, *i1 = calloc((size_t)cols, sizeof *i1), *i2 = calloc((size_t)cols, sizeof *i2);
+    double *K1 = tu_alloc(cols * cols), *K2 = tu_alloc(cols * cols);
+    tu_internal_set_spqr_min_entries(0x7fffffffL);   /* dense */
+    TU_OK(mbd_base_parameters(W, rows, cols, 0.0, &r1, i1, K1));
+    tu_internal_set_spqr_min_entries(0);              /* SuiteSparseQR */
+    TU_OK(mbd_base_parameters(W, rows, cols, 0.0, &r2, i2, K2));
+    tu_internal_set_spqr_min_entries(saved);
+    printf("%s: %d x %d, rank %d\n", label, rows, cols, r1);
+    assert_int_equal(r1, r2);
+    for (int i = 0; i < r1; i++)
+        assert_int_equal(i1[i], i2[i]);
+    char what[120];
+    snprintf(what, sizeof what, "K by SuiteSparseQR against dense, %s", label);
+    TU_ASSERT_CLOSE(what, K2, K1, r1 * cols, 1e-9, 1.0);
+    free(i1); free(i2); free(K1); free(K2);
+}
+
+static void test_spqr_base_parameters(void **state)
+{
+    (void)state;
+    int rows, cols;
+    double *W = arm_stack(60, &rows, &cols);
+    compare_paths(W, rows, cols, "the arm's stack (rank deficient)");
+    /* full rank: the same stack times a random matrix, plus a column that repeats a
+       combination of two others (rank one short again) */
+    unsigned seed = 5u;
+    const int n = 24;
+    double *G = tu_alloc(cols * n), *V = tu_alloc(rows * n);
+    tu_uniform_vec(&seed, G, cols * n, -1.0, 1.0);
+    for (int i = 0; i < rows; i++)
+        for (int j = 0; j < n; j++) {
+            double s = 0.0;
+            for (int k = 0; k < cols; k++)
+                s += W[(size_t)i * cols + k] * G[(size_t)k * n + j];
+            V[(size_t)i * n + j] = s;
+        }
+    compare_paths(V, rows, n, "a full-rank stack");
+    for (int i = 0; i < rows; i++)
+        V[(size_t)i * n + 7] = 2.0 * V[(size_t)i * n + 3] - 0.5 * V[(size_t)i * n + 11];
+    compare_paths(V, rows, n, "a stack one short of full rank");
+    int r = 0, ind[24];
+    double K[24 * 24];
+    const long saved = tu_internal_spqr_min_entries();
+    tu_internal_set_spqr_min_entries(0);
+    TU_OK(mbd_base_parameters(V, rows, n, 0.0, &r, ind, K));
+    tu_internal_set_spqr_min_entries(saved);
+    assert_int_equal(r, n - 1);
+    free(W); free(G); free(V);
+}
+
+/* an identification on a stack above the default threshold (so SuiteSparseQR's path)
+   against the dense path on the same stack, and against the true parameters */
+static void test_spqr_identification(void **state)
+{
+    (void)state;
+    hdrive_params hp;
+    hdrive_default_params(&hp);
+    mbd_model *m = NULL;
+    TU_OK(hdrive_build_model(&hp, &m));
+    mbd_data *d = mbd_data_create(m);
+    const int np = 30, cols = 20, ns = 2100, rows = 6 * ns;
+    assert_true((long)rows * cols >= tu_internal_spqr_min_entries());
+    double *W = tu_alloc(rows * cols), *y = tu_alloc(rows), *Yb = tu_alloc(6 * np);
+    double *wts = tu_alloc(rows), pi[30];
+    TU_OK(mbd_model_parameters(m, pi));
+    unsigned seed = 31u;
+    for (int s = 0; s < ns; s++) {
+        double q[8], qd[8], qdd[8], tau[8], w[6];
+        static const double origin[3] = { 0, 0, 0 };
+        models_random_state(m, &seed, q, qd, qdd);
+        TU_OK(mbd_regressor(m, d, q, qd, qdd, NULL, Yb));
+        assert_true(mbd_inverse_dynamics(m, d, q, qd, qdd, NULL, 0, tau) >= 0);
+        TU_OK(mbd_joint_wrench(m, d, HDRIVE_BEAM, MBD_AXES_WORLD, origin, w));
+        for (int r = 0; r < 6; r++) {
+            memcpy(W + (size_t)(6 * s + r) * cols, Yb + (size_t)r * np + 10, cols * sizeof *W);
+            y[6 * s + r] = w[r];
+            wts[6 * s + r] = 1.0 + (r % 3);
+        }
+    }
+    int rank, rank2, ind[20], ind2[20];
+    double K[400], K2[400], beta[20], beta2[20], sd[20], sd2[20], truth[20], pi1[20], pi2[20];
+    double prior[20];
+    for (int j = 0; j < 20; j++)
+        prior[j] = 1.3 * pi[10 + j];
+    mbd_identification rep = { 0 }, rep2 = { 0 };
+    rep.std_dev = sd;
+    rep2.std_dev = sd2;
+    TU_OK(mbd_base_parameters(W, rows, cols, 0.0, &rank, ind, K));
+    assert_true((long)rows * (rank + 1) >= tu_internal_spqr_min_entries());   /* both paths */
+    assert_true(mbd_identify(W, y, wts, rows, cols, K, ind, rank, prior, beta, pi1, &rep) >= 0);
+    const long saved = tu_internal_spqr_min_entries();
+    tu_internal_set_spqr_min_entries(0x7fffffffL);
+    TU_OK(mbd_base_parameters(W, rows, cols, 0.0, &rank2, ind2, K2));
+    assert_true(mbd_identify(W, y, wts, rows, cols, K2, ind2, rank2, prior, beta2, pi2, &rep2) >= 0);
+    tu_internal_set_spqr_min_entries(saved);
+    assert_int_equal(rank, rank2);
+    for (int i = 0; i < rank; i++)
+        assert_int_equal(ind[i], ind2[i]);
+    TU_ASSERT_CLOSE("SuiteSparseQR identification: beta against dense", beta, beta2, rank,
+                    1e-10, 0.0);
+    TU_ASSERT_CLOSE("SuiteSparseQR identification: pi against dense", pi1, pi2, cols, 1e-8,
+                    0.0);
+    assert_true(fabs(rep.condition - rep2.condition) <= 1e-8 * rep2.condition);
+    assert_true(fabs(rep.residual_rms - rep2.residual_rms) <= 1e-6 * fabs(y[0]) + 1e-12);
+    for (int i = 0; i < rank; i++)
+        truth[i] = 0.0;
+    for (int i = 0; i < rank; i++)
+        for (int j = 0; j < cols; j++)
+            truth[i] += K[i * cols + j] * pi[10 + j];
+    TU_ASSERT_CLOSE("SuiteSparseQR identification: beta against the truth", beta, truth, rank,
+                    1e-9, 0.0);
+    printf("SuiteSparseQR identification: %d x %d, rank %d, condition %.3g\n", rows, cols,
+           rank, rep.condition);
+    free(W); free(y); free(Yb); free(wts);
+    mbd_data_free(d);
+    mbd_model_free(m);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -313,6 +463,8 @@ int main(void)
         cmocka_unit_test(test_physical_projection),
         cmocka_unit_test(test_example_runs),
         cmocka_unit_test(test_identified_model),
+        cmocka_unit_test(test_spqr_base_parameters),
+        cmocka_unit_test(test_spqr_identification),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     tu_print_margins();

@@ -100,7 +100,7 @@ static void check_section(const char *doc, const char *heading, const char *name
     const char *cc = getenv("CC");
     snprintf(cmd, sizeof cmd,
              "%s -std=c11 -Wall -Wextra -Werror -pedantic%s -Ilibmbd/include %s %s/libmbd.a "
-             "-lexpat -lcholmod -lm -o %s",
+             "-lexpat -lspqr -lcholmod -lm -o %s",
              cc && *cc ? cc : "cc", SANITIZE_FLAGS, src, build, bin);
     int rc = system(cmd);
     if (rc != 0)

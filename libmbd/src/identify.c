@@ -9,17 +9,34 @@
  * beta and the physical ones (each body's pseudo-inertia J = [Sigma h; h^T m] positive
  * semi-definite, with Sigma = tr(I)/2 1 - I: positive mass, PSD inertia and the triangle
  * inequality together), in coordinates where J's Frobenius norm is the Euclidean norm, so
- * that both steps are exact projections. Not a hot path: these functions allocate. */
+ * that both steps are exact projections. Not a hot path: these functions allocate.
+ * Tall stacks: both factorisations see their matrix only through orthogonal-invariant
+ * steps (column norms, Householder reflections, least squares), which give the same result
+ * on A and on R of A = Q R. So a large stack is first reduced to its R factor by
+ * SuiteSparseQR (no column ordering, no rank detection: an n x n R), and the dense code
+ * runs on R: the same rank, columns and mapping, at a cost of the multifrontal QR. */
 #include <math.h>
 #include <string.h>
 
+#include <SuiteSparseQR_C.h>
+
+#include "identify_internal.h"
 #include "internal.h"
 #include "mbd_derivatives.h"
+
+long mbd__spqr_min_entries = MBD__SPQR_MIN_ENTRIES_DEFAULT;
+
+/* whether an m x n stack takes the SuiteSparseQR reduction */
+static int use_spqr(int m, int n)
+{
+    return m >= 2 * n && (double)m * (double)n >= (double)mbd__spqr_min_entries;
+}
 
 #define DEFAULT_RANK_TOL 1e-9
 #define DYKSTRA_MAX_ITER 20000
 #define DYKSTRA_TOL 1e-13
 #define SQRT2 1.41421356237309504880
+#define PIVOT_TIE 1e-9
 
 /* ---- dense linear algebra (column-major m x n: A[i + m j]) ---- */
 
@@ -63,7 +80,10 @@ static int qr_pivoted(double *A, int m, int n, int *perm)
     for (int j = 0; j < n; j++)
         perm[j] = j;
     for (int k = 0; k < kmax; k++) {
-        /* the column of largest remaining norm, recomputed (exact, O(m n) per step) */
+        /* the column of largest remaining norm, recomputed (exact, O(m n) per step); one
+           that is larger by less than PIVOT_TIE does not displace an earlier one, so that
+           the choice among columns of equal norm (a regressor has many) does not depend on
+           their rounding: the same on the stack as on its R factor */
         int p = k;
         double best = -1.0;
         for (int j = k; j < n; j++) {
@@ -71,7 +91,7 @@ static int qr_pivoted(double *A, int m, int n, int *perm)
             const double *c = A + (size_t)m * j;
             for (int i = k; i < m; i++)
                 s += c[i] * c[i];
-            if (s > best) {
+            if (s > best * (1.0 + PIVOT_TIE)) {
                 best = s;
                 p = j;
             }
@@ -93,6 +113,60 @@ static int qr_pivoted(double *A, int m, int n, int *perm)
             col[i] = 0.0;
     }
     return kmax;
+}
+
+/* The R factor of the column-major m x n A (m >= n) by SuiteSparseQR, into R (n x n,
+ * column-major; upper triangular but for SPQR's column order, which R E^T undoes), so that
+ * A^T A = R^T R. 0, or a failure's status (with its message). */
+static int spqr_reduce(const double *A, int m, int n, double *R, const char *fn)
+{
+    cholmod_common cc;
+    if (!cholmod_l_start(&cc))
+        return mbd__fail(MBD_ERR_NOMEM, "%s: cholmod_l_start failed", fn);
+    size_t nnz = 0;
+    for (size_t k = 0; k < (size_t)m * (size_t)n; k++)
+        nnz += A[k] != 0.0;
+    cholmod_sparse *As = cholmod_l_allocate_sparse((size_t)m, (size_t)n, nnz ? nnz : 1, 1, 1, 0,
+                                                   CHOLMOD_REAL, &cc);
+    cholmod_sparse *Rs = NULL;
+    SuiteSparse_long *E = NULL;
+    int rc = MBD_OK;
+    if (!As) {
+        rc = mbd__fail(MBD_ERR_NOMEM, "%s: out of memory for SuiteSparseQR", fn);
+    } else {
+        SuiteSparse_long *Ap = As->p, *Ai = As->i, at = 0;
+        double *Ax = As->x;
+        for (int j = 0; j < n; j++) {
+            Ap[j] = at;
+            const double *c = A + (size_t)m * j;
+            for (int i = 0; i < m; i++)
+                if (c[i] != 0.0) {
+                    Ai[at] = i;
+                    Ax[at++] = c[i];
+                }
+        }
+        Ap[n] = at;
+        SuiteSparse_long e = SuiteSparseQR_C(SPQR_ORDERING_FIXED, SPQR_NO_TOL, n, 0, As, NULL,
+                                             NULL, NULL, NULL, &Rs, &E, NULL, NULL, NULL, &cc);
+        if (e < 0 || !Rs || Rs->nrow > (size_t)n || Rs->ncol != (size_t)n)
+            rc = mbd__fail(MBD_ERR_NOMEM, "%s: SuiteSparseQR failed (status %d)", fn, cc.status);
+    }
+    if (!rc) {
+        const SuiteSparse_long *Rp = Rs->p, *Ri = Rs->i;
+        const double *Rx = Rs->x;
+        memset(R, 0, (size_t)n * (size_t)n * sizeof *R);
+        for (int k = 0; k < n; k++) {
+            double *c = R + (size_t)n * (E ? (int)E[k] : k);   /* R E^T */
+            for (SuiteSparse_long t = Rp[k]; t < Rp[k + 1]; t++)
+                c[Ri[t]] = Rx[t];
+        }
+    }
+    cholmod_l_free_sparse(&As, &cc);
+    cholmod_l_free_sparse(&Rs, &cc);
+    if (E)
+        cholmod_l_free((size_t)n, sizeof *E, E, &cc);
+    cholmod_l_finish(&cc);
+    return rc;
 }
 
 /* singular values of the upper-triangular r x r R (column-major, leading dimension ld) by
@@ -299,12 +373,26 @@ int mbd_base_parameters(const double *W, int rows, int cols, double tol, int *ra
     for (int i = 0; i < rows; i++)
         for (int j = 0; j < cols; j++)
             A[i + (size_t)rows * j] = W[(size_t)i * cols + j];
-    int kmax = qr_pivoted(A, rows, cols, perm);
+    int m = rows;   /* the rows of the matrix factorised: the stack's, or R's */
+    if (use_spqr(rows, cols)) {
+        double *R = mbd__alloc((size_t)cols * (size_t)cols * sizeof *R);
+        int rc = R ? spqr_reduce(A, rows, cols, R, fn)
+                   : mbd__fail(MBD_ERR_NOMEM, "%s: out of memory", fn);
+        mbd__free(A);
+        A = R;
+        if (rc) {
+            mbd__free(A);
+            mbd__free(perm);
+            return rc;
+        }
+        m = cols;
+    }
+    int kmax = qr_pivoted(A, m, cols, perm);
     if (tol <= 0.0)
         tol = DEFAULT_RANK_TOL;
     double r00 = fabs(A[0]);
     int r = 0;
-    while (r < kmax && fabs(A[r + (size_t)rows * r]) > tol * r00)
+    while (r < kmax && fabs(A[r + (size_t)m * r]) > tol * r00)
         r++;
     /* K = [1, R1^-1 R2] in the pivoted order: columns of R2 solved by back substitution */
     memset(K, 0, (size_t)r * (size_t)cols * sizeof *K);
@@ -313,12 +401,12 @@ int mbd_base_parameters(const double *W, int rows, int cols, double tol, int *ra
         K[(size_t)i * cols + perm[i]] = 1.0;
     }
     for (int j = r; j < cols; j++) {
-        double *x = A + (size_t)rows * j;   /* its first r entries are R2's column */
+        double *x = A + (size_t)m * j;   /* its first r entries are R2's column */
         for (int i = r - 1; i >= 0; i--) {
             double s = x[i];
             for (int l = i + 1; l < r; l++)
-                s -= A[i + (size_t)rows * l] * x[l];
-            x[i] = s / A[i + (size_t)rows * i];
+                s -= A[i + (size_t)m * l] * x[l];
+            x[i] = s / A[i + (size_t)m * i];
         }
         for (int i = 0; i < r; i++) {
             double v = x[i];
@@ -440,19 +528,35 @@ int mbd_identify(const double *W, const double *y, const double *weights, int ro
         for (int i = 0; i < nr; i++)
             c[i] *= cscale[j];
     }
+    /* a tall stack: its R factor from SuiteSparseQR, factorised the same way below */
+    int nf = nr;   /* the rows of the matrix factorised */
+    if (use_spqr(nr, r + 1)) {
+        double *Rr = mbd__alloc((size_t)(r + 1) * (size_t)(r + 1) * sizeof *Rr);
+        int rc = Rr ? spqr_reduce(A, nr, r + 1, Rr, fn)
+                    : mbd__fail(MBD_ERR_NOMEM, "%s: out of memory", fn);
+        mbd__free(A);
+        A = Rr;
+        if (rc) {
+            mbd__free(A);
+            mbd__free(work);
+            mbd__free(cscale);
+            return rc;
+        }
+        nf = r + 1;
+    }
     for (int j = 0; j < r; j++) {
-        double *col = A + (size_t)nr * j + j, alpha;
-        double b = householder(col, nr - j, &alpha);
+        double *col = A + (size_t)nf * j + j, alpha;
+        double b = householder(col, nf - j, &alpha);
         if (b != 0.0)
             for (int l = j + 1; l <= r; l++)
-                reflect(col, b, A + (size_t)nr * l + j, nr - j);
+                reflect(col, b, A + (size_t)nf * l + j, nf - j);
         col[0] = alpha;
     }
     for (int i = r - 1; i >= 0; i--) {
-        double s = A[i + (size_t)nr * r];
+        double s = A[i + (size_t)nf * r];
         for (int l = i + 1; l < r; l++)
-            s -= A[i + (size_t)nr * l] * beta[l];
-        double d = A[i + (size_t)nr * i];
+            s -= A[i + (size_t)nf * l] * beta[l];
+        double d = A[i + (size_t)nf * i];
         if (d == 0.0) {
             mbd__free(A);
             mbd__free(work);
@@ -462,10 +566,10 @@ int mbd_identify(const double *W, const double *y, const double *weights, int ro
         beta[i] = s / d;
     }
     double res = 0.0;
-    for (int i = r; i < nr; i++)
-        res += A[i + (size_t)nr * r] * A[i + (size_t)nr * r];
+    for (int i = r; i < nf; i++)
+        res += A[i + (size_t)nf * r] * A[i + (size_t)nf * r];
     rep->residual_rms = wsum > 0.0 ? sqrt(res / wsum) : 0.0;
-    rep->condition = condition_number(A, r, nr, work);
+    rep->condition = condition_number(A, r, nf, work);
     if (std_dev) {
         /* covariance s^2 (R^T R)^-1 with the a posteriori variance factor s^2 = weighted
            residual / (rows - r), the prior's rows counted as data: std_i = s |row i of R^-1| (scaled back) */
@@ -475,8 +579,8 @@ int mbd_identify(const double *W, const double *y, const double *weights, int ro
             for (int i = j; i >= 0; i--) {
                 double x = i == j ? 1.0 : 0.0;
                 for (int l = i + 1; l <= j; l++)
-                    x -= A[i + (size_t)nr * l] * Ri[l + (size_t)r * j];
-                Ri[i + (size_t)r * j] = x / A[i + (size_t)nr * i];
+                    x -= A[i + (size_t)nf * l] * Ri[l + (size_t)r * j];
+                Ri[i + (size_t)r * j] = x / A[i + (size_t)nf * i];
             }
         for (int i = 0; i < r; i++) {
             double n2 = 0.0;

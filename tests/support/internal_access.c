@@ -6,6 +6,7 @@
 #include "../../libmbd/src/internal.h"
 #include "../../libmbd/src/kernels_trig.h"
 #include "../../libmbd/src/constraints_internal.h"
+#include "../../libmbd/src/identify_internal.h"
 
 int tu_internal_slot_count(const mbd_model *m)
 {
@@ -50,4 +51,14 @@ int tu_internal_avx2_set_runs(void)
 void tu_internal_set_kernels(mbd_model *m, int avx2)
 {
     m->kernels = avx2 ? MBD__KERNELS_AVX2 : MBD__KERNELS_PORTABLE;
+}
+
+long tu_internal_spqr_min_entries(void)
+{
+    return mbd__spqr_min_entries;
+}
+
+void tu_internal_set_spqr_min_entries(long entries)
+{
+    mbd__spqr_min_entries = entries;
 }

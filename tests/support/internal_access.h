@@ -31,6 +31,13 @@ int tu_internal_avx2_set_runs(void);
 /* the set a finalised model runs from now on: AVX2 (avx2 nonzero) or portable */
 void tu_internal_set_kernels(mbd_model *m, int avx2);
 
+/* ---- identification (identify_internal.h) --------------------------------------------- */
+
+/* the size (rows x columns) from which a stacked regressor goes through SuiteSparseQR, and
+   its setter (0: every stack with twice as many rows as columns) */
+long tu_internal_spqr_min_entries(void);
+void tu_internal_set_spqr_min_entries(long entries);
+
 /* ---- the sparse constraint solver (constraints_internal.h) --------------------------- */
 
 /* allocations CHOLMOD has made for the set so far (its own count, not the library's) */
