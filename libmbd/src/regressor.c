@@ -295,11 +295,11 @@ MBD__INLINE void body_columns4(const mbd_model *m, mbd_data *d, struct mbd__deri
     const int *up = m->dof_parent;
     double *col = Y + 10 * i;
     int j = carrying_dof(m, i);
-    for (double *z = col + (size_t)(nv - 1) * np, *end = col + (ptrdiff_t)j * (ptrdiff_t)np;
-         z > end; z -= np) {
-        mbd__store4(z, zero);
-        mbd__store4(z + 4, zero);
-        mbd__store4(z + 6, zero);
+    for (int z = nv - 1; z > j; z--) {
+        double *yz = col + (size_t)z * np;
+        mbd__store4(yz, zero);
+        mbd__store4(yz + 4, zero);
+        mbd__store4(yz + 6, zero);
     }
     if (j < 0)
         return;
@@ -318,10 +318,11 @@ MBD__INLINE void body_columns4(const mbd_model *m, mbd_data *d, struct mbd__deri
             s -= 24;
             continue;
         }
-        for (double *z = y - np, *end = col + (ptrdiff_t)k * (ptrdiff_t)np; z > end; z -= np) {
-            mbd__store4(z, zero);
-            mbd__store4(z + 4, zero);
-            mbd__store4(z + 6, zero);
+        for (int z = j - 1; z > k; z--) {
+            double *yz = col + (size_t)z * np;
+            mbd__store4(yz, zero);
+            mbd__store4(yz + 4, zero);
+            mbd__store4(yz + 6, zero);
         }
         if (k < 0)
             return;
