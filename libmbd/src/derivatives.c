@@ -24,6 +24,12 @@
 #include "mimic.h"
 #include "mbd_derivatives.h"
 
+/* gcc 12 at -O2 takes the lanes of mbd__bcast's shuffle (kernels.h) for unset values in
+   the arrays of broadcasts below; every element is set before it is read */
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+
 enum { NQ = 9, ND = 12 };   /* the column operands' components: colq, cold */
 
 /* ---- workspace ---- */
@@ -45,6 +51,7 @@ void mbd__deriv_free(struct mbd__deriv_ws *w)
     mbd__free(w->pose);
     mbd__free(w->subtree_last);
     mbd__free(w->rowR);
+    mbd__free(w->Sb);
     mbd__free(w->GH);
     mbd__free(w->mot);
     mbd__free(w->still);
@@ -85,11 +92,12 @@ struct mbd__deriv_ws *mbd__deriv_workspace(const mbd_model *m, mbd_data *d)
         w->upper_first = mbd__calloc(nv, sizeof *w->upper_first);
         w->lower_last = mbd__calloc(nv, sizeof *w->lower_last);
         w->scratch = mbd__calloc(nv, sizeof *w->scratch);
+        w->Sb = mbd__calloc(24 * nv, sizeof *w->Sb);
     }
     if (!w || !w->v || !w->a || !w->f || !w->Ic || !w->B || !w->L || !w->pose || !w->S ||
         !w->colq || !w->cold || !w->colg || !w->rowR || !w->GH || !w->mot || !w->still ||
         !w->rot_first || !w->run_start || !w->upper_first || !w->lower_last ||
-        !w->subtree_last || !w->scratch) {
+        !w->subtree_last || !w->scratch || !w->Sb) {
         mbd__deriv_free(w);
         mbd__fail(MBD_ERR_NOMEM, "derivatives: out of memory for the workspace");
         return NULL;

@@ -37,6 +37,7 @@ struct mbd__deriv_ws {
     int dof_dfs;              /* every DOF's subtree is the DOFs from it to subtree_last */
     double *scratch;          /* nv doubles (first the subtree sizes, while the workspace
                                  is built) */
+    double *Sb;               /* regressor.c: the world S, each entry four times (24 per DOF) */
     int has_world_loads;
     int has_free;             /* some joint is free */
 };
