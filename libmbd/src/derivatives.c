@@ -15,22 +15,18 @@
  * Three passes, each compiled into both kernel sets (kernels.h): forward (motion, psi, chi,
  * phi, the world inertias, wrenches and B; the entries' column operands), backward (the
  * subtree sums and each DOF's row operands, as soon as its body's sums are complete) and
- * the entries, along each DOF's path four DOFs at a time. The AVX2 set keeps 3-vectors in
- * four-wide registers; the portable set runs the same equations in scalar code. */
+ * the entries, along each DOF's path four DOFs at a time. This file has the scalar forms,
+ * which the portable set runs; the AVX2 set runs the same equations with 3-vectors in
+ * four-wide registers (kernels_derivatives.h). */
 #include <math.h>
 #include <string.h>
 
 #include "derivatives_internal.h"
+#include "kernels_derivatives.h"
 #include "mimic.h"
 #include "mbd_derivatives.h"
 
-/* gcc 12 at -O2 takes the lanes of mbd__bcast's shuffle (kernels.h) for unset values in
-   the arrays of broadcasts below; every element is set before it is read */
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#endif
-
-enum { NQ = 9, ND = 12 };   /* the column operands' components: colq, cold */
+enum { NQ = MBD__DERIV_NQ, ND = MBD__DERIV_ND };   /* the column operands' components */
 
 /* ---- workspace ---- */
 
@@ -223,6 +219,22 @@ MBD__INLINE void body_B(double B[16], const mbd_inertia *I, const double v[6])
     B[15] = 0.0;
 }
 
+/* body i's world inertia, wrench (without loads) and B from its world motion v, a */
+MBD__INLINE void body_terms_of(const int ks, struct mbd__deriv_ws *w, const mbd_model *m,
+                               const mbd_data *d, int i, const double v[8], const double a[8])
+{
+#if defined(MBD__HAVE_AVX2_SET)
+    if (ks == MBD__KERNELS_AVX2) {
+        mbd__deriv_body_terms_at4(w, m, d, i, v, a);
+        return;
+    }
+#endif
+    (void)ks;
+    world_inertia(&w->Ic[i], d->R0[i], d->p0[i], &m->inertia[i]);
+    mbd__body_wrench(w->f[i], &w->Ic[i], v, a);
+    body_B(w->B[i], &w->Ic[i], v);
+}
+
 /* out = Bc x = [Ms x_w - n x x_w; 2 x_w x beta] (x_w alone: 3 numbers) */
 MBD__INLINE void B_apply(double out[6], const double B[16], const double x[3])
 {
@@ -259,18 +271,7 @@ MBD__INLINE void mat6t_vec(double out[6], const double A[36], const double x[6])
                + A[24 + c] * x[4] + A[30 + c] * x[5];
 }
 
-static inline int is_zero3(const double x[3])
-{
-    return x[0] == 0.0 && x[1] == 0.0 && x[2] == 0.0;
-}
-
 /* ---- the world-axes forward pass (shared with regressor.c) ---- */
-
-/* DOF j's slot of component 0 in a column block of nc components (derivatives_internal.h) */
-MBD__INLINE size_t column_at(int nc, int j)
-{
-    return 4 * (size_t)nc * (size_t)(j >> 2) + (size_t)(j & 3);
-}
 
 /* DOF j's motion terms: in mot (20 each: chi_w, chi_v, psi_w, phi_w, phi_v, four apart)
  * for the backward pass, and as column operands (colq, cold) for the entries */
@@ -278,7 +279,7 @@ MBD__INLINE void store_motion(struct mbd__deriv_ws *w, int j, const double chi[6
                               const double psi[6], const double phi[6])
 {
     double *mo = w->mot + 20 * (size_t)j;
-    double *cq = w->colq + column_at(NQ, j), *cd = w->cold + column_at(ND, j);
+    double *cq = w->colq + mbd__deriv_column_at(NQ, j), *cd = w->cold + mbd__deriv_column_at(ND, j);
     MBD__UNROLL
     for (int r = 0; r < 3; r++) {
         mo[r] = chi[r];
@@ -294,186 +295,6 @@ MBD__INLINE void store_motion(struct mbd__deriv_ws *w, int j, const double chi[6
     }
 }
 
-#if defined(MBD__HAVE_AVX2_SET)
-/* The chain of DOFs of a joint other than free, in vector registers (AVX2 set): the same
- * as the scalar loop in forward_impl. pose: R0's columns and p0; vp, ap: the motion before
- * the joint; v, a and motion: after it. */
-MBD__INLINE void chain_motion4(struct mbd__deriv_ws *w, const mbd_data *d, const mbd_body *b,
-                               const mbd__v4 pose[4], const double *qd, const double *qdd,
-                               int want_psi, int v_zero, int w_zero, const double vp[8],
-                               const double ap[8], double v[8], double a[8],
-                               mbd__v4 motion[4])
-{
-    const mbd__v4 c0 = pose[0], c1 = pose[1], c2 = pose[2], p = pose[3];
-    mbd__v4 vw = mbd__load4(vp), vu = mbd__load4(vp + 3), aw = mbd__load4(ap);
-    mbd__v4 au = mbd__load4(ap + 3);
-    for (int k = 0; k < b->nv; k++) {
-        const int j = b->vadr + k;
-        const double *s = d->S + 6 * j;
-        const mbd__v4 sw = mbd__load3(s), sv = mbd__load3(s + 3);
-        const mbd__v4 Sw = c0 * MBD__LANE(sw, 0) + c1 * MBD__LANE(sw, 1) + c2 * MBD__LANE(sw, 2);
-        const mbd__v4 Sv = MBD__CROSS4(p, Sw) + c0 * MBD__LANE(sv, 0) + c1 * MBD__LANE(sv, 1)
-                         + c2 * MBD__LANE(sv, 2);
-        double *S = w->S + 6 * j;
-        mbd__store4(S, Sw);
-        mbd__store3(S + 3, Sv);
-        const int s_turns = !is_zero3(s);
-        mbd__v4 pw = mbd__bcast(0.0), pv = pw;
-        if (!v_zero && !(w_zero && !s_turns)) {
-            pw = MBD__CROSS4(vw, Sw);
-            pv = MBD__CROSS4(vw, Sv) + MBD__CROSS4(vu, Sw);
-        }
-        if (want_psi) {
-            const int still = w_zero && !s_turns ? 2 : v_zero;
-            mbd__v4 cw = mbd__bcast(0.0), cv = cw;
-            if (still < 2) {
-                cw = MBD__CROSS4(aw, Sw);
-                cv = MBD__CROSS4(aw, Sv) + MBD__CROSS4(au, Sw);
-            }
-            if (!still) {
-                cw += MBD__CROSS4(vw, pw);
-                cv += MBD__CROSS4(vw, pv) + MBD__CROSS4(vu, pw);
-            }
-            w->still[j] = (unsigned char)still;
-            double *mo = w->mot + 20 * (size_t)j;
-            const mbd__v4 fw = pw + pw, fv = pv + pv;
-            mbd__store4(mo, cw);
-            mbd__store4(mo + 4, cv);
-            mbd__store4(mo + 8, pw);
-            mbd__store4(mo + 12, fw);
-            mbd__store4(mo + 16, fv);
-            double *cq = w->colq + column_at(NQ, j), *cd = w->cold + column_at(ND, j);
-            MBD__UNROLL
-            for (int r = 0; r < 3; r++) {
-                cq[4 * r] = cw[r];
-                cq[4 * (3 + r)] = cv[r];
-                cq[4 * (6 + r)] = pw[r];
-                cd[4 * r] = fw[r];
-                cd[4 * (3 + r)] = fv[r];
-                cd[4 * (6 + r)] = Sw[r];
-                cd[4 * (9 + r)] = Sv[r];
-            }
-        }
-        const mbd__v4 x = mbd__bcast(qd[j]), y = mbd__bcast(qdd[j]);
-        aw += Sw * y + pw * x;
-        au += Sv * y + pv * x;
-        vw += Sw * x;
-        vu += Sv * x;
-        v_zero = v_zero && qd[j] == 0.0;
-        w_zero = w_zero && !s_turns;
-    }
-    mbd__store4(v, vw);
-    mbd__store4(v + 3, vu);   /* v[6] takes the spare lane */
-    mbd__store4(a, aw);
-    mbd__store4(a + 3, au);
-    motion[0] = vw; motion[1] = vu; motion[2] = aw; motion[3] = au;
-}
-#endif
-
-#if defined(MBD__HAVE_AVX2_SET)
-/* world_inertia, mbd__body_wrench and body_B of body i in vector registers (AVX2 set) */
-MBD__INLINE void body_terms4(struct mbd__deriv_ws *w, int i, const mbd__v4 pose[4],
-                             const mbd_inertia *Ib, const mbd__v4 motion[4])
-{
-    const mbd__v4 c0 = pose[0], c1 = pose[1], c2 = pose[2], p = pose[3];
-    const mbd__v4 Jb0 = mbd__load4(Ib->I), Jb1 = mbd__load4(Ib->I + 3), Jb2 = mbd__load3(Ib->I + 6);
-    const mbd__v4 hb = mbd__load3(Ib->h), mass = mbd__bcast(Ib->m);
-    /* J0 = R0 J R0^T: row r of T = R0 J is sum_k R0_rk J_k, row r of T R0^T sum_k T_rk c_k */
-    mbd__v4 J[3];
-    MBD__UNROLL
-    for (int r = 0; r < 3; r++) {
-        const mbd__v4 T = Jb0 * mbd__bcast(c0[r]) + Jb1 * mbd__bcast(c1[r])
-                        + Jb2 * mbd__bcast(c2[r]);
-        J[r] = c0 * MBD__LANE(T, 0) + c1 * MBD__LANE(T, 1) + c2 * MBD__LANE(T, 2);
-    }
-    const mbd__v4 h = c0 * MBD__LANE(hb, 0) + c1 * MBD__LANE(hb, 1) + c2 * MBD__LANE(hb, 2);
-    /* the shift to the origin: - (m p + h) p^T - p h^T + (m |p|^2 + 2 p.h) 1 */
-    const mbd__v4 h0 = mass * p + h, pp = p * (h0 + h);   /* h0 = R0 h + m p */
-    const double diag = pp[0] + pp[1] + pp[2];
-    MBD__UNROLL
-    for (int r = 0; r < 3; r++) {
-        const mbd__v4 er = { r == 0, r == 1, r == 2, 0.0 };
-        J[r] += er * mbd__bcast(diag) - mbd__bcast(h0[r]) * p - mbd__bcast(p[r]) * h;
-    }
-    mbd_inertia *Ic = &w->Ic[i];
-    mbd__store4(Ic->I, J[0]);
-    mbd__store4(Ic->I + 3, J[1]);
-    mbd__store3(Ic->I + 6, J[2]);
-    mbd__store3(Ic->h, h0);
-    Ic->m = Ib->m;
-    const mbd__v4 vw = motion[0], vu = motion[1], aw = motion[2], au = motion[3];
-    /* I v = [n; beta], f = I a + v x* I v = [J a_w + h x a_v + w x n + u x beta;
-       m a_v - h x a_w + w x beta] */
-    const mbd__v4 n = J[0] * MBD__LANE(vw, 0) + J[1] * MBD__LANE(vw, 1)
-                    + J[2] * MBD__LANE(vw, 2) + MBD__CROSS4(h0, vu);
-    const mbd__v4 beta = mass * vu - MBD__CROSS4(h0, vw);
-    const mbd__v4 fw = J[0] * MBD__LANE(aw, 0) + J[1] * MBD__LANE(aw, 1) + J[2] * MBD__LANE(aw, 2)
-                     + MBD__CROSS4(h0, au) + MBD__CROSS4(vw, n) + MBD__CROSS4(vu, beta);
-    const mbd__v4 fv = mass * au - MBD__CROSS4(h0, aw) + MBD__CROSS4(vw, beta);
-    double *f = w->f[i];
-    mbd__store4(f, fw);
-    mbd__store3(f + 3, fv);
-    /* body_B: Ms row r = K_r + (K^T)_r - u_r h - h_r u + 2 (u.h) e_r with K = [w] J: its
-       rows from J's rows, its columns w x J_c (J symmetric) */
-    double *B = w->B[i];
-    const mbd__v4 uhv = vu * h0;
-    const double uh = 2.0 * (uhv[0] + uhv[1] + uhv[2]);
-    const mbd__v4 K0 = J[2] * MBD__LANE(vw, 1) - J[1] * MBD__LANE(vw, 2);
-    const mbd__v4 K1 = J[0] * MBD__LANE(vw, 2) - J[2] * MBD__LANE(vw, 0);
-    const mbd__v4 K2 = J[1] * MBD__LANE(vw, 0) - J[0] * MBD__LANE(vw, 1);
-    const mbd__v4 Kr[3] = { K0, K1, K2 };
-    MBD__UNROLL
-    for (int r = 0; r < 3; r++) {
-        const mbd__v4 er = { r == 0, r == 1, r == 2, 0.0 };
-        const mbd__v4 Ms = Kr[r] + MBD__CROSS4(vw, J[r]) - mbd__bcast(vu[r]) * h0
-                         - mbd__bcast(h0[r]) * vu + er * mbd__bcast(uh);
-        mbd__store4(B + 3 * r, Ms);   /* lane 3 overwritten by the next store */
-    }
-    mbd__store4(B + 9, n);
-    mbd__store3(B + 12, beta);
-}
-#endif
-
-#if defined(MBD__HAVE_AVX2_SET)
-/* Body i's world pose as R0's columns and p0, four wide: from the world poses (poses
- * nonzero) or, as mbd__update_poses has them, R0 = R0_p E^T, p0 = p0_p + R0_p r from the
- * parent's, kept in w->pose */
-MBD__INLINE void pose4(struct mbd__deriv_ws *w, const mbd_model *m, const mbd_data *d, int i,
-                       int own, mbd__v4 pose[4])
-{
-    if (!own) {
-        const double *R0 = d->R0[i], *p0 = d->p0[i];
-        pose[0] = mbd__lanes3(R0[0], R0[3], R0[6]);
-        pose[1] = mbd__lanes3(R0[1], R0[4], R0[7]);
-        pose[2] = mbd__lanes3(R0[2], R0[5], R0[8]);
-        pose[3] = mbd__lanes3(p0[0], p0[1], p0[2]);
-        return;
-    }
-    const mbd_xform *X = &d->X[i];
-    const double *E = X->E;
-    const int p = m->body[i].parent;
-    if (p < 0) {   /* R0 = E^T: its columns are E's rows */
-        pose[0] = mbd__lanes3(E[0], E[1], E[2]);
-        pose[1] = mbd__lanes3(E[3], E[4], E[5]);
-        pose[2] = mbd__lanes3(E[6], E[7], E[8]);
-        pose[3] = mbd__lanes3(X->r[0], X->r[1], X->r[2]);
-    } else {
-        const double *P = w->pose[p];
-        const mbd__v4 P0 = mbd__load4(P), P1 = mbd__load4(P + 4), P2 = mbd__load4(P + 8);
-        MBD__UNROLL
-        for (int c = 0; c < 3; c++)   /* column c of R0_p E^T is R0_p times E's row c */
-            pose[c] = P0 * mbd__bcast(E[3 * c]) + P1 * mbd__bcast(E[3 * c + 1])
-                    + P2 * mbd__bcast(E[3 * c + 2]);
-        pose[3] = mbd__load4(P + 12) + P0 * mbd__bcast(X->r[0]) + P1 * mbd__bcast(X->r[1])
-                + P2 * mbd__bcast(X->r[2]);
-    }
-    double *Q = w->pose[i];
-    MBD__UNROLL
-    for (int c = 0; c < 4; c++)
-        mbd__store4(Q + 4 * c, pose[c]);
-}
-#endif
-
 MBD__INLINE int forward_impl(const int ks, const int far, const mbd_model *m, mbd_data *d,
                              struct mbd__deriv_ws *w, const double *q, const double *qd,
                              const double *qdd, int want_psi, int need_poses)
@@ -481,12 +302,7 @@ MBD__INLINE int forward_impl(const int ks, const int far, const mbd_model *m, mb
     (void)ks, (void)far;
     /* the AVX2 set takes the poses it needs on its way when no one else reads them (loads,
        the regressor, a free joint's scalar steps): d's stay marked stale */
-    int own_poses = 0;
-#if defined(MBD__HAVE_AVX2_SET)
-    own_poses = ks == MBD__KERNELS_AVX2 && want_psi && !need_poses && !w->has_free;
-#else
-    (void)need_poses;
-#endif
+    const int own_poses = ks == MBD__KERNELS_AVX2 && want_psi && !need_poses && !w->has_free;
     static const double rest[8] = { 0 };   /* 8 wide as w->v, w->a */
     const double grav[8] = { 0, 0, 0, -m->gravity[0], -m->gravity[1], -m->gravity[2], 0, 0 };
     if (!qd)
@@ -509,14 +325,7 @@ MBD__INLINE int forward_impl(const int ks, const int far, const mbd_model *m, mb
         int v_zero = p < 0, w_zero = p < 0;
 #if defined(MBD__HAVE_AVX2_SET)
         if (ks == MBD__KERNELS_AVX2 && b->type != MBD_JOINT_FREE) {
-            mbd__v4 motion[4], pose[4];
-            pose4(w, m, d, i, own_poses, pose);
-            if (p < 0)
-                chain_motion4(w, d, b, pose, qd, qdd, want_psi, 1, 1, vp, ap, vc, ac, motion);
-            else
-                chain_motion4(w, d, b, pose, qd, qdd, want_psi, 0, 0, vp, ap, vc, ac, motion);
-            if (want_psi)
-                body_terms4(w, i, pose, &m->inertia[i], motion);
+            mbd__deriv_body_forward4(w, m, d, i, own_poses, qd, qdd, want_psi, vp, ap, vc, ac);
             continue;
         }
 #endif
@@ -532,7 +341,7 @@ MBD__INLINE int forward_impl(const int ks, const int far, const mbd_model *m, mb
             mbd__cross3(S + 3, p0, S);
             S[3] += t[0]; S[4] += t[1]; S[5] += t[2];
             if (want_psi) {
-                double *cd = w->cold + column_at(ND, b->vadr + k);
+                double *cd = w->cold + mbd__deriv_column_at(ND, b->vadr + k);
                 MBD__UNROLL
                 for (int r = 0; r < 6; r++)
                     cd[4 * (6 + r)] = S[r];
@@ -542,7 +351,7 @@ MBD__INLINE int forward_impl(const int ks, const int far, const mbd_model *m, mb
         for (int k = 0; k < nchain; k++) {
             const int j = b->vadr + k;
             const double *S = w->S + 6 * j;
-            const int s_turns = !is_zero3(d->S + 6 * j);
+            const int s_turns = !mbd__deriv_is_zero3(d->S + 6 * j);
             double ps[6] = { 0 };
             if (!v_zero && !(w_zero && !s_turns))
                 mbd__cross_motion(ps, vc, S);
@@ -618,19 +427,7 @@ MBD__INLINE int forward_impl(const int ks, const int far, const mbd_model *m, mb
         }
         if (!want_psi)
             continue;   /* the regressor needs only the motion */
-#if defined(MBD__HAVE_AVX2_SET)
-        if (ks == MBD__KERNELS_AVX2) {
-            const mbd__v4 motion[4] = { mbd__load4(vc), mbd__load4(vc + 3), mbd__load4(ac),
-                                        mbd__load4(ac + 3) };
-            mbd__v4 pose[4];
-            pose4(w, m, d, i, 0, pose);
-            body_terms4(w, i, pose, &m->inertia[i], motion);
-            continue;
-        }
-#endif
-        world_inertia(&w->Ic[i], R0, p0, &m->inertia[i]);
-        mbd__body_wrench(w->f[i], &w->Ic[i], vc, ac);
-        body_B(w->B[i], &w->Ic[i], vc);
+        body_terms_of(ks, w, m, d, i, vc, ac);
     }
     return 0;
 }
@@ -750,65 +547,88 @@ static int check_inputs(const mbd_model *m, mbd_data *d, const double *q, const 
  * (plain additions in world axes); then its DOFs' row operands Ic S, (Bc^T S)_w, Lc^T S
  * and G = S x* F + Bc psi + Ic chi - Lc S, H = Bc S + Ic phi, which are also the columns
  * of the base wrench's derivatives. */
-#if defined(MBD__HAVE_AVX2_SET)
-/* body i's DOFs' row operands in vector registers (AVX2 set): the same as the scalar loop
- * in backward_impl */
-MBD__INLINE void body_rows4(struct mbd__deriv_ws *w, const mbd_body *b, const double *F,
-                            const double *B, const mbd_inertia *I)
+
+/* body b's DOFs' row operands from its subtree sums F, B and I */
+MBD__INLINE void body_rows_of(const int ks, struct mbd__deriv_ws *w, const mbd_body *b,
+                              const double *F, const double *B, const mbd_inertia *I)
 {
-    const mbd__v4 J0 = mbd__load4(I->I), J1 = mbd__load4(I->I + 3), J2 = mbd__load3(I->I + 6);
-    const mbd__v4 h = mbd__load3(I->h), mass = mbd__bcast(I->m);
-    const mbd__v4 M0 = mbd__load4(B), M1 = mbd__load4(B + 3), M2 = mbd__load4(B + 6);
-    const mbd__v4 n = mbd__load4(B + 9), beta2 = mbd__load4(B + 12) * 2.0;
-    const mbd__v4 Fw = mbd__load4(F), Fv = mbd__load3(F + 3);
-    /* I x = [J x_w + h x x_v; m x_v - h x x_w]; Ms x for the symmetric Ms */
-#define IX_W(xw, xv) (J0 * MBD__LANE(xw, 0) + J1 * MBD__LANE(xw, 1) + J2 * MBD__LANE(xw, 2) \
-                      + MBD__CROSS4(h, xv))
-#define IX_V(xw, xv) (mass * (xv) - MBD__CROSS4(h, xw))
-#define MS_X(x) (M0 * MBD__LANE(x, 0) + M1 * MBD__LANE(x, 1) + M2 * MBD__LANE(x, 2))
+#if defined(MBD__HAVE_AVX2_SET)
+    if (ks == MBD__KERNELS_AVX2) {
+        mbd__deriv_body_rows4(w, b, F, B, I);
+        return;
+    }
+#endif
+    (void)ks;
     for (int k = 0; k < b->nv; k++) {
         const int j = b->vadr + k;
         const double *S = w->S + 6 * j, *mo = w->mot + 20 * (size_t)j;
-        double *R = w->rowR + 16 * j, *G = w->GH + 12 * j;
-        const mbd__v4 Sw = mbd__load4(S), Sv = mbd__load3(S + 3);
-        const mbd__v4 MSw = MS_X(Sw), nSw = MBD__CROSS4(n, Sw);
-        mbd__v4 Gw = MBD__CROSS4(Sw, Fw) + MBD__CROSS4(Sv, Fv), Gv = MBD__CROSS4(Sw, Fv);
-        mbd__v4 Hw = MSw - nSw, Hv = MBD__CROSS4(Sw, beta2);
+        double *R = w->rowR + 16 * j, *G = w->GH + 12 * j, *H = G + 6, t[6], x[6];
+        mbd__inertia_apply(R, I, S);
+        Bt_apply(R + 6, B, S);
+        cross_force(G, S, F);
+        B_apply(H, B, S);
         const int still = w->still[j];
         if (still < 2) {
-            const mbd__v4 cw = mbd__load4(mo), cv = mbd__load4(mo + 4);
-            Gw += IX_W(cw, cv);
-            Gv += IX_V(cw, cv);
+            MBD__UNROLL
+            for (int r = 0; r < 3; r++) {
+                x[r] = mo[r];
+                x[3 + r] = mo[4 + r];
+            }
+            mbd__inertia_apply(t, I, x);
+            MBD__UNROLL
+            for (int r = 0; r < 6; r++)
+                G[r] += t[r];
         }
         if (!still) {
-            const mbd__v4 pw = mbd__load4(mo + 8), fw = mbd__load4(mo + 12);
-            const mbd__v4 fv = mbd__load4(mo + 16);
-            Gw += MS_X(pw) - MBD__CROSS4(n, pw);
-            Gv += MBD__CROSS4(pw, beta2);
-            Hw += IX_W(fw, fv);
-            Hv += IX_V(fw, fv);
-        }
-        mbd__store4(R, IX_W(Sw, Sv));
-        mbd__store4(R + 3, IX_V(Sw, Sv));
-        mbd__store4(R + 6, MSw + nSw + MBD__CROSS4(beta2, Sv));
-        mbd__store4(G, Gw);
-        mbd__store4(G + 3, Gv);
-        mbd__store4(G + 6, Hw);
-        mbd__store3(G + 9, Hv);
-        double *cg = w->colg + column_at(ND, j);
-        MBD__UNROLL
-        for (int r = 0; r < 3; r++) {
-            cg[4 * r] = Gw[r];
-            cg[4 * (3 + r)] = Gv[r];
-            cg[4 * (6 + r)] = Hw[r];
-            cg[4 * (9 + r)] = Hv[r];
+            B_apply(t, B, mo + 8);
+            MBD__UNROLL
+            for (int r = 0; r < 6; r++)
+                G[r] += t[r];
+            MBD__UNROLL
+            for (int r = 0; r < 3; r++) {
+                x[r] = mo[12 + r];
+                x[3 + r] = mo[16 + r];
+            }
+            mbd__inertia_apply(t, I, x);
+            MBD__UNROLL
+            for (int r = 0; r < 6; r++)
+                H[r] += t[r];
         }
     }
-#undef IX_W
-#undef IX_V
-#undef MS_X
 }
+
+/* body i's subtree sums added to its parent p's */
+MBD__INLINE void add_to_parent_of(const int ks, struct mbd__deriv_ws *w, int i, int p,
+                                  int use_L)
+{
+#if defined(MBD__HAVE_AVX2_SET)
+    if (ks == MBD__KERNELS_AVX2) {
+        mbd__deriv_add_to_parent4(w, i, p, use_L);
+        return;
+    }
 #endif
+    (void)ks;
+    const double *F = w->f[i], *B = w->B[i], *L = w->L[i];
+    const mbd_inertia *I = &w->Ic[i];
+    MBD__UNROLL
+    for (int k = 0; k < 6; k++)
+        w->f[p][k] += F[k];
+    mbd_inertia *Ip = &w->Ic[p];
+    MBD__UNROLL
+    for (int k = 0; k < 9; k++)
+        Ip->I[k] += I->I[k];
+    MBD__UNROLL
+    for (int k = 0; k < 3; k++)
+        Ip->h[k] += I->h[k];
+    Ip->m += I->m;
+    MBD__UNROLL
+    for (int k = 0; k < 15; k++)
+        w->B[p][k] += B[k];
+    if (use_L)
+        MBD__UNROLL
+        for (int k = 0; k < 36; k++)
+            w->L[p][k] += L[k];
+}
 
 MBD__INLINE int backward_impl(const int ks, const int far, const mbd_model *m,
                               struct mbd__deriv_ws *w)
@@ -817,49 +637,8 @@ MBD__INLINE int backward_impl(const int ks, const int far, const mbd_model *m,
     const int use_L = w->has_world_loads;
     for (int i = m->nbody - 1; i >= 0; i--) {
         const mbd_body *b = &m->body[i];
-        const double *F = w->f[i], *B = w->B[i], *L = w->L[i];
-        const mbd_inertia *I = &w->Ic[i];
-#if defined(MBD__HAVE_AVX2_SET)
-        if (ks == MBD__KERNELS_AVX2)
-            body_rows4(w, b, F, B, I);
-        else
-#endif
-        for (int k = 0; k < b->nv; k++) {
-            const int j = b->vadr + k;
-            const double *S = w->S + 6 * j, *mo = w->mot + 20 * (size_t)j;
-            double *R = w->rowR + 16 * j, *G = w->GH + 12 * j, *H = G + 6, t[6], x[6];
-            mbd__inertia_apply(R, I, S);
-            Bt_apply(R + 6, B, S);
-            cross_force(G, S, F);
-            B_apply(H, B, S);
-            const int still = w->still[j];
-            if (still < 2) {
-                MBD__UNROLL
-                for (int r = 0; r < 3; r++) {
-                    x[r] = mo[r];
-                    x[3 + r] = mo[4 + r];
-                }
-                mbd__inertia_apply(t, I, x);
-                MBD__UNROLL
-                for (int r = 0; r < 6; r++)
-                    G[r] += t[r];
-            }
-            if (!still) {
-                B_apply(t, B, mo + 8);
-                MBD__UNROLL
-                for (int r = 0; r < 6; r++)
-                    G[r] += t[r];
-                MBD__UNROLL
-                for (int r = 0; r < 3; r++) {
-                    x[r] = mo[12 + r];
-                    x[3 + r] = mo[16 + r];
-                }
-                mbd__inertia_apply(t, I, x);
-                MBD__UNROLL
-                for (int r = 0; r < 6; r++)
-                    H[r] += t[r];
-            }
-        }
+        const double *L = w->L[i];
+        body_rows_of(ks, w, b, w->f[i], w->B[i], &w->Ic[i]);
         if (use_L)
             for (int k = 0; k < b->nv; k++) {
                 const int j = b->vadr + k;
@@ -871,63 +650,17 @@ MBD__INLINE int backward_impl(const int ks, const int far, const mbd_model *m,
                     G[r] -= t[r];
                 mat6t_vec(R + 9, L, S);
             }
-#if defined(MBD__HAVE_AVX2_SET)
-        if (ks != MBD__KERNELS_AVX2 || use_L)
-#endif
+        if (ks != MBD__KERNELS_AVX2 || use_L)   /* the AVX2 set's body_rows stores them */
             for (int k = 0; k < b->nv; k++) {   /* G, H as column operands too */
                 const int j = b->vadr + k;
-                double *cg = w->colg + column_at(ND, j);
+                double *cg = w->colg + mbd__deriv_column_at(ND, j);
                 MBD__UNROLL
                 for (int r = 0; r < 12; r++)
                     cg[4 * r] = w->GH[12 * j + r];
             }
         const int p = b->parent;
-        if (p < 0)
-            continue;
-#if defined(MBD__HAVE_AVX2_SET)
-        if (ks == MBD__KERNELS_AVX2) {
-            /* the same sums four wide: B's 16 (its spare too), f's first four and the
-               inertia's I[0..7] */
-            double *fp = w->f[p], *Bp = w->B[p];
-            mbd_inertia *Ip = &w->Ic[p];
-            mbd__store4(fp, mbd__load4(fp) + mbd__load4(F));
-            fp[4] += F[4];
-            fp[5] += F[5];
-            MBD__UNROLL
-            for (int k = 0; k < 16; k += 4)
-                mbd__store4(Bp + k, mbd__load4(Bp + k) + mbd__load4(B + k));
-            mbd__store4(Ip->I, mbd__load4(Ip->I) + mbd__load4(I->I));
-            mbd__store4(Ip->I + 4, mbd__load4(Ip->I + 4) + mbd__load4(I->I + 4));
-            Ip->I[8] += I->I[8];
-            MBD__UNROLL
-            for (int k = 0; k < 3; k++)
-                Ip->h[k] += I->h[k];
-            Ip->m += I->m;
-            if (use_L)
-                MBD__UNROLL
-                for (int k = 0; k < 36; k += 4)
-                    mbd__store4(w->L[p] + k, mbd__load4(w->L[p] + k) + mbd__load4(L + k));
-            continue;
-        }
-#endif
-        MBD__UNROLL
-        for (int k = 0; k < 6; k++)
-            w->f[p][k] += F[k];
-        mbd_inertia *Ip = &w->Ic[p];
-        MBD__UNROLL
-        for (int k = 0; k < 9; k++)
-            Ip->I[k] += I->I[k];
-        MBD__UNROLL
-        for (int k = 0; k < 3; k++)
-            Ip->h[k] += I->h[k];
-        Ip->m += I->m;
-        MBD__UNROLL
-        for (int k = 0; k < 15; k++)
-            w->B[p][k] += B[k];
-        if (use_L)
-            MBD__UNROLL
-            for (int k = 0; k < 36; k++)
-                w->L[p][k] += L[k];
+        if (p >= 0)
+            add_to_parent_of(ks, w, i, p, use_L);
     }
     return 0;
 }
@@ -955,89 +688,15 @@ static void derivative_passes(const mbd_model *m, mbd_data *d, struct mbd__deriv
  * the root in runs of consecutive DOFs, whose column operands are four-wide loads: the
  * first kind fills runs of row k, the second runs of column k. */
 
-/* The finiteness of the entries written, summed as they are: x - x is +0 for a finite x
- * and NaN otherwise */
-typedef struct finite_sum {
-    double s;
-#if defined(MBD__HAVE_AVX2_SET)
-    mbd__v4 v;
-#endif
-} finite_sum;
-
-#if defined(MBD__HAVE_AVX2_SET)
-/* lanes a..b of x and y into p[0..3], q[0..3] (either NULL: not stored) */
-MBD__INLINE void store_lanes(double *p, double *q, mbd__v4 x, mbd__v4 y, int a, int b,
-                             finite_sum *fin)
-{
-    if (a == 0 && b == 3 && p && q) {
-        mbd__store4(p, x);
-        mbd__store4(q, y);
-        fin->v += (x - x) + (y - y);
-        return;
-    }
-    MBD__UNROLL
-    for (int l = 0; l < 4; l++)
-        if (l >= a && l <= b) {
-            if (p) {
-                p[l] = x[l];
-                fin->s += x[l] - x[l];
-            }
-            if (q) {
-                q[l] = y[l];
-                fin->s += y[l] - y[l];
-            }
-        }
-}
-#endif
-
-/* GROUP(g, a, b) for the groups of four DOFs that hold lo..hi, with a..b the lanes of
- * group g in lo..hi: the first and the last group apart, the ones between whole */
-#define GROUPS(GROUP)                                                                           \
-    do {                                                                                        \
-        const int g0_ = lo >> 2, g1_ = hi >> 2;                                                 \
-        if (g0_ == g1_) {                                                                       \
-            GROUP(g0_, lo & 3, hi & 3);                                                         \
-            break;                                                                              \
-        }                                                                                       \
-        GROUP(g0_, lo & 3, 3);                                                                  \
-        for (int g_ = g0_ + 1; g_ < g1_; g_++)                                                  \
-            GROUP(g_, 0, 3);                                                                    \
-        GROUP(g1_, 0, hi & 3);                                                                  \
-    } while (0)
-
 /* row k's entries in the columns lo..hi, which move S_k: group by group, the lanes of a
  * group outside lo..hi computed and not stored */
 MBD__INLINE void lower_run(const int ks, const int use_L, const struct mbd__deriv_ws *w,
                            const double *R, int lo, int hi, double *rq, double *rqd,
-                           finite_sum *fin)
+                           mbd__deriv_finite *fin)
 {
 #if defined(MBD__HAVE_AVX2_SET)
     if (ks == MBD__KERNELS_AVX2) {
-        mbd__v4 r[15];
-        MBD__UNROLL
-        for (int c = 0; c < 9; c++)
-            r[c] = mbd__bcast(R[c]);
-        if (use_L)
-            MBD__UNROLL
-            for (int c = 9; c < 15; c++)
-                r[c] = mbd__bcast(R[c]);
-#define LOWER_GROUP(g, a, b)                                                                    \
-        do {                                                                                    \
-            const double *Q = w->colq + 4 * NQ * (size_t)(g), *D = w->cold + 4 * ND * (size_t)(g); \
-            mbd__v4 x = r[0] * mbd__load4(Q), y = r[0] * mbd__load4(D);                         \
-            MBD__UNROLL                                                                         \
-            for (int c = 1; c < 9; c++) {                                                       \
-                x += r[c] * mbd__load4(Q + 4 * c);                                              \
-                y += r[c] * mbd__load4(D + 4 * c);                                              \
-            }                                                                                   \
-            if (use_L)                                                                          \
-                MBD__UNROLL                                                                     \
-                for (int c = 0; c < 6; c++)                                                     \
-                    x -= r[9 + c] * mbd__load4(D + 4 * (6 + c));                                \
-            store_lanes(rq ? rq + 4 * (g) : NULL, rqd ? rqd + 4 * (g) : NULL, x, y, a, b, fin); \
-        } while (0)
-        GROUPS(LOWER_GROUP);
-#undef LOWER_GROUP
+        mbd__deriv_lower_run4(use_L, w, R, lo, hi, rq, rqd, fin);
         return;
     }
 #endif
@@ -1079,27 +738,11 @@ MBD__INLINE void lower_run(const int ks, const int use_L, const struct mbd__deri
 /* row k's entries in the columns lo..hi, descendants of k that leave S_k alone (the DOFs
  * in depth-first order: a subtree is a range of columns) */
 MBD__INLINE void upper_row(const int ks, const struct mbd__deriv_ws *w, const double *S,
-                           int lo, int hi, double *rq, double *rqd, finite_sum *fin)
+                           int lo, int hi, double *rq, double *rqd, mbd__deriv_finite *fin)
 {
 #if defined(MBD__HAVE_AVX2_SET)
     if (ks == MBD__KERNELS_AVX2) {
-        mbd__v4 s[6];
-        MBD__UNROLL
-        for (int c = 0; c < 6; c++)
-            s[c] = mbd__bcast(S[c]);
-#define UPPER_GROUP(g, a, b)                                                                    \
-        do {                                                                                    \
-            const double *GH = w->colg + 4 * ND * (size_t)(g);                                  \
-            mbd__v4 x = s[0] * mbd__load4(GH), y = s[0] * mbd__load4(GH + 24);                  \
-            MBD__UNROLL                                                                         \
-            for (int c = 1; c < 6; c++) {                                                       \
-                x += s[c] * mbd__load4(GH + 4 * c);                                             \
-                y += s[c] * mbd__load4(GH + 24 + 4 * c);                                        \
-            }                                                                                   \
-            store_lanes(rq ? rq + 4 * (g) : NULL, rqd ? rqd + 4 * (g) : NULL, x, y, a, b, fin); \
-        } while (0)
-        GROUPS(UPPER_GROUP);
-#undef UPPER_GROUP
+        mbd__deriv_upper_row4(w, S, lo, hi, rq, rqd, fin);
         return;
     }
 #endif
@@ -1134,44 +777,17 @@ MBD__INLINE void upper_row(const int ks, const struct mbd__deriv_ws *w, const do
  * of the DOFs) */
 MBD__INLINE void upper_run(const int ks, const struct mbd__deriv_ws *w, const double *G,
                            int lo, int hi, int nv, int k, double *dq, double *dqd,
-                           finite_sum *fin)
+                           mbd__deriv_finite *fin)
 {
 #if defined(MBD__HAVE_AVX2_SET)
     if (ks == MBD__KERNELS_AVX2) {
-        mbd__v4 g[6], h[6];
-        MBD__UNROLL
-        for (int c = 0; c < 6; c++) {
-            g[c] = mbd__bcast(G[c]);
-            h[c] = mbd__bcast(G[6 + c]);
-        }
-        for (int gr = lo >> 2; gr <= hi >> 2; gr++) {
-            const double *Sc = w->cold + 4 * ND * (size_t)gr + 4 * 6;
-            mbd__v4 s = mbd__load4(Sc), x = g[0] * s, y = h[0] * s;
-            MBD__UNROLL
-            for (int c = 1; c < 6; c++) {
-                s = mbd__load4(Sc + 4 * c);
-                x += g[c] * s;
-                y += h[c] * s;
-            }
-            const int j0 = 4 * gr, a = lo > j0 ? lo - j0 : 0, b = hi < j0 + 3 ? hi - j0 : 3;
-            double *pq = dq ? dq + (size_t)j0 * nv + k : NULL;
-            double *pqd = dqd ? dqd + (size_t)j0 * nv + k : NULL;
-            MBD__UNROLL
-            for (int l = 0; l < 4; l++)
-                if (l >= a && l <= b) {
-                    if (pq)
-                        pq[(size_t)l * nv] = x[l];
-                    if (pqd)
-                        pqd[(size_t)l * nv] = y[l];
-                }
-            fin->v += (x - x) + (y - y);   /* lanes not stored are entries' too */
-        }
+        mbd__deriv_upper_run4(w, G, lo, hi, nv, k, dq, dqd, fin);
         return;
     }
 #endif
     (void)ks;
     for (int j = lo; j <= hi; j++) {
-        const double *Sc = w->cold + column_at(ND, j) + 4 * 6;
+        const double *Sc = w->cold + mbd__deriv_column_at(ND, j) + 4 * 6;
         double x = G[0] * Sc[0], y = G[6] * Sc[0];
         MBD__UNROLL
         for (int c = 1; c < 6; c++) {
@@ -1186,100 +802,6 @@ MBD__INLINE void upper_run(const int ks, const struct mbd__deriv_ws *w, const do
     }
 }
 
-#if defined(MBD__HAVE_AVX2_SET)
-/* Row k of both matrices when the DOFs form one path (AVX2 set): columns 0..hi = the
- * lower_last of k move S_k, the rest are k's descendants, so the row is lower_run's groups,
- * then upper_row's, the group across hi blended from both. Every group is stored whole:
- * the lanes past nv fall into row k + 1, written after this one (the last row's are not
- * stored), and are left out of the finiteness. */
-MBD__INLINE void path_row4(const int use_L, const struct mbd__deriv_ws *w, int k, int nv,
-                           double *rq, double *rqd, finite_sum *fin)
-{
-    typedef long long v4i __attribute__((vector_size(32)));
-    static const long long below[5][4] = { { 0, 0, 0, 0 }, { -1, 0, 0, 0 }, { -1, -1, 0, 0 },
-                                           { -1, -1, -1, 0 }, { -1, -1, -1, -1 } };
-    const double *R = w->rowR + 16 * k, *S = w->S + 6 * k;
-    const int hi = w->lower_last[k], gb = hi >> 2, glast = (nv - 1) >> 2;
-    mbd__v4 bx, by;   /* the boundary group's lower entries */
-    {
-        mbd__v4 r[15];
-        MBD__UNROLL
-        for (int c = 0; c < 9; c++)
-            r[c] = mbd__bcast(R[c]);
-        if (use_L)
-            MBD__UNROLL
-            for (int c = 9; c < 15; c++)
-                r[c] = mbd__bcast(R[c]);
-        for (int g = 0;; g++) {
-            const double *Q = w->colq + 4 * NQ * (size_t)g, *D = w->cold + 4 * ND * (size_t)g;
-            mbd__v4 x = r[0] * mbd__load4(Q), y = r[0] * mbd__load4(D);
-            MBD__UNROLL
-            for (int c = 1; c < 9; c++) {
-                x += r[c] * mbd__load4(Q + 4 * c);
-                y += r[c] * mbd__load4(D + 4 * c);
-            }
-            if (use_L)
-                MBD__UNROLL
-                for (int c = 0; c < 6; c++)
-                    x -= r[9 + c] * mbd__load4(D + 4 * (6 + c));
-            if (g == gb) {
-                bx = x;
-                by = y;
-                break;
-            }
-            mbd__store4(rq + 4 * g, x);
-            mbd__store4(rqd + 4 * g, y);
-            fin->v += (x - x) + (y - y);
-        }
-    }
-    mbd__v4 s[6];
-    MBD__UNROLL
-    for (int c = 0; c < 6; c++)
-        s[c] = mbd__bcast(S[c]);
-    for (int g = gb; g <= glast; g++) {
-        mbd__v4 x = bx, y = by;
-        if (g > gb || (hi & 3) != 3) {
-            const double *GH = w->colg + 4 * ND * (size_t)g;
-            mbd__v4 ux = s[0] * mbd__load4(GH), uy = s[0] * mbd__load4(GH + 24);
-            MBD__UNROLL
-            for (int c = 1; c < 6; c++) {
-                ux += s[c] * mbd__load4(GH + 4 * c);
-                uy += s[c] * mbd__load4(GH + 24 + 4 * c);
-            }
-            if (g > gb) {
-                x = ux;
-                y = uy;
-            } else {   /* lanes <= hi lower, the others upper */
-                v4i m;
-                memcpy(&m, below[(hi & 3) + 1], sizeof m);
-                x = (mbd__v4)(((v4i)bx & m) | ((v4i)ux & ~m));
-                y = (mbd__v4)(((v4i)by & m) | ((v4i)uy & ~m));
-            }
-        }
-        mbd__v4 e = (x - x) + (y - y);
-        if (g == glast) {   /* lanes past nv: none of this row's entries */
-            v4i m;
-            memcpy(&m, below[nv - 4 * glast], sizeof m);
-            e = (mbd__v4)((v4i)e & m);
-            if (k == nv - 1 && nv - 4 * glast < 4) {
-                const int n = nv - 4 * glast;
-                MBD__UNROLL
-                for (int l = 0; l < 3; l++)   /* constant lanes: x, y stay in registers */
-                    if (l < n) {
-                        rq[4 * g + l] = x[l];
-                        rqd[4 * g + l] = y[l];
-                    }
-                fin->v += e;
-                break;
-            }
-        }
-        mbd__store4(rq + 4 * g, x);
-        mbd__store4(rqd + 4 * g, y);
-        fin->v += e;
-    }
-}
-#endif
-
 /* Both matrices (either may be NULL); 1 if all their entries are finite */
 MBD__INLINE int fill_impl(const int ks, const int far, const mbd_model *m,
                           const struct mbd__deriv_ws *w, double *dq, double *dqd)
@@ -1293,20 +815,14 @@ MBD__INLINE int fill_impl(const int ks, const int far, const mbd_model *m,
         if (dqd)
             memset(dqd, 0, nn * sizeof *dqd);
     }
-    finite_sum fin;
-    fin.s = 0.0;
-#if defined(MBD__HAVE_AVX2_SET)
-    fin.v = mbd__bcast(0.0);
-#endif
+    mbd__deriv_finite fin;
+    mbd__deriv_finite_init(&fin);
     for (int k = 0; k < nv; k++) {
         const double *R = w->rowR + 16 * k;
         double *rq = dq ? dq + (size_t)k * nv : NULL, *rqd = dqd ? dqd + (size_t)k * nv : NULL;
 #if defined(MBD__HAVE_AVX2_SET)
         if (ks == MBD__KERNELS_AVX2 && w->dof_path && dq && dqd) {
-            if (use_L)
-                path_row4(1, w, k, nv, rq, rqd, &fin);
-            else
-                path_row4(0, w, k, nv, rq, rqd, &fin);
+            mbd__deriv_path_row4(w, k, nv, rq, rqd, &fin, use_L);
             continue;
         }
 #endif
@@ -1328,10 +844,7 @@ MBD__INLINE int fill_impl(const int ks, const int far, const mbd_model *m,
             upper_run(ks, w, w->GH + 12 * k, lo, hi, nv, k, dq, dqd, &fin);
         }
     }
-#if defined(MBD__HAVE_AVX2_SET)
-    fin.s += (fin.v[0] + fin.v[1]) + (fin.v[2] + fin.v[3]);
-#endif
-    return fin.s == 0.0;
+    return mbd__deriv_finite_total(&fin) == 0.0;
 }
 
 #define FILL_PARAMS const mbd_model *m, const struct mbd__deriv_ws *w, double *dq, double *dqd

@@ -42,6 +42,20 @@ struct mbd__deriv_ws {
     int has_free;             /* some joint is free */
 };
 
+/* The column operands' components: colq, cold (colg has MBD__DERIV_ND too) */
+enum { MBD__DERIV_NQ = 9, MBD__DERIV_ND = 12 };
+
+/* DOF j's slot of component 0 in a column block of nc components (the layout above) */
+MBD__INLINE size_t mbd__deriv_column_at(int nc, int j)
+{
+    return 4 * (size_t)nc * (size_t)(j >> 2) + (size_t)(j & 3);
+}
+
+static inline int mbd__deriv_is_zero3(const double x[3])
+{
+    return x[0] == 0.0 && x[1] == 0.0 && x[2] == 0.0;
+}
+
 /* The workspace, allocated on first use (NULL and a message when out of memory). */
 struct mbd__deriv_ws *mbd__deriv_workspace(const mbd_model *m, mbd_data *d);
 /* World-axes forward pass at (q, qd, qdd): X, S, poses (d->R0, d->p0); world S, v, a (with

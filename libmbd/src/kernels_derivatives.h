@@ -1,0 +1,594 @@
+/* kernels_derivatives.h - the four-wide (AVX2 set) forms of the derivative passes
+ * (derivatives.c) and of the regressor's body columns (regressor.c). Each one computes what
+ * the scalar form named in its comment computes, with 3-vectors in four-wide registers; the
+ * algorithm files hold the scalar forms and pick one per kernel set (kernels.h). All are
+ * always inlined, so that they compile into the AVX2 copies of their callers. */
+#ifndef MBD_KERNELS_DERIVATIVES_H
+#define MBD_KERNELS_DERIVATIVES_H
+
+#include "derivatives_internal.h"
+#include "kernels.h"
+
+/* The finiteness of the entries written, summed as they are: x - x is +0 for a finite x
+ * and NaN otherwise (derivatives.c, the entries) */
+typedef struct mbd__deriv_finite {
+    double s;
+#if defined(MBD__HAVE_AVX2_SET)
+    mbd__v4 v;
+#endif
+} mbd__deriv_finite;
+
+#if defined(MBD__HAVE_AVX2_SET)
+MBD__INLINE void mbd__deriv_finite_init(mbd__deriv_finite *fin)
+{
+    fin->s = 0.0;
+    fin->v = mbd__bcast(0.0);
+}
+/* 0 if every entry summed is finite */
+MBD__INLINE double mbd__deriv_finite_total(mbd__deriv_finite *fin)
+{
+    fin->s += (fin->v[0] + fin->v[1]) + (fin->v[2] + fin->v[3]);
+    return fin->s;
+}
+#else
+MBD__INLINE void mbd__deriv_finite_init(mbd__deriv_finite *fin)
+{
+    fin->s = 0.0;
+}
+MBD__INLINE double mbd__deriv_finite_total(mbd__deriv_finite *fin)
+{
+    return fin->s;
+}
+#endif
+
+#if defined(MBD__HAVE_AVX2_SET)
+/* gcc 12 at -O2 takes the lanes of mbd__bcast's shuffle (kernels.h) for unset values in
+   the arrays of broadcasts below; every element is set before it is read */
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+
+/* ---- derivatives.c: the forward pass ---- */
+
+/* The chain of DOFs of a joint other than free, in vector registers (AVX2 set): the same
+ * as the scalar loop in forward_impl (derivatives.c). pose: R0's columns and p0; vp, ap:
+ * the motion before the joint; v, a and motion: after it. */
+MBD__INLINE void mbd__deriv_chain_motion4(struct mbd__deriv_ws *w, const mbd_data *d,
+                                          const mbd_body *b, const mbd__v4 pose[4],
+                                          const double *qd, const double *qdd, int want_psi,
+                                          int v_zero, int w_zero, const double vp[8],
+                                          const double ap[8], double v[8], double a[8],
+                                          mbd__v4 motion[4])
+{
+    const mbd__v4 c0 = pose[0], c1 = pose[1], c2 = pose[2], p = pose[3];
+    mbd__v4 vw = mbd__load4(vp), vu = mbd__load4(vp + 3), aw = mbd__load4(ap);
+    mbd__v4 au = mbd__load4(ap + 3);
+    for (int k = 0; k < b->nv; k++) {
+        const int j = b->vadr + k;
+        const double *s = d->S + 6 * j;
+        const mbd__v4 sw = mbd__load3(s), sv = mbd__load3(s + 3);
+        const mbd__v4 Sw = c0 * MBD__LANE(sw, 0) + c1 * MBD__LANE(sw, 1) + c2 * MBD__LANE(sw, 2);
+        const mbd__v4 Sv = MBD__CROSS4(p, Sw) + c0 * MBD__LANE(sv, 0) + c1 * MBD__LANE(sv, 1)
+                         + c2 * MBD__LANE(sv, 2);
+        double *S = w->S + 6 * j;
+        mbd__store4(S, Sw);
+        mbd__store3(S + 3, Sv);
+        const int s_turns = !mbd__deriv_is_zero3(s);
+        mbd__v4 pw = mbd__bcast(0.0), pv = pw;
+        if (!v_zero && !(w_zero && !s_turns)) {
+            pw = MBD__CROSS4(vw, Sw);
+            pv = MBD__CROSS4(vw, Sv) + MBD__CROSS4(vu, Sw);
+        }
+        if (want_psi) {
+            const int still = w_zero && !s_turns ? 2 : v_zero;
+            mbd__v4 cw = mbd__bcast(0.0), cv = cw;
+            if (still < 2) {
+                cw = MBD__CROSS4(aw, Sw);
+                cv = MBD__CROSS4(aw, Sv) + MBD__CROSS4(au, Sw);
+            }
+            if (!still) {
+                cw += MBD__CROSS4(vw, pw);
+                cv += MBD__CROSS4(vw, pv) + MBD__CROSS4(vu, pw);
+            }
+            w->still[j] = (unsigned char)still;
+            double *mo = w->mot + 20 * (size_t)j;
+            const mbd__v4 fw = pw + pw, fv = pv + pv;
+            mbd__store4(mo, cw);
+            mbd__store4(mo + 4, cv);
+            mbd__store4(mo + 8, pw);
+            mbd__store4(mo + 12, fw);
+            mbd__store4(mo + 16, fv);
+            double *cq = w->colq + mbd__deriv_column_at(MBD__DERIV_NQ, j);
+            double *cd = w->cold + mbd__deriv_column_at(MBD__DERIV_ND, j);
+            MBD__UNROLL
+            for (int r = 0; r < 3; r++) {
+                cq[4 * r] = cw[r];
+                cq[4 * (3 + r)] = cv[r];
+                cq[4 * (6 + r)] = pw[r];
+                cd[4 * r] = fw[r];
+                cd[4 * (3 + r)] = fv[r];
+                cd[4 * (6 + r)] = Sw[r];
+                cd[4 * (9 + r)] = Sv[r];
+            }
+        }
+        const mbd__v4 x = mbd__bcast(qd[j]), y = mbd__bcast(qdd[j]);
+        aw += Sw * y + pw * x;
+        au += Sv * y + pv * x;
+        vw += Sw * x;
+        vu += Sv * x;
+        v_zero = v_zero && qd[j] == 0.0;
+        w_zero = w_zero && !s_turns;
+    }
+    mbd__store4(v, vw);
+    mbd__store4(v + 3, vu);   /* v[6] takes the spare lane */
+    mbd__store4(a, aw);
+    mbd__store4(a + 3, au);
+    motion[0] = vw; motion[1] = vu; motion[2] = aw; motion[3] = au;
+}
+
+/* world_inertia, mbd__body_wrench and body_B of body i in vector registers (AVX2 set) */
+MBD__INLINE void mbd__deriv_body_terms4(struct mbd__deriv_ws *w, int i, const mbd__v4 pose[4],
+                                        const mbd_inertia *Ib, const mbd__v4 motion[4])
+{
+    const mbd__v4 c0 = pose[0], c1 = pose[1], c2 = pose[2], p = pose[3];
+    const mbd__v4 Jb0 = mbd__load4(Ib->I), Jb1 = mbd__load4(Ib->I + 3), Jb2 = mbd__load3(Ib->I + 6);
+    const mbd__v4 hb = mbd__load3(Ib->h), mass = mbd__bcast(Ib->m);
+    /* J0 = R0 J R0^T: row r of T = R0 J is sum_k R0_rk J_k, row r of T R0^T sum_k T_rk c_k */
+    mbd__v4 J[3];
+    MBD__UNROLL
+    for (int r = 0; r < 3; r++) {
+        const mbd__v4 T = Jb0 * mbd__bcast(c0[r]) + Jb1 * mbd__bcast(c1[r])
+                        + Jb2 * mbd__bcast(c2[r]);
+        J[r] = c0 * MBD__LANE(T, 0) + c1 * MBD__LANE(T, 1) + c2 * MBD__LANE(T, 2);
+    }
+    const mbd__v4 h = c0 * MBD__LANE(hb, 0) + c1 * MBD__LANE(hb, 1) + c2 * MBD__LANE(hb, 2);
+    /* the shift to the origin: - (m p + h) p^T - p h^T + (m |p|^2 + 2 p.h) 1 */
+    const mbd__v4 h0 = mass * p + h, pp = p * (h0 + h);   /* h0 = R0 h + m p */
+    const double diag = pp[0] + pp[1] + pp[2];
+    MBD__UNROLL
+    for (int r = 0; r < 3; r++) {
+        const mbd__v4 er = { r == 0, r == 1, r == 2, 0.0 };
+        J[r] += er * mbd__bcast(diag) - mbd__bcast(h0[r]) * p - mbd__bcast(p[r]) * h;
+    }
+    mbd_inertia *Ic = &w->Ic[i];
+    mbd__store4(Ic->I, J[0]);
+    mbd__store4(Ic->I + 3, J[1]);
+    mbd__store3(Ic->I + 6, J[2]);
+    mbd__store3(Ic->h, h0);
+    Ic->m = Ib->m;
+    const mbd__v4 vw = motion[0], vu = motion[1], aw = motion[2], au = motion[3];
+    /* I v = [n; beta], f = I a + v x* I v = [J a_w + h x a_v + w x n + u x beta;
+       m a_v - h x a_w + w x beta] */
+    const mbd__v4 n = J[0] * MBD__LANE(vw, 0) + J[1] * MBD__LANE(vw, 1)
+                    + J[2] * MBD__LANE(vw, 2) + MBD__CROSS4(h0, vu);
+    const mbd__v4 beta = mass * vu - MBD__CROSS4(h0, vw);
+    const mbd__v4 fw = J[0] * MBD__LANE(aw, 0) + J[1] * MBD__LANE(aw, 1) + J[2] * MBD__LANE(aw, 2)
+                     + MBD__CROSS4(h0, au) + MBD__CROSS4(vw, n) + MBD__CROSS4(vu, beta);
+    const mbd__v4 fv = mass * au - MBD__CROSS4(h0, aw) + MBD__CROSS4(vw, beta);
+    double *f = w->f[i];
+    mbd__store4(f, fw);
+    mbd__store3(f + 3, fv);
+    /* body_B: Ms row r = K_r + (K^T)_r - u_r h - h_r u + 2 (u.h) e_r with K = [w] J: its
+       rows from J's rows, its columns w x J_c (J symmetric) */
+    double *B = w->B[i];
+    const mbd__v4 uhv = vu * h0;
+    const double uh = 2.0 * (uhv[0] + uhv[1] + uhv[2]);
+    const mbd__v4 K0 = J[2] * MBD__LANE(vw, 1) - J[1] * MBD__LANE(vw, 2);
+    const mbd__v4 K1 = J[0] * MBD__LANE(vw, 2) - J[2] * MBD__LANE(vw, 0);
+    const mbd__v4 K2 = J[1] * MBD__LANE(vw, 0) - J[0] * MBD__LANE(vw, 1);
+    const mbd__v4 Kr[3] = { K0, K1, K2 };
+    MBD__UNROLL
+    for (int r = 0; r < 3; r++) {
+        const mbd__v4 er = { r == 0, r == 1, r == 2, 0.0 };
+        const mbd__v4 Ms = Kr[r] + MBD__CROSS4(vw, J[r]) - mbd__bcast(vu[r]) * h0
+                         - mbd__bcast(h0[r]) * vu + er * mbd__bcast(uh);
+        mbd__store4(B + 3 * r, Ms);   /* lane 3 overwritten by the next store */
+    }
+    mbd__store4(B + 9, n);
+    mbd__store3(B + 12, beta);
+}
+
+/* Body i's world pose as R0's columns and p0, four wide: from the world poses (poses
+ * nonzero) or, as mbd__update_poses has them, R0 = R0_p E^T, p0 = p0_p + R0_p r from the
+ * parent's, kept in w->pose */
+MBD__INLINE void mbd__deriv_pose4(struct mbd__deriv_ws *w, const mbd_model *m,
+                                  const mbd_data *d, int i, int own, mbd__v4 pose[4])
+{
+    if (!own) {
+        const double *R0 = d->R0[i], *p0 = d->p0[i];
+        pose[0] = mbd__lanes3(R0[0], R0[3], R0[6]);
+        pose[1] = mbd__lanes3(R0[1], R0[4], R0[7]);
+        pose[2] = mbd__lanes3(R0[2], R0[5], R0[8]);
+        pose[3] = mbd__lanes3(p0[0], p0[1], p0[2]);
+        return;
+    }
+    const mbd_xform *X = &d->X[i];
+    const double *E = X->E;
+    const int p = m->body[i].parent;
+    if (p < 0) {   /* R0 = E^T: its columns are E's rows */
+        pose[0] = mbd__lanes3(E[0], E[1], E[2]);
+        pose[1] = mbd__lanes3(E[3], E[4], E[5]);
+        pose[2] = mbd__lanes3(E[6], E[7], E[8]);
+        pose[3] = mbd__lanes3(X->r[0], X->r[1], X->r[2]);
+    } else {
+        const double *P = w->pose[p];
+        const mbd__v4 P0 = mbd__load4(P), P1 = mbd__load4(P + 4), P2 = mbd__load4(P + 8);
+        MBD__UNROLL
+        for (int c = 0; c < 3; c++)   /* column c of R0_p E^T is R0_p times E's row c */
+            pose[c] = P0 * mbd__bcast(E[3 * c]) + P1 * mbd__bcast(E[3 * c + 1])
+                    + P2 * mbd__bcast(E[3 * c + 2]);
+        pose[3] = mbd__load4(P + 12) + P0 * mbd__bcast(X->r[0]) + P1 * mbd__bcast(X->r[1])
+                + P2 * mbd__bcast(X->r[2]);
+    }
+    double *Q = w->pose[i];
+    MBD__UNROLL
+    for (int c = 0; c < 4; c++)
+        mbd__store4(Q + 4 * c, pose[c]);
+}
+
+/* forward_impl's step of body i, whose joint is not free: its pose (own: kept in w->pose,
+ * else read from d), the chain of its DOFs from the parent's motion vp, ap to the body's
+ * v, a and, with want_psi, its terms */
+MBD__INLINE void mbd__deriv_body_forward4(struct mbd__deriv_ws *w, const mbd_model *m,
+                                          const mbd_data *d, int i, int own, const double *qd,
+                                          const double *qdd, int want_psi, const double vp[8],
+                                          const double ap[8], double v[8], double a[8])
+{
+    const mbd_body *b = &m->body[i];
+    mbd__v4 motion[4], pose[4];
+    mbd__deriv_pose4(w, m, d, i, own, pose);
+    if (b->parent < 0)
+        mbd__deriv_chain_motion4(w, d, b, pose, qd, qdd, want_psi, 1, 1, vp, ap, v, a, motion);
+    else
+        mbd__deriv_chain_motion4(w, d, b, pose, qd, qdd, want_psi, 0, 0, vp, ap, v, a, motion);
+    if (want_psi)
+        mbd__deriv_body_terms4(w, i, pose, &m->inertia[i], motion);
+}
+
+/* derivatives.c: body_terms_of, four wide (the pose from d's) */
+MBD__INLINE void mbd__deriv_body_terms_at4(struct mbd__deriv_ws *w, const mbd_model *m,
+                                           const mbd_data *d, int i, const double v[8],
+                                           const double a[8])
+{
+    const mbd__v4 motion[4] = { mbd__load4(v), mbd__load4(v + 3), mbd__load4(a),
+                                mbd__load4(a + 3) };
+    mbd__v4 pose[4];
+    mbd__deriv_pose4(w, m, d, i, 0, pose);
+    mbd__deriv_body_terms4(w, i, pose, &m->inertia[i], motion);
+}
+
+/* ---- derivatives.c: the backward pass ---- */
+
+
+/* body i's DOFs' row operands in vector registers (AVX2 set): the same as body_rows_of
+ * (derivatives.c) */
+MBD__INLINE void mbd__deriv_body_rows4(struct mbd__deriv_ws *w, const mbd_body *b,
+                                       const double *F, const double *B, const mbd_inertia *I)
+{
+    const mbd__v4 J0 = mbd__load4(I->I), J1 = mbd__load4(I->I + 3), J2 = mbd__load3(I->I + 6);
+    const mbd__v4 h = mbd__load3(I->h), mass = mbd__bcast(I->m);
+    const mbd__v4 M0 = mbd__load4(B), M1 = mbd__load4(B + 3), M2 = mbd__load4(B + 6);
+    const mbd__v4 n = mbd__load4(B + 9), beta2 = mbd__load4(B + 12) * 2.0;
+    const mbd__v4 Fw = mbd__load4(F), Fv = mbd__load3(F + 3);
+    /* I x = [J x_w + h x x_v; m x_v - h x x_w]; Ms x for the symmetric Ms */
+#define MBD__DERIV_IX_W(xw, xv) (J0 * MBD__LANE(xw, 0) + J1 * MBD__LANE(xw, 1) \
+                                 + J2 * MBD__LANE(xw, 2) \
+                      + MBD__CROSS4(h, xv))
+#define MBD__DERIV_IX_V(xw, xv) (mass * (xv) - MBD__CROSS4(h, xw))
+#define MBD__DERIV_MS_X(x) (M0 * MBD__LANE(x, 0) + M1 * MBD__LANE(x, 1) + M2 * MBD__LANE(x, 2))
+    for (int k = 0; k < b->nv; k++) {
+        const int j = b->vadr + k;
+        const double *S = w->S + 6 * j, *mo = w->mot + 20 * (size_t)j;
+        double *R = w->rowR + 16 * j, *G = w->GH + 12 * j;
+        const mbd__v4 Sw = mbd__load4(S), Sv = mbd__load3(S + 3);
+        const mbd__v4 MSw = MBD__DERIV_MS_X(Sw), nSw = MBD__CROSS4(n, Sw);
+        mbd__v4 Gw = MBD__CROSS4(Sw, Fw) + MBD__CROSS4(Sv, Fv), Gv = MBD__CROSS4(Sw, Fv);
+        mbd__v4 Hw = MSw - nSw, Hv = MBD__CROSS4(Sw, beta2);
+        const int still = w->still[j];
+        if (still < 2) {
+            const mbd__v4 cw = mbd__load4(mo), cv = mbd__load4(mo + 4);
+            Gw += MBD__DERIV_IX_W(cw, cv);
+            Gv += MBD__DERIV_IX_V(cw, cv);
+        }
+        if (!still) {
+            const mbd__v4 pw = mbd__load4(mo + 8), fw = mbd__load4(mo + 12);
+            const mbd__v4 fv = mbd__load4(mo + 16);
+            Gw += MBD__DERIV_MS_X(pw) - MBD__CROSS4(n, pw);
+            Gv += MBD__CROSS4(pw, beta2);
+            Hw += MBD__DERIV_IX_W(fw, fv);
+            Hv += MBD__DERIV_IX_V(fw, fv);
+        }
+        mbd__store4(R, MBD__DERIV_IX_W(Sw, Sv));
+        mbd__store4(R + 3, MBD__DERIV_IX_V(Sw, Sv));
+        mbd__store4(R + 6, MSw + nSw + MBD__CROSS4(beta2, Sv));
+        mbd__store4(G, Gw);
+        mbd__store4(G + 3, Gv);
+        mbd__store4(G + 6, Hw);
+        mbd__store3(G + 9, Hv);
+        double *cg = w->colg + mbd__deriv_column_at(MBD__DERIV_ND, j);
+        MBD__UNROLL
+        for (int r = 0; r < 3; r++) {
+            cg[4 * r] = Gw[r];
+            cg[4 * (3 + r)] = Gv[r];
+            cg[4 * (6 + r)] = Hw[r];
+            cg[4 * (9 + r)] = Hv[r];
+        }
+    }
+#undef MBD__DERIV_IX_W
+#undef MBD__DERIV_IX_V
+#undef MBD__DERIV_MS_X
+}
+
+/* derivatives.c: add_to_parent_of, four wide: B's 16 (its spare too), f's first four and the
+ * inertia's I[0..7] */
+MBD__INLINE void mbd__deriv_add_to_parent4(struct mbd__deriv_ws *w, int i, int p, int use_L)
+{
+    const double *F = w->f[i], *B = w->B[i], *L = w->L[i];
+    const mbd_inertia *I = &w->Ic[i];
+    double *fp = w->f[p], *Bp = w->B[p];
+    mbd_inertia *Ip = &w->Ic[p];
+    mbd__store4(fp, mbd__load4(fp) + mbd__load4(F));
+    fp[4] += F[4];
+    fp[5] += F[5];
+    MBD__UNROLL
+    for (int k = 0; k < 16; k += 4)
+        mbd__store4(Bp + k, mbd__load4(Bp + k) + mbd__load4(B + k));
+    mbd__store4(Ip->I, mbd__load4(Ip->I) + mbd__load4(I->I));
+    mbd__store4(Ip->I + 4, mbd__load4(Ip->I + 4) + mbd__load4(I->I + 4));
+    Ip->I[8] += I->I[8];
+    MBD__UNROLL
+    for (int k = 0; k < 3; k++)
+        Ip->h[k] += I->h[k];
+    Ip->m += I->m;
+    if (use_L)
+        MBD__UNROLL
+        for (int k = 0; k < 36; k += 4)
+            mbd__store4(w->L[p] + k, mbd__load4(w->L[p] + k) + mbd__load4(L + k));
+}
+
+/* ---- derivatives.c: the entries ---- */
+
+/* lanes a..b of x and y into p[0..3], q[0..3] (either NULL: not stored) */
+MBD__INLINE void mbd__deriv_store_lanes(double *p, double *q, mbd__v4 x, mbd__v4 y, int a,
+                                        int b, mbd__deriv_finite *fin)
+{
+    if (a == 0 && b == 3 && p && q) {
+        mbd__store4(p, x);
+        mbd__store4(q, y);
+        fin->v += (x - x) + (y - y);
+        return;
+    }
+    MBD__UNROLL
+    for (int l = 0; l < 4; l++)
+        if (l >= a && l <= b) {
+            if (p) {
+                p[l] = x[l];
+                fin->s += x[l] - x[l];
+            }
+            if (q) {
+                q[l] = y[l];
+                fin->s += y[l] - y[l];
+            }
+        }
+}
+
+/* GROUP(g, a, b) for the groups of four DOFs that hold lo..hi, with a..b the lanes of
+ * group g in lo..hi: the first and the last group apart, the ones between whole */
+#define MBD__DERIV_GROUPS(GROUP)                                                                   \
+    do {                                                                                           \
+        const int g0_ = lo >> 2, g1_ = hi >> 2;                                                    \
+        if (g0_ == g1_) {                                                                          \
+            GROUP(g0_, lo & 3, hi & 3);                                                            \
+            break;                                                                                 \
+        }                                                                                          \
+        GROUP(g0_, lo & 3, 3);                                                                     \
+        for (int g_ = g0_ + 1; g_ < g1_; g_++)                                                     \
+            GROUP(g_, 0, 3);                                                                       \
+        GROUP(g1_, 0, hi & 3);                                                                     \
+    } while (0)
+
+
+/* derivatives.c: lower_run, four wide */
+MBD__INLINE void mbd__deriv_lower_run4(const int use_L, const struct mbd__deriv_ws *w,
+                                       const double *R, int lo, int hi, double *rq,
+                                       double *rqd, mbd__deriv_finite *fin)
+{
+    mbd__v4 r[15];
+    MBD__UNROLL
+    for (int c = 0; c < 9; c++)
+        r[c] = mbd__bcast(R[c]);
+    if (use_L)
+        MBD__UNROLL
+        for (int c = 9; c < 15; c++)
+            r[c] = mbd__bcast(R[c]);
+#define MBD__DERIV_LOWER_GROUP(g, a, b)                                                            \
+    do {                                                                                           \
+        const double *Q = w->colq + 4 * MBD__DERIV_NQ * (size_t)(g);                               \
+        const double *D = w->cold + 4 * MBD__DERIV_ND * (size_t)(g);                               \
+        mbd__v4 x = r[0] * mbd__load4(Q), y = r[0] * mbd__load4(D);                                \
+        MBD__UNROLL                                                                                \
+        for (int c = 1; c < 9; c++) {                                                              \
+            x += r[c] * mbd__load4(Q + 4 * c);                                                     \
+            y += r[c] * mbd__load4(D + 4 * c);                                                     \
+        }                                                                                          \
+        if (use_L)                                                                                 \
+            MBD__UNROLL                                                                            \
+            for (int c = 0; c < 6; c++)                                                            \
+                x -= r[9 + c] * mbd__load4(D + 4 * (6 + c));                                       \
+        mbd__deriv_store_lanes(rq ? rq + 4 * (g) : NULL, rqd ? rqd + 4 * (g) : NULL, x, y, a, b,   \
+                               fin);                                                               \
+    } while (0)
+    MBD__DERIV_GROUPS(MBD__DERIV_LOWER_GROUP);
+#undef MBD__DERIV_LOWER_GROUP
+}
+
+/* derivatives.c: upper_row, four wide */
+MBD__INLINE void mbd__deriv_upper_row4(const struct mbd__deriv_ws *w, const double *S, int lo,
+                                       int hi, double *rq, double *rqd, mbd__deriv_finite *fin)
+{
+    mbd__v4 s[6];
+    MBD__UNROLL
+    for (int c = 0; c < 6; c++)
+        s[c] = mbd__bcast(S[c]);
+#define MBD__DERIV_UPPER_GROUP(g, a, b)                                                            \
+    do {                                                                                           \
+        const double *GH = w->colg + 4 * MBD__DERIV_ND * (size_t)(g);                              \
+        mbd__v4 x = s[0] * mbd__load4(GH), y = s[0] * mbd__load4(GH + 24);                         \
+        MBD__UNROLL                                                                                \
+        for (int c = 1; c < 6; c++) {                                                              \
+            x += s[c] * mbd__load4(GH + 4 * c);                                                    \
+            y += s[c] * mbd__load4(GH + 24 + 4 * c);                                               \
+        }                                                                                          \
+        mbd__deriv_store_lanes(rq ? rq + 4 * (g) : NULL, rqd ? rqd + 4 * (g) : NULL, x, y, a, b,   \
+                               fin);                                                               \
+    } while (0)
+    MBD__DERIV_GROUPS(MBD__DERIV_UPPER_GROUP);
+#undef MBD__DERIV_UPPER_GROUP
+}
+
+/* derivatives.c: upper_run, four wide */
+MBD__INLINE void mbd__deriv_upper_run4(const struct mbd__deriv_ws *w, const double *G, int lo,
+                                       int hi, int nv, int k, double *dq, double *dqd,
+                                       mbd__deriv_finite *fin)
+{
+    mbd__v4 g[6], h[6];
+    MBD__UNROLL
+    for (int c = 0; c < 6; c++) {
+        g[c] = mbd__bcast(G[c]);
+        h[c] = mbd__bcast(G[6 + c]);
+    }
+    for (int gr = lo >> 2; gr <= hi >> 2; gr++) {
+        const double *Sc = w->cold + 4 * MBD__DERIV_ND * (size_t)gr + 4 * 6;
+        mbd__v4 s = mbd__load4(Sc), x = g[0] * s, y = h[0] * s;
+        MBD__UNROLL
+        for (int c = 1; c < 6; c++) {
+            s = mbd__load4(Sc + 4 * c);
+            x += g[c] * s;
+            y += h[c] * s;
+        }
+        const int j0 = 4 * gr, a = lo > j0 ? lo - j0 : 0, b = hi < j0 + 3 ? hi - j0 : 3;
+        double *pq = dq ? dq + (size_t)j0 * nv + k : NULL;
+        double *pqd = dqd ? dqd + (size_t)j0 * nv + k : NULL;
+        MBD__UNROLL
+        for (int l = 0; l < 4; l++)
+            if (l >= a && l <= b) {
+                if (pq)
+                    pq[(size_t)l * nv] = x[l];
+                if (pqd)
+                    pqd[(size_t)l * nv] = y[l];
+            }
+        fin->v += (x - x) + (y - y);   /* lanes not stored are entries' too */
+    }
+}
+
+/* Row k of both matrices when the DOFs form one path (AVX2 set): columns 0..hi = the
+ * lower_last of k move S_k, the rest are k's descendants, so the row is lower_run's groups,
+ * then upper_row's, the group across hi blended from both. Every group is stored whole:
+ * the lanes past nv fall into row k + 1, written after this one (the last row's are not
+ * stored), and are left out of the finiteness. */
+MBD__INLINE void mbd__deriv_path_row4_k(const int use_L, const struct mbd__deriv_ws *w, int k,
+                                        int nv, double *rq, double *rqd, mbd__deriv_finite *fin)
+{
+    typedef long long v4i __attribute__((vector_size(32)));
+    static const long long below[5][4] = { { 0, 0, 0, 0 }, { -1, 0, 0, 0 }, { -1, -1, 0, 0 },
+                                           { -1, -1, -1, 0 }, { -1, -1, -1, -1 } };
+    const double *R = w->rowR + 16 * k, *S = w->S + 6 * k;
+    const int hi = w->lower_last[k], gb = hi >> 2, glast = (nv - 1) >> 2;
+    mbd__v4 bx, by;   /* the boundary group's lower entries */
+    {
+        mbd__v4 r[15];
+        MBD__UNROLL
+        for (int c = 0; c < 9; c++)
+            r[c] = mbd__bcast(R[c]);
+        if (use_L)
+            MBD__UNROLL
+            for (int c = 9; c < 15; c++)
+                r[c] = mbd__bcast(R[c]);
+        for (int g = 0;; g++) {
+            const double *Q = w->colq + 4 * MBD__DERIV_NQ * (size_t)g;
+            const double *D = w->cold + 4 * MBD__DERIV_ND * (size_t)g;
+            mbd__v4 x = r[0] * mbd__load4(Q), y = r[0] * mbd__load4(D);
+            MBD__UNROLL
+            for (int c = 1; c < 9; c++) {
+                x += r[c] * mbd__load4(Q + 4 * c);
+                y += r[c] * mbd__load4(D + 4 * c);
+            }
+            if (use_L)
+                MBD__UNROLL
+                for (int c = 0; c < 6; c++)
+                    x -= r[9 + c] * mbd__load4(D + 4 * (6 + c));
+            if (g == gb) {
+                bx = x;
+                by = y;
+                break;
+            }
+            mbd__store4(rq + 4 * g, x);
+            mbd__store4(rqd + 4 * g, y);
+            fin->v += (x - x) + (y - y);
+        }
+    }
+    mbd__v4 s[6];
+    MBD__UNROLL
+    for (int c = 0; c < 6; c++)
+        s[c] = mbd__bcast(S[c]);
+    for (int g = gb; g <= glast; g++) {
+        mbd__v4 x = bx, y = by;
+        if (g > gb || (hi & 3) != 3) {
+            const double *GH = w->colg + 4 * MBD__DERIV_ND * (size_t)g;
+            mbd__v4 ux = s[0] * mbd__load4(GH), uy = s[0] * mbd__load4(GH + 24);
+            MBD__UNROLL
+            for (int c = 1; c < 6; c++) {
+                ux += s[c] * mbd__load4(GH + 4 * c);
+                uy += s[c] * mbd__load4(GH + 24 + 4 * c);
+            }
+            if (g > gb) {
+                x = ux;
+                y = uy;
+            } else {   /* lanes <= hi lower, the others upper */
+                v4i m;
+                memcpy(&m, below[(hi & 3) + 1], sizeof m);
+                x = (mbd__v4)(((v4i)bx & m) | ((v4i)ux & ~m));
+                y = (mbd__v4)(((v4i)by & m) | ((v4i)uy & ~m));
+            }
+        }
+        mbd__v4 e = (x - x) + (y - y);
+        if (g == glast) {   /* lanes past nv: none of this row's entries */
+            v4i m;
+            memcpy(&m, below[nv - 4 * glast], sizeof m);
+            e = (mbd__v4)((v4i)e & m);
+            if (k == nv - 1 && nv - 4 * glast < 4) {
+                const int n = nv - 4 * glast;
+                MBD__UNROLL
+                for (int l = 0; l < 3; l++)   /* constant lanes: x, y stay in registers */
+                    if (l < n) {
+                        rq[4 * g + l] = x[l];
+                        rqd[4 * g + l] = y[l];
+                    }
+                fin->v += e;
+                break;
+            }
+        }
+        mbd__store4(rq + 4 * g, x);
+        mbd__store4(rqd + 4 * g, y);
+        fin->v += e;
+    }
+}
+
+MBD__INLINE void mbd__deriv_path_row4(const struct mbd__deriv_ws *w, int k, int nv, double *rq,
+                                      double *rqd, mbd__deriv_finite *fin, int use_L)
+{
+    if (use_L)
+        mbd__deriv_path_row4_k(1, w, k, nv, rq, rqd, fin);
+    else
+        mbd__deriv_path_row4_k(0, w, k, nv, rq, rqd, fin);
+}
+
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
+#endif   /* MBD__HAVE_AVX2_SET */
+
+/* @@REGRESSOR@@ */
+
+#endif
