@@ -56,6 +56,16 @@ static inline int mbd__deriv_is_zero3(const double x[3])
     return x[0] == 0.0 && x[1] == 0.0 && x[2] == 0.0;
 }
 
+/* the last DOF of the bodies that carry body i (its own, else its nearest ancestor's with
+   any), or -1: the rows carrying i are this one and its dof_parent chain, descending */
+static inline int mbd__deriv_carrying_dof(const mbd_model *m, int i)
+{
+    for (int b = i; b >= 0; b = m->body[b].parent)
+        if (m->body[b].nv)
+            return m->body[b].vadr + m->body[b].nv - 1;
+    return -1;
+}
+
 /* The workspace, allocated on first use (NULL and a message when out of memory). */
 struct mbd__deriv_ws *mbd__deriv_workspace(const mbd_model *m, mbd_data *d);
 /* World-axes forward pass at (q, qd, qdd): X, S, poses (d->R0, d->p0); world S, v, a (with
