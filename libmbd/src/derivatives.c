@@ -309,9 +309,9 @@ MBD__INLINE int forward_impl(const int ks, const int far, const mbd_model *m, mb
         qd = d->zero_rates;
     if (!qdd)
         qdd = d->zero_rates;
-    mbd__update_transforms(m, d, q);
+    mbd__joint_transforms(m, d, q);   /* inline: compiled into each kernel set */
     if (!own_poses)
-        mbd__update_poses(m, d);
+        mbd__world_poses(m, d);
     for (int i = 0; i < m->nbody; i++) {
         const mbd_body *b = &m->body[i];
         const int p = b->parent;
