@@ -680,16 +680,21 @@ static void test_gimbal_lock(void **state)
             /* zero velocities too */
             memset(qd, 0, sizeof(double) * (size_t)nv);
             expect_singular(m, d, q, NULL, "gimbal lock, at rest");
-            /* 1e-3 rad away: regular, though M's condition grows like 1 / cos^2 psi */
-            q[psi_index] = sign * (PI / 2 - 1e-3);
-            tu_uniform_vec(&seed, tau, nv, -1.0, 1.0);
-            double rtol = tolerance(m, d, q);
-            for (int p = 0; p < 2; p++) {
-                TU_OK(fd_paths[p](m, d, q, qd, tau, NULL, 0, qdd));
-                assert_true(tu_max_abs(qdd, nv) < 1e300);
-                TU_OK(mbd_inverse_dynamics(m, d, q, qd, qdd, NULL, 0, t2));
-                assert_true(close_to("near gimbal lock: ID(FD(tau)) = tau", "gimbal test", t2,
-                                     tau, nv, rtol));
+            /* 1e-3 rad away: regular, though M's condition grows like 1 / cos^2 psi; a
+               floating root is solved through the general path below |cos psi| = 1e-3 and
+               through its articulated inertia above (aba.c: factor_root), both checked */
+            static const double away[3] = { 1e-3, 2e-3, 1e-2 };
+            for (int w = 0; w < 3; w++) {
+                q[psi_index] = sign * (PI / 2 - away[w]);
+                tu_uniform_vec(&seed, tau, nv, -1.0, 1.0);
+                double rtol = tolerance(m, d, q);
+                for (int p = 0; p < 2; p++) {
+                    TU_OK(fd_paths[p](m, d, q, qd, tau, NULL, 0, qdd));
+                    assert_true(tu_max_abs(qdd, nv) < 1e300);
+                    TU_OK(mbd_inverse_dynamics(m, d, q, qd, qdd, NULL, 0, t2));
+                    assert_true(close_to("near gimbal lock: ID(FD(tau)) = tau", "gimbal test",
+                                         t2, tau, nv, rtol));
+                }
             }
         }
         free(q), free(qd), free(tau), free(qdd), free(t2);

@@ -103,6 +103,91 @@ static int singular(const mbd_model *m, int i, int j)
                      m->dof_name[m->body[i].vadr + j]);
 }
 
+/* A root with six DOFs whose S is [0 W; T 0] (three translations, then three turns: the
+ * floating and the free joint) needs no D. S^T (IA a + pA) = tau gives IA a = S^-T tau - pA
+ * and then qdd = S^-1 (a - a'), with T a rotation (T^-T = T) and W^-1 = adj(W) / det W.
+ * factor_root stores IA's Cholesky factor in Dinv and W^-1 in U when both are well clear
+ * of singular and the DOFs have no armature; otherwise the general path runs (and names
+ * a singular IA or a gimbal lock). solve_root is pass 3 for such a root. */
+static int six_dof_root(const mbd_model *m, const mbd_body *b)
+{
+    if (b->parent >= 0 || b->nv != 6 ||
+        (b->type != MBD_JOINT_FLOATING && b->type != MBD_JOINT_FREE))
+        return 0;
+    for (int j = 0; m->armature && j < 6; j++)
+        if (m->armature[b->vadr + j] != 0.0)
+            return 0;
+    return 1;
+}
+
+/* W's columns are S's angular parts of the turns; T's the linear parts of the translations */
+#define S_W(S, r, c) (S)[6 * (3 + (c)) + (r)]
+#define S_T(S, r, c) (S)[6 * (c) + 3 + (r)]
+
+static int factor_root(mbd_data *d, const mbd_body *b, int i)
+{
+    const mbd__abi *IA = &d->IA[i];
+    const double *S = d->S + 6 * b->vadr;
+    double *L = d->Dinv + 6 * b->vadr, *Winv = d->U + 6 * b->vadr;
+    /* W's columns are unit axes, so |det W| is the cosine a gimbal lock takes to zero */
+    double adj[9];
+    MBD__UNROLL
+    for (int r = 0; r < 3; r++)
+        MBD__UNROLL
+        for (int c = 0; c < 3; c++) {
+            int r1 = (c + 1) % 3, r2 = (c + 2) % 3, c1 = (r + 1) % 3, c2 = (r + 2) % 3;
+            adj[3 * r + c] = S_W(S, r1, c1) * S_W(S, r2, c2) - S_W(S, r1, c2) * S_W(S, r2, c1);
+        }
+    double det = S_W(S, 0, 0) * adj[0] + S_W(S, 0, 1) * adj[3] + S_W(S, 0, 2) * adj[6];
+    if (!(fabs(det) > 1e-3))
+        return 0;
+    const double inv = 1.0 / det;
+    MBD__UNROLL
+    for (int k = 0; k < 9; k++)
+        Winv[k] = adj[k] * inv;
+    double M[36], scale[6];
+    MBD__UNROLL
+    for (int r = 0; r < 3; r++)
+        MBD__UNROLL
+        for (int c = 0; c < 3; c++) {
+            M[6 * r + c] = IA->A[r][c];
+            M[6 * r + 3 + c] = IA->B[r][c];
+            M[6 * (3 + r) + c] = IA->B[c][r];
+            M[6 * (3 + r) + 3 + c] = IA->C[r][c];
+        }
+    MBD__UNROLL
+    for (int j = 0; j < 6; j++)   /* a pivot below 1e-8 of its diagonal: the general path */
+        scale[j] = 1e4 * fabs(M[7 * j]);
+    return spd_factor_k(6, M, scale, L) < 0;
+}
+
+/* pass 3 of such a root: a' in, a and qdd out */
+static void solve_root(const mbd_data *d, const mbd_body *b, int i,
+                                    const double *tau,
+                                    double a[6], double *qdd)
+{
+    const double *S = d->S + 6 * b->vadr, *t = tau + b->vadr, *pA = d->f[i];
+    const double *L = d->Dinv + 6 * b->vadr, *Winv = d->U + 6 * b->vadr;
+    double y[6], ap[6];
+    memcpy(ap, a, sizeof ap);
+    MBD__UNROLL
+    for (int r = 0; r < 3; r++) {   /* y = S^-T tau - pA: [W^-T tau_turn; T tau_shift] */
+        y[r] = Winv[r] * t[3] + Winv[3 + r] * t[4] + Winv[6 + r] * t[5] - pA[r];
+        y[3 + r] = S_T(S, r, 0) * t[0] + S_T(S, r, 1) * t[1] + S_T(S, r, 2) * t[2] - pA[3 + r];
+    }
+    spd_solve_k(6, L, y);   /* a = IA^-1 y */
+    MBD__UNROLL
+    for (int r = 0; r < 3; r++) {   /* qdd = S^-1 (a - a') */
+        qdd[b->vadr + r] = S_T(S, 0, r) * (y[3] - ap[3]) + S_T(S, 1, r) * (y[4] - ap[4])
+                         + S_T(S, 2, r) * (y[5] - ap[5]);
+        qdd[b->vadr + 3 + r] = Winv[3 * r] * (y[0] - ap[0]) + Winv[3 * r + 1] * (y[1] - ap[1])
+                             + Winv[3 * r + 2] * (y[2] - ap[2]);
+    }
+    memcpy(a, y, sizeof y);
+}
+#undef S_W
+#undef S_T
+
 /* Pass 2's step for body i with a joint of k = nv DOFs: U = IA S, D = S^T U (+ armature),
  * D^-1, u = tau - S^T pA, then IA -= U D^-1 U^T and pA += U D^-1 u (for the parent).
  * Returns the DOF along which D is singular, or -1. */
@@ -116,6 +201,9 @@ MBD__INLINE int articulate(const int ks, const mbd_model *m, mbd_data *d, int i,
     double *pA = d->f[i];
     double *U = d->U + 6 * va, *Dinv = d->Dinv + 6 * va, *u = d->u + va;
     if (k == 0)
+        return -1;
+    d->root_by_IA[i] = six_dof_root(m, b) && factor_root(d, b, i);
+    if (d->root_by_IA[i])
         return -1;
     double D[36], scale[6], sq[6];
     /* scale_j = (sum_l |S_lj| sqrt(IA_ll))^2 >= sum |S| |IA| |S|: the size of the terms that
@@ -170,7 +258,7 @@ MBD__INLINE int articulate_aligned(const int ks, const mbd_model *m, mbd_data *d
                                    const double *tau)
 {
     const mbd_body *b = &m->body[i];
-    double sg;
+    double sg = 0.0;
     const int va = b->vadr, j = mbd__aligned_column(b, &sg);
     mbd__abi *IA = &d->IA[i];
     double *pA = d->f[i], Djj = mbd__abi_diagonal(IA, j);
@@ -189,7 +277,7 @@ MBD__INLINE int articulate_aligned(const int ks, const mbd_model *m, mbd_data *d
 MBD__INLINE void add_to_parent_aligned(const int ks, const mbd_body *b, const mbd_xform *X,
                                        const mbd__abi *Ia, mbd__abi *acc)
 {
-    double sg;
+    double sg = 0.0;
     const int j = mbd__aligned_column(b, &sg), k = j % 3, revolute = j < 3;
     const int i1 = (k + 1) % 3, i2 = (k + 2) % 3;
     double c = X->E[3 * i1 + i1], s = X->E[3 * i1 + i2];
@@ -279,6 +367,8 @@ MBD__INLINE int aba_passes(const int ks, const int far, const mbd_model *m, mbd_
                                              + U[3] * a[3] + U[4] * a[4] + U[5] * a[5]));
             qdd[va] = x;
             a[col] += sg * x;
+        } else if (k > 0 && d->root_by_IA[i]) {
+            solve_root(d, b, i, tau, a, qdd);
         } else if (k > 0) {
             const double *S = d->S + 6 * va;
             double e[6];

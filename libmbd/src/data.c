@@ -48,6 +48,7 @@ mbd_data *mbd_data_create(const mbd_model *m)
        for a chain) only up to 2^24 entries, beyond which mbd_mass_factor is unavailable */
     size_t nrow = m->dof_row[m->nv], row_limit = (size_t)1 << 24;
     d->IA = mbd__calloc(n, sizeof *d->IA);
+    d->root_by_IA = mbd__calloc(n, sizeof *d->root_by_IA);
     d->U = mbd__calloc(6 * nv, sizeof *d->U);
     d->Dinv = mbd__calloc(6 * nv, sizeof *d->Dinv);
     d->u = mbd__calloc(nv, sizeof *d->u);
@@ -55,7 +56,7 @@ mbd_data *mbd_data_create(const mbd_model *m)
     d->Mdiag = mbd__calloc(nv, sizeof *d->Mdiag);
     d->Mdiag0 = mbd__calloc(nv, sizeof *d->Mdiag0);
     d->fd_h = mbd__calloc(nv, sizeof *d->fd_h);
-    if (!d->IA || !d->U || !d->Dinv || !d->u || (!d->Mrow && nrow <= row_limit) ||
+    if (!d->IA || !d->root_by_IA || !d->U || !d->Dinv || !d->u || (!d->Mrow && nrow <= row_limit) ||
         !d->Mdiag || !d->Mdiag0 || !d->fd_h || !(d->toolkit = mbd__toolkit_work_create(m))) {
         mbd_data_free(d);
         mbd__fail(MBD_ERR_NOMEM, "mbd_data_create: out of memory");
@@ -87,6 +88,7 @@ void mbd_data_free(mbd_data *d)
     mbd__free(d->p0);
     /* forward dynamics (aba.c, mass_factor.c) */
     mbd__free(d->IA);
+    mbd__free(d->root_by_IA);
     mbd__free(d->U);
     mbd__free(d->Dinv);
     mbd__free(d->u);

@@ -97,6 +97,8 @@ struct mbd_data {
     int wrench_valid;        /* f holds joint wrenches (mbd_inverse_dynamics) */
     /* forward dynamics (aba.c, mass_factor.c) */
     mbd__abi *IA;            /* articulated inertias (aba.c, articulated.h) */
+    unsigned char *root_by_IA;   /* per body: ABA solved this six-DOF root through IA's
+                                    factor (aba.c: factor_root) */
     double *U, *Dinv, *u;    /* U = IA S (6 per DOF); D^-1 of an aligned joint, else D's
                                 Cholesky factor (k x k at 6 vadr); u (per DOF) */
     double *Mrow;            /* tree-sparse M below the diagonal, then L (dof_row[nv]) */
