@@ -124,7 +124,7 @@ static int six_dof_root(const mbd_model *m, const mbd_body *b)
 #define S_W(S, r, c) (S)[6 * (3 + (c)) + (r)]
 #define S_T(S, r, c) (S)[6 * (c) + 3 + (r)]
 
-static int factor_root(mbd_data *d, const mbd_body *b, int i)
+MBD__INLINE int factor_root(mbd_data *d, const mbd_body *b, int i)
 {
     const mbd__abi *IA = &d->IA[i];
     const double *S = d->S + 6 * b->vadr;
@@ -158,13 +158,12 @@ static int factor_root(mbd_data *d, const mbd_body *b, int i)
     MBD__UNROLL
     for (int j = 0; j < 6; j++)   /* a pivot below 1e-8 of its diagonal: the general path */
         scale[j] = 1e4 * fabs(M[7 * j]);
-    return spd_factor_k(6, M, scale, L) < 0;
+    return spd_factor(6, M, scale, L) < 0;
 }
 
 /* pass 3 of such a root: a' in, a and qdd out */
-static void solve_root(const mbd_data *d, const mbd_body *b, int i,
-                                    const double *tau,
-                                    double a[6], double *qdd)
+MBD__INLINE void solve_root(const mbd_data *d, const mbd_body *b, int i, const double *tau,
+                            double a[6], double *qdd)
 {
     const double *S = d->S + 6 * b->vadr, *t = tau + b->vadr, *pA = d->f[i];
     const double *L = d->Dinv + 6 * b->vadr, *Winv = d->U + 6 * b->vadr;
@@ -175,7 +174,7 @@ static void solve_root(const mbd_data *d, const mbd_body *b, int i,
         y[r] = Winv[r] * t[3] + Winv[3 + r] * t[4] + Winv[6 + r] * t[5] - pA[r];
         y[3 + r] = S_T(S, r, 0) * t[0] + S_T(S, r, 1) * t[1] + S_T(S, r, 2) * t[2] - pA[3 + r];
     }
-    spd_solve_k(6, L, y);   /* a = IA^-1 y */
+    spd_solve(6, L, y);   /* a = IA^-1 y */
     MBD__UNROLL
     for (int r = 0; r < 3; r++) {   /* qdd = S^-1 (a - a') */
         qdd[b->vadr + r] = S_T(S, 0, r) * (y[3] - ap[3]) + S_T(S, 1, r) * (y[4] - ap[4])
@@ -253,6 +252,18 @@ MBD__INLINE int articulate(const int ks, const mbd_model *m, mbd_data *d, int i,
     return -1;
 }
 
+/* the general step out of line, one copy per kernel set: the passes over chains of aligned
+   joints stay as small as their step */
+MBD__INLINE int articulate_impl(const int ks, const int far, const mbd_model *m, mbd_data *d,
+                                int i, const double *tau)
+{
+    (void)far;
+    return articulate(ks, m, d, i, tau);
+}
+#define ARTICULATE_PARAMS const mbd_model *m, mbd_data *d, int i, const double *tau
+#define ARTICULATE_ARGS m, d, i, tau
+MBD__KERNEL_COPIES(int, articulate_general, articulate_impl, ARTICULATE_PARAMS, ARTICULATE_ARGS)
+
 /* The same for an aligned joint, S = sg e_j: U = sg (column j of IA), D = IA_jj */
 MBD__INLINE int articulate_aligned(const int ks, const mbd_model *m, mbd_data *d, int i,
                                    const double *tau)
@@ -324,7 +335,7 @@ MBD__INLINE int aba_passes(const int ks, const int far, const mbd_model *m, mbd_
             MBD__PREFETCH_PARENT_ROW(m, i - MBD__PREFETCH_AHEAD, d->f, 1);
         }
         int bad = b->axis_k >= 0 ? articulate_aligned(ks, m, d, i, tau)
-                                 : articulate(ks, m, d, i, tau);
+                                 : articulate_general(m, d, i, tau);
         if (bad >= 0)
             return singular(m, i, bad);
         if (b->parent < 0)
