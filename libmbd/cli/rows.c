@@ -1,12 +1,14 @@
 /*
  * rows.c - mbd id, mass and fd: one result row per input row of a CSV trajectory.
  *
- * The rows go in blocks: the main thread reads a block of lines, each worker thread takes
- * a contiguous part of it, splits and parses its lines, runs the library's batch function
- * on them with a workspace of its own and formats its results into a text buffer; the
- * main thread then writes the buffers in order, so the output keeps the input's order.
- * An error stops the run at the first bad row in input order. With --derivatives, mbd id
- * also writes dtau/dq and dtau/dqd, computed row by row in the same workers.
+ * The input goes in chunks of whole lines. Every worker (the main thread is one) takes the
+ * next chunk from the reader in turn, splits and parses its lines, runs the library's batch
+ * function on them a batch of rows at a time with a workspace of its own and formats the
+ * results into a text buffer of its own; then, when every chunk before it has been
+ * written, it writes its text, so the output keeps the input's order while the other
+ * workers go on. An error stops the run at the first bad row in input order, after the
+ * rows before it. With --derivatives, mbd id also writes dtau/dq and dtau/dqd, computed row
+ * by row in the same workers.
  */
 #include "cli.h"
 #include "names.h"
@@ -25,8 +27,8 @@
 
 enum {
     MAX_WORKERS = 256,
-    MIN_ROWS_PER_WORKER = 256,   /* fewer rows are not worth a thread */
-    MAX_BLOCK_ROWS = 16384,
+    CHUNK_BYTES = 1 << 18,       /* input a worker takes at a time */
+    MAX_BATCH_ROWS = 256,        /* rows per library call */
     MESSAGE_MAX = 1024
 };
 
@@ -41,22 +43,30 @@ struct rows_job;
 
 enum { COL_SKIP = -1, COL_T = -2 };
 
-/* One worker's part of a block and its buffers (sized for a whole block). */
+/* One worker: the chunk of input it holds, a batch of that chunk's rows and the chunk's
+ * output text. */
 typedef struct worker {
     struct rows_job *J;
     mbd_data *data;
-    int begin, end;            /* block rows */
-    double *in[3];             /* block rows x nq (q) or nv */
-    double *out, *wrench;      /* block rows x nout (id: nv) and x 6 */
-    double *deriv;             /* id --derivatives: block rows x 2 nv^2 (dtau/dq, dtau/dqd) */
+    char *buf;                 /* the chunk: whole lines, and one spare byte */
+    size_t buf_len, buf_cap;
+    long chunk;                /* its place in input order */
+    long nlines;               /* the chunk's lines, comments and blank ones too */
+    int read_errno;            /* a read error right after the chunk, 0 if none */
+    int nrows;                 /* the batch */
+    long *row_line;            /* each batch row's line in the chunk (1-based) */
+    double *in[3];             /* batch rows x nq (q) or nv */
+    double *out, *wrench;      /* batch rows x nout (id: nv) and x 6 */
+    double *deriv;             /* id --derivatives: batch rows x 2 nv^2 (dtau/dq, dtau/dqd) */
     const char **t;            /* the t field of each row, as written */
     size_t *tlen;
     char **field;              /* ncol field pointers */
     size_t *flen;              /* and their lengths */
-    char *text;                /* formatted rows */
+    char *text;                /* the chunk's formatted rows */
     size_t *mark, *mark_len;   /* mass: where each entry of the row's text is */
     size_t len, cap;
-    int failed;                /* block row of the first error, or -1 */
+    int failed;                /* the chunk has an error: message, at fail_line */
+    long fail_line;            /* line in the chunk (1-based), 0: a message without a line */
     char message[MESSAGE_MAX];
 } worker;
 
@@ -72,47 +82,53 @@ typedef struct rows_job {
     size_t ncol;               /* header fields */
     int tcol;
     mbd_wrench_frame frame;
-    /* the block */
-    char *arena;               /* the block's lines, NUL-terminated */
-    size_t arena_len, arena_cap;
-    size_t *line_at, *line_len;
-    long *line_no;
-    int block_rows;
+    int batch_rows;            /* rows per library call */
     const char *input_name;
+    /* shared between the workers, under lock */
+    pthread_mutex_t lock;
+    pthread_cond_t turn;       /* next_write moved */
+    FILE *in;
+    int eof;                   /* nothing more to read */
+    char *carry;               /* the start of a line read with the previous chunk */
+    size_t carry_len, carry_cap;
+    long next_chunk, next_write;
+    long line_base;            /* the line before the next chunk to be written */
+    out_file *out;
+    int stop;                  /* an error was reported or a write failed */
+    int bad;                   /* a row or read error was reported */
     worker w[MAX_WORKERS];
     int nworkers;
 } rows_job;
 
-static void set_message(worker *W, int row, const char *fmt, ...)
+static void set_message(worker *W, long line, const char *fmt, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 3, 4)))
 #endif
     ;
 
-static void set_message(worker *W, int row, const char *fmt, ...)
+/* The chunk's first error: written after the rows before it, with the file's line number
+ * put in front once the lines of the chunks before are known. */
+static void set_message(worker *W, long line, const char *fmt, ...)
 {
-    int n = snprintf(W->message, sizeof W->message, "%s:%ld: ", W->J->input_name,
-                     W->J->line_no[row]);
     va_list ap;
     va_start(ap, fmt);
-    if (n > 0 && (size_t)n < sizeof W->message)
-        vsnprintf(W->message + n, sizeof W->message - (size_t)n, fmt, ap);
+    vsnprintf(W->message, sizeof W->message, fmt, ap);
     va_end(ap);
-    W->failed = row;
+    W->failed = 1;
+    W->fail_line = line;
 }
 
 /* The common line (no quotes; fields need no trimming) parsed in one pass, without
  * splitting it: 1 when done, 0 when the line needs the general path (which then also
  * finds and reports any error). */
-static int parse_line_fast(worker *W, const char *line, size_t len, int r)
+static int parse_line_fast(worker *W, const char *line, size_t len, int k)
 {
     rows_job *J = W->J;
     if (memchr(line, '"', len))
         return 0;
-    size_t k = (size_t)(r - W->begin);
     double *row[3];
     for (int g = 0; g < J->ngroups; g++)
-        row[g] = W->in[g] + k * (size_t)(g == 0 ? J->nq : J->nv);
+        row[g] = W->in[g] + (size_t)k * (size_t)(g == 0 ? J->nq : J->nv);
     const char *p = line, *end = line + len;
     for (size_t j = 0; j < J->ncol; j++) {
         int g = J->col_group[j];
@@ -139,51 +155,48 @@ static int parse_line_fast(worker *W, const char *line, size_t len, int r)
     return 0;   /* more fields than the header */
 }
 
-/* Parses the rows of W's part into its input arrays; returns the first row not parsed. */
-static int parse_rows(worker *W)
+/* Parses one line (NUL-terminated, len long) into batch row k. Returns 0, or -1 after
+ * set_message. */
+static int parse_row(worker *W, char *line, size_t len, int k, long at)
 {
     rows_job *J = W->J;
-    int nv = J->nv, nq = J->nq, b = W->begin;
-    for (int r = W->begin; r < W->end; r++) {
-        char *line = J->arena + J->line_at[r];
-        if (parse_line_fast(W, line, J->line_len[r], r))
-            continue;
-        size_t count = 0;
-        const char *err = NULL;
-        size_t bad = csv_split(line, W->field, W->flen, J->ncol, &count, &err);
-        if (bad) {
-            set_message(W, r, "field %zu: %s", bad, err);
-            return r;
-        }
-        if (count != J->ncol) {
-            set_message(W, r, "%zu fields, but the header has %zu", count, J->ncol);
-            return r;
-        }
-        for (int g = 0; g < J->ngroups; g++) {
-            double *dst = W->in[g] + (size_t)(r - b) * (size_t)(g == 0 ? nq : nv);
-            const int *src = J->src + g * nv;
-            for (int i = 0; i < nv; i++) {
-                const char *f = W->field[src[i]];
-                if (num_parse(f, W->flen[src[i]], g == 0 ? &dst[J->qidx[i]] : &dst[i]) != 0) {
-                    set_message(W, r, "column '%s%s': '%s' is not a finite number",
-                                group_prefix[J->opt->cmd][g], mbd_model_dof_name(J->model, i),
-                                f);
-                    return r;
-                }
+    int nv = J->nv, nq = J->nq;
+    if (parse_line_fast(W, line, len, k))
+        return 0;
+    size_t count = 0;
+    const char *err = NULL;
+    size_t bad = csv_split(line, W->field, W->flen, J->ncol, &count, &err);
+    if (bad) {
+        set_message(W, at, "field %zu: %s", bad, err);
+        return -1;
+    }
+    if (count != J->ncol) {
+        set_message(W, at, "%zu fields, but the header has %zu", count, J->ncol);
+        return -1;
+    }
+    for (int g = 0; g < J->ngroups; g++) {
+        double *dst = W->in[g] + (size_t)k * (size_t)(g == 0 ? nq : nv);
+        const int *src = J->src + g * nv;
+        for (int i = 0; i < nv; i++) {
+            const char *f = W->field[src[i]];
+            if (num_parse(f, W->flen[src[i]], g == 0 ? &dst[J->qidx[i]] : &dst[i]) != 0) {
+                set_message(W, at, "column '%s%s': '%s' is not a finite number",
+                            group_prefix[J->opt->cmd][g], mbd_model_dof_name(J->model, i), f);
+                return -1;
             }
-        }
-        if (J->tcol >= 0) {
-            const char *f = W->field[J->tcol];
-            double t;
-            if (num_parse(f, W->flen[J->tcol], &t) != 0) {
-                set_message(W, r, "column 't': '%s' is not a finite number", f);
-                return r;
-            }
-            W->t[r - b] = f;
-            W->tlen[r - b] = W->flen[J->tcol];
         }
     }
-    return W->end;
+    if (J->tcol >= 0) {
+        const char *f = W->field[J->tcol];
+        double t;
+        if (num_parse(f, W->flen[J->tcol], &t) != 0) {
+            set_message(W, at, "column 't': '%s' is not a finite number", f);
+            return -1;
+        }
+        W->t[k] = f;
+        W->tlen[k] = W->flen[J->tcol];
+    }
+    return 0;
 }
 
 static const char *what_of(command cmd)
@@ -192,14 +205,12 @@ static const char *what_of(command cmd)
                                                                 : "forward dynamics";
 }
 
-/* Runs the batch function on rows [begin, end) of W's part; returns the first row without
- * a result. */
-static int compute_rows(worker *W, int end)
+/* Runs the batch function on the batch's rows [0, n); returns the rows with a result. */
+static int compute_rows(worker *W, int n)
 {
     rows_job *J = W->J;
-    int n = end - W->begin;
     if (n <= 0)
-        return end;
+        return 0;
     mbd_batch b = {1, &W->data, -1};
     int st = MBD_OK;
     switch (J->opt->cmd) {
@@ -224,11 +235,12 @@ static int compute_rows(worker *W, int end)
         /* the batch's message is "state K: why" */
         const char *msg = mbd_last_message(), *why = strstr(msg, ": ");
         why = why ? why + 2 : msg;
-        set_message(W, W->begin + b.failed, "%s failed: %s", what_of(J->opt->cmd),
+        set_message(W, W->row_line[b.failed], "%s failed: %s", what_of(J->opt->cmd),
                     *why ? why : mbd_status_name(st));
         done = b.failed;
     } else if (st < 0) {
-        set_message(W, W->begin, "%s failed: %s", what_of(J->opt->cmd), mbd_last_message());
+        set_message(W, W->row_line[0], "%s failed: %s", what_of(J->opt->cmd),
+                    mbd_last_message());
         done = 0;
     }
     for (int k = 0; k < done && J->nderiv; k++) {
@@ -239,7 +251,7 @@ static int compute_rows(worker *W, int end)
                                               W->in[2] + (size_t)k * nv, NULL, 0, dq,
                                               dq + nv * nv);
         if (st < 0) {
-            set_message(W, W->begin + k, "inverse dynamics derivatives failed: %s",
+            set_message(W, W->row_line[k], "inverse dynamics derivatives failed: %s",
                         mbd_last_message());
             done = k;
         }
@@ -256,11 +268,12 @@ static int compute_rows(worker *W, int end)
         for (size_t i = 0; i < J->nderiv && ok; i++)
             ok = isfinite(W->deriv[(size_t)k * J->nderiv + i]);
         if (!ok) {
-            set_message(W, W->begin + k, "%s gave a non-finite result", what_of(J->opt->cmd));
-            return W->begin + k;
+            set_message(W, W->row_line[k], "%s gave a non-finite result",
+                        what_of(J->opt->cmd));
+            return k;
         }
     }
-    return W->begin + done;
+    return done;
 }
 
 static int reserve(worker *W, size_t more)
@@ -283,19 +296,18 @@ static size_t format(double x, int precision, char *out)
     return precision ? num_format_digits(x, precision, out) : num_format(x, out);
 }
 
-/* Formats rows [begin, end) into W->text; returns -1 when out of memory. */
-static int format_rows(worker *W, int end)
+/* Appends the batch's rows [0, n) to W->text; returns -1 when out of memory. */
+static int format_rows(worker *W, int n)
 {
     rows_job *J = W->J;
     int prec = J->opt->precision, id = J->opt->cmd == CMD_ID;
     int nout = id ? J->nv : J->nout;
-    W->len = 0;
-    for (int r = W->begin; r < end; r++) {
-        size_t k = (size_t)(r - W->begin);
+    for (int r = 0; r < n; r++) {
+        size_t k = (size_t)r;
         size_t tlen = J->tcol >= 0 ? W->tlen[k] : 0;
         if (reserve(W, tlen + 2 + ((size_t)J->nout + J->nderiv) * (NUM_FORMAT_MAX + 1)) != 0)
             return -1;
-        char *p = W->text + W->len;
+        char *row = W->text + W->len, *p = row;
         const char *sep = "";
         if (J->tcol >= 0) {
             memcpy(p, W->t[k], tlen);   /* t passes through as written */
@@ -315,11 +327,11 @@ static int format_rows(worker *W, int end)
                     sep = ",";
                     size_t mirror = (size_t)j * (size_t)nv + (size_t)i;
                     if (j < i && memcmp(&o[at], &o[mirror], sizeof o[at]) == 0) {
-                        memcpy(p, W->text + W->mark[mirror], W->mark_len[mirror]);
+                        memcpy(p, row + W->mark[mirror], W->mark_len[mirror]);
                         p += W->mark_len[mirror];
                         continue;
                     }
-                    W->mark[at] = (size_t)(p - W->text);
+                    W->mark[at] = (size_t)(p - row);
                     W->mark_len[at] = format(o[at], prec, p);
                     p += W->mark_len[at];
                 }
@@ -346,20 +358,183 @@ static int format_rows(worker *W, int end)
     return 0;
 }
 
+static int is_blank(char c)
+{
+    return c == ' ' || c == '\t';
+}
+
+static void out_of_memory(worker *W)
+{
+    set_message(W, 0, "mbd %s: out of memory", cli_command_name(W->J->opt->cmd));
+}
+
+/* Parses, computes and formats the chunk's rows, a batch at a time, up to the first
+ * error. */
+static void process_chunk(worker *W)
+{
+    rows_job *J = W->J;
+    char *p = W->buf, *end = W->buf + W->buf_len;
+    long line = 0;
+    W->len = 0;
+    W->failed = 0;
+    while (p < end && !W->failed) {
+        int n = 0;
+        while (n < J->batch_rows && p < end) {
+            char *nl = memchr(p, '\n', (size_t)(end - p));
+            char *e = nl ? nl : end, *next = nl ? nl + 1 : end;
+            line++;
+            size_t len = (size_t)(e - p);
+            if (len > 0 && p[len - 1] == '\r')
+                len--;
+            p[len] = '\0';   /* the line end, or the chunk's spare byte */
+            char *s = p;
+            p = next;
+            if (memchr(s, '\0', len)) {
+                set_message(W, line, "NUL byte in the line (not a text file?)");
+                break;
+            }
+            const char *first = s;
+            while (is_blank(*first))
+                first++;
+            if (*first == '\0' || *first == '#')
+                continue;
+            W->row_line[n] = line;
+            if (parse_row(W, s, len, n, line) != 0)
+                break;
+            n++;
+        }
+        int done = compute_rows(W, n);
+        if (format_rows(W, done) != 0) {
+            out_of_memory(W);
+            W->len = 0;
+            return;
+        }
+    }
+    W->nlines = line;
+}
+
+/* Finds the last line end in buf[from, len). */
+static char *last_newline(char *buf, size_t from, size_t len)
+{
+    for (size_t k = len; k > from; k--)
+        if (buf[k - 1] == '\n')
+            return buf + k - 1;
+    return NULL;
+}
+
+/* Reads the next chunk into W->buf: the line start carried over from the chunk before,
+ * then whole lines up to about CHUNK_BYTES (more for a longer line). Called under lock. */
+static void read_chunk(rows_job *J, worker *W)
+{
+    W->buf_len = 0;
+    W->read_errno = 0;
+    W->failed = 0;
+    size_t want = J->carry_len + CHUNK_BYTES + 1;
+    if (W->buf_cap < want) {
+        char *b = realloc(W->buf, want);
+        if (!b) {
+            out_of_memory(W);
+            J->eof = 1;
+            return;
+        }
+        W->buf = b;
+        W->buf_cap = want;
+    }
+    memcpy(W->buf, J->carry, J->carry_len);
+    W->buf_len = J->carry_len;
+    J->carry_len = 0;
+    for (;;) {
+        size_t from = W->buf_len, room = W->buf_cap - 1 - W->buf_len;
+        errno = 0;
+        size_t got = fread(W->buf + W->buf_len, 1, room, J->in);
+        W->buf_len += got;
+        if (got < room) {
+            if (ferror(J->in))
+                W->read_errno = errno ? errno : EIO;
+            J->eof = 1;
+            return;   /* the last line needs no line end */
+        }
+        char *nl = last_newline(W->buf, from, W->buf_len);
+        if (nl) {
+            size_t keep = (size_t)(nl + 1 - W->buf), rest = W->buf_len - keep;
+            if (rest > J->carry_cap) {
+                char *c = realloc(J->carry, rest);
+                if (!c) {
+                    out_of_memory(W);
+                    J->eof = 1;
+                    return;
+                }
+                J->carry = c;
+                J->carry_cap = rest;
+            }
+            memcpy(J->carry, W->buf + keep, rest);
+            J->carry_len = rest;
+            W->buf_len = keep;
+            return;
+        }
+        /* a line longer than the buffer: a bigger one */
+        char *b = realloc(W->buf, 2 * W->buf_cap);
+        if (!b) {
+            out_of_memory(W);
+            J->eof = 1;
+            return;
+        }
+        W->buf = b;
+        W->buf_cap *= 2;
+    }
+}
+
+/* Writes the chunk's rows and its error, in input order. Called under lock. */
+static void write_chunk(rows_job *J, worker *W)
+{
+    if (J->stop)
+        return;
+    if (W->len > 0)
+        fwrite(W->text, 1, W->len, J->out->fp);
+    if (out_failed(J->out)) {
+        J->stop = 1;   /* out_commit reports it */
+        return;
+    }
+    if (W->failed && W->fail_line == 0) {
+        fprintf(stderr, "%s\n", W->message);
+    } else if (W->failed) {
+        fprintf(stderr, "%s:%ld: %s\n", J->input_name, J->line_base + W->fail_line,
+                W->message);
+    } else if (W->read_errno) {
+        fprintf(stderr, "%s:%ld: read error: %s\n", J->input_name,
+                J->line_base + W->nlines + 1, strerror(W->read_errno));
+    } else {
+        J->line_base += W->nlines;
+        return;
+    }
+    J->stop = 1;
+    J->bad = 1;
+}
+
+/* A worker's loop: take the next chunk, process it, write it when its turn comes. */
 static void *run_worker(void *arg)
 {
     worker *W = arg;
-    W->failed = -1;
-    W->len = 0;
-    int end = parse_rows(W);
-    end = compute_rows(W, end);
-    if (format_rows(W, end) != 0 && W->failed < 0) {
-        snprintf(W->message, sizeof W->message, "mbd %s: out of memory",
-                 cli_command_name(W->J->opt->cmd));
-        W->failed = W->begin;
-        W->len = 0;
+    rows_job *J = W->J;
+    for (;;) {
+        pthread_mutex_lock(&J->lock);
+        if (J->stop || J->eof) {
+            pthread_mutex_unlock(&J->lock);
+            return NULL;
+        }
+        W->chunk = J->next_chunk++;
+        read_chunk(J, W);
+        pthread_mutex_unlock(&J->lock);
+        if (!W->failed)
+            process_chunk(W);
+        pthread_mutex_lock(&J->lock);
+        while (J->next_write != W->chunk)
+            pthread_cond_wait(&J->turn, &J->lock);
+        write_chunk(J, W);
+        J->next_write++;
+        pthread_cond_broadcast(&J->turn);
+        pthread_mutex_unlock(&J->lock);
     }
-    return NULL;
 }
 
 static void job_free(rows_job *J)
@@ -378,16 +553,15 @@ static void job_free(rows_job *J)
         free(W->text);
         free(W->mark);
         free(W->mark_len);
+        free(W->buf);
+        free(W->row_line);
         mbd_data_free(W->data);
     }
     free(J->qidx);
     free(J->src);
-    free(J->arena);
-    free(J->line_at);
-    free(J->line_len);
+    free(J->carry);
     free(J->col_group);
     free(J->col_at);
-    free(J->line_no);
     mbd_model_free(J->model);
     memset(J, 0, sizeof *J);
 }
@@ -576,27 +750,22 @@ static void write_header(FILE *fp, const rows_job *J)
     fputc('\n', fp);
 }
 
-/* The workers' buffers for blocks of J->block_rows rows. Returns 0 or -1 (out of memory). */
+/* The workers and their buffers for batches of J->batch_rows rows. Returns 0 or -1 (out
+ * of memory). */
 static int workers_init(rows_job *J)
 {
     size_t ncol = J->ncol, nout = (size_t)J->nout, nv = (size_t)J->nv;
     nout += J->nderiv;
     size_t big = ncol > nout ? ncol : nout;
-    size_t rows = ((size_t)1 << 20) / (big + 1);
-    rows = rows < 1 ? 1 : rows > MAX_BLOCK_ROWS ? MAX_BLOCK_ROWS : rows;
+    size_t rows = ((size_t)1 << 16) / (big + 1);
+    rows = rows < 1 ? 1 : rows > MAX_BATCH_ROWS ? MAX_BATCH_ROWS : rows;
     int threads = J->opt->threads;
     if (threads <= 0) {
         long cpus = sysconf(_SC_NPROCESSORS_ONLN);
         threads = cpus < 1 ? 1 : cpus > MAX_WORKERS ? MAX_WORKERS : (int)cpus;
     }
-    J->block_rows = (int)rows;
+    J->batch_rows = (int)rows;
     J->nworkers = threads;
-    J->line_at = malloc(rows * sizeof *J->line_at);
-    J->line_len = malloc(rows * sizeof *J->line_len);
-    J->line_no = malloc(rows * sizeof *J->line_no);
-    if (!J->line_at || !J->line_len || !J->line_no)
-        return -1;
-    /* every worker can take a whole block (a short block goes to the first ones) */
     for (int t = 0; t < threads; t++) {
         worker *W = &J->w[t];
         W->J = J;
@@ -610,6 +779,7 @@ static int workers_init(rows_job *J)
             if (!W->deriv)
                 return -1;
         }
+        W->row_line = calloc(rows, sizeof *W->row_line);
         W->t = calloc(rows, sizeof *W->t);
         W->tlen = calloc(rows, sizeof *W->tlen);
         W->field = calloc(ncol + 1, sizeof *W->field);
@@ -621,73 +791,33 @@ static int workers_init(rows_job *J)
                 return -1;
         }
         if (!W->data || !W->in[0] || (J->ngroups == 3 && (!W->in[1] || !W->in[2])) ||
-            !W->out || !W->wrench || !W->t || !W->tlen || !W->field || !W->flen)
+            !W->out || !W->wrench || !W->row_line || !W->t || !W->tlen || !W->field ||
+            !W->flen)
             return -1;
     }
     return 0;
 }
 
-/* Reads the next block of lines into the arena. Returns the rows read (0 at the end), or
- * -1 after a reported read error, -2 when out of memory. */
-static int read_block(rows_job *J, csv_reader *r)
+/* Runs the workers on the rest of the input: every worker thread and this one take chunks
+ * in turn. Returns 0, or -1 after a reported bad row or read error. */
+static int run_rows(rows_job *J, csv_reader *r, out_file *out)
 {
-    J->arena_len = 0;
-    int n = 0;
-    while (n < J->block_rows) {
-        char *line;
-        size_t len;
-        int k = csv_next_line(r, &line, &len);
-        if (k != 1)
-            return k < 0 ? k : n;
-        if (J->arena_len + len + 1 > J->arena_cap) {
-            size_t cap = J->arena_cap ? J->arena_cap : 1 << 20;
-            while (cap < J->arena_len + len + 1)
-                cap *= 2;
-            char *a = realloc(J->arena, cap);
-            if (!a)
-                return -2;
-            J->arena = a;
-            J->arena_cap = cap;
-        }
-        memcpy(J->arena + J->arena_len, line, len + 1);
-        J->line_at[n] = J->arena_len;
-        J->line_len[n] = len;
-        J->line_no[n] = r->line;
-        J->arena_len += len + 1;
-        n++;
-    }
-    return n;
-}
-
-/* Computes a block of n rows and writes it. Returns 0, or -1 after reporting a bad row. */
-static int run_block(rows_job *J, int n, FILE *fp)
-{
-    int used = (n + MIN_ROWS_PER_WORKER - 1) / MIN_ROWS_PER_WORKER;
-    used = used > J->nworkers ? J->nworkers : used < 1 ? 1 : used;
+    J->in = r->fp;
+    J->out = out;
+    J->line_base = r->line;
+    pthread_mutex_init(&J->lock, NULL);
+    pthread_cond_init(&J->turn, NULL);
     pthread_t thread[MAX_WORKERS];
     int started = 1;
-    for (int t = 0; t < used; t++) {
-        J->w[t].begin = (int)((long long)n * t / used);
-        J->w[t].end = (int)((long long)n * (t + 1) / used);
-    }
-    for (int t = 1; t < used; t++, started++)
-        if (pthread_create(&thread[t], NULL, run_worker, &J->w[t]) != 0)
-            break;
+    for (; started < J->nworkers; started++)
+        if (pthread_create(&thread[started], NULL, run_worker, &J->w[started]) != 0)
+            break;   /* fewer threads do the same work */
     run_worker(&J->w[0]);
-    for (int t = started; t < used; t++)   /* parts no thread could be started for */
-        run_worker(&J->w[t]);
     for (int t = 1; t < started; t++)
         pthread_join(thread[t], NULL);
-    for (int t = 0; t < used; t++) {
-        worker *W = &J->w[t];
-        if (W->len > 0)
-            fwrite(W->text, 1, W->len, fp);
-        if (W->failed >= 0) {
-            fprintf(stderr, "%s\n", W->message);
-            return -1;
-        }
-    }
-    return 0;
+    pthread_cond_destroy(&J->turn);
+    pthread_mutex_destroy(&J->lock);
+    return J->bad ? -1 : 0;
 }
 
 int cmd_rows(const cli_options *o)
@@ -731,15 +861,7 @@ int cmd_rows(const cli_options *o)
         goto done;
     opened = 1;
     write_header(out.fp, J);
-    while ((k = read_block(J, &r)) > 0) {
-        if (run_block(J, k, out.fp) != 0)
-            goto done;
-        if (out_failed(&out))
-            break;   /* out_commit reports it */
-    }
-    if (k == -2)
-        fprintf(stderr, "mbd %s: out of memory\n", cmd);
-    if (k >= 0)
+    if (run_rows(J, &r, &out) == 0)
         rc = EXIT_OK;
 done:
     if (opened) {
