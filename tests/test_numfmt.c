@@ -128,6 +128,106 @@ static void test_format_random_bits(void **state)
     }
 }
 
+/* A decimal text as its significant digits (no leading or trailing zeros) and the
+ * decimal exponent of the first one. */
+static void decimal_of(const char *s, char *digits, int *nd, int *exp10)
+{
+    int n = 0, before_point = -1, lz = 0, started = 0;
+    const char *c = s;
+    for (; *c && *c != 'e' && *c != 'E'; c++) {
+        if (*c == '.') {
+            before_point = n + lz;
+        } else if (*c >= '0' && *c <= '9') {
+            if (*c == '0' && !started) {
+                lz++;
+            } else {
+                started = 1;
+                digits[n++] = *c;
+            }
+        }
+    }
+    if (before_point < 0)
+        before_point = n + lz;
+    while (n > 1 && digits[n - 1] == '0')
+        n--;
+    *nd = n;
+    *exp10 = before_point - 1 - lz + (*c ? atoi(c + 1) : 0);
+}
+
+/* The correctly rounded shortest decimal that reads back, as printf writes it, against
+ * num_format's text: the same digits and exponent (which num_format must pick: it is the
+ * nearest to x of the shortest ones), whatever the layout. */
+static void check_nearest(double x)
+{
+    char ref[64], out[NUM_FORMAT_MAX + 8], dr[40], dm[40];
+    snprintf(ref, sizeof ref, "%.*e", shortest_printf(x) - 1, x);
+    num_format(x, out);
+    int nr, xr, nm, xm;
+    decimal_of(ref, dr, &nr, &xr);
+    decimal_of(out, dm, &nm, &xm);
+    int same = nr == nm && memcmp(dr, dm, (size_t)nr) == 0 && xr == xm &&
+               (x < 0) == (out[0] == '-');
+    if (!same)
+        fprintf(stderr, "%a: '%s', printf's shortest '%s'\n", x, out, ref);
+    assert_true(same);
+}
+
+static void test_format_nearest_and_layouts(void **state)
+{
+    (void)state;
+    /* random bit patterns over every exponent */
+    for (long k = 0; k < 100000; k++) {
+        double x = from_bits(next_u64());
+        if (isfinite(x) && x != 0)
+            check_nearest(x);
+    }
+    /* random doubles of the size results have: every layout, from 0.00000ddd (exponent
+     * -6) through ddd.ddd and 16-digit integers to d.ddde+16 */
+    for (long k = 0; k < 200000; k++) {
+        double m = (double)(next_u64() >> 11) / 9007199254740992.0 + 0.1;
+        double x = m * pow(10.0, (double)((int)(next_u64() % 26) - 8));
+        check_round_trip(x, 0);
+        check_nearest(k & 1 ? x : -x);
+    }
+    /* decimals of exactly 15, 16 and 17 significant digits read in: the formatter must
+     * find them again (15 always survive; 16 and 17 give the shortest that does) */
+    char buf[64];
+    for (long k = 0; k < 100000; k++) {
+        int digits = 15 + (int)(k % 3);
+        uint64_t lo = 1, span;
+        for (int d = 1; d < digits; d++)
+            lo *= 10;
+        span = 9 * lo;
+        snprintf(buf, sizeof buf, "%llue%d", (unsigned long long)(lo + next_u64() % span),
+                 (int)(next_u64() % 60) - 30 - digits);
+        double x = strtod(buf, NULL);
+        check_round_trip(x, 0);
+        check_nearest(x);
+        if (digits == 15) {
+            char out[NUM_FORMAT_MAX];
+            num_format(x, out);
+            assert_true(sig_digits(out) <= 15);
+        }
+    }
+    /* integers up to 2^53 and the layouts' edges */
+    for (long k = 0; k < 50000; k++) {
+        double x = (double)(next_u64() >> (11 + next_u64() % 50));
+        if (x != 0)
+            check_nearest(x);
+    }
+    static const double edges[] = {
+        1e-5, 9.999999999999999e-6, 1.0000000000000001e-5, 0.000012345678901234567,
+        1e15, 999999999999999.9, 9999999999999998, 1e16, 1.2345678901234567e15,
+        123456789012345.67, 1.7976931348623157e308, 4.9406564584124654e-324,
+        2.2250738585072009e-308, 0.1, 0.7, 5e-324, 1e23, 8.41e21, 5.0e-5,
+    };
+    for (size_t k = 0; k < sizeof edges / sizeof edges[0]; k++) {
+        check_round_trip(edges[k], 1);
+        check_nearest(edges[k]);
+        check_nearest(-edges[k]);
+    }
+}
+
 static void test_format_cases(void **state)
 {
     (void)state;
@@ -255,6 +355,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_format_cases),
         cmocka_unit_test(test_format_random_bits),
+        cmocka_unit_test(test_format_nearest_and_layouts),
         cmocka_unit_test(test_parse_random_texts),
         cmocka_unit_test(test_parse_ties_and_edges),
     };

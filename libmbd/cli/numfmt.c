@@ -260,22 +260,34 @@ static inline int floor_log10_pow2(int k)
     return (k * 78913) >> 18;
 }
 
-/* P 2^-sh for 64 <= sh < 192, as the integer part and the top 64 bits of the fraction */
-static inline void split_fixed(const uint64_t P[3], int sh, uint64_t *ip, uint64_t *frac)
+/* T 2^k as a 192-bit number, 0 <= k <= 63 (no branch: k varies from value to value) */
+static inline void shifted_pow10(const struct pow10_entry *t, int k, uint64_t p[3])
 {
-    if (sh == 128) {
-        *ip = P[2];
-        *frac = P[1];
-    } else if (sh > 128) {
-        *ip = P[2] >> (sh - 128);
-        *frac = (P[2] << (192 - sh)) | (P[1] >> (sh - 128));
-    } else if (sh == 64) {
-        *ip = P[1];
-        *frac = P[0];
-    } else {
-        *ip = (P[2] << (128 - sh)) | (P[1] >> (sh - 64));
-        *frac = (P[1] << (128 - sh)) | (P[0] >> (sh - 64));
-    }
+    p[0] = t->lo << k;
+    p[1] = (t->hi << k) | ((t->lo >> 1) >> (63 - k));
+    p[2] = (t->hi >> 1) >> (63 - k);
+}
+
+static inline void add192(uint64_t a[3], const uint64_t b[3])
+{
+    uint64_t s0 = a[0] + b[0], c0 = s0 < a[0];
+    uint64_t s1 = a[1] + b[1], c1 = s1 < a[1];
+    uint64_t s1c = s1 + c0;
+    c1 |= s1c < s1;
+    a[0] = s0;
+    a[1] = s1c;
+    a[2] += b[2] + c1;
+}
+
+static inline void sub192(uint64_t a[3], const uint64_t b[3])
+{
+    uint64_t d0 = a[0] - b[0], w0 = a[0] < b[0];
+    uint64_t d1 = a[1] - b[1], w1 = a[1] < b[1];
+    uint64_t d1w = d1 - w0;
+    w1 |= d1 < w0;
+    a[0] = d0;
+    a[1] = d1w;
+    a[2] -= b[2] + w1;
 }
 
 static const char digit_pairs[201] =
@@ -285,56 +297,84 @@ static const char digit_pairs[201] =
     "6061626364656667686970717273747576777879"
     "8081828384858687888990919293949596979899";
 
-/* Writes N (no trailing zeros) with the decimal exponent x of its first digit. */
-static size_t write_decimal(char *out, int neg, uint64_t N, int x)
+/* The 8 digits of v < 10^8, leading zeros included, at d: split into 4-digit halves in
+ * 32-bit lanes, then pairs in 16-bit lanes, then digits in bytes, each step a division by
+ * a constant done as a multiply-shift that is exact for the lane's range (/100 as
+ * x 10486 >> 20 for x < 43699, /10 as x 103 >> 10 for x < 179). */
+static inline uint64_t eight_digits_word(uint32_t v)
 {
-    char buf[24];
-    char *e = buf + sizeof buf, *d = e;
-    while (N >= 100) {
-        d -= 2;
-        memcpy(d, digit_pairs + 2 * (N % 100), 2);
-        N /= 100;
+    uint64_t halves = (uint64_t)(v / 10000) | ((uint64_t)(v % 10000) << 32);
+    uint64_t high = ((halves * 10486) >> 20) & 0x0000007F0000007Full;
+    uint64_t pairs = high | ((halves - high * 100) << 16);
+    uint64_t tens = ((pairs * 103) >> 10) & 0x000F000F000F000Full;
+    uint64_t digits = tens | ((pairs - tens * 10) << 8);
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_BIG_ENDIAN__
+    digits = __builtin_bswap64(digits);
+#endif
+    return digits + 0x3030303030303030ull;
+}
+
+static inline void eight_digits_out(uint32_t v, char *d)
+{
+    uint64_t w = eight_digits_word(v);
+    memcpy(d, &w, 8);
+}
+
+static const char zeros[24] = "000000000000000000000000";
+
+/* Writes N (nd digits, 1 <= nd <= 20; trailing zeros are dropped here) with the decimal
+ * exponent x of its first digit. The digits are laid out with copies of fixed length,
+ * which may write past the text's end: out needs NUM_FORMAT_MAX bytes. */
+static size_t write_decimal(char *out, int neg, uint64_t N, int nd, int x)
+{
+    /* N's 20 digits with leading zeros at d[0..20), then '0' padding for the copies */
+    char d[64];
+    memcpy(d + 16, zeros, 24);
+    memcpy(d + 40, zeros, 24);
+    uint64_t top = N / 10000000000000000ull, low = N % 10000000000000000ull;
+    memcpy(d, digit_pairs + 2 * (top / 100), 2);
+    memcpy(d + 2, digit_pairs + 2 * (top % 100), 2);
+    eight_digits_out((uint32_t)(low / 100000000u), d + 4);
+    eight_digits_out((uint32_t)(low % 100000000u), d + 12);
+    const char *s = d + 20 - nd;
+    /* drop the trailing zeros, 8 at a time then one by one (N > 0: a nonzero digit) */
+    int n = nd;
+    while (n > 8) {
+        uint64_t w;
+        memcpy(&w, s + n - 8, 8);
+        if (w != 0x3030303030303030ull)
+            break;
+        n -= 8;
     }
-    if (N >= 10) {
-        d -= 2;
-        memcpy(d, digit_pairs + 2 * N, 2);
-    } else {
-        *--d = (char)('0' + N);
-    }
-    int n = (int)(e - d);
+    while (s[n - 1] == '0')
+        n--;
     char *p = out;
-    if (neg)
-        *p++ = '-';
+    *p = '-';
+    p += neg;
     if (x >= -5 && x <= 15) {
         if (x < 0) {
             /* 0.000ddd */
-            *p++ = '0';
-            *p++ = '.';
-            memset(p, '0', (size_t)(-x - 1));
-            p += -x - 1;
-            memcpy(p, d, (size_t)n);
+            memcpy(p, "0.00000", 8);
+            p += 1 - x;
+            memcpy(p, s, 24);
             p += n;
         } else if (n <= x + 1) {
             /* an integer: ddd000 */
-            memcpy(p, d, (size_t)n);
-            p += n;
-            memset(p, '0', (size_t)(x + 1 - n));
-            p += x + 1 - n;
+            memcpy(p, s, 16);
+            memcpy(p + n, zeros, 16);
+            p += x + 1;
         } else {
             /* ddd.ddd */
-            memcpy(p, d, (size_t)(x + 1));
-            p += x + 1;
-            *p++ = '.';
-            memcpy(p, d + x + 1, (size_t)(n - x - 1));
-            p += n - x - 1;
+            memcpy(p, s, 16);
+            p[x + 1] = '.';
+            memcpy(p + x + 2, s + x + 1, 24);
+            p += n + 1;
         }
     } else {
-        *p++ = d[0];
-        if (n > 1) {
-            *p++ = '.';
-            memcpy(p, d + 1, (size_t)(n - 1));
-            p += n - 1;
-        }
+        p[0] = s[0];
+        p[1] = '.';
+        memcpy(p + 2, s + 1, 24);
+        p += n > 1 ? n + 1 : 1;
         *p++ = 'e';
         *p++ = x < 0 ? '-' : '+';
         int ax = x < 0 ? -x : x;
@@ -347,7 +387,7 @@ static size_t write_decimal(char *out, int neg, uint64_t N, int x)
     return (size_t)(p - out);
 }
 
-static const uint64_t pow10_u64[19] = {1ull,
+static const uint64_t pow10_u64[20] = {1ull,
                                        10ull,
                                        100ull,
                                        1000ull,
@@ -365,7 +405,74 @@ static const uint64_t pow10_u64[19] = {1ull,
                                        1000000000000000ull,
                                        10000000000000000ull,
                                        100000000000000000ull,
-                                       1000000000000000000ull};
+                                       1000000000000000000ull,
+                                       10000000000000000000ull};
+
+#if defined(__SIZEOF_INT128__) && defined(__BYTE_ORDER__) && \
+    __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+/* write_decimal for nd <= 17 with the digits kept in registers and only stored: padded
+ * with zeros to 17 digits, they are two words of 8 ASCII digits (digit i in byte i) and one
+ * more, and each layout is a few overlapping stores (a store that a later one overlaps
+ * holds the right bytes where the later one does not reach) */
+static size_t write_decimal_17(char *out, int neg, uint64_t N, int nd, int x)
+{
+    __extension__ typedef unsigned __int128 u128;
+    uint64_t M = N * pow10_u64[17 - nd];   /* 10^16 <= M < 10^17 */
+    uint64_t A = M / 1000000000u, R = M % 1000000000u;
+    uint64_t wa = eight_digits_word((uint32_t)A), wb = eight_digits_word((uint32_t)(R / 10));
+    uint64_t c = '0' + R % 10;
+    const uint64_t z = 0x3030303030303030ull;
+    /* the digits without the trailing zeros: the last nonzero byte is the highest */
+    int n = c != '0' ? 17 : wb != z ? 16 - clz64(wb ^ z) / 8 : 8 - clz64(wa ^ z) / 8;
+    u128 L = ((u128)wb << 64) | wa;   /* digits 0..15 */
+    char *p = out;
+    *p = '-';
+    p += neg;
+    if (x >= -5 && x <= 15) {
+        if (x < 0) {
+            /* 0.000ddd */
+            memcpy(p, "0.00000", 8);
+            p += 1 - x;
+            memcpy(p, &L, 16);
+            p[16] = (char)c;
+            p += n;
+        } else {
+            int k = x + 1;   /* digits before the point, 1..16 */
+            memcpy(p, &L, 16);
+            if (n > k) {
+                /* ddd.ddd: the digits from k on, moved up by one for the point */
+                u128 F = ((L >> (8 * k - 8)) >> 8) | ((u128)c << (128 - 8 * k));
+                p[k] = '.';
+                memcpy(p + k + 1, &F, 16);
+                p += n + 1;
+            } else {
+                p += k;   /* an integer: the padding zeros end it */
+            }
+        }
+    } else {
+        /* d.ddde+XX */
+        u128 F = (L >> 8) | ((u128)c << 120);
+        p[0] = (char)wa;
+        p[1] = '.';
+        memcpy(p + 2, &F, 16);
+        p += n > 1 ? n + 1 : 1;
+        *p++ = 'e';
+        *p++ = x < 0 ? '-' : '+';
+        int ax = x < 0 ? -x : x;
+        if (ax >= 100)
+            *p++ = (char)('0' + ax / 100);
+        memcpy(p, digit_pairs + 2 * (ax % 100), 2);
+        p += 2;
+    }
+    *p = '\0';
+    return (size_t)(p - out);
+}
+#else
+static size_t write_decimal_17(char *out, int neg, uint64_t N, int nd, int x)
+{
+    return write_decimal(out, neg, N, nd, x);
+}
+#endif
 
 /* The multiple of 10^j nearest S (integer part iv, fraction fv), kept inside [lo, hi]. */
 static uint64_t nearest_multiple(uint64_t iv, uint64_t fv, int j, uint64_t lo, uint64_t hi)
@@ -381,6 +488,15 @@ static uint64_t nearest_multiple(uint64_t iv, uint64_t fv, int j, uint64_t lo, u
     if (N * pw > hi)
         N = hi / pw;
     return N;
+}
+
+/* the digits of N > 0 */
+static inline int digit_count(uint64_t N)
+{
+    int nd = 1;
+    while (nd < 20 && N >= pow10_u64[nd])
+        nd++;
+    return nd;
 }
 
 size_t num_format(double v, char *out)
@@ -399,20 +515,28 @@ size_t num_format(double v, char *out)
         memcpy(out, neg ? "-0" : "0", 3u - (unsigned)!neg);
         return neg ? 2 : 1;
     }
+    /* |v| = m 2^e2 with m's top bit at 52 (a subnormal's m shifted up by s) */
     uint64_t m = bexp ? fracbits | (1ull << 52) : fracbits;
-    int e2 = bexp ? bexp - 1075 : -1074;   /* |v| = m 2^e2 */
-    /* the reals that round to v: (L, U) at the scale 2^(e2-2), closed when m is even */
-    uint64_t cl = 4 * m - (fracbits == 0 && bexp > 1 ? 1 : 2), cv = 4 * m, cu = 4 * m + 2;
-    int k10 = floor_log10_pow2(e2 + 63 - clz64(m));   /* floor(log10 v) or one less */
+    int s = bexp ? 0 : clz64(m) - 11;
+    int e2 = (bexp ? bexp - 1075 : -1074) - s;
+    m <<= s;
+    int k10 = floor_log10_pow2(e2 + 52);   /* floor(log10 v) or one less */
     const struct pow10_entry *t = &pow10_table[16 - k10 - POW10_QMIN];
-    int sh = 2 - e2 - t->e;   /* S(x) = x 10^(16 - k10) = c T 2^-sh, 10^16 <= S(v) < 10^18 */
-    uint64_t P[3], il, fl, iv, fv, iu, fu;
-    mul_pow10(cl, t, P);
-    split_fixed(P, sh, &il, &fl);
-    mul_pow10(cv, t, P);
-    split_fixed(P, sh, &iv, &fv);
-    mul_pow10(cu, t, P);
-    split_fixed(P, sh, &iu, &fu);
+    /* S(x) = x 10^(16 - k10), 10^16 <= S(v) < 10^18, is c T 2^-128 for x = c 2^(e2-2-b):
+     * b in 0..3 (the table's exponents make it so) puts the integer part in the top word */
+    int b = 128 - (2 - e2 - t->e);
+    /* the reals that round to v: (L, U), closed when m is even; v - L is a quarter unit
+     * of m, not a half, just above a power of two */
+    int lower_quarter = fracbits == 0 && bexp > 1;
+    uint64_t P[3], D[3], PL[3], PU[3];
+    mul_pow10((4 * m) << b, t, P);
+    shifted_pow10(t, 1 + s + b, D);
+    memcpy(PU, P, sizeof P);
+    add192(PU, D);
+    shifted_pow10(t, 1 + s + b - lower_quarter, D);
+    memcpy(PL, P, sizeof P);
+    sub192(PL, D);
+    uint64_t iv = P[2], fv = P[1], il = PL[2], fl = PL[1], iu = PU[2], fu = PU[1];
     /* the computed S are low by less than one unit of the fraction; a fraction within
      * `margin` of an integer may be that integer exactly, where the bound's openness
      * decides: such a candidate is checked by parsing it */
@@ -444,24 +568,18 @@ size_t num_format(double v, char *out)
         /* N has about as many digits as S(v) (17 or 18) less j; rounding and the clamp
          * move that by at most one */
         int nd = (iv >= pow10_u64[17] ? 18 : 17) - j;
-        if (nd < 19 && N >= pow10_u64[nd])
+        if (N >= pow10_u64[nd])
             nd++;
         while (nd > 1 && N < pow10_u64[nd - 1])
             nd--;
-        while (N % 10 == 0)
-            N /= 10;
-        return write_decimal(out, neg, N, k10 - 16 + j + nd - 1);
+        int x = k10 - 16 + j + nd - 1;
+        return nd <= 17 ? write_decimal_17(out, neg, N, nd, x) : write_decimal(out, neg, N, nd, x);
     }
     /* near a bound: the candidates, shortest first, each checked by reading it back */
     for (; j >= 0; j--) {
         uint64_t N = nearest_multiple(iv, fv, j, lo, hi);
-        /* the decimal exponent of N's first digit, then N without trailing zeros */
-        int nd = 1;
-        while (nd < 19 && N >= pow10_u64[nd])
-            nd++;
-        while (N % 10 == 0)
-            N /= 10;
-        size_t n = write_decimal(out, neg, N, k10 - 16 + j + nd - 1);
+        int nd = digit_count(N);
+        size_t n = write_decimal(out, neg, N, nd, k10 - 16 + j + nd - 1);
         double back;
         if (num_parse(out, n, &back) == 0 && memcmp(&back, &v, sizeof v) == 0)
             return n;

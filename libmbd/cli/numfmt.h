@@ -4,8 +4,9 @@
 
 #include <stddef.h>
 
-/* The longest text num_format writes, with its NUL ("-2.2250738585072014e-308"). */
-#define NUM_FORMAT_MAX 32
+/* The room num_format needs: its longest text is 25 bytes with the NUL
+ * ("-2.2250738585072014e-308"); the rest lets it lay digits out in copies of fixed length. */
+#define NUM_FORMAT_MAX 48
 
 /* Parses s[0..len) as a whole as a finite decimal number (the syntax of strtod: sign,
  * digits with an optional point, optional exponent; also hexadecimal floats), rounded to
