@@ -132,45 +132,41 @@ int num_parse_prefix(const char *s, const char *end, double *x, const char **sto
     }
     if (end - p >= 2 && p[0] == '0' && (p[1] == 'x' || p[1] == 'X'))
         return 0;   /* hexadecimal */
-    uint64_t w = 0;                     /* the first 19 significant digits */
-    int digits = 0, any = 0;
-    long long exp10 = 0;
-    while (p < end && *p == '0') {
-        p++;
-        any = 1;
-    }
-    uint64_t eight;
-    while (digits <= 11 && end - p >= 8 && eight_digits(p, &eight)) {
+    /* every digit goes into w, leading zeros too (they add nothing); more than 19
+     * significant ones overflow it and are left to the slow path */
+    uint64_t w = 0, eight;
+    const char *int_start = p;
+    while (end - p >= 8 && eight_digits(p, &eight)) {
         w = w * 100000000u + eight;
-        digits += 8;
         p += 8;
-        any = 1;
     }
-    for (; p < end && is_digit(*p); p++, any = 1) {
-        if (digits == 19)
-            return 0;
+    for (; p < end && is_digit(*p); p++)
         w = 10 * w + (uint64_t)(*p - '0');
-        digits++;
-    }
+    const char *int_end = p, *frac_start = p;
     if (p < end && *p == '.') {
-        p++;
-        if (digits == 0)
-            for (; p < end && *p == '0'; p++, any = 1)
-                exp10--;
-        while (digits <= 11 && end - p >= 8 && eight_digits(p, &eight)) {
+        frac_start = ++p;
+        while (end - p >= 8 && eight_digits(p, &eight)) {
             w = w * 100000000u + eight;
-            digits += 8;
-            exp10 -= 8;
             p += 8;
-            any = 1;
         }
-        for (; p < end && is_digit(*p); p++, any = 1) {
-            if (digits == 19)
-                return 0;
+        for (; p < end && is_digit(*p); p++)
             w = 10 * w + (uint64_t)(*p - '0');
-            digits++;
-            exp10--;
+    }
+    long long exp10 = -(long long)(p - frac_start);
+    size_t ndigits = (size_t)(int_end - int_start) + (size_t)(p - frac_start);
+    int any = ndigits > 0;
+    if (ndigits > 19) {
+        /* the significant digits start at the first nonzero one */
+        const char *q = int_start;
+        while (q < int_end && *q == '0')
+            q++;
+        size_t sig = (size_t)(int_end - q) + (size_t)(p - frac_start);
+        if (q == int_end) {
+            for (q = frac_start; q < p && *q == '0'; q++)
+                sig--;
         }
+        if (sig > 19)
+            return 0;
     }
     if (!any)
         return 0;   /* inf, nan, blanks, junk: strtod's rules */
