@@ -4,11 +4,18 @@
  * median of SAMPLES whole-batch runs, one- and two-thread runs alternated so that both see
  * the same machine load, with the process's CPU time of the two-thread runs over the
  * one-thread runs (the cost of splitting the work, whatever else the machine runs).
+ * Then two checks of what limits the speedup: the same 1-thread inverse dynamics batch in
+ * two processes at once against one process alone (what the machine gives two independent
+ * loops: threads cannot do better), and 1 against 2 threads on 2,000 states that stay in
+ * the caches (the share of the limit that is memory traffic). The load average is printed
+ * with them: other work on the machine takes cores from both threads and processes.
  * Writes BUILD/bench/batch.csv.
  */
 #include <stdio.h>
 #include <stdlib.h>
+#include <sys/wait.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "hdrive/hdrive.h"
 #include "mbd.h"
@@ -66,6 +73,69 @@ static double run(op o, const mbd_model *m, mbd_batch *b, const double *q, const
     return t;
 }
 
+/* the 1-minute load average, or -1 */
+static double load_average(void)
+{
+    FILE *f = fopen("/proc/loadavg", "r");
+    double l = -1;
+    if (f) {
+        if (fscanf(f, "%lf", &l) != 1)
+            l = -1;
+        fclose(f);
+    }
+    return l;
+}
+
+/* median wall ns per state of `reps` 1-thread ID batches of n states, `samples` times */
+static double id_loop(const mbd_model *m, mbd_data *d, int n, int reps, const double *q,
+                      const double *qd, const double *qdd, double *out)
+{
+    double t[SAMPLES];
+    mbd_batch b = {1, &d, -1};
+    for (int s = 0; s < SAMPLES; s++) {
+        double t0 = bench_now_ns();
+        for (int r = 0; r < reps; r++)
+            mbd_inverse_dynamics_batch(m, &b, n, q, qd, qdd, NULL, 0, out);
+        t[s] = (bench_now_ns() - t0) / ((double)n * reps);
+    }
+    return median(t, SAMPLES);
+}
+
+/* The 1-thread loop alone, then in two processes at once (each its own copy of the
+ * arrays, after fork): the throughput of the two over the one's. */
+static double two_processes(const mbd_model *m, mbd_data *d, const double *q,
+                            const double *qd, const double *qdd, double *out, double *alone)
+{
+    *alone = id_loop(m, d, N, 1, q, qd, qdd, out);
+    int fd[2][2];
+    pid_t pid[2];
+    for (int c = 0; c < 2; c++) {
+        if (pipe(fd[c]) != 0)
+            return 0;
+        pid[c] = fork();
+        if (pid[c] < 0)
+            return 0;
+        if (pid[c] == 0) {
+            double t = id_loop(m, d, N, 1, q, qd, qdd, out);
+            ssize_t w = write(fd[c][1], &t, sizeof t);
+            _exit(w == (ssize_t)sizeof t ? 0 : 1);
+        }
+        close(fd[c][1]);
+    }
+    double sum = 0;
+    int got = 0;
+    for (int c = 0; c < 2; c++) {
+        double t;
+        if (read(fd[c][0], &t, sizeof t) == (ssize_t)sizeof t) {
+            sum += *alone / t;
+            got++;
+        }
+        close(fd[c][0]);
+        waitpid(pid[c], NULL, 0);
+    }
+    return got == 2 ? sum : 0;
+}
+
 int main(void)
 {
     hdrive_params p;
@@ -113,8 +183,33 @@ int main(void)
         if (csv)
             fprintf(csv, "%s,%d,%.2f,%.2f,%.3f,%.3f\n", op_name[o], N, m1, m2, m1 / m2, cr);
     }
-    if (csv)
+    /* what limits it */
+    double load0 = load_average(), alone = 0;
+    double pair = two_processes(m, data[0], q, qd, qdd, out, &alone);
+    enum { SMALL = 2000, REPS = 50 };
+    double s1 = id_loop(m, data[0], SMALL, REPS, q, qd, qdd, out), s2[SAMPLES];
+    {
+        mbd_batch b2 = {2, data, -1};
+        for (int s = 0; s < SAMPLES; s++) {
+            double t0 = bench_now_ns();
+            for (int r = 0; r < REPS; r++)
+                mbd_inverse_dynamics_batch(m, &b2, SMALL, q, qd, qdd, NULL, 0, out);
+            s2[s] = (bench_now_ns() - t0) / ((double)SMALL * REPS);
+        }
+    }
+    double small2 = median(s2, SAMPLES);
+    printf("  inverse dynamics, 1 thread in 2 processes at once: %.2fx the throughput of one"
+           " alone (%.1f ns per state)\n", pair, alone);
+    printf("  inverse dynamics on %d cache-resident states (x %d): 1 thread %.1f ns, 2 threads"
+           " %.1f ns, %.2fx\n", SMALL, REPS, s1, small2, s1 / small2);
+    printf("  load average %.2f before these checks, %.2f after (2 CPUs)\n", load0,
+           load_average());
+    if (csv) {
+        fprintf(csv, "inverse dynamics 2 processes,%d,%.2f,,%.3f,\n", N, alone, pair);
+        fprintf(csv, "inverse dynamics cache-resident,%d,%.2f,%.2f,%.3f,\n", SMALL, s1, small2,
+                s1 / small2);
         bench_csv_close(csv, "batch.csv");
+    }
     mbd_data_free(data[0]);
     mbd_data_free(data[1]);
     mbd_model_free(m);

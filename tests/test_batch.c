@@ -180,6 +180,24 @@ static void check_model(const mbd_model *m)
         assert_true(strncmp(mbd_last_message(), "state 17: ", 10) == 0);
         assert_memory_equal(out + 18 * nv, tau1 + 18 * nv, (size_t)(12 * nv) * sizeof(double));
     }
+    /* the first failure wins whichever thread meets it and whenever: every state from 20
+     * on fails too (other threads take those blocks while the first is still early), and
+     * then only the last state fails */
+    for (int k = 20; k < n; k++)
+        s.q[k * nq] = NAN;
+    for (int threads = 1; threads <= 3; threads++) {
+        mbd_batch b = {threads, NULL, -1};
+        assert_int_equal(mbd_mass_matrix_batch(m, &b, n, s.q, out), MBD_ERR_NONFINITE);
+        assert_int_equal(b.failed, 17);
+    }
+    for (int k = 0; k < n; k++)
+        s.q[k * nq] = k == n - 1 ? NAN : 0.1;
+    for (int threads = 1; threads <= 3; threads++) {
+        mbd_batch b = {threads, NULL, -1};
+        assert_int_equal(mbd_forward_dynamics_batch(m, &b, n, s.q, s.qd, s.tau, NULL, 0, out),
+                         MBD_ERR_NONFINITE);
+        assert_int_equal(b.failed, n - 1);
+    }
     for (int t = 0; t < 3; t++)
         mbd_data_free(given[t]);
     free(out);

@@ -1,9 +1,13 @@
 /* batch.c - the algorithms over n states at once, split across threads (see mbd.h).
  *
- * Each thread takes a contiguous range of states and one workspace, and calls the one-call
- * function on every state of its range: the results are those of the one-call functions by
- * construction. The calling thread works on the first range itself. */
+ * Each thread has one workspace and calls the one-call function on every state it takes:
+ * the results are those of the one-call functions by construction. The states go in
+ * blocks handed out in order from a shared counter, so a thread that gets less of a CPU
+ * (other work on the machine) takes fewer blocks instead of holding up the rest. Each
+ * thread takes increasing blocks, so its first failure is its smallest; the call's is the
+ * smallest of the threads'. The calling thread is one of the threads. */
 #include <pthread.h>
+#include <stdatomic.h>
 #include <stdio.h>
 
 #include "internal.h"
@@ -22,13 +26,19 @@ typedef struct batch_call {
     int nq, nv;
 } batch_call;
 
+/* the blocks of states still to be taken */
+typedef struct batch_queue {
+    atomic_int next;                  /* the first state not yet taken */
+    int n, block;
+} batch_queue;
+
 /* one thread's share */
 typedef struct batch_part {
     const batch_call *call;
+    batch_queue *queue;
     mbd_data *data;
     double *tau;                      /* nv scratch joint forces when the caller keeps none */
-    int begin, end;
-    int failed, status;               /* first failed state of the range, -1 if none */
+    int failed, status;               /* first failed state the thread met, -1 if none */
     char message[512];
 } batch_part;
 
@@ -103,20 +113,28 @@ static int run_state(const batch_call *c, batch_part *p, int k)
 static void *run_part(void *arg)
 {
     batch_part *p = arg;
-    p->failed = -1;
-    p->status = MBD_OK;
-    for (int k = p->begin; k < p->end; k++) {
-        int st = run_state(p->call, p, k);
-        if (st < 0 && p->failed < 0) {
-            p->failed = k;
-            p->status = st;
-            snprintf(p->message, sizeof p->message, "%s", mbd_last_message());
+    batch_queue *qu = p->queue;
+    for (;;) {
+        int begin = atomic_fetch_add_explicit(&qu->next, qu->block, memory_order_relaxed);
+        if (begin >= qu->n)
+            return NULL;
+        int end = qu->n - begin > qu->block ? begin + qu->block : qu->n;
+        for (int k = begin; k < end; k++) {
+            int st = run_state(p->call, p, k);
+            if (st < 0 && p->failed < 0) {
+                p->failed = k;
+                p->status = st;
+                snprintf(p->message, sizeof p->message, "%s", mbd_last_message());
+            }
         }
     }
-    return NULL;
 }
 
-enum { MAX_THREADS = 256 };
+enum {
+    MAX_THREADS = 256,
+    MAX_BLOCK = 256,      /* states per block: enough to make taking one cost nothing */
+    BLOCKS_PER_THREAD = 16   /* at least, where n allows: room to even out */
+};
 
 static int run_batch(const batch_call *c, mbd_batch *b, int n)
 {
@@ -147,11 +165,17 @@ static int run_batch(const batch_call *c, mbd_batch *b, int n)
         mbd__free(thread);
         return mbd__fail(MBD_ERR_NOMEM, "batch: out of memory for %d threads", nt);
     }
+    batch_queue queue;
+    atomic_init(&queue.next, 0);
+    queue.n = n;
+    queue.block = n / (nt * BLOCKS_PER_THREAD);
+    queue.block = queue.block < 1 ? 1 : queue.block > MAX_BLOCK ? MAX_BLOCK : queue.block;
     int st = MBD_OK;
     for (int t = 0; t < nt && st == MBD_OK; t++) {
         part[t].call = c;
-        part[t].begin = (int)((long long)n * t / nt);
-        part[t].end = (int)((long long)n * (t + 1) / nt);
+        part[t].queue = &queue;
+        part[t].failed = -1;
+        part[t].status = MBD_OK;
         part[t].data = b && b->data ? b->data[t] : mbd_data_create(c->model);
         if (!part[t].data)
             st = MBD_ERR_NOMEM;
@@ -165,21 +189,19 @@ static int run_batch(const batch_call *c, mbd_batch *b, int n)
         int started = 1;
         for (int t = 1; t < nt; t++, started++)
             if (pthread_create(&thread[t], NULL, run_part, &part[t]) != 0)
-                break;
-        /* parts that got no thread run here, after the first */
+                break;   /* the threads started take every block */
         run_part(&part[0]);
-        for (int t = started; t < nt; t++)
-            run_part(&part[t]);
         for (int t = 1; t < started; t++)
             pthread_join(thread[t], NULL);
-        for (int t = 0; t < nt; t++) {
-            if (part[t].failed >= 0) {
-                if (b)
-                    b->failed = part[t].failed;
-                st = mbd__fail(part[t].status, "state %d: %s", part[t].failed,
-                               part[t].message);
-                break;
-            }
+        int first = -1;
+        for (int t = 0; t < started; t++)
+            if (part[t].failed >= 0 && (first < 0 || part[t].failed < part[first].failed))
+                first = t;
+        if (first >= 0) {
+            if (b)
+                b->failed = part[first].failed;
+            st = mbd__fail(part[first].status, "state %d: %s", part[first].failed,
+                           part[first].message);
         }
     } else {
         mbd__fail(st, "batch: out of memory for the workspaces");
