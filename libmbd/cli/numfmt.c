@@ -62,6 +62,20 @@ static inline int clz64(uint64_t x)
 #endif
 }
 
+static inline int ctz64(uint64_t x)
+{
+#if defined(__GNUC__)
+    return __builtin_ctzll(x);
+#else
+    int n = 0;
+    while (!(x & 1)) {
+        x >>= 1;
+        n++;
+    }
+    return n;
+#endif
+}
+
 /* ---- parsing ---- */
 
 /* exactly representable powers of ten */
@@ -102,24 +116,54 @@ static inline int is_digit(char c)
     return (unsigned)(c - '0') < 10u;
 }
 
-/* Whether the 8 bytes at p are all digits, and their value (SWAR: the bytes as one
- * little- or big-endian word are combined pairwise into 2-, 4- and 8-digit numbers). */
-static inline int eight_digits(const char *p, uint64_t *value)
+/* The run of digits at the start of the 8 bytes at p (0 to 8 of them) and its value: a
+ * byte is a digit when its high nibble is 3 and adding 6 keeps it 3 (a carry out of a
+ * byte comes only from a non-digit and lands after it, where nothing is used); the run is
+ * moved to the top of the word, so that the bytes after it become leading zeros, and
+ * combined pairwise into 2-, 4- and 8-digit numbers. */
+static inline int digit_run(const char *p, uint64_t *value)
 {
     uint64_t v;
     memcpy(&v, p, 8);
 #if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_BIG_ENDIAN__
     v = __builtin_bswap64(v);
 #endif
-    if (((v & 0xF0F0F0F0F0F0F0F0ull) | (((v + 0x0606060606060606ull) & 0xF0F0F0F0F0F0F0F0ull) >> 4)) !=
-        0x3333333333333333ull)
+    const uint64_t hi = 0xF0F0F0F0F0F0F0F0ull, three = 0x3030303030303030ull;
+    uint64_t bad = ((v & hi) ^ three) | (((v + 0x0606060606060606ull) & hi) ^ three);
+    int n = bad ? ctz64(bad) >> 3 : 8;
+    if (n == 0) {
+        *value = 0;
         return 0;
-    v -= 0x3030303030303030ull;
-    v = (v * 10 + (v >> 8)) & 0x00FF00FF00FF00FFull;
-    v = (v * 100 + (v >> 16)) & 0x0000FFFF0000FFFFull;
-    v = (v * 10000 + (v >> 32)) & 0x00000000FFFFFFFFull;
-    *value = v;
-    return 1;
+    }
+    uint64_t d = (v - three) << (8 * (8 - n));
+    d = (d * 10 + (d >> 8)) & 0x00FF00FF00FF00FFull;
+    d = (d * 100 + (d >> 16)) & 0x0000FFFF0000FFFFull;
+    d = (d * 10000 + (d >> 32)) & 0x00000000FFFFFFFFull;
+    *value = d;
+    return n;
+}
+
+static const uint64_t pow10_small[9] = {1,      10,      100,      1000,     10000,
+                                        100000, 1000000, 10000000, 100000000};
+
+/* Appends the digits at p (up to end) to *w, 8 at a time while 8 bytes remain; returns
+ * the first non-digit. */
+static inline const char *digits_into(const char *p, const char *end, uint64_t *w)
+{
+    uint64_t acc = *w, run;
+    while (end - p >= 8) {
+        int n = digit_run(p, &run);
+        acc = acc * pow10_small[n] + run;
+        p += n;
+        if (n < 8) {
+            *w = acc;
+            return p;
+        }
+    }
+    for (; p < end && is_digit(*p); p++)
+        acc = 10 * acc + (uint64_t)(*p - '0');
+    *w = acc;
+    return p;
 }
 
 int num_parse_prefix(const char *s, const char *end, double *x, const char **stop)
@@ -134,23 +178,13 @@ int num_parse_prefix(const char *s, const char *end, double *x, const char **sto
         return 0;   /* hexadecimal */
     /* every digit goes into w, leading zeros too (they add nothing); more than 19
      * significant ones overflow it and are left to the slow path */
-    uint64_t w = 0, eight;
+    uint64_t w = 0;
     const char *int_start = p;
-    while (end - p >= 8 && eight_digits(p, &eight)) {
-        w = w * 100000000u + eight;
-        p += 8;
-    }
-    for (; p < end && is_digit(*p); p++)
-        w = 10 * w + (uint64_t)(*p - '0');
+    p = digits_into(p, end, &w);
     const char *int_end = p, *frac_start = p;
     if (p < end && *p == '.') {
         frac_start = ++p;
-        while (end - p >= 8 && eight_digits(p, &eight)) {
-            w = w * 100000000u + eight;
-            p += 8;
-        }
-        for (; p < end && is_digit(*p); p++)
-            w = 10 * w + (uint64_t)(*p - '0');
+        p = digits_into(p, end, &w);
     }
     long long exp10 = -(long long)(p - frac_start);
     size_t ndigits = (size_t)(int_end - int_start) + (size_t)(p - frac_start);

@@ -327,7 +327,11 @@ static int format_rows(worker *W, int n)
                     sep = ",";
                     size_t mirror = (size_t)j * (size_t)nv + (size_t)i;
                     if (j < i && memcmp(&o[at], &o[mirror], sizeof o[at]) == 0) {
-                        memcpy(p, row + W->mark[mirror], W->mark_len[mirror]);
+                        /* a copy of fixed length (the text is shorter, and the row's
+                         * room has NUM_FORMAT_MAX bytes per entry) */
+                        char text[NUM_FORMAT_MAX];
+                        memcpy(text, row + W->mark[mirror], NUM_FORMAT_MAX);
+                        memcpy(p, text, NUM_FORMAT_MAX);
                         p += W->mark_len[mirror];
                         continue;
                     }
