@@ -1333,6 +1333,110 @@ static void test_threads_keep_order(void **state)
     unlink(bad);
 }
 
+/* Inputs of many chunks (the tool reads whole lines a few hundred KiB at a time): comments,
+ * blank lines and DOS line ends anywhere, a comment longer than a chunk, no line end on
+ * the last row; the same rows for any thread count, and the line number of a bad row (a
+ * bad number, a NUL byte) counted over every chunk before it. */
+static void write_chunky(FILE *f, int nrow, int bad_row, int bad_kind, long *bad_line)
+{
+    long line = 1;
+    fprintf(f, "t,%s", good_header);
+    unsigned seed = 5;
+    for (int r = 0; r < nrow; r++) {
+        if (r % 997 == 13) {
+            fprintf(f, "# comment before row %d\n", r);
+            line++;
+        }
+        if (r % 1499 == 7) {
+            fprintf(f, r % 2 ? "\n" : "   \t\n");
+            line++;
+        }
+        if (r == nrow / 3) {
+            fputs("#", f);
+            for (int k = 0; k < 700000; k++)
+                fputc('a' + k % 26, f);
+            fputs("\n", f);
+            line++;
+        }
+        double v[6];
+        tu_uniform_vec(&seed, v, 6, -2.0, 2.0);
+        line++;
+        if (r == bad_row) {
+            *bad_line = line;
+            if (bad_kind == 0)
+                fprintf(f, "%d,%.17g,%.17g,1.5e,%.17g,%.17g,%.17g\n", r, v[0], v[1], v[3], v[4],
+                        v[5]);
+            else
+                fprintf(f, "%d,%.17g,%c,%.17g,%.17g,%.17g,%.17g\n", r, v[0], '\0', v[2], v[3],
+                        v[4], v[5]);
+            continue;
+        }
+        fprintf(f, "%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g%s", r, v[0], v[1], v[2], v[3],
+                v[4], v[5], r + 1 == nrow ? "" : r % 7 == 3 ? "\r\n" : "\n");
+    }
+}
+
+static void test_chunks_and_line_numbers(void **state)
+{
+    (void)state;
+    enum { NROW = 25000 };
+    char in[64], bad[2][64];
+    long bad_line[2] = {0, 0}, unused = 0;
+    FILE *f = tu_cli_temp_file(in);
+    write_chunky(f, NROW, -1, 0, &unused);
+    fclose(f);
+    for (int k = 0; k < 2; k++) {
+        FILE *g = tu_cli_temp_file(bad[k]);
+        write_chunky(g, NROW, k ? 14001 : 19876, k, &bad_line[k]);
+        fclose(g);
+    }
+    char *one, *out, *err;
+    assert_int_equal(tu_cli_run(&one, NULL, "id " PENDULUM " -i %s --threads 1", in), 0);
+    tu_table t;
+    tu_table_parse(one, &t, 0);
+    assert_int_equal(t.nrow, NROW);
+    for (int r = 0; r < NROW; r++) {
+        char tt[16];
+        snprintf(tt, sizeof tt, "%d", r);
+        assert_string_equal(t.first[r], tt);
+    }
+    tu_table_free(&t);
+    for (int th = 2; th <= 3; th++) {
+        assert_int_equal(tu_cli_run(&out, NULL, "id " PENDULUM " -i %s --threads %d", in, th), 0);
+        assert_string_equal(out, one);
+        free(out);
+        assert_int_equal(tu_cli_run(&out, NULL, "id " PENDULUM " -i - --threads %d < %s", th, in),
+                         0);
+        assert_string_equal(out, one);
+        free(out);
+    }
+    static const char *const why[2] = {"column 'qd.joint1': '1.5e' is not a finite number",
+                                       "NUL byte in the line"};
+    for (int k = 0; k < 2; k++)
+        for (int th = 1; th <= 3; th++) {
+            assert_int_equal(tu_cli_run(&out, &err, "id " PENDULUM " -i %s --threads %d", bad[k],
+                                        th), 1);
+            char expect[256];
+            snprintf(expect, sizeof expect, "%s:%ld: %s", bad[k], bad_line[k], why[k]);
+            if (!strstr(err, expect))
+                print_error("threads %d: expected '%s', got:\n%s\n", th, expect, err);
+            assert_non_null(strstr(err, expect));
+            /* the rows before the bad one, as with good input */
+            int bad_row = k ? 14001 : 19876;
+            size_t lines = 0;
+            for (const char *c = out; *c; c++)
+                lines += *c == '\n';
+            assert_int_equal(lines, 1 + (size_t)bad_row);
+            assert_true(strncmp(out, one, strlen(out)) == 0);
+            free(out);
+            free(err);
+        }
+    free(one);
+    unlink(in);
+    unlink(bad[0]);
+    unlink(bad[1]);
+}
+
 /* every long option of every command's help is in the man page (groff writes '-' as
  * "\-") */
 static void test_man_page_covers_help(void **state)
@@ -1851,6 +1955,7 @@ int main(void)
         cmocka_unit_test(test_man_page_covers_help),
         cmocka_unit_test(test_long_chain),
         cmocka_unit_test(test_threads_keep_order),
+        cmocka_unit_test(test_chunks_and_line_numbers),
     };
     int fails = cmocka_run_group_tests(tests, NULL, NULL);
     tu_print_margins();
