@@ -4,11 +4,12 @@
  * The input goes in chunks of whole lines. Every worker (the main thread is one) takes the
  * next chunk from the reader in turn, splits and parses its lines, runs the library's batch
  * function on them a batch of rows at a time with a workspace of its own and formats the
- * results into a text buffer of its own; then, when every chunk before it has been
- * written, it writes its text, so the output keeps the input's order while the other
- * workers go on. An error stops the run at the first bad row in input order, after the
- * rows before it. With --derivatives, mbd id also writes dtau/dq and dtau/dqd, computed row
- * by row in the same workers.
+ * results into a text buffer of its own. Then it writes its text if every chunk before it
+ * has been written, else it parks the chunk for the worker that writes the one before, and
+ * goes on: the output keeps the input's order, and no worker waits for another unless it
+ * is a few chunks ahead. An error stops the run at the first bad row in input order, after
+ * the rows before it. With --derivatives, mbd id also writes dtau/dq and dtau/dqd,
+ * computed row by row in the same workers.
  */
 #include "cli.h"
 #include "names.h"
@@ -43,16 +44,26 @@ struct rows_job;
 
 enum { COL_SKIP = -1, COL_T = -2 };
 
-/* One worker: the chunk of input it holds, a batch of that chunk's rows and the chunk's
- * output text. */
+/* A chunk of input and its output: a worker's current one, or one processed and parked
+ * until the chunks before it are written. */
+typedef struct chunk_slot {
+    char *buf;                 /* the chunk: whole lines, and one spare byte */
+    size_t buf_len, buf_cap;
+    long chunk;                /* its place in input order, -1 for a free parking slot */
+    long nlines;               /* the chunk's lines, comments and blank ones too */
+    int read_errno;            /* a read error right after the chunk, 0 if none */
+    char *text;                /* the chunk's formatted rows */
+    size_t len, cap;
+    int failed;                /* the chunk has an error: message, at fail_line */
+    long fail_line;            /* line in the chunk (1-based), 0: a message without a line */
+    char message[MESSAGE_MAX];
+} chunk_slot;
+
+/* One worker: its chunk, and a batch of that chunk's rows. */
 typedef struct worker {
     struct rows_job *J;
     mbd_data *data;
-    char *buf;                 /* the chunk: whole lines, and one spare byte */
-    size_t buf_len, buf_cap;
-    long chunk;                /* its place in input order */
-    long nlines;               /* the chunk's lines, comments and blank ones too */
-    int read_errno;            /* a read error right after the chunk, 0 if none */
+    chunk_slot c;
     int nrows;                 /* the batch */
     long *row_line;            /* each batch row's line in the chunk (1-based) */
     double *in[3];             /* batch rows x nq (q) or nv */
@@ -62,12 +73,7 @@ typedef struct worker {
     size_t *tlen;
     char **field;              /* ncol field pointers */
     size_t *flen;              /* and their lengths */
-    char *text;                /* the chunk's formatted rows */
     size_t *mark, *mark_len;   /* mass: where each entry of the row's text is */
-    size_t len, cap;
-    int failed;                /* the chunk has an error: message, at fail_line */
-    long fail_line;            /* line in the chunk (1-based), 0: a message without a line */
-    char message[MESSAGE_MAX];
 } worker;
 
 typedef struct rows_job {
@@ -94,6 +100,8 @@ typedef struct rows_job {
     long next_chunk, next_write;
     long line_base;            /* the line before the next chunk to be written */
     out_file *out;
+    chunk_slot *park;          /* processed chunks waiting for their turn (chunk >= 0) */
+    int npark;
     int stop;                  /* an error was reported or a write failed */
     int bad;                   /* a row or read error was reported */
     worker w[MAX_WORKERS];
@@ -112,10 +120,10 @@ static void set_message(worker *W, long line, const char *fmt, ...)
 {
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(W->message, sizeof W->message, fmt, ap);
+    vsnprintf(W->c.message, sizeof W->c.message, fmt, ap);
     va_end(ap);
-    W->failed = 1;
-    W->fail_line = line;
+    W->c.failed = 1;
+    W->c.fail_line = line;
 }
 
 /* The common line (no quotes; fields need no trimming) parsed in one pass, without
@@ -278,16 +286,16 @@ static int compute_rows(worker *W, int n)
 
 static int reserve(worker *W, size_t more)
 {
-    if (W->len + more <= W->cap)
+    if (W->c.len + more <= W->c.cap)
         return 0;
-    size_t cap = W->cap ? W->cap : 1 << 16;
-    while (cap < W->len + more)
+    size_t cap = W->c.cap ? W->c.cap : 1 << 16;
+    while (cap < W->c.len + more)
         cap *= 2;
-    char *p = realloc(W->text, cap);
+    char *p = realloc(W->c.text, cap);
     if (!p)
         return -1;
-    W->text = p;
-    W->cap = cap;
+    W->c.text = p;
+    W->c.cap = cap;
     return 0;
 }
 
@@ -296,7 +304,7 @@ static size_t format(double x, int precision, char *out)
     return precision ? num_format_digits(x, precision, out) : num_format(x, out);
 }
 
-/* Appends the batch's rows [0, n) to W->text; returns -1 when out of memory. */
+/* Appends the batch's rows [0, n) to W->c.text; returns -1 when out of memory. */
 static int format_rows(worker *W, int n)
 {
     rows_job *J = W->J;
@@ -307,7 +315,7 @@ static int format_rows(worker *W, int n)
         size_t tlen = J->tcol >= 0 ? W->tlen[k] : 0;
         if (reserve(W, tlen + 2 + ((size_t)J->nout + J->nderiv) * (NUM_FORMAT_MAX + 1)) != 0)
             return -1;
-        char *row = W->text + W->len, *p = row;
+        char *row = W->c.text + W->c.len, *p = row;
         const char *sep = "";
         if (J->tcol >= 0) {
             memcpy(p, W->t[k], tlen);   /* t passes through as written */
@@ -357,7 +365,7 @@ static int format_rows(worker *W, int n)
             p += format(W->deriv[k * J->nderiv + i], prec, p);
         }
         *p++ = '\n';
-        W->len = (size_t)(p - W->text);
+        W->c.len = (size_t)(p - W->c.text);
     }
     return 0;
 }
@@ -377,11 +385,11 @@ static void out_of_memory(worker *W)
 static void process_chunk(worker *W)
 {
     rows_job *J = W->J;
-    char *p = W->buf, *end = W->buf + W->buf_len;
+    char *p = W->c.buf, *end = W->c.buf + W->c.buf_len;
     long line = 0;
-    W->len = 0;
-    W->failed = 0;
-    while (p < end && !W->failed) {
+    W->c.len = 0;
+    W->c.failed = 0;
+    while (p < end && !W->c.failed) {
         int n = 0;
         while (n < J->batch_rows && p < end) {
             char *nl = memchr(p, '\n', (size_t)(end - p));
@@ -410,11 +418,11 @@ static void process_chunk(worker *W)
         int done = compute_rows(W, n);
         if (format_rows(W, done) != 0) {
             out_of_memory(W);
-            W->len = 0;
+            W->c.len = 0;
             return;
         }
     }
-    W->nlines = line;
+    W->c.nlines = line;
 }
 
 /* Finds the last line end in buf[from, len). */
@@ -426,41 +434,42 @@ static char *last_newline(char *buf, size_t from, size_t len)
     return NULL;
 }
 
-/* Reads the next chunk into W->buf: the line start carried over from the chunk before,
+/* Reads the next chunk into W->c.buf: the line start carried over from the chunk before,
  * then whole lines up to about CHUNK_BYTES (more for a longer line). Called under lock. */
 static void read_chunk(rows_job *J, worker *W)
 {
-    W->buf_len = 0;
-    W->read_errno = 0;
-    W->failed = 0;
+    W->c.buf_len = 0;
+    W->c.len = 0;
+    W->c.read_errno = 0;
+    W->c.failed = 0;
     size_t want = J->carry_len + CHUNK_BYTES + 1;
-    if (W->buf_cap < want) {
-        char *b = realloc(W->buf, want);
+    if (W->c.buf_cap < want) {
+        char *b = realloc(W->c.buf, want);
         if (!b) {
             out_of_memory(W);
             J->eof = 1;
             return;
         }
-        W->buf = b;
-        W->buf_cap = want;
+        W->c.buf = b;
+        W->c.buf_cap = want;
     }
-    memcpy(W->buf, J->carry, J->carry_len);
-    W->buf_len = J->carry_len;
+    memcpy(W->c.buf, J->carry, J->carry_len);
+    W->c.buf_len = J->carry_len;
     J->carry_len = 0;
     for (;;) {
-        size_t from = W->buf_len, room = W->buf_cap - 1 - W->buf_len;
+        size_t from = W->c.buf_len, room = W->c.buf_cap - 1 - W->c.buf_len;
         errno = 0;
-        size_t got = fread(W->buf + W->buf_len, 1, room, J->in);
-        W->buf_len += got;
+        size_t got = fread(W->c.buf + W->c.buf_len, 1, room, J->in);
+        W->c.buf_len += got;
         if (got < room) {
             if (ferror(J->in))
-                W->read_errno = errno ? errno : EIO;
+                W->c.read_errno = errno ? errno : EIO;
             J->eof = 1;
             return;   /* the last line needs no line end */
         }
-        char *nl = last_newline(W->buf, from, W->buf_len);
+        char *nl = last_newline(W->c.buf, from, W->c.buf_len);
         if (nl) {
-            size_t keep = (size_t)(nl + 1 - W->buf), rest = W->buf_len - keep;
+            size_t keep = (size_t)(nl + 1 - W->c.buf), rest = W->c.buf_len - keep;
             if (rest > J->carry_cap) {
                 char *c = realloc(J->carry, rest);
                 if (!c) {
@@ -471,73 +480,106 @@ static void read_chunk(rows_job *J, worker *W)
                 J->carry = c;
                 J->carry_cap = rest;
             }
-            memcpy(J->carry, W->buf + keep, rest);
+            memcpy(J->carry, W->c.buf + keep, rest);
             J->carry_len = rest;
-            W->buf_len = keep;
+            W->c.buf_len = keep;
             return;
         }
         /* a line longer than the buffer: a bigger one */
-        char *b = realloc(W->buf, 2 * W->buf_cap);
+        char *b = realloc(W->c.buf, 2 * W->c.buf_cap);
         if (!b) {
             out_of_memory(W);
             J->eof = 1;
             return;
         }
-        W->buf = b;
-        W->buf_cap *= 2;
+        W->c.buf = b;
+        W->c.buf_cap *= 2;
     }
 }
 
 /* Writes the chunk's rows and its error, in input order. Called under lock. */
-static void write_chunk(rows_job *J, worker *W)
+static void write_chunk(rows_job *J, const chunk_slot *c)
 {
     if (J->stop)
         return;
-    if (W->len > 0)
-        fwrite(W->text, 1, W->len, J->out->fp);
+    if (c->len > 0)
+        fwrite(c->text, 1, c->len, J->out->fp);
     if (out_failed(J->out)) {
         J->stop = 1;   /* out_commit reports it */
         return;
     }
-    if (W->failed && W->fail_line == 0) {
-        fprintf(stderr, "%s\n", W->message);
-    } else if (W->failed) {
-        fprintf(stderr, "%s:%ld: %s\n", J->input_name, J->line_base + W->fail_line,
-                W->message);
-    } else if (W->read_errno) {
+    if (c->failed && c->fail_line == 0) {
+        fprintf(stderr, "%s\n", c->message);
+    } else if (c->failed) {
+        fprintf(stderr, "%s:%ld: %s\n", J->input_name, J->line_base + c->fail_line,
+                c->message);
+    } else if (c->read_errno) {
         fprintf(stderr, "%s:%ld: read error: %s\n", J->input_name,
-                J->line_base + W->nlines + 1, strerror(W->read_errno));
+                J->line_base + c->nlines + 1, strerror(c->read_errno));
     } else {
-        J->line_base += W->nlines;
+        J->line_base += c->nlines;
         return;
     }
     J->stop = 1;
     J->bad = 1;
 }
 
-/* A worker's loop: take the next chunk, process it, write it when its turn comes. */
+/* Writes W's chunk, whose turn it is, then the parked chunks that follow it. Under lock. */
+static void write_in_turn(rows_job *J, worker *W)
+{
+    write_chunk(J, &W->c);
+    J->next_write++;
+    for (int found = 1; found;) {
+        found = 0;
+        for (int k = 0; k < J->npark; k++) {
+            chunk_slot *s = &J->park[k];
+            if (s->chunk == J->next_write) {
+                write_chunk(J, s);
+                s->chunk = -1;
+                J->next_write++;
+                found = 1;
+            }
+        }
+    }
+    pthread_cond_broadcast(&J->turn);
+}
+
+/* A worker's loop: take the next chunk, process it, and write it if the chunks before it
+ * are written, else park it (the one that writes the chunk before writes it too) and go
+ * on; wait only when every parking slot is taken. */
 static void *run_worker(void *arg)
 {
     worker *W = arg;
     rows_job *J = W->J;
+    pthread_mutex_lock(&J->lock);
     for (;;) {
-        pthread_mutex_lock(&J->lock);
         if (J->stop || J->eof) {
             pthread_mutex_unlock(&J->lock);
             return NULL;
         }
-        W->chunk = J->next_chunk++;
+        W->c.chunk = J->next_chunk++;
         read_chunk(J, W);
         pthread_mutex_unlock(&J->lock);
-        if (!W->failed)
+        if (!W->c.failed)
             process_chunk(W);
         pthread_mutex_lock(&J->lock);
-        while (J->next_write != W->chunk)
+        for (;;) {
+            if (J->next_write == W->c.chunk) {
+                write_in_turn(J, W);
+                break;
+            }
+            int k = 0;
+            while (k < J->npark && J->park[k].chunk >= 0)
+                k++;
+            if (k < J->npark) {
+                /* the slot's buffers become W's for the next chunk */
+                chunk_slot free_slot = J->park[k];
+                J->park[k] = W->c;
+                W->c = free_slot;
+                break;
+            }
             pthread_cond_wait(&J->turn, &J->lock);
-        write_chunk(J, W);
-        J->next_write++;
-        pthread_cond_broadcast(&J->turn);
-        pthread_mutex_unlock(&J->lock);
+        }
     }
 }
 
@@ -554,13 +596,18 @@ static void job_free(rows_job *J)
         free(W->tlen);
         free(W->field);
         free(W->flen);
-        free(W->text);
+        free(W->c.text);
         free(W->mark);
         free(W->mark_len);
-        free(W->buf);
+        free(W->c.buf);
         free(W->row_line);
         mbd_data_free(W->data);
     }
+    for (int k = 0; k < J->npark; k++) {
+        free(J->park[k].buf);
+        free(J->park[k].text);
+    }
+    free(J->park);
     free(J->qidx);
     free(J->src);
     free(J->carry);
@@ -770,6 +817,13 @@ static int workers_init(rows_job *J)
     }
     J->batch_rows = (int)rows;
     J->nworkers = threads;
+    /* two chunks ahead per worker: a worker that finished early goes on */
+    J->npark = 2 * threads;
+    J->park = calloc((size_t)J->npark, sizeof *J->park);
+    if (!J->park)
+        return -1;
+    for (int k = 0; k < J->npark; k++)
+        J->park[k].chunk = -1;
     for (int t = 0; t < threads; t++) {
         worker *W = &J->w[t];
         W->J = J;
