@@ -9,7 +9,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
+#include <time.h>
 
 #include "../libmbd/cli/numfmt.h"
 #include "mbd.h"
@@ -36,12 +38,33 @@ static double median3(double *v)
     return v[RUNS / 2];
 }
 
+/* user + system seconds of the children waited for so far */
+static double children_cpu(void)
+{
+    struct rusage ru;
+    if (getrusage(RUSAGE_CHILDREN, &ru) != 0)
+        return 0;
+    return (double)ru.ru_utime.tv_sec + 1e-6 * (double)ru.ru_utime.tv_usec +
+           (double)ru.ru_stime.tv_sec + 1e-6 * (double)ru.ru_stime.tv_usec;
+}
+
+static double process_cpu(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static double last_cpu;   /* CPU seconds of the last command or API loop */
+
 /* wall seconds of one shell command (its output discarded); negative if it failed */
 static double time_command(const char *cmd)
 {
+    double c0 = children_cpu();
     double t0 = bench_now_ns();
     int st = system(cmd);
     double t = (bench_now_ns() - t0) * 1e-9;
+    last_cpu = children_cpu() - c0;
     return st == 0 ? t : -1.0;
 }
 
@@ -54,8 +77,9 @@ static double api_rate(op o, const mbd_model *m, const double *x, int nv)
 {
     mbd_data *d = mbd_data_create(m);
     double *out = malloc(sizeof(double) * (size_t)(nv * nv + 6));
-    double t[RUNS];
+    double t[RUNS], c[RUNS];
     for (int r = 0; r < RUNS; r++) {
+        double c0 = process_cpu();
         double t0 = bench_now_ns();
         for (int k = 0; k < ROWS; k++) {
             const double *s = x + (size_t)k * 4 * (size_t)nv;
@@ -69,9 +93,11 @@ static double api_rate(op o, const mbd_model *m, const double *x, int nv)
             }
         }
         t[r] = (bench_now_ns() - t0) * 1e-9;
+        c[r] = process_cpu() - c0;
     }
     free(out);
     mbd_data_free(d);
+    last_cpu = median3(c);
     return ROWS / median3(t);
 }
 
@@ -118,23 +144,29 @@ static void run_model(const char *label, const char *urdf, int floating, FILE *c
     }
     fclose(f);
     for (int o = OP_ID; o <= OP_MASS; o++) {
-        double api = api_rate((op)o, m, x, nv), rate[2];
+        double api = api_rate((op)o, m, x, nv), rate[2], cpu[2], api_cpu = last_cpu;
         for (int th = 1; th <= 2; th++) {
             char cmd[2048];
             snprintf(cmd, sizeof cmd, "'%s/mbd' %s %s%s -i %s -o /dev/null --threads %d",
                      build_dir(), op_cmd[o], urdf, floating ? " --floating-base" : "", path,
                      th);
-            double t[RUNS];
-            for (int r = 0; r < RUNS; r++)
+            double t[RUNS], c[RUNS];
+            for (int r = 0; r < RUNS; r++) {
                 t[r] = time_command(cmd);
+                c[r] = last_cpu;
+            }
             double med = median3(t);
             rate[th - 1] = med > 0 ? ROWS / med : 0.0;
+            cpu[th - 1] = median3(c);
         }
-        printf("  %-8s %-5s %12.0f %12.0f %12.0f %8.2f %8.2f\n", label, op_cmd[o], api, rate[0],
-               rate[1], rate[0] / api, rate[1] / api);
+        /* with both CPUs its own, the 2-thread run would take half its CPU time (if it
+         * splits its work evenly): the ratio to the API's CPU time, whatever the load */
+        double cpu_ratio = cpu[1] > 0 ? 2 * api_cpu / cpu[1] : 0.0;
+        printf("  %-8s %-5s %12.0f %12.0f %12.0f %8.2f %8.2f %8.2f %8.2f\n", label, op_cmd[o], api,
+               rate[0], rate[1], rate[0] / api, rate[1] / api, cpu[1], cpu_ratio);
         if (csv)
-            fprintf(csv, "%s,%s,%d,%.0f,%.0f,%.0f,%.4f,%.4f\n", label, op_cmd[o], ROWS, api,
-                    rate[0], rate[1], rate[0] / api, rate[1] / api);
+            fprintf(csv, "%s,%s,%d,%.0f,%.0f,%.0f,%.4f,%.4f,%.3f,%.4f\n", label, op_cmd[o], ROWS,
+                    api, rate[0], rate[1], rate[0] / api, rate[1] / api, cpu[1], cpu_ratio);
     }
     remove(path);
     free(x);
@@ -238,11 +270,13 @@ int main(void)
     FILE *csv = bench_csv_open("cli.csv");
     if (csv)
         fprintf(csv, "model,command,rows,api_per_s,cli_1thread_per_s,cli_2threads_per_s,"
-                     "ratio_1thread,ratio_2threads\n");
+                     "ratio_1thread,ratio_2threads,cpu_s_2threads,cpu_ratio_2threads\n");
     printf("mbd on %d rows against the API's single-thread rate (rows or calls per second)\n",
            ROWS);
-    printf("  %-8s %-5s %12s %12s %12s %8s %8s\n", "model", "cmd", "API", "mbd 1 thr",
-           "mbd 2 thr", "1/API", "2/API");
+    printf("the last two columns: CPU seconds of the 2-thread run, and 2 x the API's CPU time\n"
+           "over it (2/API if both CPUs were the tool's alone; 1/API and 2/API are wall time)\n");
+    printf("  %-8s %-5s %12s %12s %12s %8s %8s %8s %8s\n", "model", "cmd", "API", "mbd 1 thr",
+           "mbd 2 thr", "1/API", "2/API", "CPU 2thr", "2/API cpu");
     run_model("panda", "tests/models/panda.urdf", 0, csv);
     run_model("solo12", "tests/models/solo12.urdf", 1, csv);
     run_chain(100000, csv);
