@@ -18,6 +18,7 @@
 #include "mbd_derivatives.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <math.h>
 #include <pthread.h>
 #include <stdarg.h>
@@ -861,6 +862,8 @@ static int workers_init(rows_job *J)
 static int run_rows(rows_job *J, csv_reader *r, out_file *out)
 {
     J->in = r->fp;
+    /* read front to back once: a larger read-ahead (a pipe or a terminal ignores it) */
+    (void)posix_fadvise(fileno(r->fp), 0, 0, POSIX_FADV_SEQUENTIAL);
     J->out = out;
     J->line_base = r->line;
     pthread_mutex_init(&J->lock, NULL);
