@@ -19,9 +19,9 @@
 
 #include <errno.h>
 #include <fcntl.h>
-#include <math.h>
 #include <pthread.h>
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -31,8 +31,12 @@ enum {
     MAX_WORKERS = 256,
     CHUNK_BYTES = 1 << 18,       /* input a worker takes at a time */
     MAX_BATCH_ROWS = 256,        /* rows per library call */
-    MESSAGE_MAX = 1024
+    MESSAGE_MAX = 1024,
+    MIRROR_COPY = 32             /* >= num_format's longest text, <= NUM_FORMAT_MAX */
 };
+
+_Static_assert(MIRROR_COPY <= NUM_FORMAT_MAX && MIRROR_COPY >= 25,
+               "a mirrored entry's copy covers its text and stays in its room");
 
 /* the input groups: values of group g for DOF i go to the g-th input array */
 static const char *const group_prefix[][3] = {
@@ -214,6 +218,19 @@ static const char *what_of(command cmd)
                                                                 : "forward dynamics";
 }
 
+/* Whether none of x[0..n) is Inf or NaN (an exponent of all ones), without a branch per
+ * number. */
+static int all_finite(const double *x, size_t n)
+{
+    uint64_t bad = 0;
+    for (size_t i = 0; i < n; i++) {
+        uint64_t b;
+        memcpy(&b, &x[i], sizeof b);
+        bad |= (uint64_t)((~b & 0x7FF0000000000000ull) == 0);
+    }
+    return bad == 0;
+}
+
 /* Runs the batch function on the batch's rows [0, n); returns the rows with a result. */
 static int compute_rows(worker *W, int n)
 {
@@ -268,14 +285,9 @@ static int compute_rows(worker *W, int n)
     /* a result that overflowed is an error of its row, not a number to write */
     int nout = J->opt->cmd == CMD_ID ? J->nv : J->nout;
     for (int k = 0; k < done; k++) {
-        const double *o = W->out + (size_t)k * (size_t)nout;
-        int ok = 1;
-        for (int i = 0; i < nout && ok; i++)
-            ok = isfinite(o[i]);
-        for (int i = 0; J->opt->cmd == CMD_ID && i < 6 && ok; i++)
-            ok = isfinite(W->wrench[6 * (size_t)k + i]);
-        for (size_t i = 0; i < J->nderiv && ok; i++)
-            ok = isfinite(W->deriv[(size_t)k * J->nderiv + i]);
+        int ok = all_finite(W->out + (size_t)k * (size_t)nout, (size_t)nout) &&
+                 (J->opt->cmd != CMD_ID || all_finite(W->wrench + 6 * (size_t)k, 6)) &&
+                 all_finite(W->deriv + (size_t)k * J->nderiv, J->nderiv);
         if (!ok) {
             set_message(W, W->row_line[k], "%s gave a non-finite result",
                         what_of(J->opt->cmd));
@@ -338,9 +350,9 @@ static int format_rows(worker *W, int n)
                     if (j < i && memcmp(&o[at], &o[mirror], sizeof o[at]) == 0) {
                         /* a copy of fixed length (the text is shorter, and the row's
                          * room has NUM_FORMAT_MAX bytes per entry) */
-                        char text[NUM_FORMAT_MAX];
-                        memcpy(text, row + W->mark[mirror], NUM_FORMAT_MAX);
-                        memcpy(p, text, NUM_FORMAT_MAX);
+                        char text[MIRROR_COPY];
+                        memcpy(text, row + W->mark[mirror], MIRROR_COPY);
+                        memcpy(p, text, MIRROR_COPY);
                         p += W->mark_len[mirror];
                         continue;
                     }
