@@ -4,11 +4,12 @@
  * median of SAMPLES whole-batch runs, one- and two-thread runs alternated so that both see
  * the same machine load, with the process's CPU time of the two-thread runs over the
  * one-thread runs (the cost of splitting the work, whatever else the machine runs).
- * Then two checks of what limits the speedup: the same 1-thread inverse dynamics batch in
- * two processes at once against one process alone (what the machine gives two independent
- * loops: threads cannot do better), and 1 against 2 threads on 2,000 states that stay in
- * the caches (the share of the limit that is memory traffic). The load average is printed
- * with them: other work on the machine takes cores from both threads and processes.
+ * Then three checks of what limits the speedup: the same 1-thread inverse dynamics batch
+ * in two processes at once against one process alone (what the machine gives two
+ * independent loops: threads cannot do better), 1 against 2 threads on 2,000 states that
+ * stay in the caches (the share of the limit that is memory traffic), and what starting
+ * the second thread costs a call (a batch of 2 states). The load average is printed with
+ * them: other work on the machine takes CPUs from both threads and processes.
  * Writes BUILD/bench/batch.csv.
  */
 #include <stdio.h>
@@ -198,10 +199,24 @@ int main(void)
         }
     }
     double small2 = median(s2, SAMPLES);
+    /* what starting and joining the second thread costs: a batch of 2 states */
+    double tiny[2][SAMPLES];
+    for (int th = 1; th <= 2; th++) {
+        mbd_batch bt = {th, data, -1};
+        for (int s = 0; s < SAMPLES; s++) {
+            double t0 = bench_now_ns();
+            for (int r = 0; r < 100; r++)
+                mbd_inverse_dynamics_batch(m, &bt, 2, q, qd, qdd, NULL, 0, out);
+            tiny[th - 1][s] = (bench_now_ns() - t0) / 100;
+        }
+    }
+    double start_us = (median(tiny[1], SAMPLES) - median(tiny[0], SAMPLES)) * 1e-3;
     printf("  inverse dynamics, 1 thread in 2 processes at once: %.2fx the throughput of one"
            " alone (%.1f ns per state)\n", pair, alone);
     printf("  inverse dynamics on %d cache-resident states (x %d): 1 thread %.1f ns, 2 threads"
            " %.1f ns, %.2fx\n", SMALL, REPS, s1, small2, s1 / small2);
+    printf("  a second thread's start and join: %.1f us a call (the %d-state ID batch takes"
+           " %.1f ms on 1 thread)\n", start_us, N, alone * N * 1e-6);
     printf("  load average %.2f before these checks, %.2f after (2 CPUs)\n", load0,
            load_average());
     if (csv) {
