@@ -255,7 +255,7 @@ valgrind-run: deps-test lib $(EX_BIN) $(TEST_BIN) $(CLI_BIN)
 	    echo "exec valgrind -q --error-exitcode=99 --leak-check=full --log-file=$(CURDIR)/$(BUILD)/vg/logs/$$(basename $$p).%p.log $(CURDIR)/$(BUILD)/$$p \"\$$@\""; \
 	  } >$(BUILD)/vg/$$p; chmod +x $(BUILD)/vg/$$p; done
 	@fail=0; for t in $(TEST_BIN); do echo "== valgrind $$t"; \
-	  MBD_BUILD=$(BUILD)/vg MBD_CHAIN_BODIES=2000 $(VALGRIND) $$t || fail=1; done; \
+	  MBD_BUILD=$(BUILD)/vg MBD_CHAIN_BODIES=2000 MBD_TEST_SHORT=1 $(VALGRIND) $$t || fail=1; done; \
 	  for l in $(BUILD)/vg/logs/*.log; do \
 	    if [ -s "$$l" ]; then echo "== memcheck errors in a child process: $$l"; cat "$$l"; fail=1; fi; \
 	  done; \

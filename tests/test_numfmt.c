@@ -19,6 +19,13 @@
 
 #include "../libmbd/cli/numfmt.h"
 
+/* The random sweeps' lengths; MBD_TEST_SHORT (set by `make valgrind`, where every call
+ * is some 30 times slower) takes a twentieth of each */
+static long sweep(long n)
+{
+    return getenv("MBD_TEST_SHORT") ? n / 20 : n;
+}
+
 static uint64_t rng = 0x9E3779B97F4A7C15ull;
 
 static uint64_t next_u64(void)
@@ -99,14 +106,14 @@ static void test_format_random_bits(void **state)
 {
     (void)state;
     /* every exponent, subnormals included (NaN and Inf patterns are skipped) */
-    for (long k = 0; k < 2000000; k++) {
+    for (long k = 0; k < sweep(2000000); k++) {
         double x = from_bits(next_u64());
         if (!isfinite(x))
             continue;
         check_round_trip(x, k < 20000);
     }
     /* subnormals and the smallest normals, densely */
-    for (long k = 0; k < 300000; k++) {
+    for (long k = 0; k < sweep(300000); k++) {
         double x = from_bits(next_u64() % (1ull << 53));
         check_round_trip(x, k < 5000);
         check_round_trip(-x, 0);
@@ -176,14 +183,14 @@ static void test_format_nearest_and_layouts(void **state)
 {
     (void)state;
     /* random bit patterns over every exponent */
-    for (long k = 0; k < 100000; k++) {
+    for (long k = 0; k < sweep(100000); k++) {
         double x = from_bits(next_u64());
         if (isfinite(x) && x != 0)
             check_nearest(x);
     }
     /* random doubles of the size results have: every layout, from 0.00000ddd (exponent
      * -6) through ddd.ddd and 16-digit integers to d.ddde+16 */
-    for (long k = 0; k < 200000; k++) {
+    for (long k = 0; k < sweep(200000); k++) {
         double m = (double)(next_u64() >> 11) / 9007199254740992.0 + 0.1;
         double x = m * pow(10.0, (double)((int)(next_u64() % 26) - 8));
         check_round_trip(x, 0);
@@ -192,7 +199,7 @@ static void test_format_nearest_and_layouts(void **state)
     /* decimals of exactly 15, 16 and 17 significant digits read in: the formatter must
      * find them again (15 always survive; 16 and 17 give the shortest that does) */
     char buf[64];
-    for (long k = 0; k < 100000; k++) {
+    for (long k = 0; k < sweep(100000); k++) {
         int digits = 15 + (int)(k % 3);
         uint64_t lo = 1, span;
         for (int d = 1; d < digits; d++)
@@ -210,7 +217,7 @@ static void test_format_nearest_and_layouts(void **state)
         }
     }
     /* integers up to 2^53 and the layouts' edges */
-    for (long k = 0; k < 50000; k++) {
+    for (long k = 0; k < sweep(50000); k++) {
         double x = (double)(next_u64() >> (11 + next_u64() % 50));
         if (x != 0)
             check_nearest(x);
@@ -284,7 +291,7 @@ static void test_parse_random_texts(void **state)
 {
     (void)state;
     char buf[128];
-    for (long k = 0; k < 300000; k++) {
+    for (long k = 0; k < sweep(300000); k++) {
         /* 1 to 20 digits, a point somewhere, an exponent over the whole range */
         int nd = 1 + (int)(next_u64() % 20), point = (int)(next_u64() % (uint64_t)(nd + 1));
         char *p = buf;
@@ -300,7 +307,7 @@ static void test_parse_random_texts(void **state)
         check_parse(buf);
     }
     /* the tool's own output of random doubles, and that output one digit off */
-    for (long k = 0; k < 300000; k++) {
+    for (long k = 0; k < sweep(300000); k++) {
         double x = from_bits(next_u64());
         if (!isfinite(x))
             continue;
