@@ -466,7 +466,8 @@ static void read_chunk(rows_job *J, worker *W)
         W->c.buf = b;
         W->c.buf_cap = want;
     }
-    memcpy(W->c.buf, J->carry, J->carry_len);
+    if (J->carry_len)   /* the carry is NULL until a chunk has ended mid-line */
+        memcpy(W->c.buf, J->carry, J->carry_len);
     W->c.buf_len = J->carry_len;
     J->carry_len = 0;
     for (;;) {
