@@ -59,48 +59,10 @@ static int first_root(const mbd_model *m)
     return -1;
 }
 
-/* q index of DOF i (names of q columns are the DOF names) */
-static int q_of_dof(const mbd_model *m, int dof)
-{
-    for (int b = 0; b < mbd_model_body_count(m); b++) {
-        int a = mbd_body_dof_address(m, b), n = mbd_body_dof_count(m, b);
-        if (dof >= a && dof < a + n)
-            return mbd_body_q_address(m, b) + dof - a;
-    }
-    fail();
-    return -1;
-}
-
-typedef struct states {
-    int nrow, nv;
-    double *q, *qd, *qdd;   /* nrow x nv, q in q order */
-} states;
-
-/* Random rows; Tait-Bryan psi of a floating base is kept away from gimbal lock by the range. */
-static void states_random(states *s, const mbd_model *m, int nrow, unsigned seed)
-{
-    s->nrow = nrow;
-    s->nv = mbd_model_nv(m);
-    assert_int_equal(mbd_model_nq(m), s->nv);
-    s->q = tu_alloc(nrow * s->nv);
-    s->qd = tu_alloc(nrow * s->nv);
-    s->qdd = tu_alloc(nrow * s->nv);
-    tu_uniform_vec(&seed, s->q, nrow * s->nv, -1.2, 1.2);
-    tu_uniform_vec(&seed, s->qd, nrow * s->nv, -2.0, 2.0);
-    tu_uniform_vec(&seed, s->qdd, nrow * s->nv, -5.0, 5.0);
-}
-
-static void states_free(states *s)
-{
-    free(s->q);
-    free(s->qd);
-    free(s->qdd);
-}
-
 /* Writes the rows as CSV with the given column groups ("q.", "qd.", "qdd." or "tau.", the
  * last taken from third[]), a t column, an ignored extra column, comments and a blank line,
  * in a scrambled column order. */
-static void write_states(char *path, const mbd_model *m, const states *s, const char *third,
+static void write_states(char *path, const mbd_model *m, const tu_states *s, const char *third,
                          const double *third_values)
 {
     FILE *f = tu_cli_temp_file(path);
@@ -144,7 +106,7 @@ static void write_states(char *path, const mbd_model *m, const states *s, const 
                 continue;
             }
             if (c < nv)
-                x = s->q[r * nv + q_of_dof(m, i)];
+                x = s->q[r * nv + tu_cli_q_of_dof(m, i)];
             else if (c < 2 * nv)
                 x = s->qd[r * nv + i];
             else
@@ -349,13 +311,13 @@ enum { NCHOICE = sizeof wrench_choices / sizeof wrench_choices[0] };
  * writes numbers that read back to the same double); returns the parsed output (the
  * caller frees it) for further checks. */
 static void id_against_api_with(const char *path, int floating, unsigned seed, tu_table *t,
-                                states *s, const wrench_choice *wc)
+                                tu_states *s, const wrench_choice *wc)
 {
     mbd_model *m = load(path, floating);
     mbd_data *d = mbd_data_create(m);
     assert_non_null(d);
     int nv = mbd_model_nv(m), nrow = 7, root = first_root(m);
-    states_random(s, m, nrow, seed);
+    tu_states_random(s, m, nrow, seed);
     char in[64], outp[64];
     write_states(in, m, s, "qdd.", s->qdd);
     fclose(tu_cli_temp_file(outp));
@@ -443,7 +405,7 @@ static void id_against_api_with(const char *path, int floating, unsigned seed, t
 }
 
 static void id_against_api(const char *path, int floating, unsigned seed, tu_table *t,
-                           states *s)
+                           tu_states *s)
 {
     id_against_api_with(path, floating, seed, t, s, &wrench_choices[0]);
 }
@@ -455,11 +417,11 @@ static void test_id_wrench_options(void **state)
     for (int k = 0; k < NCHOICE; k++) {
         for (int floating = 0; floating < 2; floating++) {
             tu_table t;
-            states s;
+            tu_states s;
             id_against_api_with(floating ? "tests/models/solo12.urdf" : PENDULUM, floating,
                                 40u + (unsigned)k, &t, &s, &wrench_choices[k]);
             tu_table_free(&t);
-            states_free(&s);
+            tu_states_free(&s);
         }
     }
 }
@@ -468,10 +430,10 @@ static void test_id_pendulum_matches_api(void **state)
 {
     (void)state;
     tu_table t;
-    states s;
+    tu_states s;
     id_against_api(PENDULUM, 0, 11, &t, &s);
     tu_table_free(&t);
-    states_free(&s);
+    tu_states_free(&s);
 }
 
 static void test_id_floating_matches_api(void **state)
@@ -481,10 +443,10 @@ static void test_id_floating_matches_api(void **state)
                                          "tests/models/solo12.urdf"};
     for (int k = 0; k < 3; k++) {
         tu_table t;
-        states s;
+        tu_states s;
         id_against_api(models[k], 1, 20u + (unsigned)k, &t, &s);
         tu_table_free(&t);
-        states_free(&s);
+        tu_states_free(&s);
     }
 }
 
@@ -511,7 +473,7 @@ static void momentum_at(void *ctx, double t, double *out)
 static void check_momentum_balance(const char *path, int floating)
 {
     tu_table t;
-    states s;
+    tu_states s;
     id_against_api(path, floating, 31, &t, &s);
     mbd_model *m = load(path, floating);
     mbd_data *d = mbd_data_create(m);
@@ -565,7 +527,7 @@ static void check_momentum_balance(const char *path, int floating)
     free(c.qt);
     free(c.qdt);
     tu_table_free(&t);
-    states_free(&s);
+    tu_states_free(&s);
     mbd_data_free(d);
     mbd_model_free(m);
 }
@@ -628,8 +590,8 @@ static void test_mass_matches_api(void **state)
         mbd_model *m = load(models[k], k);
         mbd_data *d = mbd_data_create(m);
         int nv = mbd_model_nv(m);
-        states s;
-        states_random(&s, m, 4, 40u + (unsigned)k);
+        tu_states s;
+        tu_states_random(&s, m, 4, 40u + (unsigned)k);
         char in[64];
         write_states(in, m, &s, "qdd.", s.qdd);
         char *out, *err;
@@ -655,7 +617,7 @@ static void test_mass_matches_api(void **state)
         }
         free(M);
         tu_table_free(&t);
-        states_free(&s);
+        tu_states_free(&s);
         free(out);
         free(err);
         unlink(in);
@@ -675,8 +637,8 @@ static void test_fd_inverts_id(void **state)
         mbd_model *m = load(models[k], floating[k]);
         mbd_data *d = mbd_data_create(m);
         int nv = mbd_model_nv(m), nrow = 5;
-        states s;
-        states_random(&s, m, nrow, 50u + (unsigned)k);
+        tu_states s;
+        tu_states_random(&s, m, nrow, 50u + (unsigned)k);
         double *tau = tu_alloc(nrow * nv);
         for (int r = 0; r < nrow; r++)
             TU_OK(mbd_inverse_dynamics(m, d, s.q + r * nv, s.qd + r * nv, s.qdd + r * nv,
@@ -701,7 +663,7 @@ static void test_fd_inverts_id(void **state)
                             1e-10, 1.0);
         tu_table_free(&t);
         free(tau);
-        states_free(&s);
+        tu_states_free(&s);
         free(out);
         free(err);
         unlink(in);
@@ -717,8 +679,8 @@ static void test_precision_and_stdin(void **state)
     (void)state;
     mbd_model *m = load(PENDULUM, 0);
     mbd_data *d = mbd_data_create(m);
-    states s;
-    states_random(&s, m, 3, 60);
+    tu_states s;
+    tu_states_random(&s, m, 3, 60);
     char in[64];
     write_states(in, m, &s, "qdd.", s.qdd);
     char *out;
@@ -739,7 +701,7 @@ static void test_precision_and_stdin(void **state)
     assert_null(strtok_r(NULL, "\n", &save));
     free(out);
     unlink(in);
-    states_free(&s);
+    tu_states_free(&s);
     mbd_data_free(d);
     mbd_model_free(m);
 }
@@ -1556,8 +1518,8 @@ static void test_fd_matches_api(void **state)
     mbd_model *m = load("tests/models/panda.urdf", 1);
     mbd_data *d = mbd_data_create(m);
     int nv = mbd_model_nv(m), nrow = 4;
-    states s;
-    states_random(&s, m, nrow, 71u);
+    tu_states s;
+    tu_states_random(&s, m, nrow, 71u);
     char in[64];
     write_states(in, m, &s, "tau.", s.qdd);   /* the qdd values serve as joint forces */
     char *out, *err;
@@ -1608,7 +1570,7 @@ static void test_fd_matches_api(void **state)
     free(err);
     unlink(in);
     free(qdd);
-    states_free(&s);
+    tu_states_free(&s);
     mbd_data_free(d);
     mbd_model_free(m);
 }
@@ -1753,8 +1715,8 @@ static void test_simulate_matches_api(void **state)
     /* floating panda: initial state file (scrambled columns, t0 = 0.5), forces table */
     m = load("tests/models/panda.urdf", 1);
     int nv = mbd_model_nv(m);
-    states s;
-    states_random(&s, m, 1, 81u);
+    tu_states s;
+    tu_states_random(&s, m, 1, 81u);
     char in[64], tf[64];
     FILE *f = tu_cli_temp_file(in);
     fprintf(f, "# initial state\nnote");
@@ -1762,7 +1724,7 @@ static void test_simulate_matches_api(void **state)
         fprintf(f, ",qd.%s,q.%s", mbd_model_dof_name(m, i), mbd_model_dof_name(m, i));
     fprintf(f, ",t\nx");
     for (int i = nv - 1; i >= 0; i--)
-        fprintf(f, ",%.17g,%.17g", s.qd[i], s.q[q_of_dof(m, i)]);
+        fprintf(f, ",%.17g,%.17g", s.qd[i], s.q[tu_cli_q_of_dof(m, i)]);
     fprintf(f, ",0.5\n");
     fclose(f);
     double tt[3] = {0.45, 0.52, 0.6}, *tv = tu_alloc(3 * nv);
@@ -1788,7 +1750,7 @@ static void test_simulate_matches_api(void **state)
     assert_int_equal(rc, 0);
     double *q = tu_alloc(nv);
     for (int i = 0; i < nv; i++)
-        q[q_of_dof(m, i)] = s.q[q_of_dof(m, i)];
+        q[tu_cli_q_of_dof(m, i)] = s.q[tu_cli_q_of_dof(m, i)];
     api_run a = {0};
     a.tt = tt;
     a.tv = tv;
@@ -1800,7 +1762,7 @@ static void test_simulate_matches_api(void **state)
     free(tv);
     unlink(in);
     unlink(tf);
-    states_free(&s);
+    tu_states_free(&s);
     mbd_model_free(m);
 }
 

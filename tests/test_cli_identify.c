@@ -47,45 +47,9 @@ static mbd_model *load(const char *path, int floating)
     return m;
 }
 
-static int q_of_dof(const mbd_model *m, int dof)
-{
-    for (int b = 0; b < mbd_model_body_count(m); b++) {
-        int a = mbd_body_dof_address(m, b), n = mbd_body_dof_count(m, b);
-        if (dof >= a && dof < a + n)
-            return mbd_body_q_address(m, b) + dof - a;
-    }
-    fail();
-    return -1;
-}
-
-typedef struct states {
-    int nrow, nv;
-    double *q, *qd, *qdd;   /* nrow x nv, q in q order */
-} states;
-
-static void states_random(states *s, const mbd_model *m, int nrow, unsigned seed)
-{
-    s->nrow = nrow;
-    s->nv = mbd_model_nv(m);
-    assert_int_equal(mbd_model_nq(m), s->nv);
-    s->q = tu_alloc(nrow * s->nv);
-    s->qd = tu_alloc(nrow * s->nv);
-    s->qdd = tu_alloc(nrow * s->nv);
-    tu_uniform_vec(&seed, s->q, nrow * s->nv, -1.2, 1.2);
-    tu_uniform_vec(&seed, s->qd, nrow * s->nv, -2.0, 2.0);
-    tu_uniform_vec(&seed, s->qdd, nrow * s->nv, -5.0, 5.0);
-}
-
-static void states_free(states *s)
-{
-    free(s->q);
-    free(s->qd);
-    free(s->qdd);
-}
-
 /* Writes the states as q., qd., qdd. columns, then the text of extra_cols (header) and
  * extra[r] (row r, comma-first) when given. */
-static void write_states(char *path, const mbd_model *m, const states *s,
+static void write_states(char *path, const mbd_model *m, const tu_states *s,
                          const char *extra_cols, char *const *extra)
 {
     FILE *f = tu_cli_temp_file(path);
@@ -97,7 +61,7 @@ static void write_states(char *path, const mbd_model *m, const states *s,
     fprintf(f, "%s\n", extra_cols ? extra_cols : "");
     for (int r = 0; r < s->nrow; r++) {
         for (int i = 0; i < nv; i++)
-            fprintf(f, "%s%.17g", i ? "," : "", s->q[r * nv + q_of_dof(m, i)]);
+            fprintf(f, "%s%.17g", i ? "," : "", s->q[r * nv + tu_cli_q_of_dof(m, i)]);
         for (int i = 0; i < nv; i++)
             fprintf(f, ",%.17g", s->qd[r * nv + i]);
         for (int i = 0; i < nv; i++)
@@ -113,8 +77,8 @@ static void derivatives_match_api(const char *path, int floating, int nrow, int 
 {
     mbd_model *m = load(path, floating);
     int nv = mbd_model_nv(m);
-    states s;
-    states_random(&s, m, nrow, 7u + (unsigned)nrow);
+    tu_states s;
+    tu_states_random(&s, m, nrow, 7u + (unsigned)nrow);
     char in[64];
     write_states(in, m, &s, NULL, NULL);
     char *out, *err, *plain;
@@ -171,7 +135,7 @@ static void derivatives_match_api(const char *path, int floating, int nrow, int 
     free(err);
     free(plain);
     unlink(in);
-    states_free(&s);
+    tu_states_free(&s);
     mbd_model_free(m);
 }
 
@@ -208,7 +172,7 @@ static void test_id_derivatives_help_and_usage(void **state)
 /* ---- mbd identify ---------------------------------------------------------------------------- */
 
 /* Rows of mbd id for states s (all of its columns after a comma each). */
-static char **id_rows(const char *path, int floating, const mbd_model *m, const states *s,
+static char **id_rows(const char *path, int floating, const mbd_model *m, const tu_states *s,
                       char **header)
 {
     char in[64];
@@ -251,8 +215,8 @@ static void identify_recovers(const char *path, int floating, const char *from, 
 {
     mbd_model *m = load(path, floating);
     int nv = mbd_model_nv(m), nb = mbd_model_body_count(m), cols = 10 * nb;
-    states s;
-    states_random(&s, m, nrow, 1234u + (unsigned)nv);
+    tu_states s;
+    tu_states_random(&s, m, nrow, 1234u + (unsigned)nv);
     char *header;
     char **rows = id_rows(path, floating, m, &s, &header);
     char data[64], params[64], base[64];
@@ -361,7 +325,7 @@ static void identify_recovers(const char *path, int floating, const char *from, 
     unlink(base);
     free(header);
     free_rows(rows, nrow);
-    states_free(&s);
+    tu_states_free(&s);
     mbd_model_free(m);
 }
 
@@ -389,8 +353,8 @@ static void test_identify_report_to_stderr_and_prior(void **state)
 {
     (void)state;
     mbd_model *m = load(PENDULUM, 0);
-    states s;
-    states_random(&s, m, 20, 5u);
+    tu_states s;
+    tu_states_random(&s, m, 20, 5u);
     char *header;
     char **rows = id_rows(PENDULUM, 0, m, &s, &header);
     char data[64];
@@ -407,7 +371,7 @@ static void test_identify_report_to_stderr_and_prior(void **state)
     unlink(data);
     free(header);
     free_rows(rows, s.nrow);
-    states_free(&s);
+    tu_states_free(&s);
     mbd_model_free(m);
 }
 
@@ -421,8 +385,8 @@ static void test_identify_noise_within_std_dev(void **state)
     const double sigma = 0.02;
     mbd_model *m = load(PANDA, 0);
     int nv = mbd_model_nv(m), nb = mbd_model_body_count(m), cols = 10 * nb, nrow = 300;
-    states s;
-    states_random(&s, m, nrow, 4242u);
+    tu_states s;
+    tu_states_random(&s, m, nrow, 4242u);
     mbd_data *d = mbd_data_create(m);
     double *tau = tu_alloc(nv), *Y = tu_alloc(nv * cols), *W = tu_alloc(nrow * nv * cols);
     char **extra = calloc((size_t)nrow, sizeof *extra);
@@ -498,7 +462,7 @@ static void test_identify_noise_within_std_dev(void **state)
     free(Y);
     free(W);
     mbd_data_free(d);
-    states_free(&s);
+    tu_states_free(&s);
     mbd_model_free(m);
 }
 
@@ -509,8 +473,8 @@ static void test_identify_not_physical(void **state)
     (void)state;
     mbd_model *m = load(PENDULUM, 0);
     int nv = mbd_model_nv(m), nb = mbd_model_body_count(m);
-    states s;
-    states_random(&s, m, 30, 9u);
+    tu_states s;
+    tu_states_random(&s, m, 30, 9u);
     mbd_data *d = mbd_data_create(m);
     double *tau = tu_alloc(nv);
     char **extra = calloc((size_t)s.nrow, sizeof *extra);
@@ -553,7 +517,7 @@ static void test_identify_not_physical(void **state)
     free_rows(extra, s.nrow);
     free(tau);
     mbd_data_free(d);
-    states_free(&s);
+    tu_states_free(&s);
     mbd_model_free(m);
 }
 

@@ -114,3 +114,34 @@ void tu_table_parse(const char *text, tu_table *t, int first_may_be_text)
     t->nrow = row;
     free(s);
 }
+
+int tu_cli_q_of_dof(const mbd_model *m, int dof)
+{
+    for (int b = 0; b < mbd_model_body_count(m); b++) {
+        int a = mbd_body_dof_address(m, b), n = mbd_body_dof_count(m, b);
+        if (dof >= a && dof < a + n)
+            return mbd_body_q_address(m, b) + dof - a;
+    }
+    fail();
+    return -1;
+}
+
+void tu_states_random(tu_states *s, const mbd_model *m, int nrow, unsigned seed)
+{
+    s->nrow = nrow;
+    s->nv = mbd_model_nv(m);
+    assert_int_equal(mbd_model_nq(m), s->nv);
+    s->q = tu_alloc(nrow * s->nv);
+    s->qd = tu_alloc(nrow * s->nv);
+    s->qdd = tu_alloc(nrow * s->nv);
+    tu_uniform_vec(&seed, s->q, nrow * s->nv, -1.2, 1.2);
+    tu_uniform_vec(&seed, s->qd, nrow * s->nv, -2.0, 2.0);
+    tu_uniform_vec(&seed, s->qdd, nrow * s->nv, -5.0, 5.0);
+}
+
+void tu_states_free(tu_states *s)
+{
+    free(s->q);
+    free(s->qd);
+    free(s->qdd);
+}

@@ -7,6 +7,8 @@
 
 #include <stdio.h>
 
+#include "mbd.h"
+
 /* the tool the tests run (its path; main sets it) */
 extern char tu_cli_tool[4096];
 
@@ -32,5 +34,17 @@ typedef struct tu_table {
  * malformed field, except a first field that is text when first_may_be_text is set. */
 void tu_table_parse(const char *text, tu_table *t, int first_may_be_text);
 void tu_table_free(tu_table *t);
+
+/* the q index of DOF dof (the tool names q columns by DOF) */
+int tu_cli_q_of_dof(const mbd_model *m, int dof);
+
+/* Random rows of states for a model with nq = nv (Tait-Bryan psi of a floating base kept
+ * away from gimbal lock by the range) */
+typedef struct tu_states {
+    int nrow, nv;
+    double *q, *qd, *qdd;   /* nrow x nv, q in q order */
+} tu_states;
+void tu_states_random(tu_states *s, const mbd_model *m, int nrow, unsigned seed);
+void tu_states_free(tu_states *s);
 
 #endif
