@@ -202,7 +202,7 @@ clean:
 #   make fuzz-smoke  the same for 30,000 runs each with a fixed seed (CI)
 #   make valgrind    the test suite under valgrind memcheck (the mbd tool and the example
 #                    programs the tests start run under valgrind too), in build-valgrind/
-#   make tsan        tests/test_threads.c under ThreadSanitizer (clang), in build-tsan/
+#   make tsan        tests/test_threads.c and test_batch.c (pools) under ThreadSanitizer (clang), in build-tsan/
 # docs/reliability.md says what each checks and what was found.
 .PHONY: fuzz fuzz-smoke fuzz-bins fuzz-link valgrind valgrind-run tsan
 FUZZ_SECONDS ?= 60
@@ -264,8 +264,9 @@ valgrind-run: deps-test lib $(EX_BIN) $(TEST_BIN) $(CLI_BIN)
 tsan:
 	@$(DEPS) fuzz
 	@$(MAKE) --no-print-directory BUILD=build-tsan CC=clang OPT="-O1 -g -fsanitize=thread" \
-	  LIBS="-fsanitize=thread $(DEP_LIBS)" build-tsan/tests/test_threads
+	  LIBS="-fsanitize=thread $(DEP_LIBS)" build-tsan/tests/test_threads build-tsan/tests/test_batch
 	TSAN_OPTIONS="halt_on_error=1 exitcode=66" build-tsan/tests/test_threads
+	TSAN_OPTIONS="halt_on_error=1 exitcode=66" build-tsan/tests/test_batch
 .PHONY: clean-reliability
 clean: clean-reliability
 clean-reliability:

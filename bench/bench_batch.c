@@ -7,8 +7,9 @@
  * Then three checks of what limits the speedup: the same 1-thread inverse dynamics batch
  * in two processes at once against one process alone (what the machine gives two
  * independent loops: threads cannot do better), 1 against 2 threads on 2,000 states that
- * stay in the caches (the share of the limit that is memory traffic), and what starting
- * the second thread costs a call (a batch of 2 states). The load average is printed with
+ * stay in the caches (the share of the limit that is memory traffic), with threads started
+ * per call and on a pool (mbd_pool), and what the second thread costs a call (a batch of 2
+ * states): started and joined, or a pool's worker woken. The load average is printed with
  * them: other work on the machine takes CPUs from both threads and processes.
  * Writes BUILD/bench/batch.csv.
  */
@@ -92,7 +93,7 @@ static double id_loop(const mbd_model *m, mbd_data *d, int n, int reps, const do
                       const double *qd, const double *qdd, double *out)
 {
     double t[SAMPLES];
-    mbd_batch b = {1, &d, -1};
+    mbd_batch b = {1, &d, -1, NULL};
     for (int s = 0; s < SAMPLES; s++) {
         double t0 = bench_now_ns();
         for (int r = 0; r < reps; r++)
@@ -170,7 +171,7 @@ int main(void)
            "CPU 2/1");
     for (int o = OP_ID; o <= OP_WRENCH; o++) {
         double t1[SAMPLES], t2[SAMPLES], c1[SAMPLES], c2[SAMPLES];
-        mbd_batch b1 = {1, data, -1}, b2 = {2, data, -1};
+        mbd_batch b1 = {1, data, -1, NULL}, b2 = {2, data, -1, NULL};
         run((op)o, m, &b2, q, qd, qdd, out, w);   /* warm up */
         for (int s = 0; s < SAMPLES; s++) {
             t1[s] = run((op)o, m, &b1, q, qd, qdd, out, w);
@@ -188,41 +189,56 @@ int main(void)
     double load0 = load_average(), alone = 0;
     double pair = two_processes(m, data[0], q, qd, qdd, out, &alone);
     enum { SMALL = 2000, REPS = 50 };
-    double s1 = id_loop(m, data[0], SMALL, REPS, q, qd, qdd, out), s2[SAMPLES];
-    {
-        mbd_batch b2 = {2, data, -1};
+    mbd_pool *pool = mbd_pool_create(2);
+    if (!pool) {
+        printf("mbd_pool_create: %s\n", mbd_last_message());
+        return 1;
+    }
+    /* 2 threads on SMALL states, started per call (k = 0) or a pool's (k = 1) */
+    double s1 = id_loop(m, data[0], SMALL, REPS, q, qd, qdd, out), small2[2];
+    for (int k = 0; k < 2; k++) {
+        mbd_batch b2 = {2, data, -1, k ? pool : NULL};
+        double s2[SAMPLES];
         for (int s = 0; s < SAMPLES; s++) {
             double t0 = bench_now_ns();
             for (int r = 0; r < REPS; r++)
                 mbd_inverse_dynamics_batch(m, &b2, SMALL, q, qd, qdd, NULL, 0, out);
             s2[s] = (bench_now_ns() - t0) / ((double)SMALL * REPS);
         }
+        small2[k] = median(s2, SAMPLES);
     }
-    double small2 = median(s2, SAMPLES);
-    /* what starting and joining the second thread costs: a batch of 2 states */
-    double tiny[2][SAMPLES];
-    for (int th = 1; th <= 2; th++) {
-        mbd_batch bt = {th, data, -1};
+    /* what a second thread costs a call: a batch of 2 states on 2 threads against 1, the
+       thread started and joined (k = 0) or a pool's worker woken (k = 1) */
+    double tiny[3][SAMPLES];
+    for (int th = 0; th < 3; th++) {
+        mbd_batch bt = {th ? 2 : 1, data, -1, th == 2 ? pool : NULL};
         for (int s = 0; s < SAMPLES; s++) {
             double t0 = bench_now_ns();
             for (int r = 0; r < 100; r++)
                 mbd_inverse_dynamics_batch(m, &bt, 2, q, qd, qdd, NULL, 0, out);
-            tiny[th - 1][s] = (bench_now_ns() - t0) / 100;
+            tiny[th][s] = (bench_now_ns() - t0) / 100;
         }
     }
-    double start_us = (median(tiny[1], SAMPLES) - median(tiny[0], SAMPLES)) * 1e-3;
+    double tiny1 = median(tiny[0], SAMPLES);
+    double start_us = (median(tiny[1], SAMPLES) - tiny1) * 1e-3;
+    double wake_us = (median(tiny[2], SAMPLES) - tiny1) * 1e-3;
+    mbd_pool_free(pool);
     printf("  inverse dynamics, 1 thread in 2 processes at once: %.2fx the throughput of one"
            " alone (%.1f ns per state)\n", pair, alone);
-    printf("  inverse dynamics on %d cache-resident states (x %d): 1 thread %.1f ns, 2 threads"
-           " %.1f ns, %.2fx\n", SMALL, REPS, s1, small2, s1 / small2);
-    printf("  a second thread's start and join: %.1f us a call (the %d-state ID batch takes"
-           " %.1f ms on 1 thread)\n", start_us, N, alone * N * 1e-6);
+    printf("  inverse dynamics on %d cache-resident states (x %d): 1 thread %.1f ns; 2 threads"
+           " %.1f ns (%.2fx), on a pool %.1f ns (%.2fx)\n", SMALL, REPS, s1, small2[0],
+           s1 / small2[0], small2[1], s1 / small2[1]);
+    printf("  a second thread a call: %.1f us started and joined, %.1f us a pool's worker"
+           " (the %d-state ID batch takes %.1f ms on 1 thread)\n", start_us, wake_us, N,
+           alone * N * 1e-6);
     printf("  load average %.2f before these checks, %.2f after (2 CPUs)\n", load0,
            load_average());
     if (csv) {
         fprintf(csv, "inverse dynamics 2 processes,%d,%.2f,,%.3f,\n", N, alone, pair);
-        fprintf(csv, "inverse dynamics cache-resident,%d,%.2f,%.2f,%.3f,\n", SMALL, s1, small2,
-                s1 / small2);
+        fprintf(csv, "inverse dynamics cache-resident,%d,%.2f,%.2f,%.3f,\n", SMALL, s1,
+                small2[0], s1 / small2[0]);
+        fprintf(csv, "inverse dynamics cache-resident pool,%d,%.2f,%.2f,%.3f,\n", SMALL, s1,
+                small2[1], s1 / small2[1]);
         bench_csv_close(csv, "batch.csv");
     }
     mbd_data_free(data[0]);

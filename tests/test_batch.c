@@ -2,8 +2,11 @@
  * test_batch.c - the batch functions against the one-call functions, state by state, bit
  * for bit (memcmp): inverse dynamics with per-state loads, bias forces, mass matrices,
  * forward dynamics and the base wrench in every reference frame, with 1, 2 and 3 threads,
- * workspaces given or created inside. The first failing state is reported by index.
+ * workspaces given or created inside, threads started per call or a pool's (one pool used
+ * by many calls, by two calling threads at once). The first failing state is reported by
+ * index.
  */
+#include <pthread.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -136,9 +139,11 @@ static void check_model(const mbd_model *m)
     mbd_data *given[3];
     for (int t = 0; t < 3; t++)
         given[t] = mbd_data_create(m);
+    mbd_pool *pool = mbd_pool_create(3);
+    assert_non_null(pool);
     for (int threads = 1; threads <= 3; threads++) {
-        for (int own = 0; own < 2; own++) {
-            mbd_batch b = {threads, own ? given : NULL, 99};
+        for (int own = 0; own < 4; own++) {   /* workspaces given or not, a pool or not */
+            mbd_batch b = {threads, own % 2 ? given : NULL, 99, own >= 2 ? pool : NULL};
             size_t vb = (size_t)(n * nv) * sizeof(double);
             TU_OK(mbd_inverse_dynamics_batch(m, &b, n, s.q, s.qd, s.qdd, NULL, 0, out));
             assert_int_equal(b.failed, -1);
@@ -171,8 +176,8 @@ static void check_model(const mbd_model *m)
      * the others are computed */
     s.q[17 * nq] = NAN;
     s.q[30 * nq] = NAN;
-    for (int threads = 1; threads <= 3; threads++) {
-        mbd_batch b = {threads, NULL, -1};
+    for (int threads = 1; threads <= 6; threads++) {
+        mbd_batch b = {threads > 3 ? threads - 3 : threads, NULL, -1, threads > 3 ? pool : NULL};
         memset(out, 0, (size_t)(n * nv) * sizeof(double));
         int st = mbd_inverse_dynamics_batch(m, &b, n, s.q, s.qd, s.qdd, NULL, 0, out);
         assert_int_equal(st, MBD_ERR_NONFINITE);
@@ -186,18 +191,19 @@ static void check_model(const mbd_model *m)
     for (int k = 20; k < n; k++)
         s.q[k * nq] = NAN;
     for (int threads = 1; threads <= 3; threads++) {
-        mbd_batch b = {threads, NULL, -1};
+        mbd_batch b = {threads, NULL, -1, NULL};
         assert_int_equal(mbd_mass_matrix_batch(m, &b, n, s.q, out), MBD_ERR_NONFINITE);
         assert_int_equal(b.failed, 17);
     }
     for (int k = 0; k < n; k++)
         s.q[k * nq] = k == n - 1 ? NAN : 0.1;
     for (int threads = 1; threads <= 3; threads++) {
-        mbd_batch b = {threads, NULL, -1};
+        mbd_batch b = {threads, NULL, -1, NULL};
         assert_int_equal(mbd_forward_dynamics_batch(m, &b, n, s.q, s.qd, s.tau, NULL, 0, out),
                          MBD_ERR_NONFINITE);
         assert_int_equal(b.failed, n - 1);
     }
+    mbd_pool_free(pool);
     for (int t = 0; t < 3; t++)
         mbd_data_free(given[t]);
     free(out);
@@ -243,7 +249,7 @@ static void test_bad_arguments(void **state)
     mbd_model *m = NULL;
     TU_OK(models_chain(3, MBD_JOINT_REVOLUTE, &m));
     double q[3] = {0}, tau[3];
-    mbd_batch b = {2, NULL, 0};
+    mbd_batch b = {2, NULL, 0, NULL};
     assert_int_equal(mbd_inverse_dynamics_batch(m, &b, 1, NULL, q, q, NULL, 0, tau),
                      MBD_ERR_NULL);
     assert_int_equal(mbd_inverse_dynamics_batch(m, &b, -1, q, q, q, NULL, 0, tau),
@@ -262,12 +268,97 @@ static void test_bad_arguments(void **state)
     mbd_model_free(m);
 }
 
+/* two threads calling batches on one pool at once: each call's results are its own */
+typedef struct pool_user {
+    const mbd_model *m;
+    mbd_pool *pool;
+    const states *s;
+    const double *tau1;   /* the one-call inverse dynamics of every state */
+    int rounds, mismatches, failures;
+} pool_user;
+
+static void *use_pool(void *arg)
+{
+    pool_user *u = arg;
+    int n = u->s->n, nv = u->s->nv;
+    double *out = calloc((size_t)(n * nv), sizeof(double));
+    if (!out) {
+        u->failures++;
+        return NULL;
+    }
+    for (int r = 0; r < u->rounds; r++) {
+        int k = 1 + r % n;   /* batches of 1..n states */
+        mbd_batch b = {2 + r % 2, NULL, -1, u->pool};
+        memset(out, 0, (size_t)(n * nv) * sizeof(double));
+        if (mbd_inverse_dynamics_batch(u->m, &b, k, u->s->q, u->s->qd, u->s->qdd, NULL, 0,
+                                       out) != MBD_OK)
+            u->failures++;
+        else if (memcmp(out, u->tau1, (size_t)(k * nv) * sizeof(double)) != 0)
+            u->mismatches++;
+    }
+    free(out);
+    return NULL;
+}
+
+static void test_pool(void **state)
+{
+    (void)state;
+    mbd_model *m = NULL;
+    TU_OK(models_chain(6, MBD_JOINT_REVOLUTE, &m));
+    states s;
+    states_make(m, NSTATE, &s);
+    int nv = s.nv;
+    mbd_data *d = mbd_data_create(m);
+    double *tau1 = tu_alloc(s.n * nv);
+    for (int k = 0; k < s.n; k++)
+        TU_OK(mbd_inverse_dynamics(m, d, s.q + k * s.nq, s.qd + k * nv, s.qdd + k * nv, NULL, 0,
+                                   tau1 + k * nv));
+    mbd_pool *pool = mbd_pool_create(3);
+    assert_non_null(pool);
+    assert_int_equal(mbd_pool_threads(pool), 3);
+    pool_user u[2] = {{m, pool, &s, tau1, 200, 0, 0}, {m, pool, &s, tau1, 200, 0, 0}};
+    pthread_t other;
+    assert_int_equal(pthread_create(&other, NULL, use_pool, &u[1]), 0);
+    use_pool(&u[0]);
+    pthread_join(other, NULL);
+    for (int i = 0; i < 2; i++) {
+        assert_int_equal(u[i].failures, 0);
+        assert_int_equal(u[i].mismatches, 0);
+    }
+    /* more threads than the pool has: refused, by name */
+    mbd_batch b = {4, NULL, -1, pool};
+    double *out = tu_alloc(s.n * nv);
+    assert_int_equal(mbd_inverse_dynamics_batch(m, &b, s.n, s.q, s.qd, s.qdd, NULL, 0, out),
+                     MBD_ERR_ARGUMENT);
+    assert_non_null(strstr(mbd_last_message(), "pool of 3"));
+    mbd_pool_free(pool);
+    /* a pool of one thread is the caller alone; bad sizes are refused */
+    pool = mbd_pool_create(1);
+    assert_non_null(pool);
+    b.nthreads = 1;
+    b.pool = pool;
+    TU_OK(mbd_inverse_dynamics_batch(m, &b, s.n, s.q, s.qd, s.qdd, NULL, 0, out));
+    assert_memory_equal(out, tau1, (size_t)(s.n * nv) * sizeof(double));
+    mbd_pool_free(pool);
+    assert_null(mbd_pool_create(0));
+    assert_non_null(strstr(mbd_last_message(), "mbd_pool_create: 0 threads"));
+    assert_null(mbd_pool_create(257));
+    assert_int_equal(mbd_pool_threads(NULL), 0);
+    mbd_pool_free(NULL);
+    free(out);
+    free(tau1);
+    mbd_data_free(d);
+    states_free(&s);
+    mbd_model_free(m);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_hdrive),
         cmocka_unit_test(test_random_trees),
         cmocka_unit_test(test_bad_arguments),
+        cmocka_unit_test(test_pool),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

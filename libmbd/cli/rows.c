@@ -237,7 +237,7 @@ static int compute_rows(worker *W, int n)
     rows_job *J = W->J;
     if (n <= 0)
         return 0;
-    mbd_batch b = {1, &W->data, -1};
+    mbd_batch b = {1, &W->data, -1, NULL};
     int st = MBD_OK;
     switch (J->opt->cmd) {
     case CMD_ID:

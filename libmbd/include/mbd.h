@@ -338,11 +338,24 @@ MBD_API int mbd_base_wrench(const mbd_model *model, mbd_data *data, const double
  * state; with batch->data NULL the call creates one workspace per thread and frees it.
  * On failure: the status and message (prefixed "state K: ") of the first failing state,
  * whose index goes to batch->failed; the other states are still computed. */
+typedef struct mbd_pool mbd_pool;
 typedef struct mbd_batch {
     int nthreads;          /* threads to use, at most 256; 0 or 1: the calling thread only */
     mbd_data **data;       /* NULL, or max(nthreads, 1) workspaces of the model */
     int failed;            /* out: index of the first failed state, -1 if none */
+    mbd_pool *pool;        /* NULL: the call starts its threads and joins them; or a pool of
+                              at least nthreads threads, whose workers run the call */
 } mbd_batch;
+
+/* Threads kept for batches: a pool of nthreads threads is nthreads - 1 workers waiting for
+ * work, and the thread that calls a batch. Starting and joining a thread costs tens of
+ * microseconds, as much as hundreds of states; a pool pays it once. Batches that share a
+ * pool run one after another. NULL on failure (message set). */
+MBD_API mbd_pool *mbd_pool_create(int nthreads);
+/* Stops and joins the workers (no batch may be running on the pool); NULL is ignored. */
+MBD_API void mbd_pool_free(mbd_pool *pool);
+/* the threads of a pool, the caller's included (0 for NULL) */
+MBD_API int mbd_pool_threads(const mbd_pool *pool);
 
 /* The reference point and axes of a batch's base wrench: about a point fixed in
  * point_body (MBD_WORLD: fixed in the world), given by its coordinates in that frame (point

@@ -5,12 +5,14 @@
  * blocks handed out in order from a shared counter, so a thread that gets less of a CPU
  * (other work on the machine) takes fewer blocks instead of holding up the rest. Each
  * thread takes increasing blocks, so its first failure is its smallest; the call's is the
- * smallest of the threads'. The calling thread is one of the threads. */
+ * smallest of the threads'. The calling thread is one of the threads; the others are
+ * started for the call, or are the workers of the batch's pool (pool.c). */
 #include <pthread.h>
 #include <stdatomic.h>
 #include <stdio.h>
 
 #include "internal.h"
+#include "pool.h"
 
 /* which algorithm a batch runs, and its arrays */
 typedef enum batch_op { OP_ID, OP_BIAS, OP_MASS, OP_FD, OP_WRENCH } batch_op;
@@ -130,8 +132,13 @@ static void *run_part(void *arg)
     }
 }
 
+/* the pool's job: thread t runs part t */
+static void run_part_job(void *arg, int t)
+{
+    run_part((batch_part *)arg + t);
+}
+
 enum {
-    MAX_THREADS = 256,
     MAX_BLOCK = 256,      /* states per block: enough to make taking one cost nothing */
     BLOCKS_PER_THREAD = 16   /* at least, where n allows: room to even out */
 };
@@ -147,8 +154,13 @@ static int run_batch(const batch_call *c, mbd_batch *b, int n)
         return mbd__fail(MBD_ERR_ARGUMENT, "batch: n = %d and nloads = %d must be >= 0", n,
                          c->nloads);
     int nt = b && b->nthreads > 1 ? b->nthreads : 1;
-    if (nt > MAX_THREADS)
-        return mbd__fail(MBD_ERR_ARGUMENT, "batch: %d threads (at most %d)", nt, MAX_THREADS);
+    if (nt > MBD__MAX_THREADS)
+        return mbd__fail(MBD_ERR_ARGUMENT, "batch: %d threads (at most %d)", nt,
+                         MBD__MAX_THREADS);
+    mbd_pool *pool = b && nt > 1 ? b->pool : NULL;
+    if (pool && mbd_pool_threads(pool) < nt)
+        return mbd__fail(MBD_ERR_ARGUMENT, "batch: %d threads on a pool of %d", nt,
+                         mbd_pool_threads(pool));
     if (b && b->data)
         for (int t = 0; t < nt; t++)
             if (!b->data[t])
@@ -187,12 +199,17 @@ static int run_batch(const batch_call *c, mbd_batch *b, int n)
     }
     if (st == MBD_OK) {
         int started = 1;
-        for (int t = 1; t < nt; t++, started++)
-            if (pthread_create(&thread[t], NULL, run_part, &part[t]) != 0)
-                break;   /* the threads started take every block */
-        run_part(&part[0]);
-        for (int t = 1; t < started; t++)
-            pthread_join(thread[t], NULL);
+        if (pool && nt > 1) {
+            mbd__pool_run(pool, nt, run_part_job, part);
+            started = nt;
+        } else {
+            for (int t = 1; t < nt; t++, started++)
+                if (pthread_create(&thread[t], NULL, run_part, &part[t]) != 0)
+                    break;   /* the threads started take every block */
+            run_part(&part[0]);
+            for (int t = 1; t < started; t++)
+                pthread_join(thread[t], NULL);
+        }
         int first = -1;
         for (int t = 0; t < started; t++)
             if (part[t].failed >= 0 && (first < 0 || part[t].failed < part[first].failed))

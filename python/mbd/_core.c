@@ -1271,7 +1271,7 @@ static int batch_call(ModelObject *self, mbd_data *d, int threads, enum batch_ki
     }
     if (n >= GIL_RELEASE_MIN_STATES)
         hold.saved = PyEval_SaveThread();
-    mbd_batch b = {threads, pool, -1};
+    mbd_batch b = {threads, pool, -1, NULL};
     const int nl = s->loads.count;
     mbd_wrench_frame frame = {MBD_WORLD, point, MBD_WORLD};
     int st;
