@@ -340,17 +340,20 @@ MBD__INLINE int aba_passes(const int ks, const int far, const mbd_model *m, mbd_
             return singular(m, i, bad);
         if (b->parent < 0)
             continue;
-        double pa[6];
-        mbd__abi_apply_of(ks, pa, &d->IA[i], d->a[i]);
-        MBD__UNROLL
-        for (int l = 0; l < 6; l++)
-            pa[l] += d->f[i][l];
         const mbd_xform *X = &d->X[i];
-        if (mbd__aligned_unturned(b))
+        if (mbd__aligned_unturned(b)) {
             add_to_parent_aligned(ks, b, X, &d->IA[i], &d->IA[b->parent]);
-        else
+            double pa[6];
+            mbd__abi_apply_of(ks, pa, &d->IA[i], d->a[i]);
+            MBD__UNROLL
+            for (int l = 0; l < 6; l++)
+                pa[l] += d->f[i][l];
+            mbd__joint_to_parent(b, X, d->trig + 2 * b->angle, q + b->qadr, pa,
+                                 d->f[b->parent]);
+        } else {
             mbd__abi_add_to_parent_of(ks, &d->IA[b->parent], X, &d->IA[i]);
-        mbd__joint_to_parent(b, X, d->trig + 2 * b->angle, q + b->qadr, pa, d->f[b->parent]);
+            mbd__abi_bias_to_parent_of(ks, &d->IA[i], d->a[i], d->f[i], X, d->f[b->parent]);
+        }
     }
 
     /* pass 3, root to leaves: a' = X a_parent + c, qdd = D^-1 (u - U^T a'), a = a' + S qdd */
@@ -358,9 +361,16 @@ MBD__INLINE int aba_passes(const int ks, const int far, const mbd_model *m, mbd_
     for (int i = 0; i < n; i++) {
         const mbd_body *b = &m->body[i];
         const int k = b->nv, va = b->vadr;
-        double a[6];
+        const double *U = d->U + 6 * va, *Dinv = d->Dinv + 6 * va;
+        double a[6], sg;
+        const int col = mbd__aligned_column(b, &sg);
         if (far)
             MBD__PREFETCH_PARENT_ROW(m, i + MBD__PREFETCH_AHEAD, d->a, 0);
+        if (col >= 0 && b->parent >= 0) {   /* S = sg e_col; c is in a_i */
+            qdd[va] = mbd__aba_aligned_accel_of(ks, &d->X[i], d->a[b->parent], d->a[i], U,
+                                                Dinv[0], d->u[va], col, sg);
+            continue;
+        }
         if (b->parent < 0) {
             a[0] = a[1] = a[2] = 0.0;
             mbd__mat3_vec(a + 3, d->X[i].E, g);
@@ -370,9 +380,6 @@ MBD__INLINE int aba_passes(const int ks, const int far, const mbd_model *m, mbd_
         MBD__UNROLL
         for (int l = 0; l < 6; l++)
             a[l] += d->a[i][l];
-        const double *U = d->U + 6 * va, *Dinv = d->Dinv + 6 * va;
-        double sg;
-        const int col = mbd__aligned_column(b, &sg);
         if (col >= 0) {   /* S = sg e_col */
             double x = Dinv[0] * (d->u[va] - (U[0] * a[0] + U[1] * a[1] + U[2] * a[2]
                                              + U[3] * a[3] + U[4] * a[4] + U[5] * a[5]));

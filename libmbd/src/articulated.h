@@ -183,6 +183,39 @@ MBD__INLINE void mbd__abi_add_to_parent_k(const int k, int revolute, double c, d
     mbd__abi_shift_add(acc, r, &T);
 }
 
+/* acc += X^T (IA c + pA): the bias force pa = pA + Ia c that pass 2 hands the parent
+ * (aba.c), carried into the parent's axes and to its origin */
+MBD__INLINE void mbd__abi_bias_to_parent(const mbd__abi *IA, const double c[6],
+                                         const double pA[6], const mbd_xform *X, double acc[6])
+{
+    double pa[6], t[6];
+    mbd__abi_apply(pa, IA, c);
+    MBD__UNROLL
+    for (int l = 0; l < 6; l++)
+        pa[l] += pA[l];
+    mbd__xform_force_inv(t, X, pa);
+    MBD__UNROLL
+    for (int l = 0; l < 6; l++)
+        acc[l] += t[l];
+}
+
+/* Pass 3 of a body with a parent and an aligned joint S = sg e_col (aba.c): with c in a,
+ * a' = X a_parent + c, qdd = D^-1 (u - U^T a') and a = a' + S qdd. Returns qdd. */
+MBD__INLINE double mbd__aba_aligned_accel(const mbd_xform *X, const double ap[6], double a[6],
+                                          const double U[6], double Dinv, double u, int col,
+                                          double sg)
+{
+    double t[6];
+    mbd__xform_motion(t, X, ap);
+    MBD__UNROLL
+    for (int l = 0; l < 6; l++)
+        a[l] += t[l];
+    double x = Dinv * (u - (U[0] * a[0] + U[1] * a[1] + U[2] * a[2]
+                            + U[3] * a[3] + U[4] * a[4] + U[5] * a[5]));
+    a[col] += sg * x;
+    return x;
+}
+
 /* Pass 2 of an aligned joint, S = sg e_j (aba.c), after D: with col = IA e_j, U = sg col;
  * and for a body with a parent, IA -= W col^T and pA += W sg u with W = col D^-1, which
  * leaves IA - U D^-1 U^T and pA + U D^-1 u */
@@ -311,6 +344,32 @@ MBD__INLINE void mbd__abi_add_to_parent_k_of(const int ks, const int k, int revo
 #endif
     (void)ks;
     mbd__abi_add_to_parent_k(k, revolute, c, s, r, acc, Ia);
+}
+
+MBD__INLINE void mbd__abi_bias_to_parent_of(const int ks, const mbd__abi *IA, const double c[6],
+                                            const double pA[6], const mbd_xform *X,
+                                            double acc[6])
+{
+#if defined(MBD__HAVE_AVX2_SET)
+    if (ks == MBD__KERNELS_AVX2) {
+        mbd__abi_bias_to_parent4(IA, c, pA, X, acc);
+        return;
+    }
+#endif
+    (void)ks;
+    mbd__abi_bias_to_parent(IA, c, pA, X, acc);
+}
+
+MBD__INLINE double mbd__aba_aligned_accel_of(const int ks, const mbd_xform *X,
+                                             const double ap[6], double a[6], const double U[6],
+                                             double Dinv, double u, int col, double sg)
+{
+#if defined(MBD__HAVE_AVX2_SET)
+    if (ks == MBD__KERNELS_AVX2)
+        return mbd__aba_aligned_accel4(X, ap, a, U, Dinv, u, col, sg);
+#endif
+    (void)ks;
+    return mbd__aba_aligned_accel(X, ap, a, U, Dinv, u, col, sg);
 }
 
 #endif

@@ -449,6 +449,43 @@ MBD__INLINE void mbd__abi_shift_add4(mbd__abi *acc, const double r[3], mbd__m3 A
     mbd__m3_add_to(acc->C, C);
 }
 
+/* articulated.h: mbd__abi_bias_to_parent, four wide. E^T x is the rows of E (row-major)
+ * weighted by x's entries. */
+MBD__INLINE void mbd__abi_bias_to_parent4(const mbd__abi *IA, const double c[6],
+                                          const double pA[6], const mbd_xform *X,
+                                          double acc[6])
+{
+    mbd__v4 n, g;
+    mbd__abi_apply4(IA, mbd__load3(c), mbd__load3(c + 3), &n, &g);
+    n += mbd__load3(pA);
+    g += mbd__load3(pA + 3);
+    const mbd__m3 rows = { { mbd__load3(X->E), mbd__load3(X->E + 3), mbd__load3(X->E + 6) } };
+    const mbd__v4 gp = mbd__m3_cols_apply(rows, g);
+    const mbd__v4 np = mbd__m3_cols_apply(rows, n) + MBD__CROSS4(mbd__load3(X->r), gp);
+    mbd__store3(acc, mbd__load3(acc) + np);
+    mbd__store3(acc + 3, mbd__load3(acc + 3) + gp);
+}
+
+/* articulated.h: mbd__aba_aligned_accel, four wide. E x is the columns of E weighted by x's
+ * entries. */
+MBD__INLINE double mbd__aba_aligned_accel4(const mbd_xform *X, const double ap[6], double a[6],
+                                           const double U[6], double Dinv, double u, int col,
+                                           double sg)
+{
+    const double *E = X->E;
+    const mbd__m3 cols = { { mbd__lanes3(E[0], E[3], E[6]), mbd__lanes3(E[1], E[4], E[7]),
+                             mbd__lanes3(E[2], E[5], E[8]) } };
+    const mbd__v4 w = mbd__load3(ap), v = mbd__load3(ap + 3) - MBD__CROSS4(mbd__load3(X->r), w);
+    mbd__v4 aw = mbd__m3_cols_apply(cols, w) + mbd__load3(a);
+    mbd__v4 av = mbd__m3_cols_apply(cols, v) + mbd__load3(a + 3);
+    const mbd__v4 t = mbd__load3(U) * aw + mbd__load3(U + 3) * av;
+    const double x = Dinv * (u - (t[0] + t[1] + t[2]));
+    mbd__store3(a, aw);
+    mbd__store3(a + 3, av);
+    a[col] += sg * x;
+    return x;
+}
+
 /* t[2j], t[2j + 1] = s[j], c[j] for j = 0..3 */
 MBD__INLINE void mbd__interleave4(const double s[4], const double c[4], double t[8])
 {
