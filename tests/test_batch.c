@@ -7,6 +7,8 @@
  * index.
  */
 #include <pthread.h>
+#include <sys/wait.h>
+#include <unistd.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -336,6 +338,31 @@ static void test_pool(void **state)
     pool = mbd_pool_create(1);
     assert_non_null(pool);
     b.nthreads = 1;
+    b.pool = pool;
+    TU_OK(mbd_inverse_dynamics_batch(m, &b, s.n, s.q, s.qd, s.qdd, NULL, 0, out));
+    assert_memory_equal(out, tau1, (size_t)(s.n * nv) * sizeof(double));
+    mbd_pool_free(pool);
+    /* a forked child has the pool's memory but not its workers: refused there, by name,
+       and freed without waiting for them; the parent's pool still works. Not under
+       memcheck (MBD_TEST_SHORT), which counts the child's copy of the parent's memory as
+       leaked when it exits. */
+    pool = mbd_pool_create(2);
+    assert_non_null(pool);
+    fflush(NULL);
+    pid_t child = getenv("MBD_TEST_SHORT") ? -1 : fork();
+    if (child == 0) {
+        mbd_batch bc = {2, NULL, -1, pool};
+        int st = mbd_inverse_dynamics_batch(m, &bc, s.n, s.q, s.qd, s.qdd, NULL, 0, out);
+        int named = strstr(mbd_last_message(), "another process") != NULL;
+        mbd_pool_free(pool);
+        _exit(st == MBD_ERR_MISUSE && named ? 0 : 1);
+    }
+    if (child > 0) {
+        int wstatus = 0;
+        assert_int_equal(waitpid(child, &wstatus, 0), child);
+        assert_true(WIFEXITED(wstatus) && WEXITSTATUS(wstatus) == 0);
+    }
+    b.nthreads = 2;
     b.pool = pool;
     TU_OK(mbd_inverse_dynamics_batch(m, &b, s.n, s.q, s.qd, s.qdd, NULL, 0, out));
     assert_memory_equal(out, tau1, (size_t)(s.n * nv) * sizeof(double));

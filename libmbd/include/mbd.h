@@ -352,7 +352,9 @@ typedef struct mbd_batch {
  * microseconds, as much as hundreds of states; a pool pays it once. Batches that share a
  * pool run one after another. NULL on failure (message set). */
 MBD_API mbd_pool *mbd_pool_create(int nthreads);
-/* Stops and joins the workers (no batch may be running on the pool); NULL is ignored. */
+/* Stops and joins the workers (no batch may be running on the pool); NULL is ignored. A
+ * forked child gets a copy of the pool without its workers: batches refuse it there
+ * (MBD_ERR_MISUSE), and freeing it only frees the memory. */
 MBD_API void mbd_pool_free(mbd_pool *pool);
 /* the threads of a pool, the caller's included (0 for NULL) */
 MBD_API int mbd_pool_threads(const mbd_pool *pool);

@@ -158,6 +158,9 @@ static int run_batch(const batch_call *c, mbd_batch *b, int n)
         return mbd__fail(MBD_ERR_ARGUMENT, "batch: %d threads (at most %d)", nt,
                          MBD__MAX_THREADS);
     mbd_pool *pool = b && nt > 1 ? b->pool : NULL;
+    if (pool && !mbd__pool_here(pool))
+        return mbd__fail(MBD_ERR_MISUSE, "batch: the pool was made by another process (before"
+                         " a fork), and its workers are not in this one: make a new pool");
     if (pool && mbd_pool_threads(pool) < nt)
         return mbd__fail(MBD_ERR_ARGUMENT, "batch: %d threads on a pool of %d", nt,
                          mbd_pool_threads(pool));

@@ -6,9 +6,12 @@
  * worker first spins a little on the generation, so that batches called back to back find
  * it awake, then sleeps on a condition variable; the caller waits for the workers the same
  * way. Calls on one pool are serialised by a mutex held for the whole call, so one pool may
- * be shared by threads that call batches at the same time. */
+ * be shared by threads that call batches at the same time. A fork copies the pool but not
+ * its workers: the child may only free it. */
 #include <pthread.h>
 #include <stdatomic.h>
+#include <sys/types.h>
+#include <unistd.h>
 
 #include "internal.h"
 #include "pool.h"
@@ -35,6 +38,7 @@ struct mbd_pool {
     mbd__pool_job job;
     void *arg;
     int nworkers;
+    pid_t pid;                   /* the process whose threads the workers are */
     pthread_t *worker;
     struct worker_arg { mbd_pool *pool; int index; } *warg;
 };
@@ -77,19 +81,22 @@ static void *worker_main(void *p)
     return NULL;
 }
 
-/* stops and joins the first n workers, then frees the pool */
+/* stops and joins the first n workers, then frees the pool; a forked child's copy has no
+   workers, and its locks may have been copied held: it only frees the memory */
 static void pool_destroy(mbd_pool *pool, int n)
 {
-    pthread_mutex_lock(&pool->lock);
-    atomic_store(&pool->stop, 1);
-    pthread_cond_broadcast(&pool->wake);
-    pthread_mutex_unlock(&pool->lock);
-    for (int t = 0; t < n; t++)
-        pthread_join(pool->worker[t], NULL);
-    pthread_cond_destroy(&pool->done);
-    pthread_cond_destroy(&pool->wake);
-    pthread_mutex_destroy(&pool->lock);
-    pthread_mutex_destroy(&pool->call_lock);
+    if (pool->pid == getpid()) {
+        pthread_mutex_lock(&pool->lock);
+        atomic_store(&pool->stop, 1);
+        pthread_cond_broadcast(&pool->wake);
+        pthread_mutex_unlock(&pool->lock);
+        for (int t = 0; t < n; t++)
+            pthread_join(pool->worker[t], NULL);
+        pthread_cond_destroy(&pool->done);
+        pthread_cond_destroy(&pool->wake);
+        pthread_mutex_destroy(&pool->lock);
+        pthread_mutex_destroy(&pool->call_lock);
+    }
     mbd__free(pool->worker);
     mbd__free(pool->warg);
     mbd__free(pool);
@@ -121,6 +128,7 @@ mbd_pool *mbd_pool_create(int nthreads)
     pthread_mutex_init(&pool->lock, NULL);
     pthread_cond_init(&pool->wake, NULL);
     pthread_cond_init(&pool->done, NULL);
+    pool->pid = getpid();
     atomic_init(&pool->generation, 0);
     atomic_init(&pool->stop, 0);
     atomic_init(&pool->busy, 0);
@@ -147,6 +155,11 @@ void mbd_pool_free(mbd_pool *pool)
 int mbd_pool_threads(const mbd_pool *pool)
 {
     return pool ? pool->nworkers + 1 : 0;
+}
+
+int mbd__pool_here(const mbd_pool *pool)
+{
+    return pool->pid == getpid();
 }
 
 void mbd__pool_run(mbd_pool *pool, int nthreads, mbd__pool_job job, void *arg)

@@ -15,4 +15,7 @@ typedef void (*mbd__pool_job)(void *arg, int t);
  * when every one has finished. */
 void mbd__pool_run(mbd_pool *pool, int nthreads, mbd__pool_job job, void *arg);
 
+/* Whether the pool's workers belong to this process (not a forked child's copy). */
+int mbd__pool_here(const mbd_pool *pool);
+
 #endif /* MBD_POOL_H */

@@ -19,6 +19,7 @@
 #include <math.h>
 #include <stddef.h>
 #include <string.h>
+#include <unistd.h>
 #include <time.h>
 
 #include <mbd.h>
@@ -600,6 +601,8 @@ typedef struct ModelObject {
     int nq, nv, nbody;
     mbd_data **pool;    /* workspaces of the threads of a batch: pool[0] is d */
     int npool;
+    mbd_pool *workers;  /* the threads of batches with threads > 1, kept between calls */
+    long workers_pid;   /* the process that started them (a fork's child has none) */
 } ModelObject;
 
 static PyTypeObject ModelType;
@@ -627,6 +630,7 @@ static void Model_dealloc(ModelObject *self)
     for (int i = 1; i < self->npool; i++)
         mbd_data_free(self->pool[i]);
     PyMem_Free(self->pool);
+    mbd_pool_free(self->workers);
     mbd_data_free(self->d);
     mbd_model_free(self->m);
     Py_TYPE(self)->tp_free((PyObject *)self);
@@ -1239,6 +1243,24 @@ static mbd_data **model_pool(ModelObject *self, mbd_data *d, int threads)
     return self->pool;
 }
 
+/* The model's thread pool with at least `threads` threads, made (again) when it is smaller
+ * or was made before a fork; NULL with an exception set when it cannot start. */
+static mbd_pool *model_workers(ModelObject *self, int threads)
+{
+    if (self->workers &&
+        (self->workers_pid != (long)getpid() || mbd_pool_threads(self->workers) < threads)) {
+        mbd_pool_free(self->workers);   /* a child's copy: the memory only */
+        self->workers = NULL;
+    }
+    if (!self->workers) {
+        self->workers = mbd_pool_create(threads);
+        self->workers_pid = (long)getpid();
+        if (!self->workers)
+            raise_status(MBD_ERR_NOMEM, "starting the threads of a batch");
+    }
+    return self->workers;
+}
+
 /* One mbd_*_batch call over the states of s (s->batched), results into out (and wrench for
  * BK_BASE, about point, which is shared); the first failing state's error is raised (the
  * library's message starts "state K: "). 0 on success. */
@@ -1265,13 +1287,14 @@ static int batch_call(ModelObject *self, mbd_data *d, int threads, enum batch_ki
     if (model_hold(self, 0, &hold) < 0)
         goto done;
     mbd_data **pool = model_pool(self, d, threads);
-    if (!pool) {
+    mbd_pool *workers = pool && threads > 1 ? model_workers(self, threads) : NULL;
+    if (!pool || (threads > 1 && !workers)) {
         model_release(&hold);
         goto done;
     }
     if (n >= GIL_RELEASE_MIN_STATES)
         hold.saved = PyEval_SaveThread();
-    mbd_batch b = {threads, pool, -1, NULL};
+    mbd_batch b = {threads, pool, -1, workers};
     const int nl = s->loads.count;
     mbd_wrench_frame frame = {MBD_WORLD, point, MBD_WORLD};
     int st;

@@ -102,3 +102,25 @@ def test_failing_state_names_itself(hdrive, threads):
         hdrive.inverse_dynamics(q, qd, qdd, out=tau, threads=threads)
     same(tau[26], hdrive.inverse_dynamics(q[26], qd[26], qdd[26]))
     same(tau[28], hdrive.inverse_dynamics(q[28], qd[28], qdd[28]))
+
+
+def test_threads_kept_between_calls_and_after_fork(hdrive):
+    """The model keeps its batch threads: many short batches with varying thread counts give
+    the single-call bits, and so does a forked child, which cannot use the parent's threads
+    and starts its own."""
+    import os
+    q, qd, qdd = random_states(hdrive, 40, seed=5)
+    ref = hdrive.inverse_dynamics(q, qd, qdd)
+    for r in range(60):
+        n = 1 + r % 40
+        same(hdrive.inverse_dynamics(q[:n], qd[:n], qdd[:n], threads=2 + r % 3), ref[:n])
+    pid = os.fork()
+    if pid == 0:   # the child: any failure is its exit status
+        try:
+            ok = np.array_equal(hdrive.inverse_dynamics(q, qd, qdd, threads=2), ref)
+        except BaseException:
+            ok = False
+        os._exit(0 if ok else 1)
+    _, status = os.waitpid(pid, 0)
+    assert os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0
+    same(hdrive.inverse_dynamics(q, qd, qdd, threads=2), ref)
