@@ -29,11 +29,11 @@
 #include <string.h>
 
 #include "derivatives_internal.h"
-#include "kernels_derivatives.h"
+#include "kernels_regressor.h"
 #include "mimic.h"
 #include "mbd_derivatives.h"
 
-/* ---- a body's columns: the scalar form (kernels_derivatives.h has the four-wide one) ---- */
+/* ---- a body's columns: the scalar form (kernels_regressor.h has the four-wide one) ---- */
 
 /* the inertia columns of a group: lane c is I_{K[c] L[c]}; diag[c] marks k == l */
 static const int group_k[2][4] = { { 0, 0, 0, 1 }, { 0, 1, 1, 2 } };
