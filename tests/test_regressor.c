@@ -119,6 +119,64 @@ static void test_free_joint(void **state)
     mbd_model_free(m);
 }
 
+/* A floating or free body 0 placed without a turn translates along the world axes (rows 0-2
+ * of Y are its force rows, a path of their own in the AVX2 set); with a turned placement,
+ * behind a fixed root, or as a second root it takes the general path. Each case with a
+ * chain of a revolute and a prismatic joint below it, and a second floating root. */
+static void test_root_translations(void **state)
+{
+    (void)state;
+    static const mbd_joint_type roots[2] = { MBD_JOINT_FLOATING, MBD_JOINT_FREE };
+    for (int jt = 0; jt < 2; jt++)
+        for (int turned = 0; turned < 3; turned++) {
+            mbd_model *m = mbd_model_create();
+            mbd_body_def b = mbd_body_default();
+            b.mass = 1.5;
+            b.com[0] = 0.1; b.com[1] = -0.2; b.com[2] = 0.05;
+            double I[9] = { 0.04, 0.002, -0.001, 0.002, 0.05, 0.003, -0.001, 0.003, 0.06 };
+            memcpy(b.inertia, I, sizeof I);
+            b.pos[0] = 0.3; b.pos[1] = -0.1; b.pos[2] = 0.2;
+            if (turned == 2) {   /* a fixed root first: the floating body is body 1 */
+                b.joint = MBD_JOINT_FIXED;
+                TU_OK(mbd_model_add_body(m, &b, NULL));
+                b.parent = 0;
+            }
+            b.joint = roots[jt];
+            if (turned == 1) {
+                b.tait_bryan[0] = 0.3; b.tait_bryan[1] = -0.4; b.tait_bryan[2] = 0.7;
+            }
+            int root = -1;
+            TU_OK(mbd_model_add_body(m, &b, &root));
+            memset(b.tait_bryan, 0, sizeof b.tait_bryan);
+            b.parent = root;
+            b.joint = MBD_JOINT_REVOLUTE;
+            b.axis[0] = 0.0; b.axis[1] = 0.6; b.axis[2] = 0.8;
+            int arm = -1;
+            TU_OK(mbd_model_add_body(m, &b, &arm));
+            b.parent = arm;
+            b.joint = MBD_JOINT_PRISMATIC;
+            b.axis[0] = 1.0; b.axis[1] = 0.0; b.axis[2] = 0.0;
+            TU_OK(mbd_model_add_body(m, &b, NULL));
+            b.parent = root;   /* a second branch on the root */
+            b.joint = MBD_JOINT_REVOLUTE;
+            b.axis[0] = 0.0; b.axis[1] = 0.0; b.axis[2] = 1.0;
+            TU_OK(mbd_model_add_body(m, &b, NULL));
+            b.parent = MBD_WORLD;   /* a second root, floating */
+            b.joint = MBD_JOINT_FLOATING;
+            int second = -1;
+            TU_OK(mbd_model_add_body(m, &b, &second));
+            b.parent = second;
+            b.joint = MBD_JOINT_REVOLUTE;
+            TU_OK(mbd_model_add_body(m, &b, NULL));
+            TU_OK(mbd_model_finalize(m));
+            char label[64];
+            snprintf(label, sizeof label, "%s root, %s", jt ? "free" : "floating",
+                     turned == 0 ? "no turn" : turned == 1 ? "turned" : "behind a fixed root");
+            check_model(m, 90u + 3u * (unsigned)jt + (unsigned)turned, label);
+            mbd_model_free(m);
+        }
+}
+
 static void test_arm_and_hdrive(void **state)
 {
     (void)state;
@@ -293,6 +351,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_random_trees),
         cmocka_unit_test(test_free_joint),
+        cmocka_unit_test(test_root_translations),
         cmocka_unit_test(test_arm_and_hdrive),
         cmocka_unit_test(test_bad_parameters),
         cmocka_unit_test(test_columns_by_differences),

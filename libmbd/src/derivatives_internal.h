@@ -37,7 +37,7 @@ struct mbd__deriv_ws {
     int dof_dfs;              /* every DOF's subtree is the DOFs from it to subtree_last */
     double *scratch;          /* nv doubles (first the subtree sizes, while the workspace
                                  is built) */
-    double *Sb;               /* regressor.c: the world S, each entry four times (24 per DOF) */
+    double *Sb;               /* regressor.c: the world S, s_w at 8 j and s_v at 8 j + 4 */
     int has_world_loads;
     int has_free;             /* some joint is free */
 };

@@ -8,6 +8,22 @@
 #include "derivatives_internal.h"
 #include "kernels.h"
 
+/* the last DOF of the bodies that carry body i (mbd__deriv_carrying_dof), its own first */
+MBD__INLINE int mbd__regressor_carrying_dof(const mbd_model *m, int i)
+{
+    const mbd_body *b = &m->body[i];
+    return b->nv ? b->vadr + b->nv - 1 : mbd__deriv_carrying_dof(m, i);
+}
+
+/* Body 0 is a floating or free root placed without a turn: its DOFs 0-2 translate along the
+ * world axes, their world S is (0, e_k), and the row of Y of DOF k in a body's columns is its
+ * force row k (zero in the inertia columns), with no dot product. */
+MBD__INLINE int mbd__regressor_root_translates(const mbd_model *m)
+{
+    const mbd_body *b = &m->body[0];
+    return (b->type == MBD_JOINT_FLOATING || b->type == MBD_JOINT_FREE) && !b->tree_rotates;
+}
+
 /* The sums of squares that bound the regressor's entries (regressor.c): s[0..2], and in
  * the AVX2 set v[0..2] lane by lane, added to s at the end */
 typedef struct mbd__regressor_sums {
@@ -65,18 +81,17 @@ MBD__INLINE void mbd__regressor_transpose3(mbd__v4 a, mbd__v4 b, mbd__v4 c, mbd_
 
 /* regressor.c: body_columns1, four wide (four columns or four components per register);
    sums[0] gathers the squares of S, sums[1] and sums[2] those of the magnitudes that bound
-   the columns (regressor) */
-MBD__INLINE void mbd__regressor_body_columns4(const mbd_model *m, mbd_data *d,
+   the columns (regressor); trans: mbd__regressor_root_translates(m) */
+MBD__INLINE void mbd__regressor_body_columns4(const mbd_model *m, const mbd_data *d,
                                               struct mbd__deriv_ws *w, int i, const double *va,
-                                              double *Y, double *Yb, mbd__v4 sums[3])
+                                              double *Y, double *Yb, mbd__v4 sums[3],
+                                              const int trans)
 {
     const mbd_body *b = &m->body[i];
     const int p = b->parent, nv = m->nv;
     const size_t np = 10 * (size_t)m->nbody;
     const mbd_xform *X = &d->X[i];
     const double *E = X->E;
-    /* loads the size of the stores just made (X by the step, the parent's pose), which the
-       CPU forwards without waiting for them to reach the cache */
     mbd__v4 c0, c1, c2, pos, R[3];   /* the body's axes, origin and rows, world */
     if (p < 0) {   /* R0 = E^T: its columns are E's rows */
         c0 = mbd__lanes3(E[0], E[1], E[2]);
@@ -84,35 +99,33 @@ MBD__INLINE void mbd__regressor_body_columns4(const mbd_model *m, mbd_data *d,
         c2 = mbd__lanes3(E[6], E[7], E[8]);
         pos = mbd__lanes3(X->r[0], X->r[1], X->r[2]);
     } else {   /* column k of R0 = R0_p E^T is sum_l E_kl (column l of R0_p) */
-        mbd__v4 P[3];
-        mbd__regressor_transpose3(mbd__load3(d->R0[p]), mbd__load3(d->R0[p] + 3),
-                                  mbd__load3(d->R0[p] + 6), P);
-        c0 = P[0] * mbd__bcast(E[0]) + P[1] * mbd__bcast(E[1]) + P[2] * mbd__bcast(E[2]);
-        c1 = P[0] * mbd__bcast(E[3]) + P[1] * mbd__bcast(E[4]) + P[2] * mbd__bcast(E[5]);
-        c2 = P[0] * mbd__bcast(E[6]) + P[1] * mbd__bcast(E[7]) + P[2] * mbd__bcast(E[8]);
-        pos = mbd__load3(d->p0[p]) + P[0] * mbd__bcast(X->r[0]) + P[1] * mbd__bcast(X->r[1])
-            + P[2] * mbd__bcast(X->r[2]);
+        const double *pp = w->pose[p];
+        const mbd__v4 P0 = mbd__load4(pp), P1 = mbd__load4(pp + 4), P2 = mbd__load4(pp + 8);
+        c0 = P0 * mbd__bcast(E[0]) + P1 * mbd__bcast(E[1]) + P2 * mbd__bcast(E[2]);
+        c1 = P0 * mbd__bcast(E[3]) + P1 * mbd__bcast(E[4]) + P2 * mbd__bcast(E[5]);
+        c2 = P0 * mbd__bcast(E[6]) + P1 * mbd__bcast(E[7]) + P2 * mbd__bcast(E[8]);
+        pos = mbd__load4(pp + 12) + P0 * mbd__bcast(X->r[0]) + P1 * mbd__bcast(X->r[1])
+            + P2 * mbd__bcast(X->r[2]);
     }
+    double *pose = w->pose[i];
+    mbd__store4(pose, c0);
+    mbd__store4(pose + 4, c1);
+    mbd__store4(pose + 8, c2);
+    mbd__store4(pose + 12, pos);
     mbd__regressor_transpose3(c0, c1, c2, R);
-    mbd__store3(d->R0[i], R[0]);
-    mbd__store3(d->R0[i] + 3, R[1]);
-    mbd__store3(d->R0[i] + 6, R[2]);
-    mbd__store3(d->p0[i], pos);
-    for (int k = 0; k < b->nv; k++) {
+    for (int k = trans && i == 0 ? 3 : 0; k < b->nv; k++) {
         const double *s = d->S + 6 * (b->vadr + k);
         const mbd__v4 sa = mbd__load4(s), sb = mbd__load4(s + 2);   /* s[0..3], s[2..5] */
-        double *o = w->Sb + 24 * (b->vadr + k);
+        double *o = w->Sb + 8 * (b->vadr + k);
         const mbd__v4 sw = c0 * MBD__LANE(sa, 0) + c1 * MBD__LANE(sa, 1) + c2 * MBD__LANE(sa, 2);
         const mbd__v4 sv = MBD__CROSS4(pos, sw) + c0 * MBD__LANE(sb, 1) + c1 * MBD__LANE(sb, 2)
                          + c2 * MBD__LANE(sb, 3);
-        mbd__store4(o, MBD__LANE(sw, 0));
-        mbd__store4(o + 4, MBD__LANE(sw, 1));
-        mbd__store4(o + 8, MBD__LANE(sw, 2));
-        mbd__store4(o + 12, MBD__LANE(sv, 0));
-        mbd__store4(o + 16, MBD__LANE(sv, 1));
-        mbd__store4(o + 20, MBD__LANE(sv, 2));
+        mbd__store4(o, sw);
+        mbd__store4(o + 4, sv);
         sums[0] += sw * sw + sv * sv;
     }
+    if (trans && i == 0)   /* the translations' world S: (0, e_k) */
+        sums[0] += (mbd__v4){ 3.0, 0.0, 0.0, 0.0 };
     /* the motion w, u, al, li in body axes */
     const mbd__v4 wb = mbd__load3(va), alb = mbd__load3(va + 6);
     const mbd__v4 cb = mbd__load3(va + 9) + MBD__CROSS4(wb, mbd__load3(va + 3));
@@ -154,8 +167,8 @@ MBD__INLINE void mbd__regressor_body_columns4(const mbd_model *m, mbd_data *d,
     MBD__INERTIA_ROWS(1, om2 * R[0] - om0 * R[2]);
     MBD__INERTIA_ROWS(2, om0 * R[1] - om1 * R[0]);
 #undef MBD__INERTIA_ROWS
+    const mbd__v4 zero = mbd__bcast(0.0);
     if (Yb) {
-        const mbd__v4 zero = mbd__bcast(0.0);
         for (int r = 0; r < 3; r++) {
             double *t = Yb + (size_t)r * np + 10 * i, *f = t + 3 * np;
             mbd__store4(t, trq[r]);
@@ -168,46 +181,40 @@ MBD__INLINE void mbd__regressor_body_columns4(const mbd_model *m, mbd_data *d,
     }
     if (!Y)
         return;
-    /* the rows that carry body i, descending, and zeros in the rows between them; a run of
-       consecutive rows (a chain, a multi-DOF joint) steps by pointers */
-    const mbd__v4 zero = mbd__bcast(0.0);
-    const int *up = m->dof_parent;
+    /* the rows that carry body i, descending, run by run (a run: consecutive DOFs, each the
+       next's parent: a chain, a multi-DOF joint), with zeros in the rows between them */
+    const int *up = m->dof_parent, *run = w->run_start;
     double *col = Y + 10 * i;
-    int j = mbd__deriv_carrying_dof(m, i);
-    for (int z = nv - 1; z > j; z--) {
-        double *yz = col + (size_t)z * np;
+    int j = mbd__regressor_carrying_dof(m, i);
+    double *yz = col + (size_t)(nv - 1) * np;
+    for (int n = nv - 1 - j; n > 0; n--, yz -= np) {
         mbd__store4(yz, zero);
         mbd__store4(yz + 4, zero);
         mbd__store4(yz + 6, zero);
     }
-    if (j < 0)
-        return;
-    double *y = col + (size_t)j * np;
-    const double *s = w->Sb + 24 * (size_t)j;
-    for (;;) {
-        const mbd__v4 s0 = mbd__load4(s), s1 = mbd__load4(s + 4), s2 = mbd__load4(s + 8);
-        mbd__store4(y, s0 * trq[0] + s1 * trq[1] + s2 * trq[2] + mbd__load4(s + 12) * frc[0]
-                       + mbd__load4(s + 16) * frc[1] + mbd__load4(s + 20) * frc[2]);
-        mbd__store4(y + 4, s0 * in1[0] + s1 * in1[1] + s2 * in1[2]);
-        mbd__store4(y + 6, s0 * in2[0] + s1 * in2[1] + s2 * in2[2]);
-        const int k = up[j];
-        if (k == j - 1 && k >= 0) {
-            j = k;
-            y -= np;
-            s -= 24;
-            continue;
+    while (j >= 0) {
+        const int lo = run[j], k = up[lo];
+        const int top = trans && lo == 0 ? 3 : lo;   /* rows below top: the translations */
+        double *y = col + (size_t)j * np;
+        const double *s = w->Sb + 8 * (size_t)j;
+        for (int r = j; r >= top; r--, y -= np, s -= 8) {
+            const mbd__v4 s0 = mbd__bcast(s[0]), s1 = mbd__bcast(s[1]), s2 = mbd__bcast(s[2]);
+            mbd__store4(y, s0 * trq[0] + s1 * trq[1] + s2 * trq[2] + mbd__bcast(s[4]) * frc[0]
+                           + mbd__bcast(s[5]) * frc[1] + mbd__bcast(s[6]) * frc[2]);
+            mbd__store4(y + 4, s0 * in1[0] + s1 * in1[1] + s2 * in1[2]);
+            mbd__store4(y + 6, s0 * in2[0] + s1 * in2[1] + s2 * in2[2]);
         }
-        for (int z = j - 1; z > k; z--) {
-            double *yz = col + (size_t)z * np;
-            mbd__store4(yz, zero);
-            mbd__store4(yz + 4, zero);
-            mbd__store4(yz + 6, zero);
+        for (int r = top - 1; r >= lo; r--, y -= np) {   /* S = (0, e_r): the force row */
+            mbd__store4(y, frc[r]);
+            mbd__store4(y + 4, zero);
+            mbd__store4(y + 6, zero);
         }
-        if (k < 0)
-            return;
+        for (int n = lo - 1 - k; n > 0; n--, y -= np) {
+            mbd__store4(y, zero);
+            mbd__store4(y + 4, zero);
+            mbd__store4(y + 6, zero);
+        }
         j = k;
-        y = col + (size_t)j * np;
-        s = w->Sb + 24 * (size_t)j;
     }
 }
 #undef MBD__GK1

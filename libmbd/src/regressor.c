@@ -41,10 +41,10 @@ static const int group_l[2][4] = { { 0, 1, 2, 1 }, { 2, 1, 2, 2 } };
 static const double group_off[2][4] = { { 0, 1, 1, 0 }, { 1, 0, 1, 0 } };
 
 /* body i's columns of Y and Y_base (either may be NULL) from its motion, v at va[0..5]
-   and a at va[6..11] (body axes); writes its world pose and its DOFs' world S (w->Sb, each
-   entry four times); adds to sums the squares of S, of c', al and |w|^2, and of p
-   (regressor) */
-MBD__INLINE void body_columns1(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w,
+   and a at va[6..11] (body axes); writes its world pose (w->pose: R0's columns and p0) and
+   its DOFs' world S (w->Sb: s_w at 0, s_v at 4); adds to sums the squares of S, of c', al
+   and |w|^2, and of p (regressor) */
+MBD__INLINE void body_columns1(const mbd_model *m, const mbd_data *d, struct mbd__deriv_ws *w,
                                int i, const double *va, double *Y, double *Yb, double sums[3])
 {
     const mbd_body *b = &m->body[i];
@@ -58,37 +58,37 @@ MBD__INLINE void body_columns1(const mbd_model *m, mbd_data *d, struct mbd__deri
                 C[k][r] = X->E[3 * k + r];
             pos[k] = X->r[k];
         }
-    } else {   /* R0 = R0_p E^T, p0 = p0_p + R0_p r */
-        const double *Rp = d->R0[p];
+    } else {   /* R0 = R0_p E^T, p0 = p0_p + R0_p r: column k is sum_l E_kl Cp_l */
+        const double *Cp = w->pose[p];
         MBD__UNROLL
         for (int r = 0; r < 3; r++) {
             for (int k = 0; k < 3; k++)
-                C[k][r] = Rp[3 * r] * X->E[3 * k] + Rp[3 * r + 1] * X->E[3 * k + 1]
-                        + Rp[3 * r + 2] * X->E[3 * k + 2];
-            pos[r] = d->p0[p][r] + Rp[3 * r] * X->r[0] + Rp[3 * r + 1] * X->r[1]
-                   + Rp[3 * r + 2] * X->r[2];
+                C[k][r] = Cp[r] * X->E[3 * k] + Cp[4 + r] * X->E[3 * k + 1]
+                        + Cp[8 + r] * X->E[3 * k + 2];
+            pos[r] = Cp[12 + r] + Cp[r] * X->r[0] + Cp[4 + r] * X->r[1] + Cp[8 + r] * X->r[2];
         }
     }
+    double *pose = w->pose[i];
     MBD__UNROLL
     for (int r = 0; r < 3; r++) {
         for (int k = 0; k < 3; k++)
-            R[r][k] = d->R0[i][3 * r + k] = C[k][r];
+            R[r][k] = pose[4 * k + r] = C[k][r];
         R[r][3] = 0.0;
-        d->p0[i][r] = pos[r];
+        pose[4 * r + 3] = 0.0;
+        pose[12 + r] = pos[r];
     }
+    pose[15] = 0.0;
     for (int k = 0; k < b->nv; k++) {
         const double *s = d->S + 6 * (b->vadr + k);
-        double *o = w->Sb + 24 * (b->vadr + k), sw[3], sv[3];
+        double *o = w->Sb + 8 * (b->vadr + k), sw[3], sv[3];
         for (int r = 0; r < 3; r++)
             sw[r] = C[0][r] * s[0] + C[1][r] * s[1] + C[2][r] * s[2];
         mbd__cross3(sv, pos, sw);
         for (int r = 0; r < 3; r++)
             sv[r] += C[0][r] * s[3] + C[1][r] * s[4] + C[2][r] * s[5];
         for (int r = 0; r < 3; r++) {
-            for (int c = 0; c < 4; c++) {
-                o[4 * r + c] = sw[r];
-                o[12 + 4 * r + c] = sv[r];
-            }
+            o[r] = sw[r];
+            o[4 + r] = sv[r];
             sums[0] += sw[r] * sw[r] + sv[r] * sv[r];
         }
     }
@@ -143,7 +143,7 @@ MBD__INLINE void body_columns1(const mbd_model *m, mbd_data *d, struct mbd__deri
     }
     if (!Y)
         return;
-    int carry = mbd__deriv_carrying_dof(m, i);
+    int carry = mbd__regressor_carrying_dof(m, i);
     double *y = Y + (size_t)(nv - 1) * np + 10 * i;
     for (int j = nv - 1; j >= 0; j--, y -= np) {
         if (j != carry) {
@@ -151,8 +151,8 @@ MBD__INLINE void body_columns1(const mbd_model *m, mbd_data *d, struct mbd__deri
             continue;
         }
         carry = m->dof_parent[j];
-        const double *o = w->Sb + 24 * j;
-        const double s[6] = { o[0], o[4], o[8], o[12], o[16], o[20] };   /* one of each four */
+        const double *o = w->Sb + 8 * j;
+        const double s[6] = { o[0], o[1], o[2], o[4], o[5], o[6] };
         MBD__UNROLL
         for (int c = 0; c < 4; c++) {
             y[c] = s[0] * trq[0][c] + s[1] * trq[1][c] + s[2] * trq[2][c] + s[3] * frc[0][c]
@@ -165,17 +165,17 @@ MBD__INLINE void body_columns1(const mbd_model *m, mbd_data *d, struct mbd__deri
 }
 
 /* body i's columns in kernel set ks (body_columns1) */
-MBD__INLINE void body_columns_of(const int ks, const mbd_model *m, mbd_data *d,
+MBD__INLINE void body_columns_of(const int ks, const mbd_model *m, const mbd_data *d,
                                  struct mbd__deriv_ws *w, int i, const double *va, double *Y,
-                                 double *Yb, mbd__regressor_sums *sums)
+                                 double *Yb, mbd__regressor_sums *sums, const int trans)
 {
 #if defined(MBD__HAVE_AVX2_SET)
     if (ks == MBD__KERNELS_AVX2) {
-        mbd__regressor_body_columns4(m, d, w, i, va, Y, Yb, sums->v);
+        mbd__regressor_body_columns4(m, d, w, i, va, Y, Yb, sums->v, trans);
         return;
     }
 #endif
-    (void)ks;
+    (void)ks, (void)trans;
     body_columns1(m, d, w, i, va, Y, Yb, sums->s);
 }
 
@@ -192,6 +192,7 @@ MBD__INLINE int regressor(const int ks, const int far, const mbd_model *m, mbd_d
     mbd__regressor_sums sums;   /* squares of S and of the columns' bounds */
     mbd__regressor_sums_init(&sums);
     mbd__joint_angles(m, d, q);
+    const int trans = mbd__regressor_root_translates(m);
     for (int i = 0; i < m->nbody; i++) {
         /* v and a in the model's motion slots, as RNEA keeps them */
         const int *slot = m->motion_slot[i];
@@ -200,11 +201,11 @@ MBD__INLINE int regressor(const int ks, const int far, const mbd_model *m, mbd_d
         MBD__ASSUME(va != NULL);
         mbd__body_step(ks, m, d, i, q, qd, qdd, pva, pva ? pva + 6 : base_acc, va, va + 6,
                        NULL, va);
-        body_columns_of(ks, m, d, w, i, va, Y, Yb, &sums);
+        body_columns_of(ks, m, d, w, i, va, Y, Yb, &sums, trans);
     }
     mbd__regressor_sums_total(ks, &sums);
     d->q_valid = 1;
-    d->poses_valid = 1;
+    d->poses_valid = 0;   /* the poses are in w->pose, not in d->R0, d->p0 */
     d->kin_valid = 0;
     d->wrench_valid = 0;
     /* With T = |c'| + |al| + |w|^2 and P = |p| of a body, each entry of its columns is at most
