@@ -63,6 +63,15 @@ MBD__INLINE void mbd__regressor_sums_total(const int ks, mbd__regressor_sums *su
 #if defined(MBD__HAVE_AVX2_SET)
 /* ---- regressor.c: a body's columns ---- */
 
+/* lanes 0 and 1 of x at p[0..1] (one 16-byte store: a row's ten entries are two four-wide
+   stores and this one, none of them overlapping) */
+MBD__INLINE void mbd__regressor_store2(double p[2], mbd__v4 x)
+{
+    typedef double v2 __attribute__((vector_size(16)));
+    const v2 lo = __builtin_shufflevector(x, x, 0, 1);
+    memcpy(p, &lo, sizeof lo);
+}
+
 /* the rows of (a b c) given as columns, lane 3 of each zero */
 MBD__INLINE void mbd__regressor_transpose3(mbd__v4 a, mbd__v4 b, mbd__v4 c, mbd__v4 out[3])
 {
@@ -75,8 +84,8 @@ MBD__INLINE void mbd__regressor_transpose3(mbd__v4 a, mbd__v4 b, mbd__v4 c, mbd_
 
 #define MBD__GK1(x) __builtin_shufflevector(x, x, 0, 0, 0, 1)
 #define MBD__GL1(x) __builtin_shufflevector(x, x, 0, 1, 2, 1)
-#define MBD__GK2(x) __builtin_shufflevector(x, x, 0, 1, 1, 2)
-#define MBD__GL2(x) __builtin_shufflevector(x, x, 2, 1, 2, 2)
+#define MBD__GK2(x) __builtin_shufflevector(x, x, 1, 2, 0, 1)
+#define MBD__GL2(x) __builtin_shufflevector(x, x, 2, 2, 2, 1)
 #define MBD__RSH(x) __builtin_shufflevector(x, x, 3, 0, 1, 2)
 
 /* regressor.c: body_columns1, four wide (four columns or four components per register);
@@ -173,10 +182,10 @@ MBD__INLINE void mbd__regressor_body_columns4(const mbd_model *m, const mbd_data
             double *t = Yb + (size_t)r * np + 10 * i, *f = t + 3 * np;
             mbd__store4(t, trq[r]);
             mbd__store4(t + 4, in1[r]);
-            mbd__store4(t + 6, in2[r]);
+            mbd__regressor_store2(t + 8, in2[r]);
             mbd__store4(f, frc[r]);
             mbd__store4(f + 4, zero);
-            mbd__store4(f + 6, zero);
+            mbd__regressor_store2(f + 8, zero);
         }
     }
     if (!Y)
@@ -190,7 +199,7 @@ MBD__INLINE void mbd__regressor_body_columns4(const mbd_model *m, const mbd_data
     for (int n = nv - 1 - j; n > 0; n--, yz -= np) {
         mbd__store4(yz, zero);
         mbd__store4(yz + 4, zero);
-        mbd__store4(yz + 6, zero);
+        mbd__regressor_store2(yz + 8, zero);
     }
     while (j >= 0) {
         const int lo = run[j], k = up[lo];
@@ -202,17 +211,17 @@ MBD__INLINE void mbd__regressor_body_columns4(const mbd_model *m, const mbd_data
             mbd__store4(y, s0 * trq[0] + s1 * trq[1] + s2 * trq[2] + mbd__bcast(s[4]) * frc[0]
                            + mbd__bcast(s[5]) * frc[1] + mbd__bcast(s[6]) * frc[2]);
             mbd__store4(y + 4, s0 * in1[0] + s1 * in1[1] + s2 * in1[2]);
-            mbd__store4(y + 6, s0 * in2[0] + s1 * in2[1] + s2 * in2[2]);
+            mbd__regressor_store2(y + 8, s0 * in2[0] + s1 * in2[1] + s2 * in2[2]);
         }
         for (int r = top - 1; r >= lo; r--, y -= np) {   /* S = (0, e_r): the force row */
             mbd__store4(y, frc[r]);
             mbd__store4(y + 4, zero);
-            mbd__store4(y + 6, zero);
+            mbd__regressor_store2(y + 8, zero);
         }
         for (int n = lo - 1 - k; n > 0; n--, y -= np) {
             mbd__store4(y, zero);
             mbd__store4(y + 4, zero);
-            mbd__store4(y + 6, zero);
+            mbd__regressor_store2(y + 8, zero);
         }
         j = k;
     }

@@ -21,10 +21,10 @@
  * The rows of the four columns (m, m c_x, m c_y, m c_z) are frc_r = (c'_r, F_r) with
  * F_r = al_{r+1} R_{r+2} - al_{r+2} R_{r+1} + w_r wb - |w|^2 R_r, and
  * trq_r = p_{r+1} frc_{r+2} - p_{r+2} frc_{r+1} + c'_{r+2} Rs_{r+1} - c'_{r+1} Rs_{r+2} with
- * Rs_r = (0, R_r) (indices mod 3); the inertia columns' torque rows in two groups of four,
- * (xx, xy, xz, yy) and (xz, yy, yz, zz), from R_r and G_r = w_{r+1} R_{r+2} - w_{r+2} R_{r+1}
+ * Rs_r = (0, R_r) (indices mod 3); the inertia columns' torque rows in two groups,
+ * (xx, xy, xz, yy) and (yz, zz), from R_r and G_r = w_{r+1} R_{r+2} - w_{r+2} R_{r+1}
  * (row r of the w x C_k). A row of Y: (trq . s_w + frc . s_v) in columns 0-3, the torque
- * groups . s_w in 4-7 and 6-9 (the overlap written twice with the same value). */
+ * groups . s_w in 4-7 and 8-9 (stores of four, four and two entries that do not overlap). */
 #include <math.h>
 #include <string.h>
 
@@ -35,9 +35,10 @@
 
 /* ---- a body's columns: the scalar form (kernels_regressor.h has the four-wide one) ---- */
 
-/* the inertia columns of a group: lane c is I_{K[c] L[c]}; diag[c] marks k == l */
-static const int group_k[2][4] = { { 0, 0, 0, 1 }, { 0, 1, 1, 2 } };
-static const int group_l[2][4] = { { 0, 1, 2, 1 }, { 2, 1, 2, 2 } };
+/* the inertia columns of a group: lane c is I_{K[c] L[c]}; off[c] marks k != l (the
+   second group's lanes 2 and 3, a repeat of xz and yy, only in the four-wide form) */
+static const int group_k[2][4] = { { 0, 0, 0, 1 }, { 1, 2, 0, 1 } };
+static const int group_l[2][4] = { { 0, 1, 2, 1 }, { 2, 2, 2, 1 } };
 static const double group_off[2][4] = { { 0, 1, 1, 0 }, { 1, 0, 1, 0 } };
 
 /* body i's columns of Y and Y_base (either may be NULL) from its motion, v at va[0..5]
@@ -124,7 +125,7 @@ MBD__INLINE void body_columns1(const mbd_model *m, const mbd_data *d, struct mbd
         for (int k = 0; k < 3; k++)
             G[k] = om[r1] * R[r2][k] - om[r2] * R[r1][k];
         for (int g = 0; g < 2; g++)
-            for (int c = 0; c < 4; c++) {
+            for (int c = 0; c < (g ? 2 : 4); c++) {
                 const int k = group_k[g][c], l = group_l[g][c];
                 const double off = group_off[g][c];
                 in[g][r][c] = R[r][k] * a[l] + R[r][l] * (a[k] * off) + G[k] * v[l]
@@ -136,7 +137,7 @@ MBD__INLINE void body_columns1(const mbd_model *m, const mbd_data *d, struct mbd
             double *t = Yb + (size_t)r * np + 10 * i, *f = t + 3 * np;
             memcpy(t, trq[r], 4 * sizeof *t);
             memcpy(t + 4, in[0][r], 4 * sizeof *t);
-            memcpy(t + 6, in[1][r], 4 * sizeof *t);
+            memcpy(t + 8, in[1][r], 2 * sizeof *t);
             memcpy(f, frc[r], 4 * sizeof *f);
             memset(f + 4, 0, 6 * sizeof *f);
         }
@@ -159,8 +160,8 @@ MBD__INLINE void body_columns1(const mbd_model *m, const mbd_data *d, struct mbd
                  + s[4] * frc[1][c] + s[5] * frc[2][c];
             y[4 + c] = s[0] * in[0][0][c] + s[1] * in[0][1][c] + s[2] * in[0][2][c];
         }
-        y[8] = s[0] * in[1][0][2] + s[1] * in[1][1][2] + s[2] * in[1][2][2];
-        y[9] = s[0] * in[1][0][3] + s[1] * in[1][1][3] + s[2] * in[1][2][3];
+        y[8] = s[0] * in[1][0][0] + s[1] * in[1][1][0] + s[2] * in[1][2][0];
+        y[9] = s[0] * in[1][0][1] + s[1] * in[1][1][1] + s[2] * in[1][2][1];
     }
 }
 
