@@ -90,6 +90,8 @@ $(LIB_OBJ): CFLAGS_ALL += $(NO_HOISTING)
 $(LIB_OBJ): CFLAGS_ALL += $(if $(findstring fp-contract,$(OPT)),,-ffp-contract=off)
 # ABA's sets are held to 1e-12 of each other, not to the bit: its AVX2 set fuses
 $(BUILD)/obj/libmbd/src/aba.o: CFLAGS_ALL += $(if $(findstring fp-contract,$(OPT)),,-ffp-contract=fast)
+# so are the regressor's (tests/test_regressor.c), whose AVX2 set is mostly multiply-adds
+$(BUILD)/obj/libmbd/src/regressor.o: CFLAGS_ALL += $(if $(findstring fp-contract,$(OPT)),,-ffp-contract=fast)
 # libmbd.so exports what the public headers mark MBD_API and nothing else
 $(LIB_OBJ): CFLAGS_ALL += -fvisibility=hidden
 

@@ -41,6 +41,10 @@ static void check_model(const mbd_model *m, unsigned seed, const char *label)
     TU_OK(mbd_model_parameters(m, pi));
     for (int rep = 0; rep < 3; rep++) {
         models_random_state(m, &seed, q, qd, qdd);
+        for (int k = 0; k < nv * np; k++)   /* every entry must be written, zeros too */
+            Y[k] = NAN;
+        for (int k = 0; k < 6 * np; k++)
+            Yb[k] = NAN;
         TU_OK(mbd_regressor(m, d, q, qd, qdd, Y, Yb));
         assert_true(mbd_inverse_dynamics(m, d, q, qd, qdd, NULL, 0, tau) >= 0);
         TU_OK(mbd_base_wrench(m, d, NULL, w));
@@ -175,6 +179,53 @@ static void test_root_translations(void **state)
             check_model(m, 90u + 3u * (unsigned)jt + (unsigned)turned, label);
             mbd_model_free(m);
         }
+}
+
+/* One path of DOFs with bodies without DOFs beside it and inside it (fixed leaves on the
+ * path's bodies, added before and after the path goes on, and a fixed body the path runs
+ * through), on a revolute and on a floating root: a fixed leaf's columns are zero in every
+ * row after its carrying DOF, also in the rows of the DOFs of bodies added before it. */
+static void test_path_with_fixed_bodies(void **state)
+{
+    (void)state;
+    for (int floating = 0; floating < 2; floating++) {
+        mbd_model *m = mbd_model_create();
+        mbd_body_def b = mbd_body_default();
+        b.mass = 0.8;
+        b.com[0] = 0.05; b.com[1] = 0.1; b.com[2] = -0.1;
+        double I[9] = { 0.02, 0.001, 0.0, 0.001, 0.03, -0.002, 0.0, -0.002, 0.025 };
+        memcpy(b.inertia, I, sizeof I);
+        b.pos[0] = 0.2; b.pos[2] = 0.1;
+        b.joint = floating ? MBD_JOINT_FLOATING : MBD_JOINT_REVOLUTE;
+        b.axis[0] = 0.0; b.axis[1] = 0.0; b.axis[2] = 1.0;
+        int last = -1;
+        TU_OK(mbd_model_add_body(m, &b, &last));
+        const mbd_joint_type path[5] = { MBD_JOINT_FIXED, MBD_JOINT_REVOLUTE,
+                                         MBD_JOINT_PRISMATIC, MBD_JOINT_FIXED,
+                                         MBD_JOINT_REVOLUTE };
+        int first = last;
+        for (int k = 0; k < 5; k++) {
+            b.parent = last;
+            b.joint = path[k];
+            b.axis[0] = k % 2 ? 1.0 : 0.0; b.axis[1] = k % 2 ? 0.0 : 1.0; b.axis[2] = 0.0;
+            int id = -1;
+            TU_OK(mbd_model_add_body(m, &b, &id));
+            if (path[k] != MBD_JOINT_FIXED || k == 0) {   /* a fixed leaf on the path so far */
+                mbd_body_def leaf = b;
+                leaf.parent = k == 0 ? first : id;
+                leaf.joint = MBD_JOINT_FIXED;
+                TU_OK(mbd_model_add_body(m, &leaf, NULL));
+            }
+            last = id;
+        }
+        b.parent = first;   /* a fixed leaf on the first body, after the path has gone on */
+        b.joint = MBD_JOINT_FIXED;
+        TU_OK(mbd_model_add_body(m, &b, NULL));
+        TU_OK(mbd_model_finalize(m));
+        check_model(m, 120u + (unsigned)floating, floating ? "path on a floating root"
+                                                           : "path on a revolute root");
+        mbd_model_free(m);
+    }
 }
 
 static void test_arm_and_hdrive(void **state)
@@ -352,6 +403,7 @@ int main(void)
         cmocka_unit_test(test_random_trees),
         cmocka_unit_test(test_free_joint),
         cmocka_unit_test(test_root_translations),
+        cmocka_unit_test(test_path_with_fixed_bodies),
         cmocka_unit_test(test_arm_and_hdrive),
         cmocka_unit_test(test_bad_parameters),
         cmocka_unit_test(test_columns_by_differences),
