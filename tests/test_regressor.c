@@ -41,6 +41,10 @@ static void check_model(const mbd_model *m, unsigned seed, const char *label)
     TU_OK(mbd_model_parameters(m, pi));
     for (int rep = 0; rep < 3; rep++) {
         models_random_state(m, &seed, q, qd, qdd);
+        for (int k = 0; k < nv * np; k++)   /* every entry must be written, zeros too */
+            Y[k] = NAN;
+        for (int k = 0; k < 6 * np; k++)
+            Yb[k] = NAN;
         TU_OK(mbd_regressor(m, d, q, qd, qdd, Y, Yb));
         assert_true(mbd_inverse_dynamics(m, d, q, qd, qdd, NULL, 0, tau) >= 0);
         TU_OK(mbd_base_wrench(m, d, NULL, w));
@@ -117,6 +121,111 @@ static void test_free_joint(void **state)
     TU_OK(mbd_model_finalize(m));
     check_model(m, 77u, "free joints");
     mbd_model_free(m);
+}
+
+/* A floating or free body 0 placed without a turn translates along the world axes (rows 0-2
+ * of Y are its force rows, a path of their own in the AVX2 set); with a turned placement,
+ * behind a fixed root, or as a second root it takes the general path. Each case with a
+ * chain of a revolute and a prismatic joint below it, and a second floating root. */
+static void test_root_translations(void **state)
+{
+    (void)state;
+    static const mbd_joint_type roots[2] = { MBD_JOINT_FLOATING, MBD_JOINT_FREE };
+    for (int jt = 0; jt < 2; jt++)
+        for (int turned = 0; turned < 3; turned++) {
+            mbd_model *m = mbd_model_create();
+            mbd_body_def b = mbd_body_default();
+            b.mass = 1.5;
+            b.com[0] = 0.1; b.com[1] = -0.2; b.com[2] = 0.05;
+            double I[9] = { 0.04, 0.002, -0.001, 0.002, 0.05, 0.003, -0.001, 0.003, 0.06 };
+            memcpy(b.inertia, I, sizeof I);
+            b.pos[0] = 0.3; b.pos[1] = -0.1; b.pos[2] = 0.2;
+            if (turned == 2) {   /* a fixed root first: the floating body is body 1 */
+                b.joint = MBD_JOINT_FIXED;
+                TU_OK(mbd_model_add_body(m, &b, NULL));
+                b.parent = 0;
+            }
+            b.joint = roots[jt];
+            if (turned == 1) {
+                b.tait_bryan[0] = 0.3; b.tait_bryan[1] = -0.4; b.tait_bryan[2] = 0.7;
+            }
+            int root = -1;
+            TU_OK(mbd_model_add_body(m, &b, &root));
+            memset(b.tait_bryan, 0, sizeof b.tait_bryan);
+            b.parent = root;
+            b.joint = MBD_JOINT_REVOLUTE;
+            b.axis[0] = 0.0; b.axis[1] = 0.6; b.axis[2] = 0.8;
+            int arm = -1;
+            TU_OK(mbd_model_add_body(m, &b, &arm));
+            b.parent = arm;
+            b.joint = MBD_JOINT_PRISMATIC;
+            b.axis[0] = 1.0; b.axis[1] = 0.0; b.axis[2] = 0.0;
+            TU_OK(mbd_model_add_body(m, &b, NULL));
+            b.parent = root;   /* a second branch on the root */
+            b.joint = MBD_JOINT_REVOLUTE;
+            b.axis[0] = 0.0; b.axis[1] = 0.0; b.axis[2] = 1.0;
+            TU_OK(mbd_model_add_body(m, &b, NULL));
+            b.parent = MBD_WORLD;   /* a second root, floating */
+            b.joint = MBD_JOINT_FLOATING;
+            int second = -1;
+            TU_OK(mbd_model_add_body(m, &b, &second));
+            b.parent = second;
+            b.joint = MBD_JOINT_REVOLUTE;
+            TU_OK(mbd_model_add_body(m, &b, NULL));
+            TU_OK(mbd_model_finalize(m));
+            char label[64];
+            snprintf(label, sizeof label, "%s root, %s", jt ? "free" : "floating",
+                     turned == 0 ? "no turn" : turned == 1 ? "turned" : "behind a fixed root");
+            check_model(m, 90u + 3u * (unsigned)jt + (unsigned)turned, label);
+            mbd_model_free(m);
+        }
+}
+
+/* One path of DOFs with bodies without DOFs beside it and inside it (fixed leaves on the
+ * path's bodies, added before and after the path goes on, and a fixed body the path runs
+ * through), on a revolute and on a floating root: a fixed leaf's columns are zero in every
+ * row after its carrying DOF, also in the rows of the DOFs of bodies added before it. */
+static void test_path_with_fixed_bodies(void **state)
+{
+    (void)state;
+    for (int floating = 0; floating < 2; floating++) {
+        mbd_model *m = mbd_model_create();
+        mbd_body_def b = mbd_body_default();
+        b.mass = 0.8;
+        b.com[0] = 0.05; b.com[1] = 0.1; b.com[2] = -0.1;
+        double I[9] = { 0.02, 0.001, 0.0, 0.001, 0.03, -0.002, 0.0, -0.002, 0.025 };
+        memcpy(b.inertia, I, sizeof I);
+        b.pos[0] = 0.2; b.pos[2] = 0.1;
+        b.joint = floating ? MBD_JOINT_FLOATING : MBD_JOINT_REVOLUTE;
+        b.axis[0] = 0.0; b.axis[1] = 0.0; b.axis[2] = 1.0;
+        int last = -1;
+        TU_OK(mbd_model_add_body(m, &b, &last));
+        const mbd_joint_type path[5] = { MBD_JOINT_FIXED, MBD_JOINT_REVOLUTE,
+                                         MBD_JOINT_PRISMATIC, MBD_JOINT_FIXED,
+                                         MBD_JOINT_REVOLUTE };
+        int first = last;
+        for (int k = 0; k < 5; k++) {
+            b.parent = last;
+            b.joint = path[k];
+            b.axis[0] = k % 2 ? 1.0 : 0.0; b.axis[1] = k % 2 ? 0.0 : 1.0; b.axis[2] = 0.0;
+            int id = -1;
+            TU_OK(mbd_model_add_body(m, &b, &id));
+            if (path[k] != MBD_JOINT_FIXED || k == 0) {   /* a fixed leaf on the path so far */
+                mbd_body_def leaf = b;
+                leaf.parent = k == 0 ? first : id;
+                leaf.joint = MBD_JOINT_FIXED;
+                TU_OK(mbd_model_add_body(m, &leaf, NULL));
+            }
+            last = id;
+        }
+        b.parent = first;   /* a fixed leaf on the first body, after the path has gone on */
+        b.joint = MBD_JOINT_FIXED;
+        TU_OK(mbd_model_add_body(m, &b, NULL));
+        TU_OK(mbd_model_finalize(m));
+        check_model(m, 120u + (unsigned)floating, floating ? "path on a floating root"
+                                                           : "path on a revolute root");
+        mbd_model_free(m);
+    }
 }
 
 static void test_arm_and_hdrive(void **state)
@@ -293,6 +402,8 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_random_trees),
         cmocka_unit_test(test_free_joint),
+        cmocka_unit_test(test_root_translations),
+        cmocka_unit_test(test_path_with_fixed_bodies),
         cmocka_unit_test(test_arm_and_hdrive),
         cmocka_unit_test(test_bad_parameters),
         cmocka_unit_test(test_columns_by_differences),

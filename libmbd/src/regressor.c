@@ -21,30 +21,31 @@
  * The rows of the four columns (m, m c_x, m c_y, m c_z) are frc_r = (c'_r, F_r) with
  * F_r = al_{r+1} R_{r+2} - al_{r+2} R_{r+1} + w_r wb - |w|^2 R_r, and
  * trq_r = p_{r+1} frc_{r+2} - p_{r+2} frc_{r+1} + c'_{r+2} Rs_{r+1} - c'_{r+1} Rs_{r+2} with
- * Rs_r = (0, R_r) (indices mod 3); the inertia columns' torque rows in two groups of four,
- * (xx, xy, xz, yy) and (xz, yy, yz, zz), from R_r and G_r = w_{r+1} R_{r+2} - w_{r+2} R_{r+1}
+ * Rs_r = (0, R_r) (indices mod 3); the inertia columns' torque rows in two groups,
+ * (xx, xy, xz, yy) and (yz, zz), from R_r and G_r = w_{r+1} R_{r+2} - w_{r+2} R_{r+1}
  * (row r of the w x C_k). A row of Y: (trq . s_w + frc . s_v) in columns 0-3, the torque
- * groups . s_w in 4-7 and 6-9 (the overlap written twice with the same value). */
+ * groups . s_w in 4-7 and 8-9 (stores of four, four and two entries that do not overlap). */
 #include <math.h>
 #include <string.h>
 
 #include "derivatives_internal.h"
-#include "kernels_derivatives.h"
+#include "kernels_regressor.h"
 #include "mimic.h"
 #include "mbd_derivatives.h"
 
-/* ---- a body's columns: the scalar form (kernels_derivatives.h has the four-wide one) ---- */
+/* ---- a body's columns: the scalar form (kernels_regressor.h has the four-wide one) ---- */
 
-/* the inertia columns of a group: lane c is I_{K[c] L[c]}; diag[c] marks k == l */
-static const int group_k[2][4] = { { 0, 0, 0, 1 }, { 0, 1, 1, 2 } };
-static const int group_l[2][4] = { { 0, 1, 2, 1 }, { 2, 1, 2, 2 } };
+/* the inertia columns of a group: lane c is I_{K[c] L[c]}; off[c] marks k != l (the
+   second group's lanes 2 and 3, a repeat of xz and yy, only in the four-wide form) */
+static const int group_k[2][4] = { { 0, 0, 0, 1 }, { 1, 2, 0, 1 } };
+static const int group_l[2][4] = { { 0, 1, 2, 1 }, { 2, 2, 2, 1 } };
 static const double group_off[2][4] = { { 0, 1, 1, 0 }, { 1, 0, 1, 0 } };
 
 /* body i's columns of Y and Y_base (either may be NULL) from its motion, v at va[0..5]
-   and a at va[6..11] (body axes); writes its world pose and its DOFs' world S (w->Sb, each
-   entry four times); adds to sums the squares of S, of c', al and |w|^2, and of p
-   (regressor) */
-MBD__INLINE void body_columns1(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w,
+   and a at va[6..11] (body axes); writes its world pose (w->pose: R0's columns and p0) and
+   its DOFs' world S (w->Sb: s_w at 0, s_v at 4); adds to sums the squares of S, of c', al
+   and |w|^2, and of p (regressor) */
+MBD__INLINE void body_columns1(const mbd_model *m, const mbd_data *d, struct mbd__deriv_ws *w,
                                int i, const double *va, double *Y, double *Yb, double sums[3])
 {
     const mbd_body *b = &m->body[i];
@@ -58,37 +59,37 @@ MBD__INLINE void body_columns1(const mbd_model *m, mbd_data *d, struct mbd__deri
                 C[k][r] = X->E[3 * k + r];
             pos[k] = X->r[k];
         }
-    } else {   /* R0 = R0_p E^T, p0 = p0_p + R0_p r */
-        const double *Rp = d->R0[p];
+    } else {   /* R0 = R0_p E^T, p0 = p0_p + R0_p r: column k is sum_l E_kl Cp_l */
+        const double *Cp = w->pose[p];
         MBD__UNROLL
         for (int r = 0; r < 3; r++) {
             for (int k = 0; k < 3; k++)
-                C[k][r] = Rp[3 * r] * X->E[3 * k] + Rp[3 * r + 1] * X->E[3 * k + 1]
-                        + Rp[3 * r + 2] * X->E[3 * k + 2];
-            pos[r] = d->p0[p][r] + Rp[3 * r] * X->r[0] + Rp[3 * r + 1] * X->r[1]
-                   + Rp[3 * r + 2] * X->r[2];
+                C[k][r] = Cp[r] * X->E[3 * k] + Cp[4 + r] * X->E[3 * k + 1]
+                        + Cp[8 + r] * X->E[3 * k + 2];
+            pos[r] = Cp[12 + r] + Cp[r] * X->r[0] + Cp[4 + r] * X->r[1] + Cp[8 + r] * X->r[2];
         }
     }
+    double *pose = w->pose[i];
     MBD__UNROLL
     for (int r = 0; r < 3; r++) {
         for (int k = 0; k < 3; k++)
-            R[r][k] = d->R0[i][3 * r + k] = C[k][r];
+            R[r][k] = pose[4 * k + r] = C[k][r];
         R[r][3] = 0.0;
-        d->p0[i][r] = pos[r];
+        pose[4 * r + 3] = 0.0;
+        pose[12 + r] = pos[r];
     }
+    pose[15] = 0.0;
     for (int k = 0; k < b->nv; k++) {
         const double *s = d->S + 6 * (b->vadr + k);
-        double *o = w->Sb + 24 * (b->vadr + k), sw[3], sv[3];
+        double *o = w->Sb + 8 * (b->vadr + k), sw[3], sv[3];
         for (int r = 0; r < 3; r++)
             sw[r] = C[0][r] * s[0] + C[1][r] * s[1] + C[2][r] * s[2];
         mbd__cross3(sv, pos, sw);
         for (int r = 0; r < 3; r++)
             sv[r] += C[0][r] * s[3] + C[1][r] * s[4] + C[2][r] * s[5];
         for (int r = 0; r < 3; r++) {
-            for (int c = 0; c < 4; c++) {
-                o[4 * r + c] = sw[r];
-                o[12 + 4 * r + c] = sv[r];
-            }
+            o[r] = sw[r];
+            o[4 + r] = sv[r];
             sums[0] += sw[r] * sw[r] + sv[r] * sv[r];
         }
     }
@@ -124,7 +125,7 @@ MBD__INLINE void body_columns1(const mbd_model *m, mbd_data *d, struct mbd__deri
         for (int k = 0; k < 3; k++)
             G[k] = om[r1] * R[r2][k] - om[r2] * R[r1][k];
         for (int g = 0; g < 2; g++)
-            for (int c = 0; c < 4; c++) {
+            for (int c = 0; c < (g ? 2 : 4); c++) {
                 const int k = group_k[g][c], l = group_l[g][c];
                 const double off = group_off[g][c];
                 in[g][r][c] = R[r][k] * a[l] + R[r][l] * (a[k] * off) + G[k] * v[l]
@@ -136,14 +137,14 @@ MBD__INLINE void body_columns1(const mbd_model *m, mbd_data *d, struct mbd__deri
             double *t = Yb + (size_t)r * np + 10 * i, *f = t + 3 * np;
             memcpy(t, trq[r], 4 * sizeof *t);
             memcpy(t + 4, in[0][r], 4 * sizeof *t);
-            memcpy(t + 6, in[1][r], 4 * sizeof *t);
+            memcpy(t + 8, in[1][r], 2 * sizeof *t);
             memcpy(f, frc[r], 4 * sizeof *f);
             memset(f + 4, 0, 6 * sizeof *f);
         }
     }
     if (!Y)
         return;
-    int carry = mbd__deriv_carrying_dof(m, i);
+    int carry = mbd__regressor_carrying_dof(m, i);
     double *y = Y + (size_t)(nv - 1) * np + 10 * i;
     for (int j = nv - 1; j >= 0; j--, y -= np) {
         if (j != carry) {
@@ -151,31 +152,31 @@ MBD__INLINE void body_columns1(const mbd_model *m, mbd_data *d, struct mbd__deri
             continue;
         }
         carry = m->dof_parent[j];
-        const double *o = w->Sb + 24 * j;
-        const double s[6] = { o[0], o[4], o[8], o[12], o[16], o[20] };   /* one of each four */
+        const double *o = w->Sb + 8 * j;
+        const double s[6] = { o[0], o[1], o[2], o[4], o[5], o[6] };
         MBD__UNROLL
         for (int c = 0; c < 4; c++) {
             y[c] = s[0] * trq[0][c] + s[1] * trq[1][c] + s[2] * trq[2][c] + s[3] * frc[0][c]
                  + s[4] * frc[1][c] + s[5] * frc[2][c];
             y[4 + c] = s[0] * in[0][0][c] + s[1] * in[0][1][c] + s[2] * in[0][2][c];
         }
-        y[8] = s[0] * in[1][0][2] + s[1] * in[1][1][2] + s[2] * in[1][2][2];
-        y[9] = s[0] * in[1][0][3] + s[1] * in[1][1][3] + s[2] * in[1][2][3];
+        y[8] = s[0] * in[1][0][0] + s[1] * in[1][1][0] + s[2] * in[1][2][0];
+        y[9] = s[0] * in[1][0][1] + s[1] * in[1][1][1] + s[2] * in[1][2][1];
     }
 }
 
 /* body i's columns in kernel set ks (body_columns1) */
-MBD__INLINE void body_columns_of(const int ks, const mbd_model *m, mbd_data *d,
+MBD__INLINE void body_columns_of(const int ks, const mbd_model *m, const mbd_data *d,
                                  struct mbd__deriv_ws *w, int i, const double *va, double *Y,
-                                 double *Yb, mbd__regressor_sums *sums)
+                                 double *Yb, mbd__regressor_sums *sums, const int trans)
 {
 #if defined(MBD__HAVE_AVX2_SET)
     if (ks == MBD__KERNELS_AVX2) {
-        mbd__regressor_body_columns4(m, d, w, i, va, Y, Yb, sums->v);
+        mbd__regressor_body_columns4(m, d, w, i, va, Y, Yb, sums->v, trans);
         return;
     }
 #endif
-    (void)ks;
+    (void)ks, (void)trans;
     body_columns1(m, d, w, i, va, Y, Yb, sums->s);
 }
 
@@ -192,6 +193,7 @@ MBD__INLINE int regressor(const int ks, const int far, const mbd_model *m, mbd_d
     mbd__regressor_sums sums;   /* squares of S and of the columns' bounds */
     mbd__regressor_sums_init(&sums);
     mbd__joint_angles(m, d, q);
+    const int trans = mbd__regressor_root_translates(m);
     for (int i = 0; i < m->nbody; i++) {
         /* v and a in the model's motion slots, as RNEA keeps them */
         const int *slot = m->motion_slot[i];
@@ -200,11 +202,11 @@ MBD__INLINE int regressor(const int ks, const int far, const mbd_model *m, mbd_d
         MBD__ASSUME(va != NULL);
         mbd__body_step(ks, m, d, i, q, qd, qdd, pva, pva ? pva + 6 : base_acc, va, va + 6,
                        NULL, va);
-        body_columns_of(ks, m, d, w, i, va, Y, Yb, &sums);
+        body_columns_of(ks, m, d, w, i, va, Y, Yb, &sums, trans);
     }
     mbd__regressor_sums_total(ks, &sums);
     d->q_valid = 1;
-    d->poses_valid = 1;
+    d->poses_valid = 0;   /* the poses are in w->pose, not in d->R0, d->p0 */
     d->kin_valid = 0;
     d->wrench_valid = 0;
     /* With T = |c'| + |al| + |w|^2 and P = |p| of a body, each entry of its columns is at most
