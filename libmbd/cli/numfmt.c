@@ -116,30 +116,49 @@ static inline int is_digit(char c)
     return (unsigned)(c - '0') < 10u;
 }
 
-/* The run of digits at the start of the 8 bytes at p (0 to 8 of them) and its value: a
- * byte is a digit when its high nibble is 3 and adding 6 keeps it 3 (a carry out of a
- * byte comes only from a non-digit and lands after it, where nothing is used); the run is
- * moved to the top of the word, so that the bytes after it become leading zeros, and
- * combined pairwise into 2-, 4- and 8-digit numbers. */
-static inline int digit_run(const char *p, uint64_t *value)
+static const uint64_t ascii_zeros = 0x3030303030303030ull;
+
+/* The 8 bytes at p as a word, the first byte lowest. */
+static inline uint64_t load8(const char *p)
 {
     uint64_t v;
     memcpy(&v, p, 8);
 #if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_BIG_ENDIAN__
     v = __builtin_bswap64(v);
 #endif
-    const uint64_t hi = 0xF0F0F0F0F0F0F0F0ull, three = 0x3030303030303030ull;
-    uint64_t bad = ((v & hi) ^ three) | (((v + 0x0606060606060606ull) & hi) ^ three);
+    return v;
+}
+
+/* Nonzero high nibbles in the bytes of v that are not digits (and maybe above them): a
+ * byte is a digit when its high nibble is 3 and adding 6 keeps it 3 (a carry out of a
+ * byte comes only from a non-digit and lands after it, where nothing is used). */
+static inline uint64_t nondigit_bytes(uint64_t v)
+{
+    const uint64_t hi = 0xF0F0F0F0F0F0F0F0ull;
+    return ((v & hi) ^ ascii_zeros) | (((v + 0x0606060606060606ull) & hi) ^ ascii_zeros);
+}
+
+/* The value of 8 digit bytes (the first byte the most significant digit), combined
+ * pairwise into 2-, 4- and 8-digit numbers; leading zero bytes (below the first digit)
+ * count as zeros. */
+static inline uint64_t eight_digits_value(uint64_t d)
+{
+    d = (d * 10 + (d >> 8)) & 0x00FF00FF00FF00FFull;
+    d = (d * 100 + (d >> 16)) & 0x0000FFFF0000FFFFull;
+    return (d * 10000 + (d >> 32)) & 0x00000000FFFFFFFFull;
+}
+
+/* The run of digits at the start of the 8 bytes at p (0 to 8 of them) and its value: the
+ * run is moved to the top of the word, so that the bytes after it become leading zeros. */
+static inline int digit_run(const char *p, uint64_t *value)
+{
+    uint64_t v = load8(p), bad = nondigit_bytes(v);
     int n = bad ? ctz64(bad) >> 3 : 8;
     if (n == 0) {
         *value = 0;
         return 0;
     }
-    uint64_t d = (v - three) << (8 * (8 - n));
-    d = (d * 10 + (d >> 8)) & 0x00FF00FF00FF00FFull;
-    d = (d * 100 + (d >> 16)) & 0x0000FFFF0000FFFFull;
-    d = (d * 10000 + (d >> 32)) & 0x00000000FFFFFFFFull;
-    *value = d;
+    *value = eight_digits_value((v - ascii_zeros) << (8 * (8 - n)));
     return n;
 }
 
@@ -166,25 +185,63 @@ static inline const char *digits_into(const char *p, const char *end, uint64_t *
     return p;
 }
 
+/* digits_into for a run that is likely 9 to 16 digits long (the fraction of a number
+ * written in full precision), with 16 bytes readable at p: both words' runs are found at
+ * once, and the digits after a full 16 one by one (few: more than 19 significant digits
+ * go to the slow path anyway). */
+static inline const char *digits16_into(const char *p, const char *end, uint64_t *w)
+{
+    uint64_t a = load8(p), b = load8(p + 8);
+    uint64_t bad_a = nondigit_bytes(a), bad_b = nondigit_bytes(b);
+    uint64_t acc = *w;
+    if (bad_a) {
+        int n = ctz64(bad_a) >> 3;
+        if (n == 0)
+            return p;
+        *w = acc * pow10_small[n] + eight_digits_value((a - ascii_zeros) << (8 * (8 - n)));
+        return p + n;
+    }
+    acc = acc * 100000000u + eight_digits_value(a - ascii_zeros);
+    if (bad_b) {
+        int n = ctz64(bad_b) >> 3;
+        if (n > 0)
+            acc = acc * pow10_small[n] +
+                  eight_digits_value((b - ascii_zeros) << (8 * (8 - n)));
+        *w = acc;
+        return p + 8 + n;
+    }
+    acc = acc * 100000000u + eight_digits_value(b - ascii_zeros);
+    for (p += 16; p < end && is_digit(*p); p++)
+        acc = 10 * acc + (uint64_t)(*p - '0');
+    *w = acc;
+    return p;
+}
+
 int num_parse_prefix(const char *s, const char *end, double *x, const char **stop)
 {
     const char *p = s;
     int neg = 0;
-    if (*p == '-' || *p == '+') {
+    if (p < end && (*p == '-' || *p == '+')) {
         neg = *p == '-';
         p++;
     }
-    if (end - p >= 2 && p[0] == '0' && (p[1] == 'x' || p[1] == 'X'))
-        return 0;   /* hexadecimal */
     /* every digit goes into w, leading zeros too (they add nothing); more than 19
      * significant ones overflow it and are left to the slow path */
     uint64_t w = 0;
     const char *int_start = p;
-    p = digits_into(p, end, &w);
+    if (end - p >= 2 && is_digit(p[0]) && !is_digit(p[1])) {
+        /* one digit before the point, as in 0.123 or 1.5e-06 */
+        if (p[0] == '0' && (p[1] == 'x' || p[1] == 'X'))
+            return 0;   /* hexadecimal */
+        w = (uint64_t)(p[0] - '0');
+        p++;
+    } else {
+        p = digits_into(p, end, &w);
+    }
     const char *int_end = p, *frac_start = p;
     if (p < end && *p == '.') {
         frac_start = ++p;
-        p = digits_into(p, end, &w);
+        p = end - p >= 16 ? digits16_into(p, end, &w) : digits_into(p, end, &w);
     }
     long long exp10 = -(long long)(p - frac_start);
     size_t ndigits = (size_t)(int_end - int_start) + (size_t)(p - frac_start);
@@ -284,40 +341,16 @@ int num_parse(const char *s, size_t len, double *x)
 
 /* ---- formatting ---- */
 
-/* floor(log10(2^k)) for |k| <= 1650 */
-static inline int floor_log10_pow2(int k)
+/* floor(log10(2^q)) and floor(log10(3/4 2^q)), exact for -1074 <= q <= 971 (checked for
+ * every such q against exact rationals when written) */
+static inline int floor_log10_pow2(int q)
 {
-    return (k * 78913) >> 18;
+    return (q * 78913) >> 18;
 }
 
-/* T 2^k as a 192-bit number, 0 <= k <= 63 (no branch: k varies from value to value) */
-static inline void shifted_pow10(const struct pow10_entry *t, int k, uint64_t p[3])
+static inline int floor_log10_three_quarters_pow2(int q)
 {
-    p[0] = t->lo << k;
-    p[1] = (t->hi << k) | ((t->lo >> 1) >> (63 - k));
-    p[2] = (t->hi >> 1) >> (63 - k);
-}
-
-static inline void add192(uint64_t a[3], const uint64_t b[3])
-{
-    uint64_t s0 = a[0] + b[0], c0 = s0 < a[0];
-    uint64_t s1 = a[1] + b[1], c1 = s1 < a[1];
-    uint64_t s1c = s1 + c0;
-    c1 |= s1c < s1;
-    a[0] = s0;
-    a[1] = s1c;
-    a[2] += b[2] + c1;
-}
-
-static inline void sub192(uint64_t a[3], const uint64_t b[3])
-{
-    uint64_t d0 = a[0] - b[0], w0 = a[0] < b[0];
-    uint64_t d1 = a[1] - b[1], w1 = a[1] < b[1];
-    uint64_t d1w = d1 - w0;
-    w1 |= d1 < w0;
-    a[0] = d0;
-    a[1] = d1w;
-    a[2] -= b[2] + w1;
+    return (q * 1262611 - 524031) >> 22;
 }
 
 static const char digit_pairs[201] =
@@ -520,15 +553,41 @@ static uint64_t nearest_multiple(uint64_t iv, uint64_t fv, int j, uint64_t lo, u
     return N;
 }
 
-/* the digits of N > 0 */
+/* the digits of N > 0: the bit length times log10(2) is the digit count or one more */
 static inline int digit_count(uint64_t N)
 {
-    int nd = 1;
-    while (nd < 20 && N >= pow10_u64[nd])
-        nd++;
-    return nd;
+    int t = ((64 - clz64(N)) * 1233) >> 12;
+    return t + (N >= pow10_u64[t]);
 }
 
+/* The shortest text near a bound of the rounding interval: the candidates, shortest first,
+ * each the multiple of 10^j nearest S(v) = iv + fv 2^-64 among the integers [lo, hi], and
+ * each checked by reading it back; value = N 10^k10. */
+static size_t format_checked(double v, char *out, int neg, uint64_t iv, uint64_t fv,
+                             uint64_t lo, uint64_t hi, int k10)
+{
+    int j = 0;
+    for (uint64_t H = hi, Lm = lo - 1; H / 10 > Lm / 10; H /= 10, Lm /= 10)
+        j++;
+    for (; j >= 0; j--) {
+        uint64_t N = nearest_multiple(iv, fv, j, lo, hi);
+        if (N == 0)
+            continue;
+        int nd = digit_count(N);
+        size_t n = write_decimal(out, neg, N, nd, k10 + j + nd - 1);
+        double back;
+        if (num_parse(out, n, &back) == 0 && memcmp(&back, &v, sizeof v) == 0)
+            return n;
+    }
+    return (size_t)snprintf(out, NUM_FORMAT_MAX, "%.17g", v);
+}
+
+/* The digit selection of Schubfach (R. Giulietti, "The Schubfach way to render doubles",
+ * 2020): v = m 2^q is scaled by 10^-k, k chosen so that the rounding interval, 2^q wide
+ * (3/4 of that below a power of two), is 1 to 10 units wide in S(x) = x 10^-k. It then
+ * holds at most one multiple of 10, which is the shortest text if there is one (any shorter
+ * one is a multiple of 10 too); else the shortest are its integers, and the one nearest
+ * S(v) is S(v) rounded, kept inside. */
 size_t num_format(double v, char *out)
 {
     uint64_t bits;
@@ -541,80 +600,63 @@ size_t num_format(double v, char *out)
         memcpy(out, t, n + 1);
         return n;
     }
-    if (bexp == 0 && fracbits == 0) {
+    if ((bits << 1) == 0) {
         memcpy(out, neg ? "-0" : "0", 3u - (unsigned)!neg);
         return neg ? 2 : 1;
     }
-    /* |v| = m 2^e2 with m's top bit at 52 (a subnormal's m shifted up by s) */
     uint64_t m = bexp ? fracbits | (1ull << 52) : fracbits;
-    int s = bexp ? 0 : clz64(m) - 11;
-    int e2 = (bexp ? bexp - 1075 : -1074) - s;
-    m <<= s;
-    int k10 = floor_log10_pow2(e2 + 52);   /* floor(log10 v) or one less */
-    const struct pow10_entry *t = &pow10_table[16 - k10 - POW10_QMIN];
-    /* S(x) = x 10^(16 - k10), 10^16 <= S(v) < 10^18, is c T 2^-128 for x = c 2^(e2-2-b):
-     * b in 0..3 (the table's exponents make it so) puts the integer part in the top word */
-    int b = 128 - (2 - e2 - t->e);
-    /* the reals that round to v: (L, U), closed when m is even; v - L is a quarter unit
-     * of m, not a half, just above a power of two */
-    int lower_quarter = fracbits == 0 && bexp > 1;
-    uint64_t P[3], D[3], PL[3], PU[3];
-    mul_pow10((4 * m) << b, t, P);
-    shifted_pow10(t, 1 + s + b, D);
-    memcpy(PU, P, sizeof P);
-    add192(PU, D);
-    shifted_pow10(t, 1 + s + b - lower_quarter, D);
-    memcpy(PL, P, sizeof P);
-    sub192(PL, D);
-    uint64_t iv = P[2], fv = P[1], il = PL[2], fl = PL[1], iu = PU[2], fu = PU[1];
-    /* the computed S are low by less than one unit of the fraction; a fraction within
-     * `margin` of an integer may be that integer exactly, where the bound's openness
-     * decides: such a candidate is checked by parsing it */
-    const uint64_t margin = 4;
-    int doubtful = fl <= margin || fl >= UINT64_MAX - margin || fu <= margin ||
-                   fu >= UINT64_MAX - margin;
+    int q = bexp ? bexp - 1075 : -1074;
+    /* the interval reaches a quarter unit of m below v, not a half, just above a power of
+     * two */
+    int irregular = fracbits == 0 && bexp > 1;
+    int k = irregular ? floor_log10_three_quarters_pow2(q) : floor_log10_pow2(q);
+    const struct pow10_entry *t = &pow10_table[-k - POW10_QMIN];
+    /* 10^-k = T 2^e and S(v) = m T 2^(q+e): with g = q + e + 128 (1..4 for every q and
+     * its k), (m << g) T is S(v) 2^128, the integer part in the top word; the half unit
+     * 2^(q-1) 10^-k is T << (g - 1) in the same scale */
+    int g = q + t->e + 128;
+    uint64_t h0, h1;
+    uint64_t c = m << g;
+    uint64_t l0 = mul64(c, t->lo, &h0);
+    uint64_t l1 = mul64(c, t->hi, &h1);
+    (void)l0;
+    uint64_t fv = l1 + h0, iv = h1 + (fv < l1);   /* P[0] (l0) dropped: under a unit of fv */
+    int sh = g - 1;
+    uint64_t dlo = t->lo << sh, dhi = (t->hi << sh) | ((t->lo >> 1) >> (63 - sh));
+    uint64_t dtop = (t->hi >> 1) >> (63 - sh);
+    /* (dtop, dhi): the half unit's integer part and fraction (dlo below is dropped) */
+    (void)dlo;
+    uint64_t fu = fv + dhi, iu = iv + dtop + (fu < fv);
+    uint64_t ddhi = dhi, ddtop = dtop;
+    if (irregular) {
+        ddhi = (dhi >> 1) | (dtop << 63);
+        ddtop = dtop >> 1;
+    }
+    uint64_t fl = fv - ddhi, il = iv - ddtop - (fv < ddhi);
+    /* the true S are above the computed ones by under two units of the fraction (T
+     * rounded down, the low words dropped): within `margin` of an integer, a bound's
+     * openness decides, and a rounding within it of a tie: checked by parsing */
+    const uint64_t margin = 4, half = 1ull << 63;
+    int doubtful = fl - (margin + 1) >= UINT64_MAX - 2 * margin - 1 ||
+                   fu - (margin + 1) >= UINT64_MAX - 2 * margin - 1 ||
+                   fv - (half - margin) <= 2 * margin;
     uint64_t lo = fl <= margin ? il : il + 1;            /* integers in the interval */
     uint64_t hi = fu >= UINT64_MAX - margin ? iu + 1 : iu;
-    /* the most trailing digits that can go: j such that [lo, hi] holds a multiple of
-     * 10^j, found by dividing by 10 (which compiles to a multiplication); below is the
-     * integer part of S(v) / 10^j, with the last digit dropped and whether any before it
-     * was nonzero, for rounding to the nearest */
-    uint64_t H = hi, Lm = lo - 1, V = iv;
-    int j = 0, last = 0, rest = fv != 0;
-    while (H / 10 > Lm / 10) {
-        rest |= last != 0;
-        last = (int)(V % 10);
-        H /= 10;
-        Lm /= 10;
-        V /= 10;
-        j++;
+    lo += lo == 0;
+    if (doubtful || lo > hi)
+        return format_checked(v, out, neg, iv, fv, lo, hi, k);
+    uint64_t h10 = hi / 10, N;
+    int j;
+    if (h10 * 10 >= lo) {
+        N = h10;   /* the multiple of 10 */
+        j = 1;
+    } else {
+        N = iv + (fv > half);
+        N = N > hi ? hi : N < lo ? lo : N;
+        j = 0;
     }
-    if (!doubtful) {
-        /* nearest to S(v) / 10^j; an exact half goes to the even neighbour */
-        int up = j == 0 ? fv > (1ull << 63) || (fv == (1ull << 63) && (V & 1))
-                        : last > 5 || (last == 5 && (rest || (V & 1)));
-        uint64_t N = V + (uint64_t)up;
-        N = N > H ? H : N <= Lm ? Lm + 1 : N;
-        /* N has about as many digits as S(v) (17 or 18) less j; rounding and the clamp
-         * move that by at most one */
-        int nd = (iv >= pow10_u64[17] ? 18 : 17) - j;
-        if (N >= pow10_u64[nd])
-            nd++;
-        while (nd > 1 && N < pow10_u64[nd - 1])
-            nd--;
-        int x = k10 - 16 + j + nd - 1;
-        return nd <= 17 ? write_decimal_17(out, neg, N, nd, x) : write_decimal(out, neg, N, nd, x);
-    }
-    /* near a bound: the candidates, shortest first, each checked by reading it back */
-    for (; j >= 0; j--) {
-        uint64_t N = nearest_multiple(iv, fv, j, lo, hi);
-        int nd = digit_count(N);
-        size_t n = write_decimal(out, neg, N, nd, k10 - 16 + j + nd - 1);
-        double back;
-        if (num_parse(out, n, &back) == 0 && memcmp(&back, &v, sizeof v) == 0)
-            return n;
-    }
-    return (size_t)snprintf(out, NUM_FORMAT_MAX, "%.17g", v);
+    int nd = digit_count(N);
+    return write_decimal_17(out, neg, N, nd, k + j + nd - 1);
 }
 
 size_t num_format_digits(double x, int digits, char *out)
