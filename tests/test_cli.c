@@ -1160,6 +1160,81 @@ static void test_unmatched_columns(void **state)
     free(expect);
 }
 
+/* Columns the command does not use, in runs of 1 to 25 of short and long fields (the
+ * reader skips a run at once, 16 bytes at a time): the results are those of the file without them, and a row with a
+ * field more or less is still reported at its line. */
+static void test_skipped_column_runs(void **state)
+{
+    (void)state;
+    static const int run_before[7] = {2, 1, 0, 0, 7, 0, 25};   /* before each, and after */
+    static const char *const used[6] = {"q.joint1", "q.joint2", "qd.joint1",
+                                        "qd.joint2", "qdd.joint1", "qdd.joint2"};
+    static const char *const rows[3][6] = {
+        {"0.5255388021469116", "-1.25", "3", "0.000012345678901234567", "-7.5e-3", "2"},
+        {"1", "2", "3", "4", "5", "6"},
+        {"-0.22301101684570312", "0.27367401123046875", "1e-300", "123456.789", "-0", "9"},
+    };
+    char plain[2048], wide[8192], in[64], *out_plain, *out_wide, *err;
+    size_t np = 0, nw = 0;
+    np += (size_t)snprintf(plain + np, sizeof plain - np, "%s", good_header);
+    for (int c = 0; c < 7; c++) {
+        for (int e = 0; e < run_before[c]; e++)
+            nw += (size_t)snprintf(wide + nw, sizeof wide - nw, "%sextra%d.%d",
+                                   nw && wide[nw - 1] != '\n' ? "," : "", c, e);
+        if (c < 6)
+            nw += (size_t)snprintf(wide + nw, sizeof wide - nw, "%s%s", nw ? "," : "",
+                                   used[c]);
+    }
+    nw += (size_t)snprintf(wide + nw, sizeof wide - nw, "\n");
+    for (int r = 0; r < 3; r++) {
+        for (int c = 0; c < 6; c++)
+            np += (size_t)snprintf(plain + np, sizeof plain - np, "%s%s", c ? "," : "",
+                                   rows[r][c]);
+        np += (size_t)snprintf(plain + np, sizeof plain - np, "\n");
+        int first = 1;
+        for (int c = 0; c < 7; c++) {
+            for (int e = 0; e < run_before[c]; e++, first = 0)
+                nw += (size_t)snprintf(wide + nw, sizeof wide - nw,
+                                       e % 3 ? "%s%d" : "%s%d234567.89012345", first ? "" : ",",
+                                       e + c);
+            if (c < 6) {
+                nw += (size_t)snprintf(wide + nw, sizeof wide - nw, "%s%s", first ? "" : ",",
+                                       rows[r][c]);
+                first = 0;
+            }
+        }
+        nw += (size_t)snprintf(wide + nw, sizeof wide - nw, "\n");
+    }
+    assert_int_equal(id_on_text(plain, in, NULL, NULL), 0);
+    assert_int_equal(tu_cli_run(&out_plain, NULL, "id " PENDULUM " -i %s", in), 0);
+    unlink(in);
+    assert_int_equal(id_on_text(wide, in, NULL, NULL), 0);
+    assert_int_equal(tu_cli_run(&out_wide, NULL, "id " PENDULUM " -i %s", in), 0);
+    unlink(in);
+    assert_string_equal(out_wide, out_plain);
+    free(out_plain);
+    free(out_wide);
+    /* the last row (line 4) with its last field dropped, or with one more */
+    size_t keep = (size_t)(strrchr(wide, ',') - wide);
+    for (int k = 0; k < 2; k++) {
+        char text[8192];
+        if (k == 0)
+            snprintf(text, sizeof text, "%.*s\n", (int)keep, wide);
+        else
+            snprintf(text, sizeof text, "%.*s,1\n", (int)(nw - 1), wide);
+        char expect[128];
+        int rc = id_on_text(text, in, &err, NULL);
+        snprintf(expect, sizeof expect, "%s:4: %d fields, but the header has 41", in,
+                 k == 0 ? 40 : 42);
+        if (rc != 1 || !strstr(err, expect))
+            print_error("case %d: exit %d, stderr:\n%s\n", k, rc, err);
+        assert_int_equal(rc, 1);
+        assert_non_null(strstr(err, expect));
+        free(err);
+        unlink(in);
+    }
+}
+
 /* A 20,000-link chain through info, id and fd: the output of info stays linear in the
  * model (no padding to the deepest level), headers of 80,000 columns are matched, and the
  * numbers are the library's. */
@@ -1913,6 +1988,7 @@ int main(void)
         cmocka_unit_test(test_output_file_size_limit),
         cmocka_unit_test(test_bom_and_quotes),
         cmocka_unit_test(test_unmatched_columns),
+        cmocka_unit_test(test_skipped_column_runs),
         cmocka_unit_test(test_version_and_help),
         cmocka_unit_test(test_man_page_covers_help),
         cmocka_unit_test(test_long_chain),

@@ -3,7 +3,9 @@
  * library's strtod and printf, which are exact: every double written reads back to the
  * same bits (through strtod and through num_parse), in no more digits than the shortest
  * correctly rounded printf output that reads back; num_parse gives strtod's bits for
- * random decimal texts, ties, subnormals and the edges of the range.
+ * random decimal texts, ties, subnormals and the edges of the range; num_parse_prefix
+ * reads a number inside a line (the tool's fast path) as num_parse reads it alone, and the
+ * CSV reader's field skipping finds the commas a plain scan finds.
  */
 #include <stdarg.h>
 #include <stddef.h>
@@ -17,6 +19,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "../libmbd/cli/csv.h"
 #include "../libmbd/cli/numfmt.h"
 
 /* The random sweeps' lengths; MBD_TEST_SHORT (set by `make valgrind`, where every call
@@ -357,6 +360,96 @@ static void test_parse_ties_and_edges(void **state)
     assert_int_equal(num_parse("2.5,7", 4, &x), -1);
 }
 
+/* Numbers followed by the rest of a line, as the tool reads its rows: every length of
+ * fraction (the fast path reads 16 bytes at a time, and digits after the number's end must
+ * not leak into it), integer parts around the 1000 where the fast path stops, exponents. */
+static void test_parse_prefix_in_lines(void **state)
+{
+    (void)state;
+    char line[256], num[64];
+    for (long k = 0; k < sweep(400000); k++) {
+        uint64_t r = next_u64();
+        int ip = (int)(r % 5), nf = (int)((r >> 3) % 24), form = (int)((r >> 8) % 4);
+        char *p = num;
+        if (r & (1ull << 12))
+            *p++ = '-';
+        static const char *const ints[5] = {"0", "7", "999", "1000", "123456789"};
+        p += sprintf(p, "%s", ints[ip]);
+        if (form != 3) {
+            *p++ = '.';
+            for (int d = 0; d < nf; d++)
+                *p++ = (char)('0' + next_u64() % 10);
+        }
+        if (form == 1)
+            p += sprintf(p, "e%d", (int)(next_u64() % 80) - 40);
+        *p = '\0';
+        if (form == 2) {
+            /* the tool's own text of a random double */
+            double x = from_bits(next_u64());
+            if (!isfinite(x))
+                continue;
+            num_format(x, num);
+        }
+        /* then a comma and digits (or the line's end) */
+        size_t n = strlen(num);
+        int tail = (int)(next_u64() % 3);
+        snprintf(line, sizeof line, "%s%s", num,
+                 tail == 0 ? "" : tail == 1 ? ",12345678901234567890" : ",9,8");
+        double ref = strtod(num, NULL), got = 0;
+        const char *stop = NULL;
+        int rc = num_parse_prefix(line, line + strlen(line), &got, &stop);
+        if (rc == 1) {
+            if (stop != line + n || bits_of(got) != bits_of(ref))
+                fprintf(stderr, "'%s': %a, stop at %d; strtod %a\n", line, got,
+                        (int)(stop - line), ref);
+            assert_true(stop == line + n);
+            assert_true(bits_of(got) == bits_of(ref));
+        }
+        /* and the whole field */
+        assert_int_equal(num_parse(line, n, &got), 0);
+        assert_true(bits_of(got) == bits_of(ref));
+    }
+    /* the forms the tool writes take the fast path (a 0 return is only for the slow cases) */
+    static const char *const fast[] = {
+        "0.5255388021469116,1", "-0.27367401123046875,2", "1.5e-06,3", "123456.789,4",
+        "0.000012345678901234567,5", "-0,6", "4.9406564584124654e-300,7",
+    };
+    for (size_t k = 0; k < sizeof fast / sizeof fast[0]; k++) {
+        double got;
+        const char *stop;
+        assert_int_equal(num_parse_prefix(fast[k], fast[k] + strlen(fast[k]), &got, &stop), 1);
+        assert_true(*stop == ',');
+        assert_true(bits_of(got) == bits_of(strtod(fast[k], NULL)));
+    }
+}
+
+/* csv_nth_comma against a scan one byte at a time, on lines of short and long fields */
+static void test_csv_nth_comma(void **state)
+{
+    (void)state;
+    char line[600];
+    for (long k = 0; k < sweep(100000); k++) {
+        size_t n = 0;
+        while (n < 500) {
+            size_t f = next_u64() % 4 ? next_u64() % 4 : next_u64() % 40;
+            for (size_t i = 0; i < f && n < 500; i++)
+                line[n++] = (char)('0' + next_u64() % 10);
+            if (n < 500)
+                line[n++] = ',';
+        }
+        size_t len = (size_t)(next_u64() % 500), from = (size_t)(next_u64() % (len + 1));
+        size_t want = 1 + (size_t)(next_u64() % 40), left = want, found = 999;
+        const char *ref = NULL;
+        for (size_t i = from; i < len && !ref; i++)
+            if (line[i] == ',' && --left == 0)
+                ref = line + i;
+        const char *got = csv_nth_comma(line + from, line + len, want, &found);
+        assert_ptr_equal(got, ref);
+        if (!ref)
+            assert_int_equal(found, want - left);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -365,6 +458,8 @@ int main(void)
         cmocka_unit_test(test_format_nearest_and_layouts),
         cmocka_unit_test(test_parse_random_texts),
         cmocka_unit_test(test_parse_ties_and_edges),
+        cmocka_unit_test(test_parse_prefix_in_lines),
+        cmocka_unit_test(test_csv_nth_comma),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -9,6 +9,9 @@
 #include <sys/stat.h>
 #include <sys/types.h>
 #include <unistd.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 int csv_open(csv_reader *r, const char *path)
 {
@@ -190,6 +193,41 @@ int csv_next(csv_reader *r)
         return -1;
     }
     return 1;
+}
+
+/* The bits set in a 16-bit mask. */
+static inline unsigned bits_set16(unsigned m)
+{
+    m = m - ((m >> 1) & 0x5555u);
+    m = (m & 0x3333u) + ((m >> 2) & 0x3333u);
+    m = (m + (m >> 4)) & 0x0F0Fu;
+    return (m + (m >> 8)) & 0x1Fu;
+}
+
+/* 16 bytes at a time where the vector instructions are there */
+const char *csv_nth_comma(const char *p, const char *end, size_t k, size_t *found)
+{
+    size_t left = k;
+#if defined(__SSE2__)
+    const __m128i comma = _mm_set1_epi8(',');
+    while (end - p >= 16) {
+        unsigned m = (unsigned)_mm_movemask_epi8(
+            _mm_cmpeq_epi8(_mm_loadu_si128((const __m128i *)(const void *)p), comma));
+        unsigned c = bits_set16(m);
+        if (c >= left) {
+            while (--left)
+                m &= m - 1;
+            return p + __builtin_ctz(m);
+        }
+        left -= c;
+        p += 16;
+    }
+#endif
+    for (; p < end; p++)
+        if (*p == ',' && --left == 0)
+            return p;
+    *found = k - left;
+    return NULL;
 }
 
 int csv_parse_double(const char *s, double *x)

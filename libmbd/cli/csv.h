@@ -42,6 +42,10 @@ void csv_close(csv_reader *r);
 size_t csv_split(char *line, char **field, size_t *length, size_t cap, size_t *count,
                  const char **error);
 
+/* The k-th comma (k >= 1) in [p, end), or NULL with *found the commas there: the end of
+ * k fields from p, for a line known to have no quotes. */
+const char *csv_nth_comma(const char *p, const char *end, size_t k, size_t *found);
+
 /* Parses a whole field as a finite number: 0, or -1 if it is empty, has trailing text,
  * overflows or is NaN/Inf. */
 int csv_parse_double(const char *s, double *x);

@@ -13,11 +13,20 @@
 #include "pow10_table.h"
 
 #include <errno.h>
+#if defined(__SSE2__) && defined(__x86_64__)
+#include <emmintrin.h>
+#endif
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#if defined(__GNUC__)
+#define NUMFMT_NOINLINE __attribute__((noinline))
+#else
+#define NUMFMT_NOINLINE
+#endif
 
 /* ---- 64 x 64 and 64 x 128 bit products ---- */
 
@@ -185,37 +194,34 @@ static inline const char *digits_into(const char *p, const char *end, uint64_t *
     return p;
 }
 
-/* digits_into for a run that is likely 9 to 16 digits long (the fraction of a number
- * written in full precision), with 16 bytes readable at p: both words' runs are found at
- * once, and the digits after a full 16 one by one (few: more than 19 significant digits
- * go to the slow path anyway). */
-static inline const char *digits16_into(const char *p, const char *end, uint64_t *w)
+#if defined(__SSE2__) && defined(__x86_64__)
+#define HAVE_DIGITS16 1
+/* The digit run at the start of the 16 bytes at p (0 to 16 digits) and its value as a
+ * 16-digit number, the bytes from the run's end on read as zeros (so that the value is the
+ * run's times 10^(16 - n)). The digits are paired in 16-bit lanes, then in 32-bit ones:
+ * 10 a + b, 100 a + b, 10^4 a + b, each step a multiply-add of neighbouring lanes. */
+static inline int digits16(const char *p, uint64_t *value)
 {
-    uint64_t a = load8(p), b = load8(p + 8);
-    uint64_t bad_a = nondigit_bytes(a), bad_b = nondigit_bytes(b);
-    uint64_t acc = *w;
-    if (bad_a) {
-        int n = ctz64(bad_a) >> 3;
-        if (n == 0)
-            return p;
-        *w = acc * pow10_small[n] + eight_digits_value((a - ascii_zeros) << (8 * (8 - n)));
-        return p + n;
-    }
-    acc = acc * 100000000u + eight_digits_value(a - ascii_zeros);
-    if (bad_b) {
-        int n = ctz64(bad_b) >> 3;
-        if (n > 0)
-            acc = acc * pow10_small[n] +
-                  eight_digits_value((b - ascii_zeros) << (8 * (8 - n)));
-        *w = acc;
-        return p + 8 + n;
-    }
-    acc = acc * 100000000u + eight_digits_value(b - ascii_zeros);
-    for (p += 16; p < end && is_digit(*p); p++)
-        acc = 10 * acc + (uint64_t)(*p - '0');
-    *w = acc;
-    return p;
+    __m128i d = _mm_sub_epi8(_mm_loadu_si128((const __m128i *)(const void *)p),
+                             _mm_set1_epi8('0'));
+    const __m128i nine = _mm_set1_epi8(9);
+    unsigned digit_bits = (unsigned)_mm_movemask_epi8(_mm_cmpeq_epi8(_mm_max_epu8(d, nine), nine));
+    int n = ctz64(~(uint64_t)digit_bits);
+    const __m128i index = _mm_setr_epi8(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+    d = _mm_and_si128(d, _mm_cmpgt_epi8(_mm_set1_epi8((char)n), index));
+    const __m128i zero = _mm_setzero_si128();
+    const __m128i by10 = _mm_setr_epi16(10, 1, 10, 1, 10, 1, 10, 1);
+    const __m128i by100 = _mm_setr_epi16(100, 1, 100, 1, 100, 1, 100, 1);
+    const __m128i by10000 = _mm_setr_epi16(10000, 1, 10000, 1, 10000, 1, 10000, 1);
+    __m128i pairs = _mm_packs_epi32(_mm_madd_epi16(_mm_unpacklo_epi8(d, zero), by10),
+                                    _mm_madd_epi16(_mm_unpackhi_epi8(d, zero), by10));
+    __m128i fours = _mm_madd_epi16(pairs, by100);
+    __m128i eights = _mm_madd_epi16(_mm_packs_epi32(fours, fours), by10000);
+    uint64_t two = (uint64_t)_mm_cvtsi128_si64(eights);
+    *value = (two & 0xFFFFFFFFu) * 100000000u + (two >> 32);
+    return n;
 }
+#endif
 
 int num_parse_prefix(const char *s, const char *end, double *x, const char **stop)
 {
@@ -239,11 +245,25 @@ int num_parse_prefix(const char *s, const char *end, double *x, const char **sto
         p = digits_into(p, end, &w);
     }
     const char *int_end = p, *frac_start = p;
+    int pad = 0;   /* zeros appended to w after the fraction's digits */
     if (p < end && *p == '.') {
         frac_start = ++p;
-        p = end - p >= 16 ? digits16_into(p, end, &w) : digits_into(p, end, &w);
+#if HAVE_DIGITS16
+        if (end - p >= 16 && w < 1000) {
+            /* w 10^16 + the fraction's first 16 digits (zeros after a shorter one) is below
+             * 10^19 */
+            uint64_t f;
+            int n = digits16(p, &f);
+            w = w * 10000000000000000u + f;
+            p += n;
+            pad = 16 - n;
+            for (; n == 16 && p < end && is_digit(*p); p++)
+                w = 10 * w + (uint64_t)(*p - '0');
+        } else
+#endif
+            p = digits_into(p, end, &w);
     }
-    long long exp10 = -(long long)(p - frac_start);
+    long long exp10 = -(long long)(p - frac_start) - pad;
     size_t ndigits = (size_t)(int_end - int_start) + (size_t)(p - frac_start);
     int any = ndigits > 0;
     if (ndigits > 19) {
@@ -473,6 +493,36 @@ static const uint64_t pow10_u64[20] = {1ull,
 
 #if defined(__SIZEOF_INT128__) && defined(__BYTE_ORDER__) && \
     __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+#if HAVE_DIGITS16
+/* The 8 digits of a < 10^8 and of b < 10^8 as ASCII words (digit i in byte i), both at
+ * once: split into 4-digit halves in 64-bit lanes, then pairs and digits in 16-bit lanes,
+ * each division a multiply-shift exact over the lane's range (checked for every value):
+ * / 10^4 as x 3518437209 >> 45 for x < 10^8, / 100 as x 5243 >> 19 for x < 10^4, / 10 as
+ * x 6554 >> 16 for x < 100. */
+static inline void sixteen_digits(uint32_t a, uint32_t b, uint64_t *wa, uint64_t *wb)
+{
+    __m128i v = _mm_set_epi64x((long long)b, (long long)a);
+    __m128i high = _mm_srli_epi64(_mm_mul_epu32(v, _mm_set1_epi32((int)3518437209u)), 45);
+    __m128i low = _mm_sub_epi32(v, _mm_mul_epu32(high, _mm_set1_epi32(10000)));
+    __m128i fours = _mm_or_si128(high, _mm_slli_epi64(low, 32));   /* 32-bit lanes */
+    __m128i hundreds = _mm_srli_epi16(_mm_mulhi_epu16(fours, _mm_set1_epi16(5243)), 3);
+    __m128i rest = _mm_sub_epi16(fours, _mm_mullo_epi16(hundreds, _mm_set1_epi16(100)));
+    __m128i pairs = _mm_or_si128(hundreds, _mm_slli_epi32(rest, 16));   /* 16-bit lanes */
+    __m128i tens = _mm_mulhi_epu16(pairs, _mm_set1_epi16(6554));
+    __m128i ones = _mm_sub_epi16(pairs, _mm_mullo_epi16(tens, _mm_set1_epi16(10)));
+    __m128i digits = _mm_add_epi8(_mm_or_si128(tens, _mm_slli_epi16(ones, 8)),
+                                  _mm_set1_epi8('0'));
+    *wa = (uint64_t)_mm_cvtsi128_si64(digits);
+    *wb = (uint64_t)_mm_cvtsi128_si64(_mm_unpackhi_epi64(digits, digits));
+}
+#else
+static inline void sixteen_digits(uint32_t a, uint32_t b, uint64_t *wa, uint64_t *wb)
+{
+    *wa = eight_digits_word(a);
+    *wb = eight_digits_word(b);
+}
+#endif
+
 /* write_decimal for nd <= 17 with the digits kept in registers and only stored: padded
  * with zeros to 17 digits, they are two words of 8 ASCII digits (digit i in byte i) and one
  * more, and each layout is a few overlapping stores (a store that a later one overlaps
@@ -482,7 +532,8 @@ static size_t write_decimal_17(char *out, int neg, uint64_t N, int nd, int x)
     __extension__ typedef unsigned __int128 u128;
     uint64_t M = N * pow10_u64[17 - nd];   /* 10^16 <= M < 10^17 */
     uint64_t A = M / 1000000000u, R = M % 1000000000u;
-    uint64_t wa = eight_digits_word((uint32_t)A), wb = eight_digits_word((uint32_t)(R / 10));
+    uint64_t wa, wb;
+    sixteen_digits((uint32_t)A, (uint32_t)(R / 10), &wa, &wb);
     uint64_t c = '0' + R % 10;
     const uint64_t z = 0x3030303030303030ull;
     /* the digits without the trailing zeros: the last nonzero byte is the highest */
@@ -563,8 +614,8 @@ static inline int digit_count(uint64_t N)
 /* The shortest text near a bound of the rounding interval: the candidates, shortest first,
  * each the multiple of 10^j nearest S(v) = iv + fv 2^-64 among the integers [lo, hi], and
  * each checked by reading it back; value = N 10^k10. */
-static size_t format_checked(double v, char *out, int neg, uint64_t iv, uint64_t fv,
-                             uint64_t lo, uint64_t hi, int k10)
+NUMFMT_NOINLINE static size_t format_checked(double v, char *out, int neg, uint64_t iv,
+                                             uint64_t fv, uint64_t lo, uint64_t hi, int k10)
 {
     int j = 0;
     for (uint64_t H = hi, Lm = lo - 1; H / 10 > Lm / 10; H /= 10, Lm /= 10)

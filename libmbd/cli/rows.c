@@ -26,6 +26,9 @@
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
+#if defined(__SSE2__) && defined(__x86_64__)
+#include <emmintrin.h>
+#endif
 
 enum {
     MAX_WORKERS = 256,
@@ -89,7 +92,8 @@ typedef struct rows_job {
     int *qidx;                 /* q index of DOF i (q columns are named after DOFs) */
     int *src;                  /* header column of input g * nv + i */
     signed char *col_group;    /* per header column: its input group, COL_T or COL_SKIP */
-    int *col_at;               /* and where its value goes in the group's row */
+    int *col_at;               /* and where its value goes in the group's row (for a
+                                * skipped one: the skipped columns from it on in a row) */
     size_t ncol;               /* header fields */
     int tcol;
     mbd_wrench_frame frame;
@@ -146,8 +150,13 @@ static int parse_line_fast(worker *W, const char *line, size_t len, int k)
     for (size_t j = 0; j < J->ncol; j++) {
         int g = J->col_group[j];
         if (g == COL_SKIP) {
-            const char *comma = memchr(p, ',', (size_t)(end - p));
-            p = comma ? comma : end;
+            /* the columns skipped in a row, at once */
+            size_t run = (size_t)J->col_at[j], found = 0;
+            const char *comma = csv_nth_comma(p, end, run, &found);
+            if (!comma)
+                return j + found + 1 == J->ncol;
+            p = comma;
+            j += run - 1;
         } else {
             /* the number's own end must be the field's */
             const char *f = p;
@@ -218,17 +227,28 @@ static const char *what_of(command cmd)
                                                                 : "forward dynamics";
 }
 
-/* Whether none of x[0..n) is Inf or NaN (an exponent of all ones), without a branch per
- * number. */
+/* Whether none of x[0..n) is Inf or NaN, without a branch per number: the exponent field
+ * plus one in its lowest bit carries into the sign bit only when it is all ones. */
 static int all_finite(const double *x, size_t n)
 {
-    uint64_t bad = 0;
-    for (size_t i = 0; i < n; i++) {
+    uint64_t carry = 0;
+    size_t i = 0;
+#if defined(__SSE2__) && defined(__x86_64__)
+    const __m128i field = _mm_set1_epi64x(0x7FF0000000000000ll);
+    const __m128i one = _mm_set1_epi64x(0x0010000000000000ll);
+    __m128i c2 = _mm_setzero_si128();
+    for (; i + 2 <= n; i += 2) {
+        __m128i b = _mm_loadu_si128((const __m128i *)(const void *)(x + i));
+        c2 = _mm_or_si128(c2, _mm_add_epi64(_mm_and_si128(b, field), one));
+    }
+    carry = (uint64_t)_mm_cvtsi128_si64(_mm_or_si128(c2, _mm_unpackhi_epi64(c2, c2)));
+#endif
+    for (; i < n; i++) {
         uint64_t b;
         memcpy(&b, &x[i], sizeof b);
-        bad |= (uint64_t)((~b & 0x7FF0000000000000ull) == 0);
+        carry |= (b & 0x7FF0000000000000ull) + 0x0010000000000000ull;
     }
-    return bad == 0;
+    return (carry >> 63) == 0;
 }
 
 /* Runs the batch function on the batch's rows [0, n); returns the rows with a result. */
@@ -312,8 +332,16 @@ static int reserve(worker *W, size_t more)
     return 0;
 }
 
-static size_t format(double x, int precision, char *out)
+/* x's text at out (no NUL); zero, common in mass matrices, is written at once (it is "0" in
+ * both formats) */
+static inline size_t format(double x, int precision, char *out)
 {
+    uint64_t bits;
+    memcpy(&bits, &x, sizeof bits);
+    if (bits == 0) {
+        *out = '0';
+        return 1;
+    }
     return precision ? num_format_digits(x, precision, out) : num_format(x, out);
 }
 
@@ -338,27 +366,34 @@ static int format_rows(worker *W, int n)
         const double *o = W->out + k * (size_t)nout;
         if (J->opt->cmd == CMD_MASS) {
             /* M is symmetric: an entry below the diagonal with the same bits as its mirror
-             * above gets the mirror's text, written earlier in the row */
-            int nv = J->nv;
-            for (int i = 0; i < nv; i++) {
-                for (int j = 0; j < nv; j++) {
-                    size_t at = (size_t)i * (size_t)nv + (size_t)j;
-                    if (*sep)
-                        *p++ = ',';
-                    sep = ",";
-                    size_t mirror = (size_t)j * (size_t)nv + (size_t)i;
-                    if (j < i && memcmp(&o[at], &o[mirror], sizeof o[at]) == 0) {
+             * above gets the mirror's text, written earlier in the row; every entry but a
+             * first one (no t) has a comma before it */
+            size_t nv = (size_t)J->nv;
+            int comma = *sep != '\0';
+            for (size_t i = 0; i < nv; i++) {
+                const double *oi = o + i * nv;
+                for (size_t j = 0; j < i; j++) {
+                    size_t mirror = j * nv + i;
+                    *p++ = ',';
+                    if (memcmp(&oi[j], &o[mirror], sizeof oi[j]) == 0) {
                         /* a copy of fixed length (the text is shorter, and the row's
                          * room has NUM_FORMAT_MAX bytes per entry) */
                         char text[MIRROR_COPY];
                         memcpy(text, row + W->mark[mirror], MIRROR_COPY);
                         memcpy(p, text, MIRROR_COPY);
                         p += W->mark_len[mirror];
-                        continue;
+                    } else {
+                        p += format(oi[j], prec, p);
                     }
-                    W->mark[at] = (size_t)(p - row);
-                    W->mark_len[at] = format(o[at], prec, p);
-                    p += W->mark_len[at];
+                }
+                for (size_t j = i; j < nv; j++) {
+                    *p = ',';
+                    p += comma;
+                    comma = 1;
+                    W->mark[i * nv + j] = (size_t)(p - row);
+                    size_t len = format(oi[j], prec, p);
+                    W->mark_len[i * nv + j] = len;
+                    p += len;
                 }
             }
         } else {
@@ -767,6 +802,11 @@ static int read_header(rows_job *J, const csv_reader *r)
             J->col_group[col] = (signed char)g;
             J->col_at[col] = g == 0 ? J->qidx[i] : i;
         }
+    for (size_t j = r->nfield, run = 0; j-- > 0;) {
+        run = J->col_group[j] == COL_SKIP ? run + 1 : 0;
+        if (run)
+            J->col_at[j] = (int)run;
+    }
     rc = missing ? -1 : 0;
 done:
     free(name);
