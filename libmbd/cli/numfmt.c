@@ -24,8 +24,10 @@
 
 #if defined(__GNUC__)
 #define NUMFMT_NOINLINE __attribute__((noinline))
+#define NUMFMT_INLINE inline __attribute__((always_inline))
 #else
 #define NUMFMT_NOINLINE
+#define NUMFMT_INLINE inline
 #endif
 
 /* ---- 64 x 64 and 64 x 128 bit products ---- */
@@ -223,14 +225,89 @@ static inline int digits16(const char *p, uint64_t *value)
 }
 #endif
 
+/* w 10^exp10 (w < 2^64), its sign neg, rounded to the nearest double: 1 with *x, or 0 when
+ * that needs the exact slow path (a tie within the error, a subnormal, an overflow). */
+static NUMFMT_INLINE int decimal_to_double(uint64_t w, long long exp10, int neg, double *x)
+{
+    uint64_t sign = (uint64_t)neg << 63, bits;
+    if (w == 0) {
+        memcpy(x, &sign, sizeof sign);
+        return 1;
+    }
+    /* both w and 10^|exp10| exact: one correctly rounded operation */
+    if (w <= (1ull << 53) && exp10 >= -22 && exp10 <= 22) {
+        double v = (double)w;
+        v = exp10 < 0 ? v / exact_pow10[-exp10] : v * exact_pow10[exp10];
+        memcpy(&bits, &v, sizeof bits);
+        bits |= sign;
+        memcpy(x, &bits, sizeof bits);
+        return 1;
+    }
+    if (exp10 >= POW10_QMIN && exp10 <= 308) {
+        int lz = clz64(w);
+        const struct pow10_entry *t = &pow10_table[exp10 - POW10_QMIN];
+        uint64_t P[3];
+        mul_pow10(w << lz, t, P);
+        /* value = P 2^(e - lz), P's top bit at 191 or 190; the true P lies in
+         * [P, P + 2^64); rounded up or down without a branch (the direction is random) */
+        int top = (int)(P[2] >> 63);
+        int below = 10 + top;   /* bits of P[2] under the 53-bit significand */
+        uint64_t mant = P[2] >> below;
+        uint64_t rem = P[2] & ((1ull << below) - 1), half = 1ull << (below - 1);
+        uint64_t up = (rem > half) | ((rem == half) & ((P[1] | P[0]) != 0));
+        uint64_t down = (rem + 1 < half) | ((rem + 1 == half) & (P[1] != UINT64_MAX));
+        mant += up;
+        long long e2 = 138 + top + (long long)t->e - lz;   /* value = mant 2^e2 */
+        uint64_t carry = mant >> 53;                      /* rounded up to 2^53 */
+        mant >>= carry;
+        long long field = e2 + (long long)carry + 52 + 1023;
+        /* else within the error of a tie, subnormal or overflowing */
+        if ((up | down) && field > 0 && field < 2047) {
+            bits = ((uint64_t)field << 52) | (mant & ((1ull << 52) - 1)) | sign;
+            memcpy(x, &bits, sizeof bits);
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* decimal_to_double out of line, for the general path (the fast one has it inline) */
+NUMFMT_NOINLINE static int decimal_to_double_call(uint64_t w, long long exp10, int neg,
+                                                  double *x)
+{
+    return decimal_to_double(w, exp10, neg, x);
+}
+
 int num_parse_prefix(const char *s, const char *end, double *x, const char **stop)
 {
+    if (s >= end)
+        return 0;
+    /* the sign without a branch (it varies from number to number) */
     const char *p = s;
-    int neg = 0;
-    if (p < end && (*p == '-' || *p == '+')) {
-        neg = *p == '-';
-        p++;
+    int neg = *p == '-';
+    p += neg | (*p == '+');
+#if HAVE_DIGITS16
+    /* the common shape, d.ddd with 16 bytes to read after the point, in a straight line;
+     * an exponent or an 18th digit take the general path below */
+    if (end - p >= 18 && is_digit(p[0]) && p[1] == '.') {
+        uint64_t f;
+        int n = digits16(p + 2, &f);
+        const char *q = p + 2 + n;
+        uint64_t w = (uint64_t)(p[0] - '0') * 10000000000000000u + f;
+        long long exp10 = -16;
+        if (n == 16 && q < end) {
+            uint64_t d = (uint64_t)(unsigned char)*q - '0', more = d < 10;
+            uint64_t keep = more - 1;   /* all ones when there is no 17th digit */
+            w = (w & keep) | ((10 * w + d) & ~keep);
+            q += more;
+            exp10 -= (long long)more;
+        }
+        if (n > 0 && (q == end || (!is_digit(*q) && (*q | 0x20) != 'e'))) {
+            *stop = q;
+            return decimal_to_double(w, exp10, neg, x);
+        }
     }
+#endif
     /* every digit goes into w, leading zeros too (they add nothing); more than 19
      * significant ones overflow it and are left to the slow path */
     uint64_t w = 0;
@@ -257,8 +334,15 @@ int num_parse_prefix(const char *s, const char *end, double *x, const char **sto
             w = w * 10000000000000000u + f;
             p += n;
             pad = 16 - n;
-            for (; n == 16 && p < end && is_digit(*p); p++)
-                w = 10 * w + (uint64_t)(*p - '0');
+            if (n == 16 && p < end) {
+                /* a 17th digit (or not) without a branch, then any more */
+                uint64_t d = (uint64_t)(unsigned char)*p - '0', more = d < 10;
+                uint64_t keep = more - 1;   /* all ones when there is none */
+                w = (w & keep) | ((10 * w + d) & ~keep);
+                p += more;
+                for (; p < end && is_digit(*p); p++)
+                    w = 10 * w + (uint64_t)(*p - '0');
+            }
         } else
 #endif
             p = digits_into(p, end, &w);
@@ -300,48 +384,7 @@ int num_parse_prefix(const char *s, const char *end, double *x, const char **sto
         exp10 += eneg ? -e : e;
     }
     *stop = p;
-    if (w == 0) {
-        *x = neg ? -0.0 : 0.0;
-        return 1;
-    }
-    /* both w and 10^|exp10| exact: one correctly rounded operation */
-    if (w <= (1ull << 53) && exp10 >= -22 && exp10 <= 22) {
-        double v = (double)w;
-        v = exp10 < 0 ? v / exact_pow10[-exp10] : v * exact_pow10[exp10];
-        *x = neg ? -v : v;
-        return 1;
-    }
-    if (exp10 < POW10_QMIN || exp10 > 308)
-        return 0;
-    int lz = clz64(w);
-    const struct pow10_entry *t = &pow10_table[exp10 - POW10_QMIN];
-    uint64_t P[3];
-    mul_pow10(w << lz, t, P);
-    /* value = P 2^(e - lz), P's top bit at 191 or 190; the true P lies in [P, P + 2^64) */
-    int top = (int)(P[2] >> 63);
-    int below = 10 + top;               /* bits of P[2] under the 53-bit significand */
-    uint64_t mant = P[2] >> below;
-    uint64_t rem = P[2] & ((1ull << below) - 1), half = 1ull << (below - 1);
-    int up;
-    if (rem > half || (rem == half && (P[1] | P[0]) != 0))
-        up = 1;
-    else if (rem + 1 < half || (rem + 1 == half && P[1] != UINT64_MAX))
-        up = 0;
-    else
-        return 0;   /* within the error of a tie */
-    mant += (uint64_t)up;
-    long long e2 = 138 + top + (long long)t->e - lz;   /* value = mant 2^e2 */
-    if (mant == (1ull << 53)) {
-        mant >>= 1;
-        e2++;
-    }
-    long long field = e2 + 52 + 1023;
-    if (field <= 0 || field >= 2047)
-        return 0;   /* subnormal or overflow */
-    uint64_t bits = ((uint64_t)field << 52) | (mant & ((1ull << 52) - 1)) |
-                    ((uint64_t)neg << 63);
-    memcpy(x, &bits, sizeof bits);
-    return 1;
+    return decimal_to_double_call(w, exp10, neg, x);
 }
 
 int num_parse(const char *s, size_t len, double *x)
