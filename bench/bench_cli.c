@@ -3,7 +3,8 @@
  * the same model and states: mbd id, fd and mass on 100,000 rows (Panda arm, 9 DOF; Solo12
  * on a floating base, 18 DOF), the tool with 1 and 2 threads writing to /dev/null, medians
  * of RUNS runs; then a 100,000-link chain through info, id and fd, and the number
- * conversions against printf and strtod. Writes BUILD/bench/cli.csv.
+ * conversions against printf and strtod (the fastest of RUNS passes over a million
+ * numbers). Writes BUILD/bench/cli.csv.
  */
 #include <math.h>
 #include <stdio.h>
@@ -233,25 +234,36 @@ static void run_numbers(FILE *csv)
         seed = seed * 1664525u + 1013904223u;
         x[k] = ((double)seed / 4294967296.0 - 0.5) * pow(10.0, (int)(seed % 13) - 6);
     }
-    double t[4], t0 = bench_now_ns();
-    for (int k = 0; k < N; k++)
-        len[k] = num_format(x[k], txt[k]);
-    t[0] = bench_now_ns() - t0;
-    t0 = bench_now_ns();
-    for (int k = 0; k < N; k++) {
-        double v;
-        num_parse(txt[k], len[k], &v);
-        sum += v;
+    /* each loop the fastest of RUNS passes, the first of which also brings the texts'
+     * memory in (its page faults are no conversion's time) */
+    double t[4] = {1e300, 1e300, 1e300, 1e300};
+    for (int r = 0; r < RUNS; r++) {
+        double t0 = bench_now_ns();
+        for (int k = 0; k < N; k++)
+            len[k] = num_format(x[k], txt[k]);
+        double dt = bench_now_ns() - t0;
+        t[0] = dt < t[0] ? dt : t[0];
+        t0 = bench_now_ns();
+        for (int k = 0; k < N; k++) {
+            double v;
+            num_parse(txt[k], len[k], &v);
+            sum += v;
+        }
+        dt = bench_now_ns() - t0;
+        t[1] = dt < t[1] ? dt : t[1];
     }
-    t[1] = bench_now_ns() - t0;
-    t0 = bench_now_ns();
-    for (int k = 0; k < N; k++)
-        snprintf(txt[k], NUM_FORMAT_MAX, "%.17g", x[k]);
-    t[2] = bench_now_ns() - t0;
-    t0 = bench_now_ns();
-    for (int k = 0; k < N; k++)
-        sum += strtod(txt[k], NULL);
-    t[3] = bench_now_ns() - t0;
+    for (int r = 0; r < RUNS; r++) {
+        double t0 = bench_now_ns();
+        for (int k = 0; k < N; k++)
+            snprintf(txt[k], NUM_FORMAT_MAX, "%.17g", x[k]);
+        double dt = bench_now_ns() - t0;
+        t[2] = dt < t[2] ? dt : t[2];
+        t0 = bench_now_ns();
+        for (int k = 0; k < N; k++)
+            sum += strtod(txt[k], NULL);
+        dt = bench_now_ns() - t0;
+        t[3] = dt < t[3] ? dt : t[3];
+    }
     printf("  numbers: num_format %.1f ns (snprintf %%.17g %.1f), num_parse %.1f ns (strtod "
            "%.1f)   [%g]\n", t[0] / N, t[2] / N, t[1] / N, t[3] / N, sum * 0);
     if (csv)

@@ -209,8 +209,11 @@ static inline int digits16(const char *p, uint64_t *value)
     const __m128i nine = _mm_set1_epi8(9);
     unsigned digit_bits = (unsigned)_mm_movemask_epi8(_mm_cmpeq_epi8(_mm_max_epu8(d, nine), nine));
     int n = ctz64(~(uint64_t)digit_bits);
-    const __m128i index = _mm_setr_epi8(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
-    d = _mm_and_si128(d, _mm_cmpgt_epi8(_mm_set1_epi8((char)n), index));
+    /* n bytes of ones, then zeros */
+    static const unsigned char run_mask[32] = {
+        0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF,
+        0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF};
+    d = _mm_and_si128(d, _mm_loadu_si128((const __m128i *)(const void *)(run_mask + 16 - n)));
     const __m128i zero = _mm_setzero_si128();
     const __m128i by10 = _mm_setr_epi16(10, 1, 10, 1, 10, 1, 10, 1);
     const __m128i by100 = _mm_setr_epi16(100, 1, 100, 1, 100, 1, 100, 1);
@@ -278,15 +281,17 @@ NUMFMT_NOINLINE static int decimal_to_double_call(uint64_t w, long long exp10, i
     return decimal_to_double(w, exp10, neg, x);
 }
 
+static int parse_general(const char *s, const char *end, double *x, const char **stop);
+
 int num_parse_prefix(const char *s, const char *end, double *x, const char **stop)
 {
+#if HAVE_DIGITS16
     if (s >= end)
         return 0;
     /* the sign without a branch (it varies from number to number) */
     const char *p = s;
     int neg = *p == '-';
     p += neg | (*p == '+');
-#if HAVE_DIGITS16
     /* the common shape, d.ddd with 16 bytes to read after the point, in a straight line;
      * an exponent or an 18th digit take the general path below */
     if (end - p >= 18 && is_digit(p[0]) && p[1] == '.') {
@@ -308,6 +313,19 @@ int num_parse_prefix(const char *s, const char *end, double *x, const char **sto
         }
     }
 #endif
+    return parse_general(s, end, x, stop);
+}
+
+/* num_parse_prefix for every other text, out of line (the fast path above then needs few
+ * registers) */
+NUMFMT_NOINLINE static int parse_general(const char *s, const char *end, double *x,
+                                         const char **stop)
+{
+    if (s >= end)
+        return 0;
+    const char *p = s;
+    int neg = *p == '-';
+    p += neg | (*p == '+');
     /* every digit goes into w, leading zeros too (they add nothing); more than 19
      * significant ones overflow it and are left to the slow path */
     uint64_t w = 0;
