@@ -13,11 +13,22 @@
 #include "pow10_table.h"
 
 #include <errno.h>
+#if defined(__SSE2__) && defined(__x86_64__)
+#include <emmintrin.h>
+#endif
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#if defined(__GNUC__)
+#define NUMFMT_NOINLINE __attribute__((noinline))
+#define NUMFMT_INLINE inline __attribute__((always_inline))
+#else
+#define NUMFMT_NOINLINE
+#define NUMFMT_INLINE inline
+#endif
 
 /* ---- 64 x 64 and 64 x 128 bit products ---- */
 
@@ -116,30 +127,49 @@ static inline int is_digit(char c)
     return (unsigned)(c - '0') < 10u;
 }
 
-/* The run of digits at the start of the 8 bytes at p (0 to 8 of them) and its value: a
- * byte is a digit when its high nibble is 3 and adding 6 keeps it 3 (a carry out of a
- * byte comes only from a non-digit and lands after it, where nothing is used); the run is
- * moved to the top of the word, so that the bytes after it become leading zeros, and
- * combined pairwise into 2-, 4- and 8-digit numbers. */
-static inline int digit_run(const char *p, uint64_t *value)
+static const uint64_t ascii_zeros = 0x3030303030303030ull;
+
+/* The 8 bytes at p as a word, the first byte lowest. */
+static inline uint64_t load8(const char *p)
 {
     uint64_t v;
     memcpy(&v, p, 8);
 #if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_BIG_ENDIAN__
     v = __builtin_bswap64(v);
 #endif
-    const uint64_t hi = 0xF0F0F0F0F0F0F0F0ull, three = 0x3030303030303030ull;
-    uint64_t bad = ((v & hi) ^ three) | (((v + 0x0606060606060606ull) & hi) ^ three);
+    return v;
+}
+
+/* Nonzero high nibbles in the bytes of v that are not digits (and maybe above them): a
+ * byte is a digit when its high nibble is 3 and adding 6 keeps it 3 (a carry out of a
+ * byte comes only from a non-digit and lands after it, where nothing is used). */
+static inline uint64_t nondigit_bytes(uint64_t v)
+{
+    const uint64_t hi = 0xF0F0F0F0F0F0F0F0ull;
+    return ((v & hi) ^ ascii_zeros) | (((v + 0x0606060606060606ull) & hi) ^ ascii_zeros);
+}
+
+/* The value of 8 digit bytes (the first byte the most significant digit), combined
+ * pairwise into 2-, 4- and 8-digit numbers; leading zero bytes (below the first digit)
+ * count as zeros. */
+static inline uint64_t eight_digits_value(uint64_t d)
+{
+    d = (d * 10 + (d >> 8)) & 0x00FF00FF00FF00FFull;
+    d = (d * 100 + (d >> 16)) & 0x0000FFFF0000FFFFull;
+    return (d * 10000 + (d >> 32)) & 0x00000000FFFFFFFFull;
+}
+
+/* The run of digits at the start of the 8 bytes at p (0 to 8 of them) and its value: the
+ * run is moved to the top of the word, so that the bytes after it become leading zeros. */
+static inline int digit_run(const char *p, uint64_t *value)
+{
+    uint64_t v = load8(p), bad = nondigit_bytes(v);
     int n = bad ? ctz64(bad) >> 3 : 8;
     if (n == 0) {
         *value = 0;
         return 0;
     }
-    uint64_t d = (v - three) << (8 * (8 - n));
-    d = (d * 10 + (d >> 8)) & 0x00FF00FF00FF00FFull;
-    d = (d * 100 + (d >> 16)) & 0x0000FFFF0000FFFFull;
-    d = (d * 10000 + (d >> 32)) & 0x00000000FFFFFFFFull;
-    *value = d;
+    *value = eight_digits_value((v - ascii_zeros) << (8 * (8 - n)));
     return n;
 }
 
@@ -166,27 +196,176 @@ static inline const char *digits_into(const char *p, const char *end, uint64_t *
     return p;
 }
 
+#if defined(__SSE2__) && defined(__x86_64__)
+#define HAVE_DIGITS16 1
+/* The digit run at the start of the 16 bytes at p (0 to 16 digits) and its value as a
+ * 16-digit number, the bytes from the run's end on read as zeros (so that the value is the
+ * run's times 10^(16 - n)). The digits are paired in 16-bit lanes, then in 32-bit ones:
+ * 10 a + b, 100 a + b, 10^4 a + b, each step a multiply-add of neighbouring lanes. */
+static inline int digits16(const char *p, uint64_t *value)
+{
+    __m128i d = _mm_sub_epi8(_mm_loadu_si128((const __m128i *)(const void *)p),
+                             _mm_set1_epi8('0'));
+    const __m128i nine = _mm_set1_epi8(9);
+    unsigned digit_bits = (unsigned)_mm_movemask_epi8(_mm_cmpeq_epi8(_mm_max_epu8(d, nine), nine));
+    int n = ctz64(~(uint64_t)digit_bits);
+    /* n bytes of ones, then zeros */
+    static const unsigned char run_mask[32] = {
+        0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF,
+        0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF};
+    d = _mm_and_si128(d, _mm_loadu_si128((const __m128i *)(const void *)(run_mask + 16 - n)));
+    const __m128i zero = _mm_setzero_si128();
+    const __m128i by10 = _mm_setr_epi16(10, 1, 10, 1, 10, 1, 10, 1);
+    const __m128i by100 = _mm_setr_epi16(100, 1, 100, 1, 100, 1, 100, 1);
+    const __m128i by10000 = _mm_setr_epi16(10000, 1, 10000, 1, 10000, 1, 10000, 1);
+    __m128i pairs = _mm_packs_epi32(_mm_madd_epi16(_mm_unpacklo_epi8(d, zero), by10),
+                                    _mm_madd_epi16(_mm_unpackhi_epi8(d, zero), by10));
+    __m128i fours = _mm_madd_epi16(pairs, by100);
+    __m128i eights = _mm_madd_epi16(_mm_packs_epi32(fours, fours), by10000);
+    uint64_t two = (uint64_t)_mm_cvtsi128_si64(eights);
+    *value = (two & 0xFFFFFFFFu) * 100000000u + (two >> 32);
+    return n;
+}
+#endif
+
+/* w 10^exp10 (w < 2^64), its sign neg, rounded to the nearest double: 1 with *x, or 0 when
+ * that needs the exact slow path (a tie within the error, a subnormal, an overflow). */
+static NUMFMT_INLINE int decimal_to_double(uint64_t w, long long exp10, int neg, double *x)
+{
+    uint64_t sign = (uint64_t)neg << 63, bits;
+    if (w == 0) {
+        memcpy(x, &sign, sizeof sign);
+        return 1;
+    }
+    /* both w and 10^|exp10| exact: one correctly rounded operation */
+    if (w <= (1ull << 53) && exp10 >= -22 && exp10 <= 22) {
+        double v = (double)w;
+        v = exp10 < 0 ? v / exact_pow10[-exp10] : v * exact_pow10[exp10];
+        memcpy(&bits, &v, sizeof bits);
+        bits |= sign;
+        memcpy(x, &bits, sizeof bits);
+        return 1;
+    }
+    if (exp10 >= POW10_QMIN && exp10 <= 308) {
+        int lz = clz64(w);
+        const struct pow10_entry *t = &pow10_table[exp10 - POW10_QMIN];
+        uint64_t P[3];
+        mul_pow10(w << lz, t, P);
+        /* value = P 2^(e - lz), P's top bit at 191 or 190; the true P lies in
+         * [P, P + 2^64); rounded up or down without a branch (the direction is random) */
+        int top = (int)(P[2] >> 63);
+        int below = 10 + top;   /* bits of P[2] under the 53-bit significand */
+        uint64_t mant = P[2] >> below;
+        uint64_t rem = P[2] & ((1ull << below) - 1), half = 1ull << (below - 1);
+        uint64_t up = (rem > half) | ((rem == half) & ((P[1] | P[0]) != 0));
+        uint64_t down = (rem + 1 < half) | ((rem + 1 == half) & (P[1] != UINT64_MAX));
+        mant += up;
+        long long e2 = 138 + top + (long long)t->e - lz;   /* value = mant 2^e2 */
+        uint64_t carry = mant >> 53;                      /* rounded up to 2^53 */
+        mant >>= carry;
+        long long field = e2 + (long long)carry + 52 + 1023;
+        /* else within the error of a tie, subnormal or overflowing */
+        if ((up | down) && field > 0 && field < 2047) {
+            bits = ((uint64_t)field << 52) | (mant & ((1ull << 52) - 1)) | sign;
+            memcpy(x, &bits, sizeof bits);
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* decimal_to_double out of line, for the general path (the fast one has it inline) */
+NUMFMT_NOINLINE static int decimal_to_double_call(uint64_t w, long long exp10, int neg,
+                                                  double *x)
+{
+    return decimal_to_double(w, exp10, neg, x);
+}
+
+static int parse_general(const char *s, const char *end, double *x, const char **stop);
+
 int num_parse_prefix(const char *s, const char *end, double *x, const char **stop)
 {
+#if HAVE_DIGITS16
+    if (s >= end)
+        return 0;
+    /* the sign without a branch (it varies from number to number) */
     const char *p = s;
-    int neg = 0;
-    if (*p == '-' || *p == '+') {
-        neg = *p == '-';
-        p++;
+    int neg = *p == '-';
+    p += neg | (*p == '+');
+    /* the common shape, d.ddd with 16 bytes to read after the point, in a straight line;
+     * an exponent or an 18th digit take the general path below */
+    if (end - p >= 18 && is_digit(p[0]) && p[1] == '.') {
+        uint64_t f;
+        int n = digits16(p + 2, &f);
+        const char *q = p + 2 + n;
+        uint64_t w = (uint64_t)(p[0] - '0') * 10000000000000000u + f;
+        long long exp10 = -16;
+        if (n == 16 && q < end) {
+            uint64_t d = (uint64_t)(unsigned char)*q - '0', more = d < 10;
+            uint64_t keep = more - 1;   /* all ones when there is no 17th digit */
+            w = (w & keep) | ((10 * w + d) & ~keep);
+            q += more;
+            exp10 -= (long long)more;
+        }
+        if (n > 0 && (q == end || (!is_digit(*q) && (*q | 0x20) != 'e'))) {
+            *stop = q;
+            return decimal_to_double(w, exp10, neg, x);
+        }
     }
-    if (end - p >= 2 && p[0] == '0' && (p[1] == 'x' || p[1] == 'X'))
-        return 0;   /* hexadecimal */
+#endif
+    return parse_general(s, end, x, stop);
+}
+
+/* num_parse_prefix for every other text, out of line (the fast path above then needs few
+ * registers) */
+NUMFMT_NOINLINE static int parse_general(const char *s, const char *end, double *x,
+                                         const char **stop)
+{
+    if (s >= end)
+        return 0;
+    const char *p = s;
+    int neg = *p == '-';
+    p += neg | (*p == '+');
     /* every digit goes into w, leading zeros too (they add nothing); more than 19
      * significant ones overflow it and are left to the slow path */
     uint64_t w = 0;
     const char *int_start = p;
-    p = digits_into(p, end, &w);
-    const char *int_end = p, *frac_start = p;
-    if (p < end && *p == '.') {
-        frac_start = ++p;
+    if (end - p >= 2 && is_digit(p[0]) && !is_digit(p[1])) {
+        /* one digit before the point, as in 0.123 or 1.5e-06 */
+        if (p[0] == '0' && (p[1] == 'x' || p[1] == 'X'))
+            return 0;   /* hexadecimal */
+        w = (uint64_t)(p[0] - '0');
+        p++;
+    } else {
         p = digits_into(p, end, &w);
     }
-    long long exp10 = -(long long)(p - frac_start);
+    const char *int_end = p, *frac_start = p;
+    int pad = 0;   /* zeros appended to w after the fraction's digits */
+    if (p < end && *p == '.') {
+        frac_start = ++p;
+#if HAVE_DIGITS16
+        if (end - p >= 16 && w < 1000) {
+            /* w 10^16 + the fraction's first 16 digits (zeros after a shorter one) is below
+             * 10^19 */
+            uint64_t f;
+            int n = digits16(p, &f);
+            w = w * 10000000000000000u + f;
+            p += n;
+            pad = 16 - n;
+            if (n == 16 && p < end) {
+                /* a 17th digit (or not) without a branch, then any more */
+                uint64_t d = (uint64_t)(unsigned char)*p - '0', more = d < 10;
+                uint64_t keep = more - 1;   /* all ones when there is none */
+                w = (w & keep) | ((10 * w + d) & ~keep);
+                p += more;
+                for (; p < end && is_digit(*p); p++)
+                    w = 10 * w + (uint64_t)(*p - '0');
+            }
+        } else
+#endif
+            p = digits_into(p, end, &w);
+    }
+    long long exp10 = -(long long)(p - frac_start) - pad;
     size_t ndigits = (size_t)(int_end - int_start) + (size_t)(p - frac_start);
     int any = ndigits > 0;
     if (ndigits > 19) {
@@ -223,48 +402,7 @@ int num_parse_prefix(const char *s, const char *end, double *x, const char **sto
         exp10 += eneg ? -e : e;
     }
     *stop = p;
-    if (w == 0) {
-        *x = neg ? -0.0 : 0.0;
-        return 1;
-    }
-    /* both w and 10^|exp10| exact: one correctly rounded operation */
-    if (w <= (1ull << 53) && exp10 >= -22 && exp10 <= 22) {
-        double v = (double)w;
-        v = exp10 < 0 ? v / exact_pow10[-exp10] : v * exact_pow10[exp10];
-        *x = neg ? -v : v;
-        return 1;
-    }
-    if (exp10 < POW10_QMIN || exp10 > 308)
-        return 0;
-    int lz = clz64(w);
-    const struct pow10_entry *t = &pow10_table[exp10 - POW10_QMIN];
-    uint64_t P[3];
-    mul_pow10(w << lz, t, P);
-    /* value = P 2^(e - lz), P's top bit at 191 or 190; the true P lies in [P, P + 2^64) */
-    int top = (int)(P[2] >> 63);
-    int below = 10 + top;               /* bits of P[2] under the 53-bit significand */
-    uint64_t mant = P[2] >> below;
-    uint64_t rem = P[2] & ((1ull << below) - 1), half = 1ull << (below - 1);
-    int up;
-    if (rem > half || (rem == half && (P[1] | P[0]) != 0))
-        up = 1;
-    else if (rem + 1 < half || (rem + 1 == half && P[1] != UINT64_MAX))
-        up = 0;
-    else
-        return 0;   /* within the error of a tie */
-    mant += (uint64_t)up;
-    long long e2 = 138 + top + (long long)t->e - lz;   /* value = mant 2^e2 */
-    if (mant == (1ull << 53)) {
-        mant >>= 1;
-        e2++;
-    }
-    long long field = e2 + 52 + 1023;
-    if (field <= 0 || field >= 2047)
-        return 0;   /* subnormal or overflow */
-    uint64_t bits = ((uint64_t)field << 52) | (mant & ((1ull << 52) - 1)) |
-                    ((uint64_t)neg << 63);
-    memcpy(x, &bits, sizeof bits);
-    return 1;
+    return decimal_to_double_call(w, exp10, neg, x);
 }
 
 int num_parse(const char *s, size_t len, double *x)
@@ -284,40 +422,16 @@ int num_parse(const char *s, size_t len, double *x)
 
 /* ---- formatting ---- */
 
-/* floor(log10(2^k)) for |k| <= 1650 */
-static inline int floor_log10_pow2(int k)
+/* floor(log10(2^q)) and floor(log10(3/4 2^q)), exact for -1074 <= q <= 971 (checked for
+ * every such q against exact rationals when written) */
+static inline int floor_log10_pow2(int q)
 {
-    return (k * 78913) >> 18;
+    return (q * 78913) >> 18;
 }
 
-/* T 2^k as a 192-bit number, 0 <= k <= 63 (no branch: k varies from value to value) */
-static inline void shifted_pow10(const struct pow10_entry *t, int k, uint64_t p[3])
+static inline int floor_log10_three_quarters_pow2(int q)
 {
-    p[0] = t->lo << k;
-    p[1] = (t->hi << k) | ((t->lo >> 1) >> (63 - k));
-    p[2] = (t->hi >> 1) >> (63 - k);
-}
-
-static inline void add192(uint64_t a[3], const uint64_t b[3])
-{
-    uint64_t s0 = a[0] + b[0], c0 = s0 < a[0];
-    uint64_t s1 = a[1] + b[1], c1 = s1 < a[1];
-    uint64_t s1c = s1 + c0;
-    c1 |= s1c < s1;
-    a[0] = s0;
-    a[1] = s1c;
-    a[2] += b[2] + c1;
-}
-
-static inline void sub192(uint64_t a[3], const uint64_t b[3])
-{
-    uint64_t d0 = a[0] - b[0], w0 = a[0] < b[0];
-    uint64_t d1 = a[1] - b[1], w1 = a[1] < b[1];
-    uint64_t d1w = d1 - w0;
-    w1 |= d1 < w0;
-    a[0] = d0;
-    a[1] = d1w;
-    a[2] -= b[2] + w1;
+    return (q * 1262611 - 524031) >> 22;
 }
 
 static const char digit_pairs[201] =
@@ -440,6 +554,36 @@ static const uint64_t pow10_u64[20] = {1ull,
 
 #if defined(__SIZEOF_INT128__) && defined(__BYTE_ORDER__) && \
     __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+#if HAVE_DIGITS16
+/* The 8 digits of a < 10^8 and of b < 10^8 as ASCII words (digit i in byte i), both at
+ * once: split into 4-digit halves in 64-bit lanes, then pairs and digits in 16-bit lanes,
+ * each division a multiply-shift exact over the lane's range (checked for every value):
+ * / 10^4 as x 3518437209 >> 45 for x < 10^8, / 100 as x 5243 >> 19 for x < 10^4, / 10 as
+ * x 6554 >> 16 for x < 100. */
+static inline void sixteen_digits(uint32_t a, uint32_t b, uint64_t *wa, uint64_t *wb)
+{
+    __m128i v = _mm_set_epi64x((long long)b, (long long)a);
+    __m128i high = _mm_srli_epi64(_mm_mul_epu32(v, _mm_set1_epi32((int)3518437209u)), 45);
+    __m128i low = _mm_sub_epi32(v, _mm_mul_epu32(high, _mm_set1_epi32(10000)));
+    __m128i fours = _mm_or_si128(high, _mm_slli_epi64(low, 32));   /* 32-bit lanes */
+    __m128i hundreds = _mm_srli_epi16(_mm_mulhi_epu16(fours, _mm_set1_epi16(5243)), 3);
+    __m128i rest = _mm_sub_epi16(fours, _mm_mullo_epi16(hundreds, _mm_set1_epi16(100)));
+    __m128i pairs = _mm_or_si128(hundreds, _mm_slli_epi32(rest, 16));   /* 16-bit lanes */
+    __m128i tens = _mm_mulhi_epu16(pairs, _mm_set1_epi16(6554));
+    __m128i ones = _mm_sub_epi16(pairs, _mm_mullo_epi16(tens, _mm_set1_epi16(10)));
+    __m128i digits = _mm_add_epi8(_mm_or_si128(tens, _mm_slli_epi16(ones, 8)),
+                                  _mm_set1_epi8('0'));
+    *wa = (uint64_t)_mm_cvtsi128_si64(digits);
+    *wb = (uint64_t)_mm_cvtsi128_si64(_mm_unpackhi_epi64(digits, digits));
+}
+#else
+static inline void sixteen_digits(uint32_t a, uint32_t b, uint64_t *wa, uint64_t *wb)
+{
+    *wa = eight_digits_word(a);
+    *wb = eight_digits_word(b);
+}
+#endif
+
 /* write_decimal for nd <= 17 with the digits kept in registers and only stored: padded
  * with zeros to 17 digits, they are two words of 8 ASCII digits (digit i in byte i) and one
  * more, and each layout is a few overlapping stores (a store that a later one overlaps
@@ -449,7 +593,8 @@ static size_t write_decimal_17(char *out, int neg, uint64_t N, int nd, int x)
     __extension__ typedef unsigned __int128 u128;
     uint64_t M = N * pow10_u64[17 - nd];   /* 10^16 <= M < 10^17 */
     uint64_t A = M / 1000000000u, R = M % 1000000000u;
-    uint64_t wa = eight_digits_word((uint32_t)A), wb = eight_digits_word((uint32_t)(R / 10));
+    uint64_t wa, wb;
+    sixteen_digits((uint32_t)A, (uint32_t)(R / 10), &wa, &wb);
     uint64_t c = '0' + R % 10;
     const uint64_t z = 0x3030303030303030ull;
     /* the digits without the trailing zeros: the last nonzero byte is the highest */
@@ -520,15 +665,41 @@ static uint64_t nearest_multiple(uint64_t iv, uint64_t fv, int j, uint64_t lo, u
     return N;
 }
 
-/* the digits of N > 0 */
+/* the digits of N > 0: the bit length times log10(2) is the digit count or one more */
 static inline int digit_count(uint64_t N)
 {
-    int nd = 1;
-    while (nd < 20 && N >= pow10_u64[nd])
-        nd++;
-    return nd;
+    int t = ((64 - clz64(N)) * 1233) >> 12;
+    return t + (N >= pow10_u64[t]);
 }
 
+/* The shortest text near a bound of the rounding interval: the candidates, shortest first,
+ * each the multiple of 10^j nearest S(v) = iv + fv 2^-64 among the integers [lo, hi], and
+ * each checked by reading it back; value = N 10^k10. */
+NUMFMT_NOINLINE static size_t format_checked(double v, char *out, int neg, uint64_t iv,
+                                             uint64_t fv, uint64_t lo, uint64_t hi, int k10)
+{
+    int j = 0;
+    for (uint64_t H = hi, Lm = lo - 1; H / 10 > Lm / 10; H /= 10, Lm /= 10)
+        j++;
+    for (; j >= 0; j--) {
+        uint64_t N = nearest_multiple(iv, fv, j, lo, hi);
+        if (N == 0)
+            continue;
+        int nd = digit_count(N);
+        size_t n = write_decimal(out, neg, N, nd, k10 + j + nd - 1);
+        double back;
+        if (num_parse(out, n, &back) == 0 && memcmp(&back, &v, sizeof v) == 0)
+            return n;
+    }
+    return (size_t)snprintf(out, NUM_FORMAT_MAX, "%.17g", v);
+}
+
+/* The digit selection of Schubfach (R. Giulietti, "The Schubfach way to render doubles",
+ * 2020): v = m 2^q is scaled by 10^-k, k chosen so that the rounding interval, 2^q wide
+ * (3/4 of that below a power of two), is 1 to 10 units wide in S(x) = x 10^-k. It then
+ * holds at most one multiple of 10, which is the shortest text if there is one (any shorter
+ * one is a multiple of 10 too); else the shortest are its integers, and the one nearest
+ * S(v) is S(v) rounded, kept inside. */
 size_t num_format(double v, char *out)
 {
     uint64_t bits;
@@ -541,80 +712,63 @@ size_t num_format(double v, char *out)
         memcpy(out, t, n + 1);
         return n;
     }
-    if (bexp == 0 && fracbits == 0) {
+    if ((bits << 1) == 0) {
         memcpy(out, neg ? "-0" : "0", 3u - (unsigned)!neg);
         return neg ? 2 : 1;
     }
-    /* |v| = m 2^e2 with m's top bit at 52 (a subnormal's m shifted up by s) */
     uint64_t m = bexp ? fracbits | (1ull << 52) : fracbits;
-    int s = bexp ? 0 : clz64(m) - 11;
-    int e2 = (bexp ? bexp - 1075 : -1074) - s;
-    m <<= s;
-    int k10 = floor_log10_pow2(e2 + 52);   /* floor(log10 v) or one less */
-    const struct pow10_entry *t = &pow10_table[16 - k10 - POW10_QMIN];
-    /* S(x) = x 10^(16 - k10), 10^16 <= S(v) < 10^18, is c T 2^-128 for x = c 2^(e2-2-b):
-     * b in 0..3 (the table's exponents make it so) puts the integer part in the top word */
-    int b = 128 - (2 - e2 - t->e);
-    /* the reals that round to v: (L, U), closed when m is even; v - L is a quarter unit
-     * of m, not a half, just above a power of two */
-    int lower_quarter = fracbits == 0 && bexp > 1;
-    uint64_t P[3], D[3], PL[3], PU[3];
-    mul_pow10((4 * m) << b, t, P);
-    shifted_pow10(t, 1 + s + b, D);
-    memcpy(PU, P, sizeof P);
-    add192(PU, D);
-    shifted_pow10(t, 1 + s + b - lower_quarter, D);
-    memcpy(PL, P, sizeof P);
-    sub192(PL, D);
-    uint64_t iv = P[2], fv = P[1], il = PL[2], fl = PL[1], iu = PU[2], fu = PU[1];
-    /* the computed S are low by less than one unit of the fraction; a fraction within
-     * `margin` of an integer may be that integer exactly, where the bound's openness
-     * decides: such a candidate is checked by parsing it */
-    const uint64_t margin = 4;
-    int doubtful = fl <= margin || fl >= UINT64_MAX - margin || fu <= margin ||
-                   fu >= UINT64_MAX - margin;
+    int q = bexp ? bexp - 1075 : -1074;
+    /* the interval reaches a quarter unit of m below v, not a half, just above a power of
+     * two */
+    int irregular = fracbits == 0 && bexp > 1;
+    int k = irregular ? floor_log10_three_quarters_pow2(q) : floor_log10_pow2(q);
+    const struct pow10_entry *t = &pow10_table[-k - POW10_QMIN];
+    /* 10^-k = T 2^e and S(v) = m T 2^(q+e): with g = q + e + 128 (1..4 for every q and
+     * its k), (m << g) T is S(v) 2^128, the integer part in the top word; the half unit
+     * 2^(q-1) 10^-k is T << (g - 1) in the same scale */
+    int g = q + t->e + 128;
+    uint64_t h0, h1;
+    uint64_t c = m << g;
+    uint64_t l0 = mul64(c, t->lo, &h0);
+    uint64_t l1 = mul64(c, t->hi, &h1);
+    (void)l0;
+    uint64_t fv = l1 + h0, iv = h1 + (fv < l1);   /* P[0] (l0) dropped: under a unit of fv */
+    int sh = g - 1;
+    uint64_t dlo = t->lo << sh, dhi = (t->hi << sh) | ((t->lo >> 1) >> (63 - sh));
+    uint64_t dtop = (t->hi >> 1) >> (63 - sh);
+    /* (dtop, dhi): the half unit's integer part and fraction (dlo below is dropped) */
+    (void)dlo;
+    uint64_t fu = fv + dhi, iu = iv + dtop + (fu < fv);
+    uint64_t ddhi = dhi, ddtop = dtop;
+    if (irregular) {
+        ddhi = (dhi >> 1) | (dtop << 63);
+        ddtop = dtop >> 1;
+    }
+    uint64_t fl = fv - ddhi, il = iv - ddtop - (fv < ddhi);
+    /* the true S are above the computed ones by under two units of the fraction (T
+     * rounded down, the low words dropped): within `margin` of an integer, a bound's
+     * openness decides, and a rounding within it of a tie: checked by parsing */
+    const uint64_t margin = 4, half = 1ull << 63;
+    int doubtful = fl - (margin + 1) >= UINT64_MAX - 2 * margin - 1 ||
+                   fu - (margin + 1) >= UINT64_MAX - 2 * margin - 1 ||
+                   fv - (half - margin) <= 2 * margin;
     uint64_t lo = fl <= margin ? il : il + 1;            /* integers in the interval */
     uint64_t hi = fu >= UINT64_MAX - margin ? iu + 1 : iu;
-    /* the most trailing digits that can go: j such that [lo, hi] holds a multiple of
-     * 10^j, found by dividing by 10 (which compiles to a multiplication); below is the
-     * integer part of S(v) / 10^j, with the last digit dropped and whether any before it
-     * was nonzero, for rounding to the nearest */
-    uint64_t H = hi, Lm = lo - 1, V = iv;
-    int j = 0, last = 0, rest = fv != 0;
-    while (H / 10 > Lm / 10) {
-        rest |= last != 0;
-        last = (int)(V % 10);
-        H /= 10;
-        Lm /= 10;
-        V /= 10;
-        j++;
+    lo += lo == 0;
+    if (doubtful || lo > hi)
+        return format_checked(v, out, neg, iv, fv, lo, hi, k);
+    uint64_t h10 = hi / 10, N;
+    int j;
+    if (h10 * 10 >= lo) {
+        N = h10;   /* the multiple of 10 */
+        j = 1;
+    } else {
+        N = iv + (fv > half);
+        N = N > hi ? hi : N < lo ? lo : N;
+        j = 0;
     }
-    if (!doubtful) {
-        /* nearest to S(v) / 10^j; an exact half goes to the even neighbour */
-        int up = j == 0 ? fv > (1ull << 63) || (fv == (1ull << 63) && (V & 1))
-                        : last > 5 || (last == 5 && (rest || (V & 1)));
-        uint64_t N = V + (uint64_t)up;
-        N = N > H ? H : N <= Lm ? Lm + 1 : N;
-        /* N has about as many digits as S(v) (17 or 18) less j; rounding and the clamp
-         * move that by at most one */
-        int nd = (iv >= pow10_u64[17] ? 18 : 17) - j;
-        if (N >= pow10_u64[nd])
-            nd++;
-        while (nd > 1 && N < pow10_u64[nd - 1])
-            nd--;
-        int x = k10 - 16 + j + nd - 1;
-        return nd <= 17 ? write_decimal_17(out, neg, N, nd, x) : write_decimal(out, neg, N, nd, x);
-    }
-    /* near a bound: the candidates, shortest first, each checked by reading it back */
-    for (; j >= 0; j--) {
-        uint64_t N = nearest_multiple(iv, fv, j, lo, hi);
-        int nd = digit_count(N);
-        size_t n = write_decimal(out, neg, N, nd, k10 - 16 + j + nd - 1);
-        double back;
-        if (num_parse(out, n, &back) == 0 && memcmp(&back, &v, sizeof v) == 0)
-            return n;
-    }
-    return (size_t)snprintf(out, NUM_FORMAT_MAX, "%.17g", v);
+    int nd = digit_count(N);
+    return write_decimal_17(out, neg, N, nd, k + j + nd - 1);
 }
 
 size_t num_format_digits(double x, int digits, char *out)
