@@ -844,7 +844,7 @@ MBD__INLINE int fill_impl(const int ks, const int far, const mbd_model *m,
             upper_run(ks, w, w->GH + 12 * k, lo, hi, nv, k, dq, dqd, &fin);
         }
     }
-    return mbd__deriv_finite_total(&fin) == 0.0;
+    return isfinite(mbd__deriv_finite_total(&fin));
 }
 
 #define FILL_PARAMS const mbd_model *m, const struct mbd__deriv_ws *w, double *dq, double *dqd

@@ -9,8 +9,9 @@
 #include "derivatives_internal.h"
 #include "kernels.h"
 
-/* The finiteness of the entries written, summed as they are: x - x is +0 for a finite x
- * and NaN otherwise (derivatives.c, the entries) */
+/* The finiteness of the entries written, summed as they are (x - x, +0 for a finite x and
+ * NaN otherwise, or x itself): the total is finite when every entry is (derivatives.c, the
+ * entries) */
 typedef struct mbd__deriv_finite {
     double s;
 #if defined(MBD__HAVE_AVX2_SET)
@@ -68,25 +69,49 @@ MBD__INLINE void mbd__deriv_chain_motion4(struct mbd__deriv_ws *w, const mbd_dat
         const int j = b->vadr + k;
         const double *s = d->S + 6 * j;
         const mbd__v4 sw = mbd__load3(s), sv = mbd__load3(s + 3);
+        const int s_turns = !mbd__deriv_is_zero3(s);
+        if (w_zero && !s_turns) {
+            /* a translation before any turn: S = [0; R0 s_v], psi = chi = phi = 0, whose
+               slots keep the zeros written when the DOF was first found so (still 2) */
+            const mbd__v4 Sv = c0 * MBD__LANE(sv, 0) + c1 * MBD__LANE(sv, 1) + c2 * MBD__LANE(sv, 2);
+            double *S = w->S + 6 * j;
+            mbd__store4(S, mbd__bcast(0.0));
+            mbd__store3(S + 3, Sv);
+            if (want_psi) {
+                double *cd = w->cold + mbd__deriv_column_at(MBD__DERIV_ND, j);
+                if (w->still[j] != 2) {
+                    double *mo = w->mot + 20 * (size_t)j;
+                    double *cq = w->colq + mbd__deriv_column_at(MBD__DERIV_NQ, j);
+                    memset(mo, 0, 20 * sizeof *mo);
+                    MBD__UNROLL
+                    for (int r = 0; r < 9; r++)
+                        cq[4 * r] = cd[4 * r] = 0.0;
+                    w->still[j] = 2;
+                }
+                MBD__UNROLL
+                for (int r = 0; r < 3; r++)
+                    cd[4 * (9 + r)] = Sv[r];
+            }
+            const mbd__v4 x = mbd__bcast(qd[j]), y = mbd__bcast(qdd[j]);
+            au += Sv * y;
+            vu += Sv * x;
+            v_zero = v_zero && qd[j] == 0.0;
+            continue;
+        }
         const mbd__v4 Sw = c0 * MBD__LANE(sw, 0) + c1 * MBD__LANE(sw, 1) + c2 * MBD__LANE(sw, 2);
         const mbd__v4 Sv = MBD__CROSS4(p, Sw) + c0 * MBD__LANE(sv, 0) + c1 * MBD__LANE(sv, 1)
                          + c2 * MBD__LANE(sv, 2);
         double *S = w->S + 6 * j;
         mbd__store4(S, Sw);
         mbd__store3(S + 3, Sv);
-        const int s_turns = !mbd__deriv_is_zero3(s);
         mbd__v4 pw = mbd__bcast(0.0), pv = pw;
-        if (!v_zero && !(w_zero && !s_turns)) {
+        if (!v_zero) {
             pw = MBD__CROSS4(vw, Sw);
             pv = MBD__CROSS4(vw, Sv) + MBD__CROSS4(vu, Sw);
         }
         if (want_psi) {
-            const int still = w_zero && !s_turns ? 2 : v_zero;
-            mbd__v4 cw = mbd__bcast(0.0), cv = cw;
-            if (still < 2) {
-                cw = MBD__CROSS4(aw, Sw);
-                cv = MBD__CROSS4(aw, Sv) + MBD__CROSS4(au, Sw);
-            }
+            const int still = v_zero;
+            mbd__v4 cw = MBD__CROSS4(aw, Sw), cv = MBD__CROSS4(aw, Sv) + MBD__CROSS4(au, Sw);
             if (!still) {
                 cw += MBD__CROSS4(vw, pw);
                 cv += MBD__CROSS4(vw, pv) + MBD__CROSS4(vu, pw);
@@ -118,7 +143,7 @@ MBD__INLINE void mbd__deriv_chain_motion4(struct mbd__deriv_ws *w, const mbd_dat
         vw += Sw * x;
         vu += Sv * x;
         v_zero = v_zero && qd[j] == 0.0;
-        w_zero = w_zero && !s_turns;
+        w_zero = 0;
     }
     mbd__store4(v, vw);
     mbd__store4(v + 3, vu);   /* v[6] takes the spare lane */
@@ -282,15 +307,30 @@ MBD__INLINE void mbd__deriv_body_rows4(struct mbd__deriv_ws *w, const mbd_body *
         const double *S = w->S + 6 * j, *mo = w->mot + 20 * (size_t)j;
         double *R = w->rowR + 16 * j, *G = w->GH + 12 * j;
         const mbd__v4 Sw = mbd__load4(S), Sv = mbd__load3(S + 3);
+        double *cg = w->colg + mbd__deriv_column_at(MBD__DERIV_ND, j);
+        const int still = w->still[j];
+        if (still == 2) {   /* S_w = 0: R = [h x S_v; m S_v; 2 beta x S_v], G = [S_v x F_v; 0], H = 0 */
+            const mbd__v4 zero = mbd__bcast(0.0), Gw = MBD__CROSS4(Sv, Fv);
+            mbd__store4(R, MBD__CROSS4(h, Sv));
+            mbd__store4(R + 3, mass * Sv);
+            mbd__store4(R + 6, MBD__CROSS4(beta2, Sv));
+            mbd__store4(G, Gw);
+            mbd__store4(G + 3, zero);
+            mbd__store4(G + 6, zero);
+            mbd__store3(G + 9, zero);
+            MBD__UNROLL
+            for (int r = 0; r < 3; r++) {
+                cg[4 * r] = Gw[r];
+                cg[4 * (3 + r)] = cg[4 * (6 + r)] = cg[4 * (9 + r)] = 0.0;
+            }
+            continue;
+        }
         const mbd__v4 MSw = MBD__DERIV_MS_X(Sw), nSw = MBD__CROSS4(n, Sw);
         mbd__v4 Gw = MBD__CROSS4(Sw, Fw) + MBD__CROSS4(Sv, Fv), Gv = MBD__CROSS4(Sw, Fv);
         mbd__v4 Hw = MSw - nSw, Hv = MBD__CROSS4(Sw, beta2);
-        const int still = w->still[j];
-        if (still < 2) {
-            const mbd__v4 cw = mbd__load4(mo), cv = mbd__load4(mo + 4);
-            Gw += MBD__DERIV_IX_W(cw, cv);
-            Gv += MBD__DERIV_IX_V(cw, cv);
-        }
+        const mbd__v4 cw = mbd__load4(mo), cv = mbd__load4(mo + 4);
+        Gw += MBD__DERIV_IX_W(cw, cv);
+        Gv += MBD__DERIV_IX_V(cw, cv);
         if (!still) {
             const mbd__v4 pw = mbd__load4(mo + 8), fw = mbd__load4(mo + 12);
             const mbd__v4 fv = mbd__load4(mo + 16);
@@ -306,7 +346,6 @@ MBD__INLINE void mbd__deriv_body_rows4(struct mbd__deriv_ws *w, const mbd_body *
         mbd__store4(G + 3, Gv);
         mbd__store4(G + 6, Hw);
         mbd__store3(G + 9, Hv);
-        double *cg = w->colg + mbd__deriv_column_at(MBD__DERIV_ND, j);
         MBD__UNROLL
         for (int r = 0; r < 3; r++) {
             cg[4 * r] = Gw[r];
@@ -484,19 +523,22 @@ MBD__INLINE void mbd__deriv_upper_run4(const struct mbd__deriv_ws *w, const doub
 
 /* Row k of both matrices when the DOFs form one path (AVX2 set): columns 0..hi = the
  * lower_last of k move S_k, the rest are k's descendants, so the row is lower_run's groups,
- * then upper_row's, the group across hi blended from both. Every group is stored whole:
- * the lanes past nv fall into row k + 1, written after this one (the last row's are not
- * stored), and are left out of the finiteness. */
+ * then upper_row's, the group across hi blended from both. Each phase is its own loop over
+ * local pointers (the stores into the matrices cannot move the workspace's). Every group
+ * is stored whole but the last row's last: the lanes past nv fall into row k + 1, written
+ * after this one. The lanes past nv are sums of products with the zero slots past nv, so
+ * they are finite when the row operands are, like the row's own entries. */
 MBD__INLINE void mbd__deriv_path_row4_k(const int use_L, const struct mbd__deriv_ws *w, int k,
                                         int nv, double *rq, double *rqd, mbd__deriv_finite *fin)
 {
     typedef long long v4i __attribute__((vector_size(32)));
-    static const long long below[5][4] = { { 0, 0, 0, 0 }, { -1, 0, 0, 0 }, { -1, -1, 0, 0 },
+    static const long long below[4][4] = { { -1, 0, 0, 0 }, { -1, -1, 0, 0 },
                                            { -1, -1, -1, 0 }, { -1, -1, -1, -1 } };
     const double *R = w->rowR + 16 * k, *S = w->S + 6 * k;
+    const double *Q = w->colq, *D = w->cold;
     const int hi = w->lower_last[k], gb = hi >> 2, glast = (nv - 1) >> 2;
-    mbd__v4 bx, by;   /* the boundary group's lower entries */
-    {
+    mbd__v4 acc = fin->v, x, y;
+    {   /* lower_run's groups 0..gb; group gb's kept in x, y */
         mbd__v4 r[15];
         MBD__UNROLL
         for (int c = 0; c < 9; c++)
@@ -505,10 +547,9 @@ MBD__INLINE void mbd__deriv_path_row4_k(const int use_L, const struct mbd__deriv
             MBD__UNROLL
             for (int c = 9; c < 15; c++)
                 r[c] = mbd__bcast(R[c]);
-        for (int g = 0;; g++) {
-            const double *Q = w->colq + 4 * MBD__DERIV_NQ * (size_t)g;
-            const double *D = w->cold + 4 * MBD__DERIV_ND * (size_t)g;
-            mbd__v4 x = r[0] * mbd__load4(Q), y = r[0] * mbd__load4(D);
+        for (int g = 0;; g++, Q += 4 * MBD__DERIV_NQ, D += 4 * MBD__DERIV_ND) {
+            x = r[0] * mbd__load4(Q);
+            y = r[0] * mbd__load4(D);
             MBD__UNROLL
             for (int c = 1; c < 9; c++) {
                 x += r[c] * mbd__load4(Q + 4 * c);
@@ -518,61 +559,64 @@ MBD__INLINE void mbd__deriv_path_row4_k(const int use_L, const struct mbd__deriv
                 MBD__UNROLL
                 for (int c = 0; c < 6; c++)
                     x -= r[9 + c] * mbd__load4(D + 4 * (6 + c));
-            if (g == gb) {
-                bx = x;
-                by = y;
+            if (g == gb)
                 break;
-            }
             mbd__store4(rq + 4 * g, x);
             mbd__store4(rqd + 4 * g, y);
-            fin->v += (x - x) + (y - y);
+            acc += x + y;
         }
+    }
+    if (hi == nv - 1) {   /* no descendants: the row ends in group gb */
+        fin->v = acc + (x + y);
+        if (k == nv - 1 && (nv & 3) != 0) {
+            const int n = nv & 3;
+            MBD__UNROLL
+            for (int l = 0; l < 3; l++)   /* constant lanes: x, y stay in registers */
+                if (l < n) {
+                    rq[4 * gb + l] = x[l];
+                    rqd[4 * gb + l] = y[l];
+                }
+        } else {
+            mbd__store4(rq + 4 * gb, x);
+            mbd__store4(rqd + 4 * gb, y);
+        }
+        return;
     }
     mbd__v4 s[6];
     MBD__UNROLL
     for (int c = 0; c < 6; c++)
         s[c] = mbd__bcast(S[c]);
-    for (int g = gb; g <= glast; g++) {
-        mbd__v4 x = bx, y = by;
-        if (g > gb || (hi & 3) != 3) {
-            const double *GH = w->colg + 4 * MBD__DERIV_ND * (size_t)g;
-            mbd__v4 ux = s[0] * mbd__load4(GH), uy = s[0] * mbd__load4(GH + 24);
-            MBD__UNROLL
-            for (int c = 1; c < 6; c++) {
-                ux += s[c] * mbd__load4(GH + 4 * c);
-                uy += s[c] * mbd__load4(GH + 24 + 4 * c);
-            }
-            if (g > gb) {
-                x = ux;
-                y = uy;
-            } else {   /* lanes <= hi lower, the others upper */
-                v4i m;
-                memcpy(&m, below[(hi & 3) + 1], sizeof m);
-                x = (mbd__v4)(((v4i)bx & m) | ((v4i)ux & ~m));
-                y = (mbd__v4)(((v4i)by & m) | ((v4i)uy & ~m));
-            }
-        }
-        mbd__v4 e = (x - x) + (y - y);
-        if (g == glast) {   /* lanes past nv: none of this row's entries */
-            v4i m;
-            memcpy(&m, below[nv - 4 * glast], sizeof m);
-            e = (mbd__v4)((v4i)e & m);
-            if (k == nv - 1 && nv - 4 * glast < 4) {
-                const int n = nv - 4 * glast;
-                MBD__UNROLL
-                for (int l = 0; l < 3; l++)   /* constant lanes: x, y stay in registers */
-                    if (l < n) {
-                        rq[4 * g + l] = x[l];
-                        rqd[4 * g + l] = y[l];
-                    }
-                fin->v += e;
-                break;
-            }
-        }
+    const double *U = w->colg + 4 * MBD__DERIV_ND * (size_t)gb;
+#define MBD__DERIV_UPPER(ux, uy)                                                                   \
+    do {                                                                                           \
+        ux = s[0] * mbd__load4(U);                                                                 \
+        uy = s[0] * mbd__load4(U + 24);                                                            \
+        MBD__UNROLL                                                                                \
+        for (int c = 1; c < 6; c++) {                                                              \
+            ux += s[c] * mbd__load4(U + 4 * c);                                                    \
+            uy += s[c] * mbd__load4(U + 24 + 4 * c);                                               \
+        }                                                                                          \
+    } while (0)
+    if ((hi & 3) != 3) {   /* lanes <= hi lower, the others upper */
+        mbd__v4 ux, uy;
+        MBD__DERIV_UPPER(ux, uy);
+        v4i m;
+        memcpy(&m, below[hi & 3], sizeof m);
+        x = (mbd__v4)(((v4i)x & m) | ((v4i)ux & ~m));
+        y = (mbd__v4)(((v4i)y & m) | ((v4i)uy & ~m));
+    }
+    mbd__store4(rq + 4 * gb, x);
+    mbd__store4(rqd + 4 * gb, y);
+    acc += x + y;
+    for (int g = gb + 1; g <= glast; g++) {   /* upper_row's groups */
+        U += 4 * MBD__DERIV_ND;
+        MBD__DERIV_UPPER(x, y);
         mbd__store4(rq + 4 * g, x);
         mbd__store4(rqd + 4 * g, y);
-        fin->v += e;
+        acc += x + y;
     }
+#undef MBD__DERIV_UPPER
+    fin->v = acc;
 }
 
 MBD__INLINE void mbd__deriv_path_row4(const struct mbd__deriv_ws *w, int k, int nv, double *rq,
