@@ -73,14 +73,14 @@ struct mbd__deriv_ws *mbd__deriv_workspace(const mbd_model *m, mbd_data *d)
         w->Ic = mbd__calloc(n, sizeof *w->Ic);
         w->B = mbd__calloc(n, sizeof *w->B);
         w->L = mbd__calloc(n, sizeof *w->L);
-        w->S = mbd__calloc(6 * nv, sizeof *w->S);
+        w->S = mbd__calloc(6 * nv + 2, sizeof *w->S);   /* + 2: S_v's four-wide loads */
         w->colq = mbd__calloc(4 * NQ * ng, sizeof *w->colq);
         w->cold = mbd__calloc(4 * ND * ng, sizeof *w->cold);
         w->colg = mbd__calloc(4 * ND * ng, sizeof *w->colg);
         w->pose = mbd__calloc(n, sizeof *w->pose);
         w->subtree_last = mbd__calloc(nv, sizeof *w->subtree_last);
         w->rowR = mbd__calloc(16 * nv, sizeof *w->rowR);
-        w->GH = mbd__calloc(12 * nv, sizeof *w->GH);
+        w->GH = mbd__calloc(12 * nv + 4, sizeof *w->GH);   /* + 4: H_v's */
         w->mot = mbd__calloc(20 * nv, sizeof *w->mot);
         w->still = mbd__calloc(nv, sizeof *w->still);
         w->rot_first = mbd__calloc(nv, sizeof *w->rot_first);
@@ -273,6 +273,20 @@ MBD__INLINE void mat6t_vec(double out[6], const double A[36], const double x[6])
 
 /* ---- the world-axes forward pass (shared with regressor.c) ---- */
 
+/* The AVX2 set's passes keep each DOF's vectors (mot and S forward, GH backward) and form
+ * their column operands four DOFs at a time at the end of the pass (forward or not); the
+ * scalar forms store them one DOF at a time. */
+MBD__INLINE void group_columns_of(const int ks, struct mbd__deriv_ws *w, int nv, int forward)
+{
+#if defined(MBD__HAVE_AVX2_SET)
+    if (ks == MBD__KERNELS_AVX2) {
+        mbd__deriv_columns4(w, nv, forward);
+        return;
+    }
+#endif
+    (void)ks, (void)w, (void)nv, (void)forward;
+}
+
 /* DOF j's motion terms: in mot (20 each: chi_w, chi_v, psi_w, phi_w, phi_v, four apart)
  * for the backward pass, and as column operands (colq, cold) for the entries */
 MBD__INLINE void store_motion(struct mbd__deriv_ws *w, int j, const double chi[6],
@@ -429,6 +443,8 @@ MBD__INLINE int forward_impl(const int ks, const int far, const mbd_model *m, mb
             continue;   /* the regressor needs only the motion */
         body_terms_of(ks, w, m, d, i, vc, ac);
     }
+    if (want_psi)
+        group_columns_of(ks, w, m->nv, 1);
     return 0;
 }
 
@@ -650,7 +666,7 @@ MBD__INLINE int backward_impl(const int ks, const int far, const mbd_model *m,
                     G[r] -= t[r];
                 mat6t_vec(R + 9, L, S);
             }
-        if (ks != MBD__KERNELS_AVX2 || use_L)   /* the AVX2 set's body_rows stores them */
+        if (ks != MBD__KERNELS_AVX2)   /* the AVX2 set's are formed at the end */
             for (int k = 0; k < b->nv; k++) {   /* G, H as column operands too */
                 const int j = b->vadr + k;
                 double *cg = w->colg + mbd__deriv_column_at(ND, j);
@@ -662,6 +678,7 @@ MBD__INLINE int backward_impl(const int ks, const int far, const mbd_model *m,
         if (p >= 0)
             add_to_parent_of(ks, w, i, p, use_L);
     }
+    group_columns_of(ks, w, m->nv, 0);
     return 0;
 }
 

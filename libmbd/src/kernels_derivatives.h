@@ -72,25 +72,14 @@ MBD__INLINE void mbd__deriv_chain_motion4(struct mbd__deriv_ws *w, const mbd_dat
         const int s_turns = !mbd__deriv_is_zero3(s);
         if (w_zero && !s_turns) {
             /* a translation before any turn: S = [0; R0 s_v], psi = chi = phi = 0, whose
-               slots keep the zeros written when the DOF was first found so (still 2) */
+               motion slots keep the zeros written when the DOF was first found so (still 2) */
             const mbd__v4 Sv = c0 * MBD__LANE(sv, 0) + c1 * MBD__LANE(sv, 1) + c2 * MBD__LANE(sv, 2);
             double *S = w->S + 6 * j;
             mbd__store4(S, mbd__bcast(0.0));
             mbd__store3(S + 3, Sv);
-            if (want_psi) {
-                double *cd = w->cold + mbd__deriv_column_at(MBD__DERIV_ND, j);
-                if (w->still[j] != 2) {
-                    double *mo = w->mot + 20 * (size_t)j;
-                    double *cq = w->colq + mbd__deriv_column_at(MBD__DERIV_NQ, j);
-                    memset(mo, 0, 20 * sizeof *mo);
-                    MBD__UNROLL
-                    for (int r = 0; r < 9; r++)
-                        cq[4 * r] = cd[4 * r] = 0.0;
-                    w->still[j] = 2;
-                }
-                MBD__UNROLL
-                for (int r = 0; r < 3; r++)
-                    cd[4 * (9 + r)] = Sv[r];
+            if (want_psi && w->still[j] != 2) {
+                memset(w->mot + 20 * (size_t)j, 0, 20 * sizeof *w->mot);
+                w->still[j] = 2;
             }
             const mbd__v4 x = mbd__bcast(qd[j]), y = mbd__bcast(qdd[j]);
             au += Sv * y;
@@ -124,18 +113,6 @@ MBD__INLINE void mbd__deriv_chain_motion4(struct mbd__deriv_ws *w, const mbd_dat
             mbd__store4(mo + 8, pw);
             mbd__store4(mo + 12, fw);
             mbd__store4(mo + 16, fv);
-            double *cq = w->colq + mbd__deriv_column_at(MBD__DERIV_NQ, j);
-            double *cd = w->cold + mbd__deriv_column_at(MBD__DERIV_ND, j);
-            MBD__UNROLL
-            for (int r = 0; r < 3; r++) {
-                cq[4 * r] = cw[r];
-                cq[4 * (3 + r)] = cv[r];
-                cq[4 * (6 + r)] = pw[r];
-                cd[4 * r] = fw[r];
-                cd[4 * (3 + r)] = fv[r];
-                cd[4 * (6 + r)] = Sw[r];
-                cd[4 * (9 + r)] = Sv[r];
-            }
         }
         const mbd__v4 x = mbd__bcast(qd[j]), y = mbd__bcast(qdd[j]);
         aw += Sw * y + pw * x;
@@ -283,80 +260,156 @@ MBD__INLINE void mbd__deriv_body_terms_at4(struct mbd__deriv_ws *w, const mbd_mo
     mbd__deriv_body_terms4(w, i, pose, &m->inertia[i], motion);
 }
 
+/* ---- the column operands, four DOFs at a time ---- */
+
+/* the 3-vectors a, b, c, d of four neighbouring DOFs as components: out[0..3] their x,
+ * out[4..7] their y, out[8..11] their z (lane 3 of the inputs is dropped) */
+MBD__INLINE void mbd__deriv_put_columns3(double *out, mbd__v4 a, mbd__v4 b, mbd__v4 c,
+                                         mbd__v4 d)
+{
+    const mbd__v4 ab0 = __builtin_shufflevector(a, b, 0, 4, 2, 6);   /* a0 b0 a2 b2 */
+    const mbd__v4 ab1 = __builtin_shufflevector(a, b, 1, 5, 3, 7);   /* a1 b1 a3 b3 */
+    const mbd__v4 cd0 = __builtin_shufflevector(c, d, 0, 4, 2, 6);
+    const mbd__v4 cd1 = __builtin_shufflevector(c, d, 1, 5, 3, 7);
+    mbd__store4(out, __builtin_shufflevector(ab0, cd0, 0, 1, 4, 5));
+    mbd__store4(out + 4, __builtin_shufflevector(ab1, cd1, 0, 1, 4, 5));
+    mbd__store4(out + 8, __builtin_shufflevector(ab0, cd0, 2, 3, 6, 7));
+}
+
+/* The forward pass's column operands of group g (colq: chi, psi_w; cold: phi, S) from
+ * its DOFs' motion records (mot) and S, the lanes of the DOFs past n zero (the slots past
+ * nv stay zero): what store_motion (derivatives.c) writes one DOF at a time. The loads are
+ * four wide (S and GH have spare doubles past the last DOF). */
+MBD__INLINE void mbd__deriv_forward_group4(struct mbd__deriv_ws *w, int g, int n)
+{
+    double *Q = w->colq + 4 * MBD__DERIV_NQ * (size_t)g;
+    double *D = w->cold + 4 * MBD__DERIV_ND * (size_t)g;
+    const double *mo = w->mot + 80 * (size_t)g, *S = w->S + 24 * (size_t)g;
+    mbd__v4 x[4];
+#define MBD__DERIV_PUT(out, rec, size, off)                                                        \
+    do {                                                                                           \
+        MBD__UNROLL                                                                                \
+        for (int l = 0; l < 4; l++)                                                                \
+            x[l] = l < n ? mbd__load4((rec) + (size) * l + (off)) : mbd__bcast(0.0);               \
+        mbd__deriv_put_columns3(out, x[0], x[1], x[2], x[3]);                                      \
+    } while (0)
+    MBD__DERIV_PUT(Q, mo, 20, 0);         /* chi_w */
+    MBD__DERIV_PUT(Q + 12, mo, 20, 4);    /* chi_v */
+    MBD__DERIV_PUT(Q + 24, mo, 20, 8);    /* psi_w */
+    MBD__DERIV_PUT(D, mo, 20, 12);        /* phi_w */
+    MBD__DERIV_PUT(D + 12, mo, 20, 16);   /* phi_v */
+    MBD__DERIV_PUT(D + 24, S, 6, 0);      /* S_w */
+    MBD__DERIV_PUT(D + 36, S, 6, 3);      /* S_v */
+}
+
+/* The backward pass's column operands of group g (colg: G, H) from GH */
+MBD__INLINE void mbd__deriv_backward_group4(struct mbd__deriv_ws *w, int g, int n)
+{
+    double *U = w->colg + 4 * MBD__DERIV_ND * (size_t)g;
+    const double *G = w->GH + 48 * (size_t)g;
+    mbd__v4 x[4];
+    MBD__DERIV_PUT(U, G, 12, 0);
+    MBD__DERIV_PUT(U + 12, G, 12, 3);
+    MBD__DERIV_PUT(U + 24, G, 12, 6);
+    MBD__DERIV_PUT(U + 36, G, 12, 9);
+#undef MBD__DERIV_PUT
+}
+
+/* every group's column operands of the forward pass (forward) or of the backward pass */
+MBD__INLINE void mbd__deriv_columns4(struct mbd__deriv_ws *w, int nv, int forward)
+{
+    int g = 0;
+    for (; 4 * g + 4 <= nv; g++)
+        if (forward)
+            mbd__deriv_forward_group4(w, g, 4);
+        else
+            mbd__deriv_backward_group4(w, g, 4);
+    if (4 * g < nv) {
+        if (forward)
+            mbd__deriv_forward_group4(w, g, nv - 4 * g);
+        else
+            mbd__deriv_backward_group4(w, g, nv - 4 * g);
+    }
+}
+
 /* ---- derivatives.c: the backward pass ---- */
 
 
+_Static_assert(sizeof(mbd_inertia) == 13 * sizeof(double), "mbd_inertia: I, h, m contiguous");
+
 /* body i's DOFs' row operands in vector registers (AVX2 set): the same as body_rows_of
- * (derivatives.c) */
+ * (derivatives.c). R, G and H in turn, each stored before the next: the subtree sums are
+ * read from memory where they are used (four-wide loads, whose lane 3 is the next entry
+ * and falls into lanes that are not kept), not held in registers across the three. */
 MBD__INLINE void mbd__deriv_body_rows4(struct mbd__deriv_ws *w, const mbd_body *b,
                                        const double *F, const double *B, const mbd_inertia *I)
 {
-    const mbd__v4 J0 = mbd__load4(I->I), J1 = mbd__load4(I->I + 3), J2 = mbd__load3(I->I + 6);
-    const mbd__v4 h = mbd__load3(I->h), mass = mbd__bcast(I->m);
-    const mbd__v4 M0 = mbd__load4(B), M1 = mbd__load4(B + 3), M2 = mbd__load4(B + 6);
-    const mbd__v4 n = mbd__load4(B + 9), beta2 = mbd__load4(B + 12) * 2.0;
-    const mbd__v4 Fw = mbd__load4(F), Fv = mbd__load3(F + 3);
     /* I x = [J x_w + h x x_v; m x_v - h x x_w]; Ms x for the symmetric Ms */
-#define MBD__DERIV_IX_W(xw, xv) (J0 * MBD__LANE(xw, 0) + J1 * MBD__LANE(xw, 1) \
-                                 + J2 * MBD__LANE(xw, 2) \
-                      + MBD__CROSS4(h, xv))
-#define MBD__DERIV_IX_V(xw, xv) (mass * (xv) - MBD__CROSS4(h, xw))
-#define MBD__DERIV_MS_X(x) (M0 * MBD__LANE(x, 0) + M1 * MBD__LANE(x, 1) + M2 * MBD__LANE(x, 2))
+    const double *Iw = (const double *)I;   /* I, h, m: 13 doubles, read four wide */
+#define MBD__DERIV_H mbd__load4(Iw + 9)
+#define MBD__DERIV_IX_W(xw, xv) (mbd__load4(Iw) * MBD__LANE(xw, 0)                                \
+                                 + mbd__load4(Iw + 3) * MBD__LANE(xw, 1)                          \
+                                 + mbd__load4(Iw + 6) * MBD__LANE(xw, 2)                          \
+                                 + MBD__CROSS4(MBD__DERIV_H, xv))
+#define MBD__DERIV_IX_V(xw, xv) (mbd__bcast(I->m) * (xv) - MBD__CROSS4(MBD__DERIV_H, xw))
+#define MBD__DERIV_MS_X(x) (mbd__load4(B) * MBD__LANE(x, 0) + mbd__load4(B + 3) * MBD__LANE(x, 1) \
+                            + mbd__load4(B + 6) * MBD__LANE(x, 2))
+#define MBD__DERIV_N mbd__load4(B + 9)
+#define MBD__DERIV_BETA2 (mbd__load4(B + 12) * 2.0)
     for (int k = 0; k < b->nv; k++) {
         const int j = b->vadr + k;
         const double *S = w->S + 6 * j, *mo = w->mot + 20 * (size_t)j;
         double *R = w->rowR + 16 * j, *G = w->GH + 12 * j;
         const mbd__v4 Sw = mbd__load4(S), Sv = mbd__load3(S + 3);
-        double *cg = w->colg + mbd__deriv_column_at(MBD__DERIV_ND, j);
         const int still = w->still[j];
         if (still == 2) {   /* S_w = 0: R = [h x S_v; m S_v; 2 beta x S_v], G = [S_v x F_v; 0], H = 0 */
-            const mbd__v4 zero = mbd__bcast(0.0), Gw = MBD__CROSS4(Sv, Fv);
-            mbd__store4(R, MBD__CROSS4(h, Sv));
-            mbd__store4(R + 3, mass * Sv);
-            mbd__store4(R + 6, MBD__CROSS4(beta2, Sv));
-            mbd__store4(G, Gw);
+            const mbd__v4 zero = mbd__bcast(0.0);
+            mbd__store4(G, MBD__CROSS4(Sv, mbd__load3(F + 3)));
             mbd__store4(G + 3, zero);
             mbd__store4(G + 6, zero);
             mbd__store3(G + 9, zero);
-            MBD__UNROLL
-            for (int r = 0; r < 3; r++) {
-                cg[4 * r] = Gw[r];
-                cg[4 * (3 + r)] = cg[4 * (6 + r)] = cg[4 * (9 + r)] = 0.0;
-            }
+            mbd__store4(R, MBD__CROSS4(MBD__DERIV_H, Sv));
+            mbd__store4(R + 3, mbd__bcast(I->m) * Sv);
+            mbd__store4(R + 6, MBD__CROSS4(MBD__DERIV_BETA2, Sv));
             continue;
         }
-        const mbd__v4 MSw = MBD__DERIV_MS_X(Sw), nSw = MBD__CROSS4(n, Sw);
-        mbd__v4 Gw = MBD__CROSS4(Sw, Fw) + MBD__CROSS4(Sv, Fv), Gv = MBD__CROSS4(Sw, Fv);
-        mbd__v4 Hw = MSw - nSw, Hv = MBD__CROSS4(Sw, beta2);
-        const mbd__v4 cw = mbd__load4(mo), cv = mbd__load4(mo + 4);
-        Gw += MBD__DERIV_IX_W(cw, cv);
-        Gv += MBD__DERIV_IX_V(cw, cv);
-        if (!still) {
-            const mbd__v4 pw = mbd__load4(mo + 8), fw = mbd__load4(mo + 12);
-            const mbd__v4 fv = mbd__load4(mo + 16);
-            Gw += MBD__DERIV_MS_X(pw) - MBD__CROSS4(n, pw);
-            Gv += MBD__CROSS4(pw, beta2);
+        mbd__v4 Hw, Hv;
+        {   /* R = [Ic S; (Bc^T S)_w]; Bc S = [Ms S_w - n x S_w; 2 S_w x beta] begins H */
+            const mbd__v4 MSw = MBD__DERIV_MS_X(Sw), nSw = MBD__CROSS4(MBD__DERIV_N, Sw);
+            const mbd__v4 beta2 = MBD__DERIV_BETA2;
+            Hw = MSw - nSw;
+            Hv = MBD__CROSS4(Sw, beta2);
+            mbd__store4(R, MBD__DERIV_IX_W(Sw, Sv));
+            mbd__store4(R + 3, MBD__DERIV_IX_V(Sw, Sv));
+            mbd__store4(R + 6, MSw + nSw + MBD__CROSS4(beta2, Sv));
+        }
+        {   /* G = S x* F + Bc psi + Ic chi */
+            const mbd__v4 Fw = mbd__load4(F), Fv = mbd__load3(F + 3);
+            const mbd__v4 cw = mbd__load4(mo), cv = mbd__load4(mo + 4);
+            mbd__v4 Gw = MBD__CROSS4(Sw, Fw) + MBD__CROSS4(Sv, Fv) + MBD__DERIV_IX_W(cw, cv);
+            mbd__v4 Gv = MBD__CROSS4(Sw, Fv) + MBD__DERIV_IX_V(cw, cv);
+            if (!still) {
+                const mbd__v4 pw = mbd__load4(mo + 8);
+                Gw += MBD__DERIV_MS_X(pw) - MBD__CROSS4(MBD__DERIV_N, pw);
+                Gv += MBD__CROSS4(pw, MBD__DERIV_BETA2);
+            }
+            mbd__store4(G, Gw);
+            mbd__store4(G + 3, Gv);
+        }
+        if (!still) {   /* H = Bc S + Ic phi */
+            const mbd__v4 fw = mbd__load4(mo + 12), fv = mbd__load4(mo + 16);
             Hw += MBD__DERIV_IX_W(fw, fv);
             Hv += MBD__DERIV_IX_V(fw, fv);
         }
-        mbd__store4(R, MBD__DERIV_IX_W(Sw, Sv));
-        mbd__store4(R + 3, MBD__DERIV_IX_V(Sw, Sv));
-        mbd__store4(R + 6, MSw + nSw + MBD__CROSS4(beta2, Sv));
-        mbd__store4(G, Gw);
-        mbd__store4(G + 3, Gv);
         mbd__store4(G + 6, Hw);
         mbd__store3(G + 9, Hv);
-        MBD__UNROLL
-        for (int r = 0; r < 3; r++) {
-            cg[4 * r] = Gw[r];
-            cg[4 * (3 + r)] = Gv[r];
-            cg[4 * (6 + r)] = Hw[r];
-            cg[4 * (9 + r)] = Hv[r];
-        }
     }
+#undef MBD__DERIV_H
 #undef MBD__DERIV_IX_W
 #undef MBD__DERIV_IX_V
 #undef MBD__DERIV_MS_X
+#undef MBD__DERIV_N
+#undef MBD__DERIV_BETA2
 }
 
 /* derivatives.c: add_to_parent_of, four wide: B's 16 (its spare too), f's first four and the
