@@ -69,7 +69,7 @@ struct mbd__deriv_ws *mbd__deriv_workspace(const mbd_model *m, mbd_data *d)
         const size_t ng = (nv + 3) / 4;   /* groups of four DOFs */
         w->v = mbd__calloc(n, sizeof *w->v);
         w->a = mbd__calloc(n, sizeof *w->a);
-        w->f = mbd__calloc(n, sizeof *w->f);
+        w->f = mbd__calloc(n + 1, sizeof *w->f);   /* + 1: F_v's four-wide loads */
         w->Ic = mbd__calloc(n, sizeof *w->Ic);
         w->B = mbd__calloc(n, sizeof *w->B);
         w->L = mbd__calloc(n, sizeof *w->L);

@@ -11,7 +11,8 @@ struct mbd__deriv_ws {
     /* per body */
     double (*v)[8], (*a)[8];  /* world velocity, acceleration with gravity (8 wide: the AVX2
                                  passes read and write four at 0 and at 3) */
-    double (*f)[6];           /* body wrench, then the subtree's sum (the joint wrench) */
+    double (*f)[6];           /* body wrench, then the subtree's sum (the joint wrench;
+                                 a spare row: four-wide loads of the last F_v) */
     mbd_inertia *Ic;          /* world inertia about the world origin, then composite */
     double (*B)[16];          /* B(v) (derivatives.c: body_B), then composite */
     double (*L)[36];          /* loads' derivative matrices D (row-major 6x6), composite */

@@ -68,12 +68,13 @@ MBD__INLINE void mbd__deriv_chain_motion4(struct mbd__deriv_ws *w, const mbd_dat
     for (int k = 0; k < b->nv; k++) {
         const int j = b->vadr + k;
         const double *s = d->S + 6 * j;
-        const mbd__v4 sw = mbd__load3(s), sv = mbd__load3(s + 3);
+        /* s[0..3] and s[2..5]: s_w in lanes 0-2 of the one, s_v in lanes 1-3 of the other */
+        const mbd__v4 sw = mbd__load4(s), sv = mbd__load4(s + 2);
         const int s_turns = !mbd__deriv_is_zero3(s);
         if (w_zero && !s_turns) {
             /* a translation before any turn: S = [0; R0 s_v], psi = chi = phi = 0, whose
                motion slots keep the zeros written when the DOF was first found so (still 2) */
-            const mbd__v4 Sv = c0 * MBD__LANE(sv, 0) + c1 * MBD__LANE(sv, 1) + c2 * MBD__LANE(sv, 2);
+            const mbd__v4 Sv = c0 * MBD__LANE(sv, 1) + c1 * MBD__LANE(sv, 2) + c2 * MBD__LANE(sv, 3);
             double *S = w->S + 6 * j;
             mbd__store4(S, mbd__bcast(0.0));
             mbd__store3(S + 3, Sv);
@@ -88,8 +89,8 @@ MBD__INLINE void mbd__deriv_chain_motion4(struct mbd__deriv_ws *w, const mbd_dat
             continue;
         }
         const mbd__v4 Sw = c0 * MBD__LANE(sw, 0) + c1 * MBD__LANE(sw, 1) + c2 * MBD__LANE(sw, 2);
-        const mbd__v4 Sv = MBD__CROSS4(p, Sw) + c0 * MBD__LANE(sv, 0) + c1 * MBD__LANE(sv, 1)
-                         + c2 * MBD__LANE(sv, 2);
+        const mbd__v4 Sv = MBD__CROSS4(p, Sw) + c0 * MBD__LANE(sv, 1) + c1 * MBD__LANE(sv, 2)
+                         + c2 * MBD__LANE(sv, 3);
         double *S = w->S + 6 * j;
         mbd__store4(S, Sw);
         mbd__store3(S + 3, Sv);
@@ -129,13 +130,16 @@ MBD__INLINE void mbd__deriv_chain_motion4(struct mbd__deriv_ws *w, const mbd_dat
     motion[0] = vw; motion[1] = vu; motion[2] = aw; motion[3] = au;
 }
 
+_Static_assert(sizeof(mbd_inertia) == 13 * sizeof(double), "mbd_inertia: I, h, m contiguous");
+
 /* world_inertia, mbd__body_wrench and body_B of body i in vector registers (AVX2 set) */
 MBD__INLINE void mbd__deriv_body_terms4(struct mbd__deriv_ws *w, int i, const mbd__v4 pose[4],
                                         const mbd_inertia *Ib, const mbd__v4 motion[4])
 {
     const mbd__v4 c0 = pose[0], c1 = pose[1], c2 = pose[2], p = pose[3];
-    const mbd__v4 Jb0 = mbd__load4(Ib->I), Jb1 = mbd__load4(Ib->I + 3), Jb2 = mbd__load3(Ib->I + 6);
-    const mbd__v4 hb = mbd__load3(Ib->h), mass = mbd__bcast(Ib->m);
+    const double *Iw = (const double *)Ib;   /* I, h, m: 13 doubles, read four wide */
+    const mbd__v4 Jb0 = mbd__load4(Iw), Jb1 = mbd__load4(Iw + 3), Jb2 = mbd__load4(Iw + 6);
+    const mbd__v4 hb = mbd__load4(Iw + 9), mass = mbd__bcast(Ib->m);
     /* J0 = R0 J R0^T: row r of T = R0 J is sum_k R0_rk J_k, row r of T R0^T sum_k T_rk c_k */
     mbd__v4 J[3];
     MBD__UNROLL
@@ -154,10 +158,11 @@ MBD__INLINE void mbd__deriv_body_terms4(struct mbd__deriv_ws *w, int i, const mb
         J[r] += er * mbd__bcast(diag) - mbd__bcast(h0[r]) * p - mbd__bcast(p[r]) * h;
     }
     mbd_inertia *Ic = &w->Ic[i];
-    mbd__store4(Ic->I, J[0]);
-    mbd__store4(Ic->I + 3, J[1]);
-    mbd__store3(Ic->I + 6, J[2]);
-    mbd__store3(Ic->h, h0);
+    double *Icw = (double *)Ic;   /* four-wide stores, each lane 3 overwritten by the next */
+    mbd__store4(Icw, J[0]);
+    mbd__store4(Icw + 3, J[1]);
+    mbd__store4(Icw + 6, J[2]);
+    mbd__store4(Icw + 9, h0);
     Ic->m = Ib->m;
     const mbd__v4 vw = motion[0], vu = motion[1], aw = motion[2], au = motion[3];
     /* I v = [n; beta], f = I a + v x* I v = [J a_w + h x a_v + w x n + u x beta;
@@ -335,8 +340,6 @@ MBD__INLINE void mbd__deriv_columns4(struct mbd__deriv_ws *w, int nv, int forwar
 /* ---- derivatives.c: the backward pass ---- */
 
 
-_Static_assert(sizeof(mbd_inertia) == 13 * sizeof(double), "mbd_inertia: I, h, m contiguous");
-
 /* body i's DOFs' row operands in vector registers (AVX2 set): the same as body_rows_of
  * (derivatives.c). R, G and H in turn, each stored before the next: the subtree sums are
  * read from memory where they are used (four-wide loads, whose lane 3 is the next entry
@@ -360,11 +363,11 @@ MBD__INLINE void mbd__deriv_body_rows4(struct mbd__deriv_ws *w, const mbd_body *
         const int j = b->vadr + k;
         const double *S = w->S + 6 * j, *mo = w->mot + 20 * (size_t)j;
         double *R = w->rowR + 16 * j, *G = w->GH + 12 * j;
-        const mbd__v4 Sw = mbd__load4(S), Sv = mbd__load3(S + 3);
+        const mbd__v4 Sw = mbd__load4(S), Sv = mbd__load4(S + 3);   /* lane 3: not kept */
         const int still = w->still[j];
         if (still == 2) {   /* S_w = 0: R = [h x S_v; m S_v; 2 beta x S_v], G = [S_v x F_v; 0], H = 0 */
             const mbd__v4 zero = mbd__bcast(0.0);
-            mbd__store4(G, MBD__CROSS4(Sv, mbd__load3(F + 3)));
+            mbd__store4(G, MBD__CROSS4(Sv, mbd__load4(F + 3)));
             mbd__store4(G + 3, zero);
             mbd__store4(G + 6, zero);
             mbd__store3(G + 9, zero);
@@ -384,7 +387,7 @@ MBD__INLINE void mbd__deriv_body_rows4(struct mbd__deriv_ws *w, const mbd_body *
             mbd__store4(R + 6, MSw + nSw + MBD__CROSS4(beta2, Sv));
         }
         {   /* G = S x* F + Bc psi + Ic chi */
-            const mbd__v4 Fw = mbd__load4(F), Fv = mbd__load3(F + 3);
+            const mbd__v4 Fw = mbd__load4(F), Fv = mbd__load4(F + 3);
             const mbd__v4 cw = mbd__load4(mo), cv = mbd__load4(mo + 4);
             mbd__v4 Gw = MBD__CROSS4(Sw, Fw) + MBD__CROSS4(Sv, Fv) + MBD__DERIV_IX_W(cw, cv);
             mbd__v4 Gv = MBD__CROSS4(Sw, Fv) + MBD__DERIV_IX_V(cw, cv);
