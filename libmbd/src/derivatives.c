@@ -834,15 +834,15 @@ MBD__INLINE int fill_impl(const int ks, const int far, const mbd_model *m,
     }
     mbd__deriv_finite fin;
     mbd__deriv_finite_init(&fin);
+#if defined(MBD__HAVE_AVX2_SET)
+    if (ks == MBD__KERNELS_AVX2 && w->dof_path && dq && dqd) {   /* whole rows, one sweep each */
+        mbd__deriv_path_rows4(w, nv, dq, dqd, &fin, use_L);
+        return isfinite(mbd__deriv_finite_total(&fin));
+    }
+#endif
     for (int k = 0; k < nv; k++) {
         const double *R = w->rowR + 16 * k;
         double *rq = dq ? dq + (size_t)k * nv : NULL, *rqd = dqd ? dqd + (size_t)k * nv : NULL;
-#if defined(MBD__HAVE_AVX2_SET)
-        if (ks == MBD__KERNELS_AVX2 && w->dof_path && dq && dqd) {
-            mbd__deriv_path_row4(w, k, nv, rq, rqd, &fin, use_L);
-            continue;
-        }
-#endif
         for (int hi = w->lower_last[k], lo; hi >= 0; hi = m->dof_parent[lo]) {
             lo = w->run_start[hi];
             if (use_L)

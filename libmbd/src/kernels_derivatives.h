@@ -583,9 +583,10 @@ MBD__INLINE void mbd__deriv_upper_run4(const struct mbd__deriv_ws *w, const doub
  * local pointers (the stores into the matrices cannot move the workspace's). Every group
  * is stored whole but the last row's last: the lanes past nv fall into row k + 1, written
  * after this one. The lanes past nv are sums of products with the zero slots past nv, so
- * they are finite when the row operands are, like the row's own entries. */
-MBD__INLINE void mbd__deriv_path_row4_k(const int use_L, const struct mbd__deriv_ws *w, int k,
-                                        int nv, double *rq, double *rqd, mbd__deriv_finite *fin)
+ * they are finite when the row operands are, like the row's own entries. acc: the
+ * finiteness sum, returned with the row's entries added. */
+MBD__INLINE mbd__v4 mbd__deriv_path_row4_k(const int use_L, const struct mbd__deriv_ws *w,
+                                           int k, int nv, double *rq, double *rqd, mbd__v4 acc)
 {
     typedef long long v4i __attribute__((vector_size(32)));
     static const long long below[4][4] = { { -1, 0, 0, 0 }, { -1, -1, 0, 0 },
@@ -593,7 +594,7 @@ MBD__INLINE void mbd__deriv_path_row4_k(const int use_L, const struct mbd__deriv
     const double *R = w->rowR + 16 * k, *S = w->S + 6 * k;
     const double *Q = w->colq, *D = w->cold;
     const int hi = w->lower_last[k], gb = hi >> 2, glast = (nv - 1) >> 2;
-    mbd__v4 acc = fin->v, x, y;
+    mbd__v4 x, y;
     {   /* lower_run's groups 0..gb; group gb's kept in x, y */
         mbd__v4 r[15];
         MBD__UNROLL
@@ -623,7 +624,7 @@ MBD__INLINE void mbd__deriv_path_row4_k(const int use_L, const struct mbd__deriv
         }
     }
     if (hi == nv - 1) {   /* no descendants: the row ends in group gb */
-        fin->v = acc + (x + y);
+        acc += x + y;
         if (k == nv - 1 && (nv & 3) != 0) {
             const int n = nv & 3;
             MBD__UNROLL
@@ -636,7 +637,7 @@ MBD__INLINE void mbd__deriv_path_row4_k(const int use_L, const struct mbd__deriv
             mbd__store4(rq + 4 * gb, x);
             mbd__store4(rqd + 4 * gb, y);
         }
-        return;
+        return acc;
     }
     mbd__v4 s[6];
     MBD__UNROLL
@@ -672,16 +673,24 @@ MBD__INLINE void mbd__deriv_path_row4_k(const int use_L, const struct mbd__deriv
         acc += x + y;
     }
 #undef MBD__DERIV_UPPER
-    fin->v = acc;
+    return acc;
 }
 
-MBD__INLINE void mbd__deriv_path_row4(const struct mbd__deriv_ws *w, int k, int nv, double *rq,
-                                      double *rqd, mbd__deriv_finite *fin, int use_L)
+/* Every row of both matrices when the DOFs form one path (AVX2 set), the finiteness sum in
+ * a register throughout */
+MBD__INLINE void mbd__deriv_path_rows4(const struct mbd__deriv_ws *w, int nv, double *dq,
+                                       double *dqd, mbd__deriv_finite *fin, int use_L)
 {
+    mbd__v4 acc = fin->v;
     if (use_L)
-        mbd__deriv_path_row4_k(1, w, k, nv, rq, rqd, fin);
+        for (int k = 0; k < nv; k++)
+            acc = mbd__deriv_path_row4_k(1, w, k, nv, dq + (size_t)k * nv, dqd + (size_t)k * nv,
+                                         acc);
     else
-        mbd__deriv_path_row4_k(0, w, k, nv, rq, rqd, fin);
+        for (int k = 0; k < nv; k++)
+            acc = mbd__deriv_path_row4_k(0, w, k, nv, dq + (size_t)k * nv, dqd + (size_t)k * nv,
+                                         acc);
+    fin->v = acc;
 }
 
 #if defined(__GNUC__) && !defined(__clang__)
