@@ -77,7 +77,7 @@ MBD__INLINE void mbd__deriv_chain_motion4(struct mbd__deriv_ws *w, const mbd_dat
             const mbd__v4 Sv = c0 * MBD__LANE(sv, 1) + c1 * MBD__LANE(sv, 2) + c2 * MBD__LANE(sv, 3);
             double *S = w->S + 6 * j;
             mbd__store4(S, mbd__bcast(0.0));
-            mbd__store3(S + 3, Sv);
+            mbd__store4(S + 3, Sv);   /* lane 3 (zero) into the next DOF's, written later */
             if (want_psi && w->still[j] != 2) {
                 memset(w->mot + 20 * (size_t)j, 0, 20 * sizeof *w->mot);
                 w->still[j] = 2;
@@ -93,7 +93,7 @@ MBD__INLINE void mbd__deriv_chain_motion4(struct mbd__deriv_ws *w, const mbd_dat
                          + c2 * MBD__LANE(sv, 3);
         double *S = w->S + 6 * j;
         mbd__store4(S, Sw);
-        mbd__store3(S + 3, Sv);
+        mbd__store4(S + 3, Sv);   /* lane 3 (zero) into the next DOF's, written later */
         mbd__v4 pw = mbd__bcast(0.0), pv = pw;
         if (!v_zero) {
             pw = MBD__CROSS4(vw, Sw);
@@ -175,7 +175,7 @@ MBD__INLINE void mbd__deriv_body_terms4(struct mbd__deriv_ws *w, int i, const mb
     const mbd__v4 fv = mass * au - MBD__CROSS4(h0, aw) + MBD__CROSS4(vw, beta);
     double *f = w->f[i];
     mbd__store4(f, fw);
-    mbd__store3(f + 3, fv);
+    mbd__store4(f + 3, fv);   /* lane 3 (zero) into the next body's, written later */
     /* body_B: Ms row r = K_r + (K^T)_r - u_r h - h_r u + 2 (u.h) e_r with K = [w] J: its
        rows from J's rows, its columns w x J_c (J symmetric) */
     double *B = w->B[i];
@@ -193,7 +193,7 @@ MBD__INLINE void mbd__deriv_body_terms4(struct mbd__deriv_ws *w, int i, const mb
         mbd__store4(B + 3 * r, Ms);   /* lane 3 overwritten by the next store */
     }
     mbd__store4(B + 9, n);
-    mbd__store3(B + 12, beta);
+    mbd__store4(B + 12, beta);   /* lane 3 (zero) into B's spare */
 }
 
 /* Body i's world pose as R0's columns and p0, four wide: from the world poses (poses
@@ -416,7 +416,7 @@ MBD__INLINE void mbd__deriv_body_rows4(struct mbd__deriv_ws *w, const mbd_body *
 }
 
 /* derivatives.c: add_to_parent_of, four wide: B's 16 (its spare too), f's first four and the
- * inertia's I[0..7] */
+ * inertia's first twelve */
 MBD__INLINE void mbd__deriv_add_to_parent4(struct mbd__deriv_ws *w, int i, int p, int use_L)
 {
     const double *F = w->f[i], *B = w->B[i], *L = w->L[i];
@@ -429,12 +429,11 @@ MBD__INLINE void mbd__deriv_add_to_parent4(struct mbd__deriv_ws *w, int i, int p
     MBD__UNROLL
     for (int k = 0; k < 16; k += 4)
         mbd__store4(Bp + k, mbd__load4(Bp + k) + mbd__load4(B + k));
-    mbd__store4(Ip->I, mbd__load4(Ip->I) + mbd__load4(I->I));
-    mbd__store4(Ip->I + 4, mbd__load4(Ip->I + 4) + mbd__load4(I->I + 4));
-    Ip->I[8] += I->I[8];
+    const double *Iw = (const double *)I;   /* I, h, m: 13 doubles */
+    double *Ipw = (double *)Ip;
     MBD__UNROLL
-    for (int k = 0; k < 3; k++)
-        Ip->h[k] += I->h[k];
+    for (int k = 0; k < 12; k += 4)
+        mbd__store4(Ipw + k, mbd__load4(Ipw + k) + mbd__load4(Iw + k));
     Ip->m += I->m;
     if (use_L)
         MBD__UNROLL
