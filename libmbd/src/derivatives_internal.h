@@ -11,18 +11,20 @@ struct mbd__deriv_ws {
     /* per body */
     double (*v)[8], (*a)[8];  /* world velocity, acceleration with gravity (8 wide: the AVX2
                                  passes read and write four at 0 and at 3) */
-    double (*f)[6];           /* body wrench, then the subtree's sum (the joint wrench) */
+    double (*f)[6];           /* body wrench, then the subtree's sum (the joint wrench;
+                                 a spare row: four-wide loads of the last F_v) */
     mbd_inertia *Ic;          /* world inertia about the world origin, then composite */
     double (*B)[16];          /* B(v) (derivatives.c: body_B), then composite */
     double (*L)[36];          /* loads' derivative matrices D (row-major 6x6), composite */
     double (*pose)[16];       /* world pose: R0's columns and p0, four wide (AVX2 set) */
-    double *S;                /* per DOF, 6 each: the motion subspace in world axes */
+    double *S;                /* per DOF, 6 each: the motion subspace in world axes (and
+                                 two spare doubles: four-wide loads of the last S_v) */
     /* The entries' operands (derivatives.c). A DOF's column operands are stored in groups
        of four DOFs, component by component (DOF j's component c at group j / 4, slot
        4 c + j % 4), so that one component of four neighbouring DOFs is one four-wide load:
        colq 9 components (chi, psi's angular part), cold 12 (phi, S), colg 12 (G, H); the
        slots past nv stay zero. Its row operands are stored by DOF: rowR 16 each (Ic S,
-       (Bc^T S) angular, Lc^T S, a spare), GH 12 each (G, H). */
+       (Bc^T S) angular, Lc^T S, a spare), GH 12 each (G, H; and four spare doubles). */
     double *colq, *cold, *colg, *rowR, *GH;
     double *mot;              /* per DOF, 20 each: chi_w, chi_v, psi_w, phi_w, phi_v (four apart) */
     unsigned char *still;     /* per DOF: 2 psi = chi = phi = 0, 1 psi = phi = 0, 0 neither */

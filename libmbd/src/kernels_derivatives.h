@@ -9,8 +9,9 @@
 #include "derivatives_internal.h"
 #include "kernels.h"
 
-/* The finiteness of the entries written, summed as they are: x - x is +0 for a finite x
- * and NaN otherwise (derivatives.c, the entries) */
+/* The finiteness of the entries written, summed as they are (x - x, +0 for a finite x and
+ * NaN otherwise, or x itself): the total is finite when every entry is (derivatives.c, the
+ * entries) */
 typedef struct mbd__deriv_finite {
     double s;
 #if defined(MBD__HAVE_AVX2_SET)
@@ -67,26 +68,40 @@ MBD__INLINE void mbd__deriv_chain_motion4(struct mbd__deriv_ws *w, const mbd_dat
     for (int k = 0; k < b->nv; k++) {
         const int j = b->vadr + k;
         const double *s = d->S + 6 * j;
-        const mbd__v4 sw = mbd__load3(s), sv = mbd__load3(s + 3);
+        /* s[0..3] and s[2..5]: s_w in lanes 0-2 of the one, s_v in lanes 1-3 of the other */
+        const mbd__v4 sw = mbd__load4(s), sv = mbd__load4(s + 2);
+        const int s_turns = !mbd__deriv_is_zero3(s);
+        if (w_zero && !s_turns) {
+            /* a translation before any turn: S = [0; R0 s_v], psi = chi = phi = 0, whose
+               motion slots keep the zeros written when the DOF was first found so (still 2) */
+            const mbd__v4 Sv = c0 * MBD__LANE(sv, 1) + c1 * MBD__LANE(sv, 2) + c2 * MBD__LANE(sv, 3);
+            double *S = w->S + 6 * j;
+            mbd__store4(S, mbd__bcast(0.0));
+            mbd__store4(S + 3, Sv);   /* lane 3 (zero) into the next DOF's, written later */
+            if (want_psi && w->still[j] != 2) {
+                memset(w->mot + 20 * (size_t)j, 0, 20 * sizeof *w->mot);
+                w->still[j] = 2;
+            }
+            const mbd__v4 x = mbd__bcast(qd[j]), y = mbd__bcast(qdd[j]);
+            au += Sv * y;
+            vu += Sv * x;
+            v_zero = v_zero && qd[j] == 0.0;
+            continue;
+        }
         const mbd__v4 Sw = c0 * MBD__LANE(sw, 0) + c1 * MBD__LANE(sw, 1) + c2 * MBD__LANE(sw, 2);
-        const mbd__v4 Sv = MBD__CROSS4(p, Sw) + c0 * MBD__LANE(sv, 0) + c1 * MBD__LANE(sv, 1)
-                         + c2 * MBD__LANE(sv, 2);
+        const mbd__v4 Sv = MBD__CROSS4(p, Sw) + c0 * MBD__LANE(sv, 1) + c1 * MBD__LANE(sv, 2)
+                         + c2 * MBD__LANE(sv, 3);
         double *S = w->S + 6 * j;
         mbd__store4(S, Sw);
-        mbd__store3(S + 3, Sv);
-        const int s_turns = !mbd__deriv_is_zero3(s);
+        mbd__store4(S + 3, Sv);   /* lane 3 (zero) into the next DOF's, written later */
         mbd__v4 pw = mbd__bcast(0.0), pv = pw;
-        if (!v_zero && !(w_zero && !s_turns)) {
+        if (!v_zero) {
             pw = MBD__CROSS4(vw, Sw);
             pv = MBD__CROSS4(vw, Sv) + MBD__CROSS4(vu, Sw);
         }
         if (want_psi) {
-            const int still = w_zero && !s_turns ? 2 : v_zero;
-            mbd__v4 cw = mbd__bcast(0.0), cv = cw;
-            if (still < 2) {
-                cw = MBD__CROSS4(aw, Sw);
-                cv = MBD__CROSS4(aw, Sv) + MBD__CROSS4(au, Sw);
-            }
+            const int still = v_zero;
+            mbd__v4 cw = MBD__CROSS4(aw, Sw), cv = MBD__CROSS4(aw, Sv) + MBD__CROSS4(au, Sw);
             if (!still) {
                 cw += MBD__CROSS4(vw, pw);
                 cv += MBD__CROSS4(vw, pv) + MBD__CROSS4(vu, pw);
@@ -99,18 +114,6 @@ MBD__INLINE void mbd__deriv_chain_motion4(struct mbd__deriv_ws *w, const mbd_dat
             mbd__store4(mo + 8, pw);
             mbd__store4(mo + 12, fw);
             mbd__store4(mo + 16, fv);
-            double *cq = w->colq + mbd__deriv_column_at(MBD__DERIV_NQ, j);
-            double *cd = w->cold + mbd__deriv_column_at(MBD__DERIV_ND, j);
-            MBD__UNROLL
-            for (int r = 0; r < 3; r++) {
-                cq[4 * r] = cw[r];
-                cq[4 * (3 + r)] = cv[r];
-                cq[4 * (6 + r)] = pw[r];
-                cd[4 * r] = fw[r];
-                cd[4 * (3 + r)] = fv[r];
-                cd[4 * (6 + r)] = Sw[r];
-                cd[4 * (9 + r)] = Sv[r];
-            }
         }
         const mbd__v4 x = mbd__bcast(qd[j]), y = mbd__bcast(qdd[j]);
         aw += Sw * y + pw * x;
@@ -118,7 +121,7 @@ MBD__INLINE void mbd__deriv_chain_motion4(struct mbd__deriv_ws *w, const mbd_dat
         vw += Sw * x;
         vu += Sv * x;
         v_zero = v_zero && qd[j] == 0.0;
-        w_zero = w_zero && !s_turns;
+        w_zero = 0;
     }
     mbd__store4(v, vw);
     mbd__store4(v + 3, vu);   /* v[6] takes the spare lane */
@@ -127,13 +130,16 @@ MBD__INLINE void mbd__deriv_chain_motion4(struct mbd__deriv_ws *w, const mbd_dat
     motion[0] = vw; motion[1] = vu; motion[2] = aw; motion[3] = au;
 }
 
+_Static_assert(sizeof(mbd_inertia) == 13 * sizeof(double), "mbd_inertia: I, h, m contiguous");
+
 /* world_inertia, mbd__body_wrench and body_B of body i in vector registers (AVX2 set) */
 MBD__INLINE void mbd__deriv_body_terms4(struct mbd__deriv_ws *w, int i, const mbd__v4 pose[4],
                                         const mbd_inertia *Ib, const mbd__v4 motion[4])
 {
     const mbd__v4 c0 = pose[0], c1 = pose[1], c2 = pose[2], p = pose[3];
-    const mbd__v4 Jb0 = mbd__load4(Ib->I), Jb1 = mbd__load4(Ib->I + 3), Jb2 = mbd__load3(Ib->I + 6);
-    const mbd__v4 hb = mbd__load3(Ib->h), mass = mbd__bcast(Ib->m);
+    const double *Iw = (const double *)Ib;   /* I, h, m: 13 doubles, read four wide */
+    const mbd__v4 Jb0 = mbd__load4(Iw), Jb1 = mbd__load4(Iw + 3), Jb2 = mbd__load4(Iw + 6);
+    const mbd__v4 hb = mbd__load4(Iw + 9), mass = mbd__bcast(Ib->m);
     /* J0 = R0 J R0^T: row r of T = R0 J is sum_k R0_rk J_k, row r of T R0^T sum_k T_rk c_k */
     mbd__v4 J[3];
     MBD__UNROLL
@@ -152,10 +158,11 @@ MBD__INLINE void mbd__deriv_body_terms4(struct mbd__deriv_ws *w, int i, const mb
         J[r] += er * mbd__bcast(diag) - mbd__bcast(h0[r]) * p - mbd__bcast(p[r]) * h;
     }
     mbd_inertia *Ic = &w->Ic[i];
-    mbd__store4(Ic->I, J[0]);
-    mbd__store4(Ic->I + 3, J[1]);
-    mbd__store3(Ic->I + 6, J[2]);
-    mbd__store3(Ic->h, h0);
+    double *Icw = (double *)Ic;   /* four-wide stores, each lane 3 overwritten by the next */
+    mbd__store4(Icw, J[0]);
+    mbd__store4(Icw + 3, J[1]);
+    mbd__store4(Icw + 6, J[2]);
+    mbd__store4(Icw + 9, h0);
     Ic->m = Ib->m;
     const mbd__v4 vw = motion[0], vu = motion[1], aw = motion[2], au = motion[3];
     /* I v = [n; beta], f = I a + v x* I v = [J a_w + h x a_v + w x n + u x beta;
@@ -168,7 +175,7 @@ MBD__INLINE void mbd__deriv_body_terms4(struct mbd__deriv_ws *w, int i, const mb
     const mbd__v4 fv = mass * au - MBD__CROSS4(h0, aw) + MBD__CROSS4(vw, beta);
     double *f = w->f[i];
     mbd__store4(f, fw);
-    mbd__store3(f + 3, fv);
+    mbd__store4(f + 3, fv);   /* lane 3 (zero) into the next body's, written later */
     /* body_B: Ms row r = K_r + (K^T)_r - u_r h - h_r u + 2 (u.h) e_r with K = [w] J: its
        rows from J's rows, its columns w x J_c (J symmetric) */
     double *B = w->B[i];
@@ -186,7 +193,7 @@ MBD__INLINE void mbd__deriv_body_terms4(struct mbd__deriv_ws *w, int i, const mb
         mbd__store4(B + 3 * r, Ms);   /* lane 3 overwritten by the next store */
     }
     mbd__store4(B + 9, n);
-    mbd__store3(B + 12, beta);
+    mbd__store4(B + 12, beta);   /* lane 3 (zero) into B's spare */
 }
 
 /* Body i's world pose as R0's columns and p0, four wide: from the world poses (poses
@@ -258,70 +265,158 @@ MBD__INLINE void mbd__deriv_body_terms_at4(struct mbd__deriv_ws *w, const mbd_mo
     mbd__deriv_body_terms4(w, i, pose, &m->inertia[i], motion);
 }
 
+/* ---- the column operands, four DOFs at a time ---- */
+
+/* the 3-vectors a, b, c, d of four neighbouring DOFs as components: out[0..3] their x,
+ * out[4..7] their y, out[8..11] their z (lane 3 of the inputs is dropped) */
+MBD__INLINE void mbd__deriv_put_columns3(double *out, mbd__v4 a, mbd__v4 b, mbd__v4 c,
+                                         mbd__v4 d)
+{
+    const mbd__v4 ab0 = __builtin_shufflevector(a, b, 0, 4, 2, 6);   /* a0 b0 a2 b2 */
+    const mbd__v4 ab1 = __builtin_shufflevector(a, b, 1, 5, 3, 7);   /* a1 b1 a3 b3 */
+    const mbd__v4 cd0 = __builtin_shufflevector(c, d, 0, 4, 2, 6);
+    const mbd__v4 cd1 = __builtin_shufflevector(c, d, 1, 5, 3, 7);
+    mbd__store4(out, __builtin_shufflevector(ab0, cd0, 0, 1, 4, 5));
+    mbd__store4(out + 4, __builtin_shufflevector(ab1, cd1, 0, 1, 4, 5));
+    mbd__store4(out + 8, __builtin_shufflevector(ab0, cd0, 2, 3, 6, 7));
+}
+
+/* The forward pass's column operands of group g (colq: chi, psi_w; cold: phi, S) from
+ * its DOFs' motion records (mot) and S, the lanes of the DOFs past n zero (the slots past
+ * nv stay zero): what store_motion (derivatives.c) writes one DOF at a time. The loads are
+ * four wide (S and GH have spare doubles past the last DOF). */
+MBD__INLINE void mbd__deriv_forward_group4(struct mbd__deriv_ws *w, int g, int n)
+{
+    double *Q = w->colq + 4 * MBD__DERIV_NQ * (size_t)g;
+    double *D = w->cold + 4 * MBD__DERIV_ND * (size_t)g;
+    const double *mo = w->mot + 80 * (size_t)g, *S = w->S + 24 * (size_t)g;
+    mbd__v4 x[4];
+#define MBD__DERIV_PUT(out, rec, size, off)                                                        \
+    do {                                                                                           \
+        MBD__UNROLL                                                                                \
+        for (int l = 0; l < 4; l++)                                                                \
+            x[l] = l < n ? mbd__load4((rec) + (size) * l + (off)) : mbd__bcast(0.0);               \
+        mbd__deriv_put_columns3(out, x[0], x[1], x[2], x[3]);                                      \
+    } while (0)
+    MBD__DERIV_PUT(Q, mo, 20, 0);         /* chi_w */
+    MBD__DERIV_PUT(Q + 12, mo, 20, 4);    /* chi_v */
+    MBD__DERIV_PUT(Q + 24, mo, 20, 8);    /* psi_w */
+    MBD__DERIV_PUT(D, mo, 20, 12);        /* phi_w */
+    MBD__DERIV_PUT(D + 12, mo, 20, 16);   /* phi_v */
+    MBD__DERIV_PUT(D + 24, S, 6, 0);      /* S_w */
+    MBD__DERIV_PUT(D + 36, S, 6, 3);      /* S_v */
+}
+
+/* The backward pass's column operands of group g (colg: G, H) from GH */
+MBD__INLINE void mbd__deriv_backward_group4(struct mbd__deriv_ws *w, int g, int n)
+{
+    double *U = w->colg + 4 * MBD__DERIV_ND * (size_t)g;
+    const double *G = w->GH + 48 * (size_t)g;
+    mbd__v4 x[4];
+    MBD__DERIV_PUT(U, G, 12, 0);
+    MBD__DERIV_PUT(U + 12, G, 12, 3);
+    MBD__DERIV_PUT(U + 24, G, 12, 6);
+    MBD__DERIV_PUT(U + 36, G, 12, 9);
+#undef MBD__DERIV_PUT
+}
+
+/* every group's column operands of the forward pass (forward) or of the backward pass */
+MBD__INLINE void mbd__deriv_columns4(struct mbd__deriv_ws *w, int nv, int forward)
+{
+    int g = 0;
+    for (; 4 * g + 4 <= nv; g++)
+        if (forward)
+            mbd__deriv_forward_group4(w, g, 4);
+        else
+            mbd__deriv_backward_group4(w, g, 4);
+    if (4 * g < nv) {
+        if (forward)
+            mbd__deriv_forward_group4(w, g, nv - 4 * g);
+        else
+            mbd__deriv_backward_group4(w, g, nv - 4 * g);
+    }
+}
+
 /* ---- derivatives.c: the backward pass ---- */
 
 
 /* body i's DOFs' row operands in vector registers (AVX2 set): the same as body_rows_of
- * (derivatives.c) */
+ * (derivatives.c). R, G and H in turn, each stored before the next: the subtree sums are
+ * read from memory where they are used (four-wide loads, whose lane 3 is the next entry
+ * and falls into lanes that are not kept), not held in registers across the three. */
 MBD__INLINE void mbd__deriv_body_rows4(struct mbd__deriv_ws *w, const mbd_body *b,
                                        const double *F, const double *B, const mbd_inertia *I)
 {
-    const mbd__v4 J0 = mbd__load4(I->I), J1 = mbd__load4(I->I + 3), J2 = mbd__load3(I->I + 6);
-    const mbd__v4 h = mbd__load3(I->h), mass = mbd__bcast(I->m);
-    const mbd__v4 M0 = mbd__load4(B), M1 = mbd__load4(B + 3), M2 = mbd__load4(B + 6);
-    const mbd__v4 n = mbd__load4(B + 9), beta2 = mbd__load4(B + 12) * 2.0;
-    const mbd__v4 Fw = mbd__load4(F), Fv = mbd__load3(F + 3);
     /* I x = [J x_w + h x x_v; m x_v - h x x_w]; Ms x for the symmetric Ms */
-#define MBD__DERIV_IX_W(xw, xv) (J0 * MBD__LANE(xw, 0) + J1 * MBD__LANE(xw, 1) \
-                                 + J2 * MBD__LANE(xw, 2) \
-                      + MBD__CROSS4(h, xv))
-#define MBD__DERIV_IX_V(xw, xv) (mass * (xv) - MBD__CROSS4(h, xw))
-#define MBD__DERIV_MS_X(x) (M0 * MBD__LANE(x, 0) + M1 * MBD__LANE(x, 1) + M2 * MBD__LANE(x, 2))
+    const double *Iw = (const double *)I;   /* I, h, m: 13 doubles, read four wide */
+#define MBD__DERIV_H mbd__load4(Iw + 9)
+#define MBD__DERIV_IX_W(xw, xv) (mbd__load4(Iw) * MBD__LANE(xw, 0)                                \
+                                 + mbd__load4(Iw + 3) * MBD__LANE(xw, 1)                          \
+                                 + mbd__load4(Iw + 6) * MBD__LANE(xw, 2)                          \
+                                 + MBD__CROSS4(MBD__DERIV_H, xv))
+#define MBD__DERIV_IX_V(xw, xv) (mbd__bcast(I->m) * (xv) - MBD__CROSS4(MBD__DERIV_H, xw))
+#define MBD__DERIV_MS_X(x) (mbd__load4(B) * MBD__LANE(x, 0) + mbd__load4(B + 3) * MBD__LANE(x, 1) \
+                            + mbd__load4(B + 6) * MBD__LANE(x, 2))
+#define MBD__DERIV_N mbd__load4(B + 9)
+#define MBD__DERIV_BETA2 (mbd__load4(B + 12) * 2.0)
     for (int k = 0; k < b->nv; k++) {
         const int j = b->vadr + k;
         const double *S = w->S + 6 * j, *mo = w->mot + 20 * (size_t)j;
         double *R = w->rowR + 16 * j, *G = w->GH + 12 * j;
-        const mbd__v4 Sw = mbd__load4(S), Sv = mbd__load3(S + 3);
-        const mbd__v4 MSw = MBD__DERIV_MS_X(Sw), nSw = MBD__CROSS4(n, Sw);
-        mbd__v4 Gw = MBD__CROSS4(Sw, Fw) + MBD__CROSS4(Sv, Fv), Gv = MBD__CROSS4(Sw, Fv);
-        mbd__v4 Hw = MSw - nSw, Hv = MBD__CROSS4(Sw, beta2);
+        const mbd__v4 Sw = mbd__load4(S), Sv = mbd__load4(S + 3);   /* lane 3: not kept */
         const int still = w->still[j];
-        if (still < 2) {
-            const mbd__v4 cw = mbd__load4(mo), cv = mbd__load4(mo + 4);
-            Gw += MBD__DERIV_IX_W(cw, cv);
-            Gv += MBD__DERIV_IX_V(cw, cv);
+        if (still == 2) {   /* S_w = 0: R = [h x S_v; m S_v; 2 beta x S_v], G = [S_v x F_v; 0], H = 0 */
+            const mbd__v4 zero = mbd__bcast(0.0);
+            mbd__store4(G, MBD__CROSS4(Sv, mbd__load4(F + 3)));
+            mbd__store4(G + 3, zero);
+            mbd__store4(G + 6, zero);
+            mbd__store3(G + 9, zero);
+            mbd__store4(R, MBD__CROSS4(MBD__DERIV_H, Sv));
+            mbd__store4(R + 3, mbd__bcast(I->m) * Sv);
+            mbd__store4(R + 6, MBD__CROSS4(MBD__DERIV_BETA2, Sv));
+            continue;
         }
-        if (!still) {
-            const mbd__v4 pw = mbd__load4(mo + 8), fw = mbd__load4(mo + 12);
-            const mbd__v4 fv = mbd__load4(mo + 16);
-            Gw += MBD__DERIV_MS_X(pw) - MBD__CROSS4(n, pw);
-            Gv += MBD__CROSS4(pw, beta2);
+        mbd__v4 Hw, Hv;
+        {   /* R = [Ic S; (Bc^T S)_w]; Bc S = [Ms S_w - n x S_w; 2 S_w x beta] begins H */
+            const mbd__v4 MSw = MBD__DERIV_MS_X(Sw), nSw = MBD__CROSS4(MBD__DERIV_N, Sw);
+            const mbd__v4 beta2 = MBD__DERIV_BETA2;
+            Hw = MSw - nSw;
+            Hv = MBD__CROSS4(Sw, beta2);
+            mbd__store4(R, MBD__DERIV_IX_W(Sw, Sv));
+            mbd__store4(R + 3, MBD__DERIV_IX_V(Sw, Sv));
+            mbd__store4(R + 6, MSw + nSw + MBD__CROSS4(beta2, Sv));
+        }
+        {   /* G = S x* F + Bc psi + Ic chi */
+            const mbd__v4 Fw = mbd__load4(F), Fv = mbd__load4(F + 3);
+            const mbd__v4 cw = mbd__load4(mo), cv = mbd__load4(mo + 4);
+            mbd__v4 Gw = MBD__CROSS4(Sw, Fw) + MBD__CROSS4(Sv, Fv) + MBD__DERIV_IX_W(cw, cv);
+            mbd__v4 Gv = MBD__CROSS4(Sw, Fv) + MBD__DERIV_IX_V(cw, cv);
+            if (!still) {
+                const mbd__v4 pw = mbd__load4(mo + 8);
+                Gw += MBD__DERIV_MS_X(pw) - MBD__CROSS4(MBD__DERIV_N, pw);
+                Gv += MBD__CROSS4(pw, MBD__DERIV_BETA2);
+            }
+            mbd__store4(G, Gw);
+            mbd__store4(G + 3, Gv);
+        }
+        if (!still) {   /* H = Bc S + Ic phi */
+            const mbd__v4 fw = mbd__load4(mo + 12), fv = mbd__load4(mo + 16);
             Hw += MBD__DERIV_IX_W(fw, fv);
             Hv += MBD__DERIV_IX_V(fw, fv);
         }
-        mbd__store4(R, MBD__DERIV_IX_W(Sw, Sv));
-        mbd__store4(R + 3, MBD__DERIV_IX_V(Sw, Sv));
-        mbd__store4(R + 6, MSw + nSw + MBD__CROSS4(beta2, Sv));
-        mbd__store4(G, Gw);
-        mbd__store4(G + 3, Gv);
         mbd__store4(G + 6, Hw);
         mbd__store3(G + 9, Hv);
-        double *cg = w->colg + mbd__deriv_column_at(MBD__DERIV_ND, j);
-        MBD__UNROLL
-        for (int r = 0; r < 3; r++) {
-            cg[4 * r] = Gw[r];
-            cg[4 * (3 + r)] = Gv[r];
-            cg[4 * (6 + r)] = Hw[r];
-            cg[4 * (9 + r)] = Hv[r];
-        }
     }
+#undef MBD__DERIV_H
 #undef MBD__DERIV_IX_W
 #undef MBD__DERIV_IX_V
 #undef MBD__DERIV_MS_X
+#undef MBD__DERIV_N
+#undef MBD__DERIV_BETA2
 }
 
 /* derivatives.c: add_to_parent_of, four wide: B's 16 (its spare too), f's first four and the
- * inertia's I[0..7] */
+ * inertia's first twelve */
 MBD__INLINE void mbd__deriv_add_to_parent4(struct mbd__deriv_ws *w, int i, int p, int use_L)
 {
     const double *F = w->f[i], *B = w->B[i], *L = w->L[i];
@@ -334,12 +429,11 @@ MBD__INLINE void mbd__deriv_add_to_parent4(struct mbd__deriv_ws *w, int i, int p
     MBD__UNROLL
     for (int k = 0; k < 16; k += 4)
         mbd__store4(Bp + k, mbd__load4(Bp + k) + mbd__load4(B + k));
-    mbd__store4(Ip->I, mbd__load4(Ip->I) + mbd__load4(I->I));
-    mbd__store4(Ip->I + 4, mbd__load4(Ip->I + 4) + mbd__load4(I->I + 4));
-    Ip->I[8] += I->I[8];
+    const double *Iw = (const double *)I;   /* I, h, m: 13 doubles */
+    double *Ipw = (double *)Ip;
     MBD__UNROLL
-    for (int k = 0; k < 3; k++)
-        Ip->h[k] += I->h[k];
+    for (int k = 0; k < 12; k += 4)
+        mbd__store4(Ipw + k, mbd__load4(Ipw + k) + mbd__load4(Iw + k));
     Ip->m += I->m;
     if (use_L)
         MBD__UNROLL
@@ -484,19 +578,23 @@ MBD__INLINE void mbd__deriv_upper_run4(const struct mbd__deriv_ws *w, const doub
 
 /* Row k of both matrices when the DOFs form one path (AVX2 set): columns 0..hi = the
  * lower_last of k move S_k, the rest are k's descendants, so the row is lower_run's groups,
- * then upper_row's, the group across hi blended from both. Every group is stored whole:
- * the lanes past nv fall into row k + 1, written after this one (the last row's are not
- * stored), and are left out of the finiteness. */
-MBD__INLINE void mbd__deriv_path_row4_k(const int use_L, const struct mbd__deriv_ws *w, int k,
-                                        int nv, double *rq, double *rqd, mbd__deriv_finite *fin)
+ * then upper_row's, the group across hi blended from both. Each phase is its own loop over
+ * local pointers (the stores into the matrices cannot move the workspace's). Every group
+ * is stored whole but the last row's last: the lanes past nv fall into row k + 1, written
+ * after this one. The lanes past nv are sums of products with the zero slots past nv, so
+ * they are finite when the row operands are, like the row's own entries. acc: the
+ * finiteness sum, returned with the row's entries added. */
+MBD__INLINE mbd__v4 mbd__deriv_path_row4_k(const int use_L, const struct mbd__deriv_ws *w,
+                                           int k, int nv, double *rq, double *rqd, mbd__v4 acc)
 {
     typedef long long v4i __attribute__((vector_size(32)));
-    static const long long below[5][4] = { { 0, 0, 0, 0 }, { -1, 0, 0, 0 }, { -1, -1, 0, 0 },
+    static const long long below[4][4] = { { -1, 0, 0, 0 }, { -1, -1, 0, 0 },
                                            { -1, -1, -1, 0 }, { -1, -1, -1, -1 } };
     const double *R = w->rowR + 16 * k, *S = w->S + 6 * k;
+    const double *Q = w->colq, *D = w->cold;
     const int hi = w->lower_last[k], gb = hi >> 2, glast = (nv - 1) >> 2;
-    mbd__v4 bx, by;   /* the boundary group's lower entries */
-    {
+    mbd__v4 x, y;
+    {   /* lower_run's groups 0..gb; group gb's kept in x, y */
         mbd__v4 r[15];
         MBD__UNROLL
         for (int c = 0; c < 9; c++)
@@ -505,10 +603,9 @@ MBD__INLINE void mbd__deriv_path_row4_k(const int use_L, const struct mbd__deriv
             MBD__UNROLL
             for (int c = 9; c < 15; c++)
                 r[c] = mbd__bcast(R[c]);
-        for (int g = 0;; g++) {
-            const double *Q = w->colq + 4 * MBD__DERIV_NQ * (size_t)g;
-            const double *D = w->cold + 4 * MBD__DERIV_ND * (size_t)g;
-            mbd__v4 x = r[0] * mbd__load4(Q), y = r[0] * mbd__load4(D);
+        for (int g = 0;; g++, Q += 4 * MBD__DERIV_NQ, D += 4 * MBD__DERIV_ND) {
+            x = r[0] * mbd__load4(Q);
+            y = r[0] * mbd__load4(D);
             MBD__UNROLL
             for (int c = 1; c < 9; c++) {
                 x += r[c] * mbd__load4(Q + 4 * c);
@@ -518,70 +615,81 @@ MBD__INLINE void mbd__deriv_path_row4_k(const int use_L, const struct mbd__deriv
                 MBD__UNROLL
                 for (int c = 0; c < 6; c++)
                     x -= r[9 + c] * mbd__load4(D + 4 * (6 + c));
-            if (g == gb) {
-                bx = x;
-                by = y;
+            if (g == gb)
                 break;
-            }
             mbd__store4(rq + 4 * g, x);
             mbd__store4(rqd + 4 * g, y);
-            fin->v += (x - x) + (y - y);
+            acc += x + y;
         }
+    }
+    if (hi == nv - 1) {   /* no descendants: the row ends in group gb */
+        acc += x + y;
+        if (k == nv - 1 && (nv & 3) != 0) {
+            const int n = nv & 3;
+            MBD__UNROLL
+            for (int l = 0; l < 3; l++)   /* constant lanes: x, y stay in registers */
+                if (l < n) {
+                    rq[4 * gb + l] = x[l];
+                    rqd[4 * gb + l] = y[l];
+                }
+        } else {
+            mbd__store4(rq + 4 * gb, x);
+            mbd__store4(rqd + 4 * gb, y);
+        }
+        return acc;
     }
     mbd__v4 s[6];
     MBD__UNROLL
     for (int c = 0; c < 6; c++)
         s[c] = mbd__bcast(S[c]);
-    for (int g = gb; g <= glast; g++) {
-        mbd__v4 x = bx, y = by;
-        if (g > gb || (hi & 3) != 3) {
-            const double *GH = w->colg + 4 * MBD__DERIV_ND * (size_t)g;
-            mbd__v4 ux = s[0] * mbd__load4(GH), uy = s[0] * mbd__load4(GH + 24);
-            MBD__UNROLL
-            for (int c = 1; c < 6; c++) {
-                ux += s[c] * mbd__load4(GH + 4 * c);
-                uy += s[c] * mbd__load4(GH + 24 + 4 * c);
-            }
-            if (g > gb) {
-                x = ux;
-                y = uy;
-            } else {   /* lanes <= hi lower, the others upper */
-                v4i m;
-                memcpy(&m, below[(hi & 3) + 1], sizeof m);
-                x = (mbd__v4)(((v4i)bx & m) | ((v4i)ux & ~m));
-                y = (mbd__v4)(((v4i)by & m) | ((v4i)uy & ~m));
-            }
-        }
-        mbd__v4 e = (x - x) + (y - y);
-        if (g == glast) {   /* lanes past nv: none of this row's entries */
-            v4i m;
-            memcpy(&m, below[nv - 4 * glast], sizeof m);
-            e = (mbd__v4)((v4i)e & m);
-            if (k == nv - 1 && nv - 4 * glast < 4) {
-                const int n = nv - 4 * glast;
-                MBD__UNROLL
-                for (int l = 0; l < 3; l++)   /* constant lanes: x, y stay in registers */
-                    if (l < n) {
-                        rq[4 * g + l] = x[l];
-                        rqd[4 * g + l] = y[l];
-                    }
-                fin->v += e;
-                break;
-            }
-        }
+    const double *U = w->colg + 4 * MBD__DERIV_ND * (size_t)gb;
+#define MBD__DERIV_UPPER(ux, uy)                                                                   \
+    do {                                                                                           \
+        ux = s[0] * mbd__load4(U);                                                                 \
+        uy = s[0] * mbd__load4(U + 24);                                                            \
+        MBD__UNROLL                                                                                \
+        for (int c = 1; c < 6; c++) {                                                              \
+            ux += s[c] * mbd__load4(U + 4 * c);                                                    \
+            uy += s[c] * mbd__load4(U + 24 + 4 * c);                                               \
+        }                                                                                          \
+    } while (0)
+    if ((hi & 3) != 3) {   /* lanes <= hi lower, the others upper */
+        mbd__v4 ux, uy;
+        MBD__DERIV_UPPER(ux, uy);
+        v4i m;
+        memcpy(&m, below[hi & 3], sizeof m);
+        x = (mbd__v4)(((v4i)x & m) | ((v4i)ux & ~m));
+        y = (mbd__v4)(((v4i)y & m) | ((v4i)uy & ~m));
+    }
+    mbd__store4(rq + 4 * gb, x);
+    mbd__store4(rqd + 4 * gb, y);
+    acc += x + y;
+    for (int g = gb + 1; g <= glast; g++) {   /* upper_row's groups */
+        U += 4 * MBD__DERIV_ND;
+        MBD__DERIV_UPPER(x, y);
         mbd__store4(rq + 4 * g, x);
         mbd__store4(rqd + 4 * g, y);
-        fin->v += e;
+        acc += x + y;
     }
+#undef MBD__DERIV_UPPER
+    return acc;
 }
 
-MBD__INLINE void mbd__deriv_path_row4(const struct mbd__deriv_ws *w, int k, int nv, double *rq,
-                                      double *rqd, mbd__deriv_finite *fin, int use_L)
+/* Every row of both matrices when the DOFs form one path (AVX2 set), the finiteness sum in
+ * a register throughout */
+MBD__INLINE void mbd__deriv_path_rows4(const struct mbd__deriv_ws *w, int nv, double *dq,
+                                       double *dqd, mbd__deriv_finite *fin, int use_L)
 {
+    mbd__v4 acc = fin->v;
     if (use_L)
-        mbd__deriv_path_row4_k(1, w, k, nv, rq, rqd, fin);
+        for (int k = 0; k < nv; k++)
+            acc = mbd__deriv_path_row4_k(1, w, k, nv, dq + (size_t)k * nv, dqd + (size_t)k * nv,
+                                         acc);
     else
-        mbd__deriv_path_row4_k(0, w, k, nv, rq, rqd, fin);
+        for (int k = 0; k < nv; k++)
+            acc = mbd__deriv_path_row4_k(0, w, k, nv, dq + (size_t)k * nv, dqd + (size_t)k * nv,
+                                         acc);
+    fin->v = acc;
 }
 
 #if defined(__GNUC__) && !defined(__clang__)
