@@ -830,7 +830,13 @@ static void test_factor_too_large_for_workspace(void **state)
     assert_int_equal(mbd_mass_solve(m, d, qdd, 1), MBD_ERR_MISUSE);
     TU_OK(mbd_forward_dynamics(m, d, q, NULL, tau, NULL, 0, qdd));
     TU_OK(mbd_inverse_dynamics(m, d, q, NULL, qdd, NULL, 0, t2));
-    assert_true(close_to("6000-body chain: ID(FD(tau)) = tau", "chain 6000", t2, tau, nv, 1e-8));
+    /* tau = 0: ID(FD(0)) is what is left of the gravity torques' cancellation, so their
+       size is the scale of its rounding */
+    double *h = tu_alloc(nv);
+    TU_OK(mbd_bias_forces(m, d, q, NULL, h));
+    assert_true(tu_close("6000-body chain: ID(FD(0)) = 0, to the gravity torques' scale", t2,
+                         tau, nv, 1e-13, tu_max_abs(h, nv)));
+    free(h);
     free(q), free(tau), free(qdd), free(t2);
     mbd_data_free(d);
     mbd_model_free(m);
