@@ -423,6 +423,84 @@ static void test_parse_prefix_in_lines(void **state)
     }
 }
 
+/* The other shapes the tool writes and reads back, inside lines, against strtod: integer
+ * parts of 1 to 17 digits, fractions of 0 to 26 digits after runs of leading zeros (as in
+ * -0.000ddd), exponents of 1 to 4 digits with or without a sign, and lines that end at
+ * every distance from the number (the straight-line paths read ahead of it). */
+static void test_parse_shapes_in_lines(void **state)
+{
+    (void)state;
+    char line[256], num[96];
+    static const char *const tails[] = {"", ",", ",1", ",-0.5", ",12345", ",e5,1",
+                                        ",123456789012345678901234567890"};
+    long fast = 0;
+    for (long k = 0; k < sweep(600000); k++) {
+        uint64_t r = next_u64();
+        int ni = 1 + (int)(r % 17), nz = (int)((r >> 5) % 8), nf = (int)((r >> 8) % 27);
+        int form = (int)((r >> 13) % 4), point = form != 3 || ((r >> 15) & 1);
+        char *p = num;
+        if ((r >> 16) & 1)
+            *p++ = '-';
+        else if (((r >> 17) & 7) == 0)
+            *p++ = '+';
+        if (((r >> 20) & 3) == 0)
+            ni = 1, *p++ = '0';   /* 0.ddd */
+        else
+            for (int d = 0; d < ni; d++)
+                *p++ = (char)((d == 0 ? '1' : '0') + next_u64() % (d == 0 ? 9 : 10));
+        if (point) {
+            *p++ = '.';
+            for (int d = 0; d < nf; d++)
+                *p++ = d < nz ? '0' : (char)('0' + next_u64() % 10);
+        }
+        if (form >= 2) {
+            int e = (int)(next_u64() % 700) - 350, sign = (int)(next_u64() % 3);
+            int width = 1 + (int)(next_u64() % 4);
+            p += sprintf(p, "%c%s%0*d", (r >> 22) & 1 ? 'e' : 'E',
+                         e < 0 ? "-" : sign == 0 ? "+" : "", width, e < 0 ? -e : e);
+        }
+        *p = '\0';
+        size_t n = strlen(num);
+        const char *tail = tails[(r >> 24) % (sizeof tails / sizeof tails[0])];
+        snprintf(line, sizeof line, "%s%s", num, tail);
+        size_t len = strlen(line);
+        /* the line may also end anywhere in the tail */
+        if (len > n && ((r >> 28) & 1))
+            len = n + (size_t)(next_u64() % (len - n + 1));
+        char *endp;
+        double ref = strtod(num, &endp), got = 0;
+        const char *stop = NULL;
+        int rc = num_parse_prefix(line, line + len, &got, &stop);
+        if (rc == 1) {
+            if (stop != line + n || bits_of(got) != bits_of(ref))
+                fprintf(stderr, "'%.*s': %a, stop at %d; strtod %a\n", (int)len, line, got,
+                        (int)(stop - line), ref);
+            assert_true(stop == line + n);
+            assert_true(bits_of(got) == bits_of(ref));
+            fast++;
+        }
+        if (isfinite(ref) && endp == num + n) {
+            assert_int_equal(num_parse(line, n, &got), 0);
+            assert_true(bits_of(got) == bits_of(ref));
+        }
+    }
+    assert_true(fast > sweep(600000) / 2);
+    /* the tool's shapes take the fast paths (0 is only for the slow cases) */
+    static const char *const shapes[] = {
+        "-25.382781119083287,1", "657.4377012496207,2", "-2513.2024472255835,3",
+        "-0.00012345678901234567,4", "1.2345678901234567e-06,5", "-9.87654321e+123,6",
+        "5e-06,7", "123456789012345.6,8", "42,9", "0.000012345678901234567e-300,10",
+    };
+    for (size_t k = 0; k < sizeof shapes / sizeof shapes[0]; k++) {
+        double got;
+        const char *stop;
+        assert_int_equal(num_parse_prefix(shapes[k], shapes[k] + strlen(shapes[k]), &got, &stop),
+                         1);
+        assert_true(*stop == ',');
+        assert_true(bits_of(got) == bits_of(strtod(shapes[k], NULL)));
+    }
+}
+
 /* csv_nth_comma against a scan one byte at a time, on lines of short and long fields */
 static void test_csv_nth_comma(void **state)
 {
@@ -459,6 +537,7 @@ int main(void)
         cmocka_unit_test(test_parse_random_texts),
         cmocka_unit_test(test_parse_ties_and_edges),
         cmocka_unit_test(test_parse_prefix_in_lines),
+        cmocka_unit_test(test_parse_shapes_in_lines),
         cmocka_unit_test(test_csv_nth_comma),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

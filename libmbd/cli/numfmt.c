@@ -202,17 +202,18 @@ static inline const char *digits_into(const char *p, const char *end, uint64_t *
  * 16-digit number, the bytes from the run's end on read as zeros (so that the value is the
  * run's times 10^(16 - n)). The digits are paired in 16-bit lanes, then in 32-bit ones:
  * 10 a + b, 100 a + b, 10^4 a + b, each step a multiply-add of neighbouring lanes. */
-static inline int digits16(const char *p, uint64_t *value)
+/* n bytes of ones, then zeros */
+static const unsigned char run_mask[32] = {
+    0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF,
+    0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF};
+
+/* digits16 of the 16 bytes in v */
+static inline int digits16_of(__m128i v, uint64_t *value)
 {
-    __m128i d = _mm_sub_epi8(_mm_loadu_si128((const __m128i *)(const void *)p),
-                             _mm_set1_epi8('0'));
+    __m128i d = _mm_sub_epi8(v, _mm_set1_epi8('0'));
     const __m128i nine = _mm_set1_epi8(9);
     unsigned digit_bits = (unsigned)_mm_movemask_epi8(_mm_cmpeq_epi8(_mm_max_epu8(d, nine), nine));
     int n = ctz64(~(uint64_t)digit_bits);
-    /* n bytes of ones, then zeros */
-    static const unsigned char run_mask[32] = {
-        0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF,
-        0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF};
     d = _mm_and_si128(d, _mm_loadu_si128((const __m128i *)(const void *)(run_mask + 16 - n)));
     const __m128i zero = _mm_setzero_si128();
     const __m128i by10 = _mm_setr_epi16(10, 1, 10, 1, 10, 1, 10, 1);
@@ -225,6 +226,11 @@ static inline int digits16(const char *p, uint64_t *value)
     uint64_t two = (uint64_t)_mm_cvtsi128_si64(eights);
     *value = (two & 0xFFFFFFFFu) * 100000000u + (two >> 32);
     return n;
+}
+
+static inline int digits16(const char *p, uint64_t *value)
+{
+    return digits16_of(_mm_loadu_si128((const __m128i *)(const void *)p), value);
 }
 #endif
 
@@ -283,6 +289,87 @@ NUMFMT_NOINLINE static int decimal_to_double_call(uint64_t w, long long exp10, i
 
 static int parse_general(const char *s, const char *end, double *x, const char **stop);
 
+#if HAVE_DIGITS16
+/* The first 16 bytes of the text at p with the first point taken out (the bytes after it
+ * moved down by one): the digits of an integer part up to 15 long and its fraction's in
+ * one run. *point is the point's offset, 16 when there is none in the first 16 bytes. */
+static inline __m128i without_point(const char *p, int *point)
+{
+    __m128i a = _mm_loadu_si128((const __m128i *)(const void *)p);
+    __m128i b = _mm_loadu_si128((const __m128i *)(const void *)(p + 1));
+    unsigned dots = (unsigned)_mm_movemask_epi8(_mm_cmpeq_epi8(a, _mm_set1_epi8('.')));
+    int at = ctz64((uint64_t)dots | 0x10000u);
+    __m128i before = _mm_loadu_si128((const __m128i *)(const void *)(run_mask + 16 - at));
+    *point = at;
+    return _mm_or_si128(_mm_and_si128(before, a), _mm_andnot_si128(before, b));
+}
+
+/* num_parse_prefix for the other shapes the tool writes, out of line (the common one then
+ * needs few registers), in a straight line with 18 bytes to read: the first 16 digits of
+ * the integer part (up to 15 digits) and the fraction at once, with the point taken out, a
+ * 17th without a branch and any more (as after 0.000) in one 8-byte run while w holds
+ * them; then an exponent of 1 to 3 digits. Everything else takes the general path. */
+NUMFMT_NOINLINE static int parse_shapes(const char *s, const char *end, double *x,
+                                        const char **stop)
+{
+    const char *p = s;
+    int neg = *p == '-';
+    p += neg | (*p == '+');
+    if (end - p >= 18) {
+        int point;
+        uint64_t w;
+        int n = digits16_of(without_point(p, &point), &w);
+        /* the digits before a point, or all of them when the run ends before one */
+        int ni = n < point ? n : point;
+        const char *q = p + n + (n >= point);
+        long long exp10 = ni - 16;
+        if (n == 0 || (n == 16 && point == 16) || (*q | 0x20) == 'x')
+            return parse_general(s, end, x, stop);
+        if (n == 16 && q < end) {
+            /* fraction digits after the 16: w < 10^16 holds a 17th, without a branch */
+            uint64_t d = (uint64_t)(unsigned char)*q - '0', more = d < 10;
+            uint64_t keep = more - 1;   /* all ones when there is no 17th digit */
+            w = (w & keep) | ((10 * w + d) & ~keep);
+            q += more;
+            exp10 -= (long long)more;
+            if (q < end && is_digit(*q)) {
+                /* up to 7 more while w holds them */
+                __extension__ typedef unsigned __int128 u128;
+                uint64_t run;
+                if (end - q < 8)
+                    return parse_general(s, end, x, stop);
+                int n2 = digit_run(q, &run);
+                u128 W = (u128)w * pow10_small[n2] + run;
+                if (n2 == 8 || (W >> 64) != 0)
+                    return parse_general(s, end, x, stop);
+                w = (uint64_t)W;
+                q += n2;
+                exp10 -= n2;
+            }
+        }
+        if (q < end && (*q | 0x20) == 'e') {
+            if (end - q < 6)
+                return parse_general(s, end, x, stop);
+            const char *e = q + 1;
+            int eneg = *e == '-';
+            e += eneg | (*e == '+');
+            unsigned d0 = (unsigned)(unsigned char)e[0] - '0';
+            unsigned d1 = (unsigned)(unsigned char)e[1] - '0';
+            unsigned d2 = (unsigned)(unsigned char)e[2] - '0';
+            if (d0 > 9 || (d1 < 10 && d2 < 10 && is_digit(e[3])))
+                return parse_general(s, end, x, stop);
+            int ne = 1 + (d1 < 10) + (d1 < 10 && d2 < 10);
+            long long ev = ne == 1 ? d0 : ne == 2 ? 10 * d0 + d1 : 100 * d0 + 10 * d1 + d2;
+            exp10 += eneg ? -ev : ev;
+            q = e + ne;
+        }
+        *stop = q;
+        return decimal_to_double(w, exp10, neg, x);
+    }
+    return parse_general(s, end, x, stop);
+}
+#endif
+
 int num_parse_prefix(const char *s, const char *end, double *x, const char **stop)
 {
 #if HAVE_DIGITS16
@@ -293,7 +380,7 @@ int num_parse_prefix(const char *s, const char *end, double *x, const char **sto
     int neg = *p == '-';
     p += neg | (*p == '+');
     /* the common shape, d.ddd with 16 bytes to read after the point, in a straight line;
-     * an exponent or an 18th digit take the general path below */
+     * an exponent, an 18th digit or a longer integer part take parse_shapes */
     if (end - p >= 18 && is_digit(p[0]) && p[1] == '.') {
         uint64_t f;
         int n = digits16(p + 2, &f);
@@ -312,8 +399,10 @@ int num_parse_prefix(const char *s, const char *end, double *x, const char **sto
             return decimal_to_double(w, exp10, neg, x);
         }
     }
-#endif
+    return parse_shapes(s, end, x, stop);
+#else
     return parse_general(s, end, x, stop);
+#endif
 }
 
 /* num_parse_prefix for every other text, out of line (the fast path above then needs few
