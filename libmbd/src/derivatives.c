@@ -843,6 +843,16 @@ MBD__INLINE int fill_impl(const int ks, const int far, const mbd_model *m,
     for (int k = 0; k < nv; k++) {
         const double *R = w->rowR + 16 * k;
         double *rq = dq ? dq + (size_t)k * nv : NULL, *rqd = dqd ? dqd + (size_t)k * nv : NULL;
+        if (w->still[k] == 2 && !use_L) {
+            /* S_k and its ancestors are a root's translations before any turn: the products
+               of chi = psi = phi = 0 and S_w = 0 are zeros (the same in the AVX2 set) */
+            for (int j = k; j >= 0; j = m->dof_parent[j]) {
+                if (rq)
+                    rq[j] = 0.0;
+                if (rqd)
+                    rqd[j] = 0.0;
+            }
+        } else
         for (int hi = w->lower_last[k], lo; hi >= 0; hi = m->dof_parent[lo]) {
             lo = w->run_start[hi];
             if (use_L)

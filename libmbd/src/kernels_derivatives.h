@@ -584,8 +584,9 @@ MBD__INLINE void mbd__deriv_upper_run4(const struct mbd__deriv_ws *w, const doub
  * after this one. The lanes past nv are sums of products with the zero slots past nv, so
  * they are finite when the row operands are, like the row's own entries. acc: the
  * finiteness sum, returned with the row's entries added. */
-MBD__INLINE mbd__v4 mbd__deriv_path_row4_k(const int use_L, const struct mbd__deriv_ws *w,
-                                           int k, int nv, double *rq, double *rqd, mbd__v4 acc)
+MBD__INLINE mbd__v4 mbd__deriv_path_row4_k(const int use_L, const int still2,
+                                           const struct mbd__deriv_ws *w, int k, int nv,
+                                           double *rq, double *rqd, mbd__v4 acc)
 {
     typedef long long v4i __attribute__((vector_size(32)));
     static const long long below[4][4] = { { -1, 0, 0, 0 }, { -1, -1, 0, 0 },
@@ -594,7 +595,14 @@ MBD__INLINE mbd__v4 mbd__deriv_path_row4_k(const int use_L, const struct mbd__de
     const double *Q = w->colq, *D = w->cold;
     const int hi = w->lower_last[k], gb = hi >> 2, glast = (nv - 1) >> 2;
     mbd__v4 x, y;
-    {   /* lower_run's groups 0..gb; group gb's kept in x, y */
+    if (still2 && !use_L) {   /* S_k and the columns 0..hi are translations before any
+                                 turn: chi = psi = phi = 0 and S_w = 0, the products zero */
+        x = y = mbd__bcast(0.0);
+        for (int g = 0; g < gb; g++) {
+            mbd__store4(rq + 4 * g, x);
+            mbd__store4(rqd + 4 * g, y);
+        }
+    } else {   /* lower_run's groups 0..gb; group gb's kept in x, y */
         mbd__v4 r[15];
         MBD__UNROLL
         for (int c = 0; c < 9; c++)
@@ -645,10 +653,11 @@ MBD__INLINE mbd__v4 mbd__deriv_path_row4_k(const int use_L, const struct mbd__de
     const double *U = w->colg + 4 * MBD__DERIV_ND * (size_t)gb;
 #define MBD__DERIV_UPPER(ux, uy)                                                                   \
     do {                                                                                           \
-        ux = s[0] * mbd__load4(U);                                                                 \
-        uy = s[0] * mbd__load4(U + 24);                                                            \
+        const int c0 = still2 ? 3 : 0;   /* S_w = 0: its products are zeros */                   \
+        ux = s[c0] * mbd__load4(U + 4 * c0);                                                       \
+        uy = s[c0] * mbd__load4(U + 24 + 4 * c0);                                                  \
         MBD__UNROLL                                                                                \
-        for (int c = 1; c < 6; c++) {                                                              \
+        for (int c = c0 + 1; c < 6; c++) {                                                         \
             ux += s[c] * mbd__load4(U + 4 * c);                                                    \
             uy += s[c] * mbd__load4(U + 24 + 4 * c);                                               \
         }                                                                                          \
@@ -681,14 +690,23 @@ MBD__INLINE void mbd__deriv_path_rows4(const struct mbd__deriv_ws *w, int nv, do
                                        double *dqd, mbd__deriv_finite *fin, int use_L)
 {
     mbd__v4 acc = fin->v;
-    if (use_L)
-        for (int k = 0; k < nv; k++)
-            acc = mbd__deriv_path_row4_k(1, w, k, nv, dq + (size_t)k * nv, dqd + (size_t)k * nv,
-                                         acc);
-    else
-        for (int k = 0; k < nv; k++)
-            acc = mbd__deriv_path_row4_k(0, w, k, nv, dq + (size_t)k * nv, dqd + (size_t)k * nv,
-                                         acc);
+    /* on one path the translations before any turn (still 2) are the first DOFs */
+    int k = 0;
+    if (use_L) {
+        for (; k < nv && w->still[k] == 2; k++)
+            acc = mbd__deriv_path_row4_k(1, 1, w, k, nv, dq + (size_t)k * nv,
+                                         dqd + (size_t)k * nv, acc);
+        for (; k < nv; k++)
+            acc = mbd__deriv_path_row4_k(1, 0, w, k, nv, dq + (size_t)k * nv,
+                                         dqd + (size_t)k * nv, acc);
+    } else {
+        for (; k < nv && w->still[k] == 2; k++)
+            acc = mbd__deriv_path_row4_k(0, 1, w, k, nv, dq + (size_t)k * nv,
+                                         dqd + (size_t)k * nv, acc);
+        for (; k < nv; k++)
+            acc = mbd__deriv_path_row4_k(0, 0, w, k, nv, dq + (size_t)k * nv,
+                                         dqd + (size_t)k * nv, acc);
+    }
     fin->v = acc;
 }
 
