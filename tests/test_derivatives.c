@@ -386,6 +386,8 @@ static void test_kernel_sets_agree(void **state)
             snprintf(label, sizeof label, "chain%d%s", n, prismatic ? " prismatic" : "");
             TU_OK(models_chain(n, prismatic ? MBD_JOINT_PRISMATIC : MBD_JOINT_REVOLUTE, &m));
             check_sets_agree(m, 40u + (unsigned)n, prismatic ? 4 : 0, label);
+            /* without loads: the rows of translations before any turn skip their zeros */
+            check_sets_agree(m, 60u + (unsigned)n, 0, label);
             mbd_model_free(m);
             m = NULL;
         }
@@ -397,6 +399,7 @@ static void test_kernel_sets_agree(void **state)
     hdrive_default_params(&p);
     TU_OK(hdrive_build_model(&p, &m));
     check_sets_agree(m, 5u, 4, "hdrive");
+    check_sets_agree(m, 6u, 0, "hdrive no loads");
     mbd_model_free(m);
 }
 
