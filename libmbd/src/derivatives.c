@@ -878,6 +878,26 @@ MBD__INLINE int fill_impl(const int ks, const int far, const mbd_model *m,
 #define FILL_ARGS m, w, dq, dqd
 MBD__KERNEL_COPIES(int, fill_dispatch, fill_impl, FILL_PARAMS, FILL_ARGS)
 
+/* mbd_inverse_dynamics_derivatives' passes and entries in one kernel copy: one call and
+ * one prologue instead of three */
+MBD__INLINE int id_derivatives_impl(const int ks, const int far, const mbd_model *m,
+                                    mbd_data *d, struct mbd__deriv_ws *w, const double *q,
+                                    const double *qd, const double *qdd,
+                                    const mbd_load *loads, int nloads, double *dq, double *dqd)
+{
+    (void)forward_impl(ks, far, m, d, w, q, qd, qdd, 1, nloads > 0);
+    apply_loads(m, d, w, loads, nloads);
+    (void)backward_impl(ks, far, m, w);
+    return fill_impl(ks, far, m, w, dq, dqd);
+}
+
+#define ID_DERIVATIVES_PARAMS const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w, \
+    const double *q, const double *qd, const double *qdd, const mbd_load *loads, int nloads, \
+    double *dq, double *dqd
+#define ID_DERIVATIVES_ARGS m, d, w, q, qd, qdd, loads, nloads, dq, dqd
+MBD__KERNEL_COPIES(int, id_derivatives_dispatch, id_derivatives_impl, ID_DERIVATIVES_PARAMS,
+                   ID_DERIVATIVES_ARGS)
+
 static int fill_matrices(const mbd_model *m, mbd_data *d, const struct mbd__deriv_ws *w,
                          double *dq, double *dqd, const char *fn)
 {
@@ -921,8 +941,12 @@ int mbd_inverse_dynamics_derivatives(const mbd_model *m, mbd_data *d, const doub
     struct mbd__deriv_ws *w = mbd__deriv_workspace(m, d);
     if (!w)
         return MBD_ERR_NOMEM;
-    derivative_passes(m, d, w, q, qd, qdd, loads, nloads);
-    return fill_matrices(m, d, w, dtau_dq, dtau_dqd, fn);
+    const int finite = id_derivatives_dispatch(m, d, w, q, qd, qdd, loads, nloads, dtau_dq,
+                                               dtau_dqd);
+    d->wrench_valid = 0;
+    if (!finite)
+        return mbd__fail(MBD_ERR_NONFINITE, "%s: a derivative overflowed", fn);
+    return MBD_OK;
 }
 
 int mbd_base_wrench_derivatives(const mbd_model *m, mbd_data *d, const double *q,
