@@ -65,9 +65,14 @@ MBD__INLINE void mbd__deriv_chain_motion4(struct mbd__deriv_ws *w, const mbd_dat
     const mbd__v4 c0 = pose[0], c1 = pose[1], c2 = pose[2], p = pose[3];
     mbd__v4 vw = mbd__load4(vp), vu = mbd__load4(vp + 3), aw = mbd__load4(ap);
     mbd__v4 au = mbd__load4(ap + 3);
-    for (int k = 0; k < b->nv; k++) {
-        const int j = b->vadr + k;
-        const double *s = d->S + 6 * j;
+    /* the pointers read once: the four-wide stores may alias them */
+    const int nvb = b->nv, j0 = b->vadr;
+    const double *s = d->S + 6 * j0;
+    double *S = w->S + 6 * j0, *mo = w->mot + 20 * (size_t)j0;
+    unsigned char *stills = w->still + j0;
+    qd += j0;
+    qdd += j0;
+    for (int j = 0; j < nvb; j++, s += 6, S += 6, mo += 20) {
         /* s[0..3] and s[2..5]: s_w in lanes 0-2 of the one, s_v in lanes 1-3 of the other */
         const mbd__v4 sw = mbd__load4(s), sv = mbd__load4(s + 2);
         const int s_turns = !mbd__deriv_is_zero3(s);
@@ -75,12 +80,11 @@ MBD__INLINE void mbd__deriv_chain_motion4(struct mbd__deriv_ws *w, const mbd_dat
             /* a translation before any turn: S = [0; R0 s_v], psi = chi = phi = 0, whose
                motion slots keep the zeros written when the DOF was first found so (still 2) */
             const mbd__v4 Sv = c0 * MBD__LANE(sv, 1) + c1 * MBD__LANE(sv, 2) + c2 * MBD__LANE(sv, 3);
-            double *S = w->S + 6 * j;
             mbd__store4(S, mbd__bcast(0.0));
             mbd__store4(S + 3, Sv);   /* lane 3 (zero) into the next DOF's, written later */
-            if (want_psi && w->still[j] != 2) {
-                memset(w->mot + 20 * (size_t)j, 0, 20 * sizeof *w->mot);
-                w->still[j] = 2;
+            if (want_psi && stills[j] != 2) {
+                memset(mo, 0, 20 * sizeof *mo);
+                stills[j] = 2;
             }
             const mbd__v4 x = mbd__bcast(qd[j]), y = mbd__bcast(qdd[j]);
             au += Sv * y;
@@ -91,7 +95,6 @@ MBD__INLINE void mbd__deriv_chain_motion4(struct mbd__deriv_ws *w, const mbd_dat
         const mbd__v4 Sw = c0 * MBD__LANE(sw, 0) + c1 * MBD__LANE(sw, 1) + c2 * MBD__LANE(sw, 2);
         const mbd__v4 Sv = MBD__CROSS4(p, Sw) + c0 * MBD__LANE(sv, 1) + c1 * MBD__LANE(sv, 2)
                          + c2 * MBD__LANE(sv, 3);
-        double *S = w->S + 6 * j;
         mbd__store4(S, Sw);
         mbd__store4(S + 3, Sv);   /* lane 3 (zero) into the next DOF's, written later */
         mbd__v4 pw = mbd__bcast(0.0), pv = pw;
@@ -106,8 +109,7 @@ MBD__INLINE void mbd__deriv_chain_motion4(struct mbd__deriv_ws *w, const mbd_dat
                 cw += MBD__CROSS4(vw, pw);
                 cv += MBD__CROSS4(vw, pv) + MBD__CROSS4(vu, pw);
             }
-            w->still[j] = (unsigned char)still;
-            double *mo = w->mot + 20 * (size_t)j;
+            stills[j] = (unsigned char)still;
             const mbd__v4 fw = pw + pw, fv = pv + pv;
             mbd__store4(mo, cw);
             mbd__store4(mo + 4, cv);
@@ -359,12 +361,14 @@ MBD__INLINE void mbd__deriv_body_rows4(struct mbd__deriv_ws *w, const mbd_body *
                             + mbd__load4(B + 6) * MBD__LANE(x, 2))
 #define MBD__DERIV_N mbd__load4(B + 9)
 #define MBD__DERIV_BETA2 (mbd__load4(B + 12) * 2.0)
-    for (int k = 0; k < b->nv; k++) {
-        const int j = b->vadr + k;
-        const double *S = w->S + 6 * j, *mo = w->mot + 20 * (size_t)j;
-        double *R = w->rowR + 16 * j, *G = w->GH + 12 * j;
+    /* the workspace's pointers read once: the four-wide stores may alias them */
+    const int nvb = b->nv, j0 = b->vadr;
+    const double *S = w->S + 6 * j0, *mo = w->mot + 20 * (size_t)j0;
+    double *R = w->rowR + 16 * j0, *G = w->GH + 12 * j0;
+    const unsigned char *stills = w->still + j0;
+    for (int k = 0; k < nvb; k++, S += 6, mo += 20, R += 16, G += 12) {
         const mbd__v4 Sw = mbd__load4(S), Sv = mbd__load4(S + 3);   /* lane 3: not kept */
-        const int still = w->still[j];
+        const int still = stills[k];
         if (still == 2) {   /* S_w = 0: R = [h x S_v; m S_v; 2 beta x S_v], G = [S_v x F_v; 0], H = 0 */
             const mbd__v4 zero = mbd__bcast(0.0);
             mbd__store4(G, MBD__CROSS4(Sv, mbd__load4(F + 3)));
@@ -584,8 +588,15 @@ MBD__INLINE void mbd__deriv_upper_run4(const struct mbd__deriv_ws *w, const doub
  * after this one. The lanes past nv are sums of products with the zero slots past nv, so
  * they are finite when the row operands are, like the row's own entries. acc: the
  * finiteness sum, returned with the row's entries added. */
+/* the workspace's pointers that the rows read, held in registers across the rows' stores
+   (which may alias the workspace) */
+typedef struct mbd__deriv_row_ops {
+    const double *rowR, *S, *colq, *cold, *colg;
+    const int *lower_last;
+} mbd__deriv_row_ops;
+
 MBD__INLINE mbd__v4 mbd__deriv_path_row4_k(const int use_L, const int still2,
-                                           const struct mbd__deriv_ws *w, int k, int nv,
+                                           const mbd__deriv_row_ops *w, int k, int nv,
                                            double *rq, double *rqd, mbd__v4 acc)
 {
     typedef long long v4i __attribute__((vector_size(32)));
@@ -690,21 +701,23 @@ MBD__INLINE void mbd__deriv_path_rows4(const struct mbd__deriv_ws *w, int nv, do
                                        double *dqd, mbd__deriv_finite *fin, int use_L)
 {
     mbd__v4 acc = fin->v;
+    const mbd__deriv_row_ops ops = { w->rowR, w->S, w->colq, w->cold, w->colg, w->lower_last };
+    const unsigned char *still = w->still;
     /* on one path the translations before any turn (still 2) are the first DOFs */
     int k = 0;
     if (use_L) {
-        for (; k < nv && w->still[k] == 2; k++)
-            acc = mbd__deriv_path_row4_k(1, 1, w, k, nv, dq + (size_t)k * nv,
+        for (; k < nv && still[k] == 2; k++)
+            acc = mbd__deriv_path_row4_k(1, 1, &ops, k, nv, dq + (size_t)k * nv,
                                          dqd + (size_t)k * nv, acc);
         for (; k < nv; k++)
-            acc = mbd__deriv_path_row4_k(1, 0, w, k, nv, dq + (size_t)k * nv,
+            acc = mbd__deriv_path_row4_k(1, 0, &ops, k, nv, dq + (size_t)k * nv,
                                          dqd + (size_t)k * nv, acc);
     } else {
-        for (; k < nv && w->still[k] == 2; k++)
-            acc = mbd__deriv_path_row4_k(0, 1, w, k, nv, dq + (size_t)k * nv,
+        for (; k < nv && still[k] == 2; k++)
+            acc = mbd__deriv_path_row4_k(0, 1, &ops, k, nv, dq + (size_t)k * nv,
                                          dqd + (size_t)k * nv, acc);
         for (; k < nv; k++)
-            acc = mbd__deriv_path_row4_k(0, 0, w, k, nv, dq + (size_t)k * nv,
+            acc = mbd__deriv_path_row4_k(0, 0, &ops, k, nv, dq + (size_t)k * nv,
                                          dqd + (size_t)k * nv, acc);
     }
     fin->v = acc;
