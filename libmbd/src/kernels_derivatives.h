@@ -65,14 +65,12 @@ MBD__INLINE void mbd__deriv_chain_motion4(struct mbd__deriv_ws *w, const mbd_dat
     const mbd__v4 c0 = pose[0], c1 = pose[1], c2 = pose[2], p = pose[3];
     mbd__v4 vw = mbd__load4(vp), vu = mbd__load4(vp + 3), aw = mbd__load4(ap);
     mbd__v4 au = mbd__load4(ap + 3);
-    /* the pointers read once: the four-wide stores may alias them */
-    const int nvb = b->nv, j0 = b->vadr;
-    const double *s = d->S + 6 * j0;
-    double *S = w->S + 6 * j0, *mo = w->mot + 20 * (size_t)j0;
-    unsigned char *stills = w->still + j0;
-    qd += j0;
-    qdd += j0;
-    for (int j = 0; j < nvb; j++, s += 6, S += 6, mo += 20) {
+    const double *s = d->S + 6 * b->vadr;
+    double *S = w->S + 6 * b->vadr, *mo = w->mot + 20 * (size_t)b->vadr;
+    unsigned char *stills = w->still + b->vadr;
+    qd += b->vadr;
+    qdd += b->vadr;
+    for (int j = 0; j < b->nv; j++, s += 6, S += 6, mo += 20) {
         /* s[0..3] and s[2..5]: s_w in lanes 0-2 of the one, s_v in lanes 1-3 of the other */
         const mbd__v4 sw = mbd__load4(s), sv = mbd__load4(s + 2);
         const int s_turns = !mbd__deriv_is_zero3(s);
