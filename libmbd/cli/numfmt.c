@@ -290,6 +290,17 @@ NUMFMT_NOINLINE static int decimal_to_double_call(uint64_t w, long long exp10, i
 static int parse_general(const char *s, const char *end, double *x, const char **stop);
 
 #if HAVE_DIGITS16
+/* the digit at *q, if it is one, appended to w (w < 10^16 holds a 17th) without a branch:
+ * whether there is one varies from number to number */
+static inline void append_17th_digit(uint64_t *w, const char **q, long long *exp10)
+{
+    uint64_t d = (uint64_t)(unsigned char)**q - '0', more = d < 10;
+    uint64_t keep = more - 1;   /* all ones when there is no 17th digit */
+    *w = (*w & keep) | ((10 * *w + d) & ~keep);
+    *q += more;
+    *exp10 -= (long long)more;
+}
+
 /* The first 16 bytes of the text at p with the first point taken out (the bytes after it
  * moved down by one): the digits of an integer part up to 15 long and its fraction's in
  * one run. *point is the point's offset, 16 when there is none in the first 16 bytes. */
@@ -326,12 +337,8 @@ NUMFMT_NOINLINE static int parse_shapes(const char *s, const char *end, double *
         if (n == 0 || (n == 16 && point == 16) || (*q | 0x20) == 'x')
             return parse_general(s, end, x, stop);
         if (n == 16 && q < end) {
-            /* fraction digits after the 16: w < 10^16 holds a 17th, without a branch */
-            uint64_t d = (uint64_t)(unsigned char)*q - '0', more = d < 10;
-            uint64_t keep = more - 1;   /* all ones when there is no 17th digit */
-            w = (w & keep) | ((10 * w + d) & ~keep);
-            q += more;
-            exp10 -= (long long)more;
+            /* fraction digits after the 16: w < 10^16 holds a 17th */
+            append_17th_digit(&w, &q, &exp10);
             if (q < end && is_digit(*q)) {
                 /* up to 7 more while w holds them */
                 __extension__ typedef unsigned __int128 u128;
@@ -387,13 +394,8 @@ int num_parse_prefix(const char *s, const char *end, double *x, const char **sto
         const char *q = p + 2 + n;
         uint64_t w = (uint64_t)(p[0] - '0') * 10000000000000000u + f;
         long long exp10 = -16;
-        if (n == 16 && q < end) {
-            uint64_t d = (uint64_t)(unsigned char)*q - '0', more = d < 10;
-            uint64_t keep = more - 1;   /* all ones when there is no 17th digit */
-            w = (w & keep) | ((10 * w + d) & ~keep);
-            q += more;
-            exp10 -= (long long)more;
-        }
+        if (n == 16 && q < end)
+            append_17th_digit(&w, &q, &exp10);
         if (n > 0 && (q == end || (!is_digit(*q) && (*q | 0x20) != 'e'))) {
             *stop = q;
             return decimal_to_double(w, exp10, neg, x);
