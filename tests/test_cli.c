@@ -1308,6 +1308,20 @@ static void test_long_chain(void **state)
     unlink(urdf);
 }
 
+/* out has nrow rows whose first column (t) counts 0, 1, ...: all rows, in input order */
+static void assert_rows_in_order(const char *out, int nrow)
+{
+    tu_table t;
+    tu_table_parse(out, &t, 0);
+    assert_int_equal(t.nrow, nrow);
+    for (int r = 0; r < nrow; r++) {
+        char tt[16];
+        snprintf(tt, sizeof tt, "%d", r);
+        assert_string_equal(t.first[r], tt);
+    }
+    tu_table_free(&t);
+}
+
 /* Many rows over several threads: the output is the same for any thread count and in input
  * order, and of two bad rows in different threads' parts the first is reported, after
  * the rows before it. */
@@ -1340,15 +1354,7 @@ static void test_threads_keep_order(void **state)
         assert_string_equal(out, one);
         free(out);
     }
-    tu_table t;
-    tu_table_parse(one, &t, 0);
-    assert_int_equal(t.nrow, NROW);
-    for (int r = 0; r < NROW; r++) {
-        char tt[16];
-        snprintf(tt, sizeof tt, "%d", r);
-        assert_string_equal(t.first[r], tt);
-    }
-    tu_table_free(&t);
+    assert_rows_in_order(one, NROW);
     for (int th = 1; th <= 4; th += 3) {
         assert_int_equal(tu_cli_run(&out, &err, "id " PENDULUM " -i %s --threads %d", bad, th), 1);
         /* header line 1, row r on line r + 2 */
@@ -1429,15 +1435,7 @@ static void test_chunks_and_line_numbers(void **state)
     }
     char *one, *out, *err;
     assert_int_equal(tu_cli_run(&one, NULL, "id " PENDULUM " -i %s --threads 1", in), 0);
-    tu_table t;
-    tu_table_parse(one, &t, 0);
-    assert_int_equal(t.nrow, NROW);
-    for (int r = 0; r < NROW; r++) {
-        char tt[16];
-        snprintf(tt, sizeof tt, "%d", r);
-        assert_string_equal(t.first[r], tt);
-    }
-    tu_table_free(&t);
+    assert_rows_in_order(one, NROW);
     for (int th = 2; th <= 3; th++) {
         assert_int_equal(tu_cli_run(&out, NULL, "id " PENDULUM " -i %s --threads %d", in, th), 0);
         assert_string_equal(out, one);

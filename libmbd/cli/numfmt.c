@@ -555,6 +555,18 @@ static inline void eight_digits_out(uint32_t v, char *d)
     memcpy(d, &w, 8);
 }
 
+/* "e+XX" or "e-XXX" for the decimal exponent x (at least two digits) at p; returns the end */
+static inline char *exponent_out(char *p, int x)
+{
+    *p++ = 'e';
+    *p++ = x < 0 ? '-' : '+';
+    int ax = x < 0 ? -x : x;
+    if (ax >= 100)
+        *p++ = (char)('0' + ax / 100);
+    memcpy(p, digit_pairs + 2 * (ax % 100), 2);
+    return p + 2;
+}
+
 static const char zeros[24] = "000000000000000000000000";
 
 /* Writes N (nd digits, 1 <= nd <= 20; trailing zeros are dropped here) with the decimal
@@ -610,13 +622,7 @@ static size_t write_decimal(char *out, int neg, uint64_t N, int nd, int x)
         p[1] = '.';
         memcpy(p + 2, s + 1, 24);
         p += n > 1 ? n + 1 : 1;
-        *p++ = 'e';
-        *p++ = x < 0 ? '-' : '+';
-        int ax = x < 0 ? -x : x;
-        if (ax >= 100)
-            *p++ = (char)('0' + ax / 100);
-        memcpy(p, digit_pairs + 2 * (ax % 100), 2);
-        p += 2;
+        p = exponent_out(p, x);
     }
     *p = '\0';
     return (size_t)(p - out);
@@ -722,13 +728,7 @@ static size_t write_decimal_17(char *out, int neg, uint64_t N, int nd, int x)
         p[1] = '.';
         memcpy(p + 2, &F, 16);
         p += n > 1 ? n + 1 : 1;
-        *p++ = 'e';
-        *p++ = x < 0 ? '-' : '+';
-        int ax = x < 0 ? -x : x;
-        if (ax >= 100)
-            *p++ = (char)('0' + ax / 100);
-        memcpy(p, digit_pairs + 2 * (ax % 100), 2);
-        p += 2;
+        p = exponent_out(p, x);
     }
     *p = '\0';
     return (size_t)(p - out);
