@@ -27,14 +27,15 @@ mbd_data *mbd_data_create(const mbd_model *m)
         d->zero_rates = mbd__calloc(nv, sizeof *d->zero_rates);
         d->trig = mbd__calloc(2 * (size_t)(m->nangle ? m->nangle : 1), sizeof *d->trig);
         d->Ic = mbd__calloc(n, sizeof *d->Ic);
-        d->Sw = mbd__calloc(6 * nv, sizeof *d->Sw);
-        d->arm = mbd__calloc(n, sizeof *d->arm);
+        d->crba = mbd__calloc(n ? n : 1, sizeof *d->crba);
+        d->Sw = mbd__calloc(nv, sizeof *d->Sw);
+        d->Fw = mbd__calloc((size_t)(m->max_joint_nv ? m->max_joint_nv : 1), sizeof *d->Fw);
         d->F = mbd__calloc(6 * (size_t)(m->max_joint_nv ? m->max_joint_nv : 1), sizeof *d->F);
         d->R0 = mbd__calloc(n, sizeof *d->R0);
         d->p0 = mbd__calloc(n, sizeof *d->p0);
     }
     if (!d || !d->X || !d->S || !d->v || !d->a || !d->f || !d->va || !d->zero_rates ||
-        !d->trig || !d->Ic || !d->F || !d->Sw || !d->arm || !d->R0 || !d->p0) {
+        !d->trig || !d->Ic || !d->F || !d->crba || !d->Sw || !d->Fw || !d->R0 || !d->p0) {
         mbd_data_free(d);
         mbd__fail(MBD_ERR_NOMEM, "mbd_data_create: out of memory");
         return NULL;
@@ -82,8 +83,9 @@ void mbd_data_free(mbd_data *d)
     mbd__free(d->va);
     mbd__free(d->Ic);
     mbd__free(d->F);
+    mbd__free(d->crba);
     mbd__free(d->Sw);
-    mbd__free(d->arm);
+    mbd__free(d->Fw);
     mbd__free(d->R0);
     mbd__free(d->p0);
     /* forward dynamics (aba.c, mass_factor.c) */

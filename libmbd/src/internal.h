@@ -61,6 +61,10 @@ void mbd__subtract_loads(const mbd_model *m, mbd_data *d, const mbd_load *loads,
                          int need_poses);
 /* Composite inertias Ic (body axes) from the transforms X, leaves to root (crba.c). */
 void mbd__composite_inertias(const mbd_model *m, mbd_data *d);
+/* CRBA (crba.c) for q, or with q NULL for the transforms and subspaces in d: into M
+   (nv x nv, dense) or, with M NULL, into the tree-sparse rows of mass_factor.c; book: its
+   scalar form */
+void mbd__crba(const mbd_model *m, mbd_data *d, const double *q, double *M, int book);
 /* Validates model and data pairing; returns MBD_OK or an error with its message. */
 int mbd__check_call_slow(const mbd_model *m, const mbd_data *d, const char *fn);
 static inline int mbd__check_call(const mbd_model *m, const mbd_data *d, const char *fn)

@@ -486,6 +486,42 @@ MBD__INLINE double mbd__aba_aligned_accel4(const mbd_xform *X, const double ap[6
     return x;
 }
 
+/* ---- rigid-body inertias four wide, for CRBA (crba.c), which runs them in both kernel sets:
+ * the same vector arithmetic whatever the set, so the mass matrix agrees to the bit ---- */
+
+/* [n; f] = I [w; v] = [J w + h x v; m v - h x w] (J symmetric: its rows are its columns) */
+MBD__INLINE void mbd__inertia4_apply(const mbd__inertia4 *I, mbd__v4 w, mbd__v4 v, mbd__v4 *n,
+                                     mbd__v4 *f)
+{
+    const mbd__v4 h = mbd__load4(I->h);
+    *n = mbd__m3_cols_apply(mbd__m3_load(I->J), w) + MBD__CROSS4(h, v);
+    *f = mbd__bcast(I->m) * v - MBD__CROSS4(h, w);
+}
+
+/* acc += X^T I X (spatial.h: mbd__inertia_add_to_parent): J and h rotated into the parent's
+ * axes, then moved to its origin by r: J'' = J' - r (m r + h')^T - h' r^T + (m r.r + 2 r.h') 1,
+ * h'' = h' + m r */
+MBD__INLINE void mbd__inertia4_add_to_parent(mbd__inertia4 *acc, const mbd_xform *X,
+                                             const mbd__inertia4 *I)
+{
+    const double *E = X->E;
+    const mbd__m3 rows = { { mbd__lanes3(E[0], E[1], E[2]), mbd__lanes3(E[3], E[4], E[5]),
+                             mbd__lanes3(E[6], E[7], E[8]) } };
+    const mbd__m3 J = mbd__m3_rotate_back(E, I->J);
+    const mbd__v4 h = mbd__m3_cols_apply(rows, mbd__load4(I->h));   /* E^T h */
+    const mbd__v4 r = mbd__lanes3(X->r[0], X->r[1], X->r[2]), m = mbd__bcast(I->m);
+    const mbd__v4 mrh = m * r + h, rr = r * r, rh = r * h;
+    const double diag = I->m * (rr[0] + rr[1] + rr[2]) + 2.0 * (rh[0] + rh[1] + rh[2]);
+    MBD__UNROLL
+    for (int i = 0; i < 3; i++) {
+        const mbd__v4 ei = { i == 0, i == 1, i == 2, 0.0 };
+        mbd__store4(acc->J[i], mbd__load4(acc->J[i]) + (J.r[i] - mbd__bcast(X->r[i]) * mrh
+                                                        - mbd__bcast(h[i]) * r + diag * ei));
+    }
+    mbd__store4(acc->h, mbd__load4(acc->h) + mrh);
+    acc->m += I->m;
+}
+
 /* t[2j], t[2j + 1] = s[j], c[j] for j = 0..3 */
 MBD__INLINE void mbd__interleave4(const double s[4], const double c[4], double t[8])
 {

@@ -74,6 +74,15 @@ struct mbd_model {
 };
 
 /* ---- the per-call workspace ---- */
+/* CRBA's record of a body, padded for four-wide loads: its composite inertia (body axes),
+ * the rotation from world to body axes by rows, and its origin from its parent's origin in
+ * world axes (lane 3 zero) */
+typedef struct mbd__crba_body {
+    mbd__inertia4 Ic;
+    double E0[3][4];
+    double arm[4];
+} mbd__crba_body;
+
 struct mbd_data {
     const mbd_model *model;
     mbd_xform *X;            /* parent body frame -> body frame, from the last q */
@@ -86,10 +95,11 @@ struct mbd_data {
     double *trig;            /* the last q's joint angles: angle j's sine at 2 j, its cosine
                                 at 2 j + 1 (mbd__joint_angles), where the joint steps read
                                 them from 2 mbd_body.angle */
-    mbd_inertia *Ic;         /* composite inertias (CRBA) */
-    double *F;               /* CRBA scratch: 6 x max_joint_nv */
-    double *Sw;              /* CRBA: motion subspaces in world axes, 6 per DOF */
-    double (*arm)[3];        /* CRBA: each body origin from its parent's, world axes */
+    mbd_inertia *Ic;         /* composite inertias (the sparse constraint solver) */
+    double *F;               /* its scratch: 6 x max_joint_nv */
+    mbd__crba_body *crba;    /* CRBA's per-body records (crba.c) */
+    double (*Sw)[8];         /* CRBA: motion subspaces in world axes, per DOF [w, 0, v, 0] */
+    double (*Fw)[8];         /* CRBA: F = Ic S in world axes, max_joint_nv of them */
     double (*R0)[9], (*p0)[3];   /* world poses, computed on demand from X */
     int poses_valid;         /* R0, p0 match X */
     int q_valid;             /* X holds a configuration */

@@ -18,56 +18,10 @@
  * threshold the articulated-body algorithm applies to D_i in aba.c) */
 #define PIVOT_TOL 1e-12
 
-/* CRBA (RBDA Table 6.2, as crba.c) into the tree-sparse rows; X and Sp must match q */
+/* CRBA (crba.c) into the tree-sparse rows; X and S must match q */
 static void crba_sparse(const mbd_model *m, mbd_data *d)
 {
-    /* composite inertias, leaves to root */
-    mbd__composite_inertias(m, d);
-
-    /* body i's DOFs: F = Ic_i S_i, then S_j^T F up the chain of ancestors with F = X^T F.
-       Row vi+k holds first the k DOFs of its own joint below it (vi+k-1 .. vi), then each
-       ancestor joint's DOFs from the last to the first */
-    for (int i = 0; i < m->nbody; i++) {
-        const mbd_body *b = &m->body[i];
-        const int ni = b->nv, vi = b->vadr;
-        if (ni == 0)
-            continue;
-        double *F = d->F;
-        const double *Si = d->S + 6 * vi;
-        for (int k = 0; k < ni; k++)
-            mbd__inertia_apply(F + 6 * k, &d->Ic[i], Si + 6 * k);
-        for (int k = 0; k < ni; k++) {
-            const double *f = F + 6 * k;
-            double *row = d->Mrow + m->dof_row[vi + k];
-            for (int r = k; r >= 0; r--) {
-                const double *s = Si + 6 * r;
-                double x = s[0] * f[0] + s[1] * f[1] + s[2] * f[2]
-                         + s[3] * f[3] + s[4] * f[4] + s[5] * f[5];
-                if (r == k)
-                    d->Mdiag[vi + k] = x + (m->armature ? m->armature[vi + k] : 0.0);
-                else
-                    row[k - 1 - r] = x;
-            }
-        }
-        int pos = 0;   /* entries of ancestor joints written so far, per row */
-        for (int j = i; m->body[j].parent >= 0;) {
-            for (int k = 0; k < ni; k++)
-                mbd__xform_force_inv(F + 6 * k, &d->X[j], F + 6 * k);
-            j = m->body[j].parent;
-            const int nj = m->body[j].nv;
-            const double *Sj = d->S + 6 * m->body[j].vadr;
-            for (int k = 0; k < ni; k++) {
-                const double *f = F + 6 * k;
-                double *row = d->Mrow + m->dof_row[vi + k] + k + pos;
-                for (int r = nj - 1; r >= 0; r--) {
-                    const double *s = Sj + 6 * r;
-                    *row++ = s[0] * f[0] + s[1] * f[1] + s[2] * f[2]
-                           + s[3] * f[3] + s[4] * f[4] + s[5] * f[5];
-                }
-            }
-            pos += nj;
-        }
-    }
+    mbd__crba(m, d, NULL, NULL, 0);
     memcpy(d->Mdiag0, d->Mdiag, (size_t)m->nv * sizeof *d->Mdiag);
 }
 

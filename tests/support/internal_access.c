@@ -33,6 +33,14 @@ void tu_internal_sincos4(const double x[4], double s[4], double c[4])
     mbd__sincos4(x, s, c);
 }
 
+int tu_internal_crba(const mbd_model *m, mbd_data *d, const double *q, double *M, int book)
+{
+    if (!m || !d || !q || !M)
+        return MBD_ERR_NULL;
+    mbd__crba(m, d, q, M, book);
+    return MBD_OK;
+}
+
 size_t tu_internal_cholmod_malloc_count(const mbd_constraints *cs)
 {
     return cs->cc.malloc_count;

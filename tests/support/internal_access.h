@@ -31,6 +31,11 @@ int tu_internal_avx2_set_runs(void);
 /* the set a finalised model runs from now on: AVX2 (avx2 nonzero) or portable */
 void tu_internal_set_kernels(mbd_model *m, int avx2);
 
+/* ---- CRBA (crba.c) --------------------------------------------------------------------- */
+
+/* M for q by CRBA's scalar book form (book nonzero) or the four-wide one the library runs */
+int tu_internal_crba(const mbd_model *m, mbd_data *d, const double *q, double *M, int book);
+
 /* ---- identification (identify_internal.h) --------------------------------------------- */
 
 /* the size (rows x columns) from which a stacked regressor goes through SuiteSparseQR, and
