@@ -52,74 +52,90 @@ MBD__INLINE double mbd__deriv_finite_total(mbd__deriv_finite *fin)
 
 /* ---- derivatives.c: the forward pass ---- */
 
+/* a x b = yzx(MBD__DERIV_PRE(a, yzx(a), b, yzx(b))), so that a sum of cross products
+ * shares one final lane-crossing shuffle, and a vector's shuffled form, once formed, serves
+ * all its products */
+#define MBD__DERIV_PRE(a, as, b, bs) ((a) * (bs) - (as) * (b))
+
 /* The chain of DOFs of a joint other than free, in vector registers (AVX2 set): the same
  * as the scalar loop in forward_impl (derivatives.c). pose: R0's columns and p0; vp, ap:
- * the motion before the joint; v, a and motion: after it. */
+ * the motion before the joint; v, a and motion: after it (motion: v_w, v_v, a_w, a_v, then
+ * their yzx shuffles, kept along the chain by the same sums). s's lanes are broadcast from
+ * memory (loads, not shuffles). */
 MBD__INLINE void mbd__deriv_chain_motion4(struct mbd__deriv_ws *w, const mbd_data *d,
                                           const mbd_body *b, const mbd__v4 pose[4],
                                           const double *qd, const double *qdd, int want_psi,
                                           int v_zero, int w_zero, const double vp[8],
                                           const double ap[8], double v[8], double a[8],
-                                          mbd__v4 motion[4])
+                                          mbd__v4 motion[8])
 {
-    const mbd__v4 c0 = pose[0], c1 = pose[1], c2 = pose[2], p = pose[3];
+    const mbd__v4 c0 = pose[0], c1 = pose[1], c2 = pose[2], p = pose[3], ps = MBD__YZX(p);
     mbd__v4 vw = mbd__load4(vp), vu = mbd__load4(vp + 3), aw = mbd__load4(ap);
     mbd__v4 au = mbd__load4(ap + 3);
+    mbd__v4 vws = MBD__YZX(vw), vus = MBD__YZX(vu), aws = MBD__YZX(aw), aus = MBD__YZX(au);
     const double *s = d->S + 6 * b->vadr;
     double *S = w->S + 6 * b->vadr, *mo = w->mot + 20 * (size_t)b->vadr;
     unsigned char *stills = w->still + b->vadr;
     qd += b->vadr;
     qdd += b->vadr;
     for (int j = 0; j < b->nv; j++, s += 6, S += 6, mo += 20) {
-        /* s[0..3] and s[2..5]: s_w in lanes 0-2 of the one, s_v in lanes 1-3 of the other */
-        const mbd__v4 sw = mbd__load4(s), sv = mbd__load4(s + 2);
         const int s_turns = !mbd__deriv_is_zero3(s);
+        const mbd__v4 x = mbd__bcast(qd[j]), y = mbd__bcast(qdd[j]);
+        const mbd__v4 Rsv = c0 * mbd__bcast(s[3]) + c1 * mbd__bcast(s[4]) + c2 * mbd__bcast(s[5]);
         if (w_zero && !s_turns) {
             /* a translation before any turn: S = [0; R0 s_v], psi = chi = phi = 0, whose
                motion slots keep the zeros written when the DOF was first found so (still 2) */
-            const mbd__v4 Sv = c0 * MBD__LANE(sv, 1) + c1 * MBD__LANE(sv, 2) + c2 * MBD__LANE(sv, 3);
+            const mbd__v4 Svs = MBD__YZX(Rsv);
             mbd__store4(S, mbd__bcast(0.0));
-            mbd__store4(S + 3, Sv);   /* lane 3 (zero) into the next DOF's, written later */
+            mbd__store4(S + 3, Rsv);   /* lane 3 (zero) into the next DOF's, written later */
             if (want_psi && stills[j] != 2) {
                 memset(mo, 0, 20 * sizeof *mo);
                 stills[j] = 2;
             }
-            const mbd__v4 x = mbd__bcast(qd[j]), y = mbd__bcast(qdd[j]);
-            au += Sv * y;
-            vu += Sv * x;
+            au += Rsv * y;
+            vu += Rsv * x;
+            aus += Svs * y;
+            vus += Svs * x;
             v_zero = v_zero && qd[j] == 0.0;
             continue;
         }
-        const mbd__v4 Sw = c0 * MBD__LANE(sw, 0) + c1 * MBD__LANE(sw, 1) + c2 * MBD__LANE(sw, 2);
-        const mbd__v4 Sv = MBD__CROSS4(p, Sw) + c0 * MBD__LANE(sv, 1) + c1 * MBD__LANE(sv, 2)
-                         + c2 * MBD__LANE(sv, 3);
+        const mbd__v4 Sw = c0 * mbd__bcast(s[0]) + c1 * mbd__bcast(s[1]) + c2 * mbd__bcast(s[2]);
+        const mbd__v4 Sws = MBD__YZX(Sw);
+        const mbd__v4 Sv = MBD__YZX(MBD__DERIV_PRE(p, ps, Sw, Sws)) + Rsv, Svs = MBD__YZX(Sv);
         mbd__store4(S, Sw);
         mbd__store4(S + 3, Sv);   /* lane 3 (zero) into the next DOF's, written later */
-        mbd__v4 pw = mbd__bcast(0.0), pv = pw;
+        mbd__v4 pw = mbd__bcast(0.0), pv = pw, pws = pw, pvs = pw;
         if (!v_zero) {
-            pw = MBD__CROSS4(vw, Sw);
-            pv = MBD__CROSS4(vw, Sv) + MBD__CROSS4(vu, Sw);
+            const mbd__v4 tw = MBD__DERIV_PRE(vw, vws, Sw, Sws);
+            const mbd__v4 tv = MBD__DERIV_PRE(vw, vws, Sv, Svs) + MBD__DERIV_PRE(vu, vus, Sw, Sws);
+            pw = MBD__YZX(tw);
+            pv = MBD__YZX(tv);
+            pws = MBD__ZXY(tw);
+            pvs = MBD__ZXY(tv);
         }
         if (want_psi) {
             const int still = v_zero;
-            mbd__v4 cw = MBD__CROSS4(aw, Sw), cv = MBD__CROSS4(aw, Sv) + MBD__CROSS4(au, Sw);
+            mbd__v4 tw = MBD__DERIV_PRE(aw, aws, Sw, Sws);
+            mbd__v4 tv = MBD__DERIV_PRE(aw, aws, Sv, Svs) + MBD__DERIV_PRE(au, aus, Sw, Sws);
             if (!still) {
-                cw += MBD__CROSS4(vw, pw);
-                cv += MBD__CROSS4(vw, pv) + MBD__CROSS4(vu, pw);
+                tw += MBD__DERIV_PRE(vw, vws, pw, pws);
+                tv += MBD__DERIV_PRE(vw, vws, pv, pvs) + MBD__DERIV_PRE(vu, vus, pw, pws);
             }
             stills[j] = (unsigned char)still;
-            const mbd__v4 fw = pw + pw, fv = pv + pv;
-            mbd__store4(mo, cw);
-            mbd__store4(mo + 4, cv);
+            mbd__store4(mo, MBD__YZX(tw));
+            mbd__store4(mo + 4, MBD__YZX(tv));
             mbd__store4(mo + 8, pw);
-            mbd__store4(mo + 12, fw);
-            mbd__store4(mo + 16, fv);
+            mbd__store4(mo + 12, pw + pw);
+            mbd__store4(mo + 16, pv + pv);
         }
-        const mbd__v4 x = mbd__bcast(qd[j]), y = mbd__bcast(qdd[j]);
         aw += Sw * y + pw * x;
         au += Sv * y + pv * x;
         vw += Sw * x;
         vu += Sv * x;
+        aws += Sws * y + pws * x;
+        aus += Svs * y + pvs * x;
+        vws += Sws * x;
+        vus += Svs * x;
         v_zero = v_zero && qd[j] == 0.0;
         w_zero = 0;
     }
@@ -128,34 +144,50 @@ MBD__INLINE void mbd__deriv_chain_motion4(struct mbd__deriv_ws *w, const mbd_dat
     mbd__store4(a, aw);
     mbd__store4(a + 3, au);
     motion[0] = vw; motion[1] = vu; motion[2] = aw; motion[3] = au;
+    motion[4] = vws; motion[5] = vus; motion[6] = aws; motion[7] = aus;
 }
 
 _Static_assert(sizeof(mbd_inertia) == 13 * sizeof(double), "mbd_inertia: I, h, m contiguous");
 
-/* world_inertia, mbd__body_wrench and body_B of body i in vector registers (AVX2 set) */
+/* world_inertia, mbd__body_wrench and body_B of body i in vector registers (AVX2 set).
+ * pose: R0's columns and p0, also in memory: R0's entry (r, k) at C[r cr + k ck], p0 at P;
+ * motion as mbd__deriv_chain_motion4 leaves it, v and a also in memory. The lanes of
+ * vectors in memory are broadcast from it (loads, where lanes of registers would be
+ * lane-crossing shuffles). */
 MBD__INLINE void mbd__deriv_body_terms4(struct mbd__deriv_ws *w, int i, const mbd__v4 pose[4],
-                                        const mbd_inertia *Ib, const mbd__v4 motion[4])
+                                        const double *C, int cr, int ck, const double *P,
+                                        const mbd_inertia *Ib, const mbd__v4 motion[8],
+                                        const double *v, const double *a)
 {
+    /* the values just stored (pose, v, a) are read back from memory, not taken out of
+       registers lane by lane */
+    __asm__ volatile("" ::: "memory");
     const mbd__v4 c0 = pose[0], c1 = pose[1], c2 = pose[2], p = pose[3];
-    const double *Iw = (const double *)Ib;   /* I, h, m: 13 doubles, read four wide */
-    const mbd__v4 Jb0 = mbd__load4(Iw), Jb1 = mbd__load4(Iw + 3), Jb2 = mbd__load4(Iw + 6);
-    const mbd__v4 hb = mbd__load4(Iw + 9), mass = mbd__bcast(Ib->m);
-    /* J0 = R0 J R0^T: row r of T = R0 J is sum_k R0_rk J_k, row r of T R0^T sum_k T_rk c_k */
-    mbd__v4 J[3];
+    const double *Jb = Ib->I, *hb = Ib->h, m = Ib->m;
+    const mbd__v4 mass = mbd__bcast(m);
+    /* J0 = R0 J R0^T: row k of J R0^T is V_k = sum_l J_kl c_l, row r of J0 sum_k R0_rk V_k */
+    mbd__v4 V[3], J[3];
+    MBD__UNROLL
+    for (int k = 0; k < 3; k++)
+        V[k] = c0 * mbd__bcast(Jb[3 * k]) + c1 * mbd__bcast(Jb[3 * k + 1])
+             + c2 * mbd__bcast(Jb[3 * k + 2]);
+    const mbd__v4 h = c0 * mbd__bcast(hb[0]) + c1 * mbd__bcast(hb[1]) + c2 * mbd__bcast(hb[2]);
+    const mbd__v4 h0 = mass * p + h, h0s = MBD__YZX(h0);   /* h0 = R0 h + m p */
+    /* the shift to the origin: - (m p + h) p^T - p h^T + (m |p|^2 + 2 p.h) 1, with h0's
+       entries from scalars */
+    double h0r[3], diag = 0.0;
     MBD__UNROLL
     for (int r = 0; r < 3; r++) {
-        const mbd__v4 T = Jb0 * mbd__bcast(c0[r]) + Jb1 * mbd__bcast(c1[r])
-                        + Jb2 * mbd__bcast(c2[r]);
-        J[r] = c0 * MBD__LANE(T, 0) + c1 * MBD__LANE(T, 1) + c2 * MBD__LANE(T, 2);
+        const double hr = C[r * cr] * hb[0] + C[r * cr + ck] * hb[1] + C[r * cr + 2 * ck] * hb[2];
+        h0r[r] = m * P[r] + hr;
+        diag += P[r] * (h0r[r] + hr);
     }
-    const mbd__v4 h = c0 * MBD__LANE(hb, 0) + c1 * MBD__LANE(hb, 1) + c2 * MBD__LANE(hb, 2);
-    /* the shift to the origin: - (m p + h) p^T - p h^T + (m |p|^2 + 2 p.h) 1 */
-    const mbd__v4 h0 = mass * p + h, pp = p * (h0 + h);   /* h0 = R0 h + m p */
-    const double diag = pp[0] + pp[1] + pp[2];
     MBD__UNROLL
     for (int r = 0; r < 3; r++) {
         const mbd__v4 er = { r == 0, r == 1, r == 2, 0.0 };
-        J[r] += er * mbd__bcast(diag) - mbd__bcast(h0[r]) * p - mbd__bcast(p[r]) * h;
+        J[r] = V[0] * mbd__bcast(C[r * cr]) + V[1] * mbd__bcast(C[r * cr + ck])
+             + V[2] * mbd__bcast(C[r * cr + 2 * ck]);
+        J[r] += er * mbd__bcast(diag) - mbd__bcast(h0r[r]) * p - mbd__bcast(P[r]) * h;
     }
     mbd_inertia *Ic = &w->Ic[i];
     double *Icw = (double *)Ic;   /* four-wide stores, each lane 3 overwritten by the next */
@@ -163,33 +195,38 @@ MBD__INLINE void mbd__deriv_body_terms4(struct mbd__deriv_ws *w, int i, const mb
     mbd__store4(Icw + 3, J[1]);
     mbd__store4(Icw + 6, J[2]);
     mbd__store4(Icw + 9, h0);
-    Ic->m = Ib->m;
+    Ic->m = m;
     const mbd__v4 vw = motion[0], vu = motion[1], aw = motion[2], au = motion[3];
+    const mbd__v4 vws = motion[4], vus = motion[5], aws = motion[6], aus = motion[7];
+    const mbd__v4 w0 = mbd__bcast(v[0]), w1 = mbd__bcast(v[1]), w2 = mbd__bcast(v[2]);
     /* I v = [n; beta], f = I a + v x* I v = [J a_w + h x a_v + w x n + u x beta;
        m a_v - h x a_w + w x beta] */
-    const mbd__v4 n = J[0] * MBD__LANE(vw, 0) + J[1] * MBD__LANE(vw, 1)
-                    + J[2] * MBD__LANE(vw, 2) + MBD__CROSS4(h0, vu);
-    const mbd__v4 beta = mass * vu - MBD__CROSS4(h0, vw);
-    const mbd__v4 fw = J[0] * MBD__LANE(aw, 0) + J[1] * MBD__LANE(aw, 1) + J[2] * MBD__LANE(aw, 2)
-                     + MBD__CROSS4(h0, au) + MBD__CROSS4(vw, n) + MBD__CROSS4(vu, beta);
-    const mbd__v4 fv = mass * au - MBD__CROSS4(h0, aw) + MBD__CROSS4(vw, beta);
+    const mbd__v4 n = J[0] * w0 + J[1] * w1 + J[2] * w2
+                    + MBD__YZX(MBD__DERIV_PRE(h0, h0s, vu, vus));
+    const mbd__v4 beta = mass * vu - MBD__YZX(MBD__DERIV_PRE(h0, h0s, vw, vws));
+    const mbd__v4 ns = MBD__YZX(n), betas = MBD__YZX(beta);
+    const mbd__v4 fw = J[0] * mbd__bcast(a[0]) + J[1] * mbd__bcast(a[1]) + J[2] * mbd__bcast(a[2])
+                     + MBD__YZX(MBD__DERIV_PRE(h0, h0s, au, aus) + MBD__DERIV_PRE(vw, vws, n, ns)
+                                + MBD__DERIV_PRE(vu, vus, beta, betas));
+    const mbd__v4 fv = mass * au + MBD__YZX(MBD__DERIV_PRE(vw, vws, beta, betas)
+                                            - MBD__DERIV_PRE(h0, h0s, aw, aws));
     double *f = w->f[i];
     mbd__store4(f, fw);
     mbd__store4(f + 3, fv);   /* lane 3 (zero) into the next body's, written later */
     /* body_B: Ms row r = K_r + (K^T)_r - u_r h - h_r u + 2 (u.h) e_r with K = [w] J: its
        rows from J's rows, its columns w x J_c (J symmetric) */
     double *B = w->B[i];
-    const mbd__v4 uhv = vu * h0;
-    const double uh = 2.0 * (uhv[0] + uhv[1] + uhv[2]);
-    const mbd__v4 K0 = J[2] * MBD__LANE(vw, 1) - J[1] * MBD__LANE(vw, 2);
-    const mbd__v4 K1 = J[0] * MBD__LANE(vw, 2) - J[2] * MBD__LANE(vw, 0);
-    const mbd__v4 K2 = J[1] * MBD__LANE(vw, 0) - J[0] * MBD__LANE(vw, 1);
+    const double uh = 2.0 * (v[3] * h0r[0] + v[4] * h0r[1] + v[5] * h0r[2]);
+    const mbd__v4 K0 = J[2] * w1 - J[1] * w2;
+    const mbd__v4 K1 = J[0] * w2 - J[2] * w0;
+    const mbd__v4 K2 = J[1] * w0 - J[0] * w1;
     const mbd__v4 Kr[3] = { K0, K1, K2 };
     MBD__UNROLL
     for (int r = 0; r < 3; r++) {
         const mbd__v4 er = { r == 0, r == 1, r == 2, 0.0 };
-        const mbd__v4 Ms = Kr[r] + MBD__CROSS4(vw, J[r]) - mbd__bcast(vu[r]) * h0
-                         - mbd__bcast(h0[r]) * vu + er * mbd__bcast(uh);
+        const mbd__v4 Ms = Kr[r] + MBD__YZX(MBD__DERIV_PRE(vw, vws, J[r], MBD__YZX(J[r])))
+                         - mbd__bcast(v[3 + r]) * h0 - mbd__bcast(h0r[r]) * vu
+                         + er * mbd__bcast(uh);
         mbd__store4(B + 3 * r, Ms);   /* lane 3 overwritten by the next store */
     }
     mbd__store4(B + 9, n);
@@ -243,14 +280,20 @@ MBD__INLINE void mbd__deriv_body_forward4(struct mbd__deriv_ws *w, const mbd_mod
                                           const double ap[8], double v[8], double a[8])
 {
     const mbd_body *b = &m->body[i];
-    mbd__v4 motion[4], pose[4];
+    mbd__v4 motion[8], pose[4];
     mbd__deriv_pose4(w, m, d, i, own, pose);
     if (b->parent < 0)
         mbd__deriv_chain_motion4(w, d, b, pose, qd, qdd, want_psi, 1, 1, vp, ap, v, a, motion);
     else
         mbd__deriv_chain_motion4(w, d, b, pose, qd, qdd, want_psi, 0, 0, vp, ap, v, a, motion);
-    if (want_psi)
-        mbd__deriv_body_terms4(w, i, pose, &m->inertia[i], motion);
+    if (want_psi) {
+        if (own)   /* w->pose: R0's columns four apart, then p0 */
+            mbd__deriv_body_terms4(w, i, pose, w->pose[i], 1, 4, w->pose[i] + 12,
+                                   &m->inertia[i], motion, v, a);
+        else
+            mbd__deriv_body_terms4(w, i, pose, d->R0[i], 3, 1, d->p0[i], &m->inertia[i],
+                                   motion, v, a);
+    }
 }
 
 /* derivatives.c: body_terms_of, four wide (the pose from d's) */
@@ -258,11 +301,13 @@ MBD__INLINE void mbd__deriv_body_terms_at4(struct mbd__deriv_ws *w, const mbd_mo
                                            const mbd_data *d, int i, const double v[8],
                                            const double a[8])
 {
-    const mbd__v4 motion[4] = { mbd__load4(v), mbd__load4(v + 3), mbd__load4(a),
-                                mbd__load4(a + 3) };
+    const mbd__v4 vw = mbd__load4(v), vu = mbd__load4(v + 3), aw = mbd__load4(a);
+    const mbd__v4 au = mbd__load4(a + 3);
+    const mbd__v4 motion[8] = { vw, vu, aw, au, MBD__YZX(vw), MBD__YZX(vu), MBD__YZX(aw),
+                                MBD__YZX(au) };
     mbd__v4 pose[4];
     mbd__deriv_pose4(w, m, d, i, 0, pose);
-    mbd__deriv_body_terms4(w, i, pose, &m->inertia[i], motion);
+    mbd__deriv_body_terms4(w, i, pose, d->R0[i], 3, 1, d->p0[i], &m->inertia[i], motion, v, a);
 }
 
 /* ---- the column operands, four DOFs at a time ---- */
@@ -341,80 +386,81 @@ MBD__INLINE void mbd__deriv_columns4(struct mbd__deriv_ws *w, int nv, int forwar
 
 
 /* body i's DOFs' row operands in vector registers (AVX2 set): the same as body_rows_of
- * (derivatives.c). R, G and H in turn, each stored before the next: the subtree sums are
- * read from memory where they are used (four-wide loads, whose lane 3 is the next entry
- * and falls into lanes that are not kept), not held in registers across the three. */
+ * (derivatives.c). A lane of a vector in memory is broadcast from memory (a load, where a
+ * lane of a register is a lane-crossing shuffle), and each sum of cross products shares one
+ * final shuffle: a x b + c x d = yzx(MBD__DERIV_PRE(a, b) + MBD__DERIV_PRE(c, d)). The
+ * subtree sums' shuffled forms are formed once per body. Lane 3 of the four-wide loads is
+ * the next entry, which falls into lanes that are not kept. */
 MBD__INLINE void mbd__deriv_body_rows4(struct mbd__deriv_ws *w, const mbd_body *b,
                                        const double *F, const double *B, const mbd_inertia *I)
 {
-    /* I x = [J x_w + h x x_v; m x_v - h x x_w]; Ms x for the symmetric Ms */
     const double *Iw = (const double *)I;   /* I, h, m: 13 doubles, read four wide */
-#define MBD__DERIV_H mbd__load4(Iw + 9)
-#define MBD__DERIV_IX_W(xw, xv) (mbd__load4(Iw) * MBD__LANE(xw, 0)                                \
-                                 + mbd__load4(Iw + 3) * MBD__LANE(xw, 1)                          \
-                                 + mbd__load4(Iw + 6) * MBD__LANE(xw, 2)                          \
-                                 + MBD__CROSS4(MBD__DERIV_H, xv))
-#define MBD__DERIV_IX_V(xw, xv) (mbd__bcast(I->m) * (xv) - MBD__CROSS4(MBD__DERIV_H, xw))
-#define MBD__DERIV_MS_X(x) (mbd__load4(B) * MBD__LANE(x, 0) + mbd__load4(B + 3) * MBD__LANE(x, 1) \
-                            + mbd__load4(B + 6) * MBD__LANE(x, 2))
-#define MBD__DERIV_N mbd__load4(B + 9)
-#define MBD__DERIV_BETA2 (mbd__load4(B + 12) * 2.0)
+    const mbd__v4 J0 = mbd__load4(Iw), J1 = mbd__load4(Iw + 3), J2 = mbd__load4(Iw + 6);
+    const mbd__v4 h = mbd__load4(Iw + 9), mass = mbd__bcast(I->m);
+    const mbd__v4 M0 = mbd__load4(B), M1 = mbd__load4(B + 3), M2 = mbd__load4(B + 6);
+    const mbd__v4 n = mbd__load4(B + 9), beta2 = mbd__load4(B + 12) * 2.0;
+    const mbd__v4 Fw = mbd__load4(F), Fv = mbd__load4(F + 3);
+    const mbd__v4 hs = MBD__YZX(h), ns = MBD__YZX(n), beta2s = MBD__YZX(beta2);
+    const mbd__v4 Fws = MBD__YZX(Fw), Fvs = MBD__YZX(Fv);
+    /* J x for x in memory; Ms x likewise */
+#define MBD__DERIV_JX(x) (J0 * mbd__bcast((x)[0]) + J1 * mbd__bcast((x)[1]) + J2 * mbd__bcast((x)[2]))
+#define MBD__DERIV_MSX(x) (M0 * mbd__bcast((x)[0]) + M1 * mbd__bcast((x)[1]) + M2 * mbd__bcast((x)[2]))
     /* the workspace's pointers read once: the four-wide stores may alias them */
     const int nvb = b->nv, j0 = b->vadr;
     const double *S = w->S + 6 * j0, *mo = w->mot + 20 * (size_t)j0;
     double *R = w->rowR + 16 * j0, *G = w->GH + 12 * j0;
     const unsigned char *stills = w->still + j0;
     for (int k = 0; k < nvb; k++, S += 6, mo += 20, R += 16, G += 12) {
-        const mbd__v4 Sw = mbd__load4(S), Sv = mbd__load4(S + 3);   /* lane 3: not kept */
+        const mbd__v4 Sv = mbd__load4(S + 3), Svs = MBD__YZX(Sv);   /* lane 3: not kept */
         const int still = stills[k];
         if (still == 2) {   /* S_w = 0: R = [h x S_v; m S_v; 2 beta x S_v], G = [S_v x F_v; 0], H = 0 */
             const mbd__v4 zero = mbd__bcast(0.0);
-            mbd__store4(G, MBD__CROSS4(Sv, mbd__load4(F + 3)));
+            mbd__store4(G, MBD__YZX(MBD__DERIV_PRE(Sv, Svs, Fv, Fvs)));
             mbd__store4(G + 3, zero);
             mbd__store4(G + 6, zero);
             mbd__store3(G + 9, zero);
-            mbd__store4(R, MBD__CROSS4(MBD__DERIV_H, Sv));
-            mbd__store4(R + 3, mbd__bcast(I->m) * Sv);
-            mbd__store4(R + 6, MBD__CROSS4(MBD__DERIV_BETA2, Sv));
+            mbd__store4(R, MBD__YZX(MBD__DERIV_PRE(h, hs, Sv, Svs)));
+            mbd__store4(R + 3, mass * Sv);
+            mbd__store4(R + 6, MBD__YZX(MBD__DERIV_PRE(beta2, beta2s, Sv, Svs)));
             continue;
         }
-        mbd__v4 Hw, Hv;
-        {   /* R = [Ic S; (Bc^T S)_w]; Bc S = [Ms S_w - n x S_w; 2 S_w x beta] begins H */
-            const mbd__v4 MSw = MBD__DERIV_MS_X(Sw), nSw = MBD__CROSS4(MBD__DERIV_N, Sw);
-            const mbd__v4 beta2 = MBD__DERIV_BETA2;
-            Hw = MSw - nSw;
-            Hv = MBD__CROSS4(Sw, beta2);
-            mbd__store4(R, MBD__DERIV_IX_W(Sw, Sv));
-            mbd__store4(R + 3, MBD__DERIV_IX_V(Sw, Sv));
-            mbd__store4(R + 6, MSw + nSw + MBD__CROSS4(beta2, Sv));
+        const mbd__v4 Sw = mbd__load4(S), Sws = MBD__YZX(Sw);
+        /* R = [Ic S; (Bc^T S)_w] = [J S_w + h x S_v; m S_v - h x S_w; Ms S_w + n x S_w +
+           beta2 x S_v]; Bc S = [Ms S_w - n x S_w; S_w x beta2] begins H */
+        const mbd__v4 MSw = MBD__DERIV_MSX(S), nSw = MBD__DERIV_PRE(n, ns, Sw, Sws);
+        mbd__store4(R, MBD__DERIV_JX(S) + MBD__YZX(MBD__DERIV_PRE(h, hs, Sv, Svs)));
+        mbd__store4(R + 3, mass * Sv - MBD__YZX(MBD__DERIV_PRE(h, hs, Sw, Sws)));
+        mbd__store4(R + 6, MSw + MBD__YZX(nSw + MBD__DERIV_PRE(beta2, beta2s, Sv, Svs)));
+        /* G = S x* F + Bc psi + Ic chi = [S_w x F_w + S_v x F_v + J chi_w + h x chi_v
+           + Ms psi_w - n x psi_w; S_w x F_v + m chi_v - h x chi_w + psi_w x beta2] */
+        const double *cw = mo, *cv = mo + 4;
+        const mbd__v4 Cw = mbd__load4(cw), Cv = mbd__load4(cv);
+        mbd__v4 gw = MBD__DERIV_PRE(Sw, Sws, Fw, Fws) + MBD__DERIV_PRE(Sv, Svs, Fv, Fvs)
+                   + MBD__DERIV_PRE(h, hs, Cv, MBD__YZX(Cv));
+        mbd__v4 gv = MBD__DERIV_PRE(Sw, Sws, Fv, Fvs) - MBD__DERIV_PRE(h, hs, Cw, MBD__YZX(Cw));
+        mbd__v4 Gw = MBD__DERIV_JX(cw), Hw = MSw, Hv = mbd__bcast(0.0);
+        mbd__v4 hw = -nSw, hv = MBD__DERIV_PRE(Sw, Sws, beta2, beta2s);
+        if (!still) {
+            /* + Bc psi in G; H = Bc S + Ic phi = [.. + J phi_w + h x phi_v; .. + m phi_v
+               - h x phi_w] */
+            const double *pw = mo + 8, *fw = mo + 12, *fv = mo + 16;
+            const mbd__v4 Pw = mbd__load4(pw), Pws = MBD__YZX(Pw);
+            const mbd__v4 Phw = mbd__load4(fw), Phv = mbd__load4(fv);
+            Gw += MBD__DERIV_MSX(pw);
+            gw -= MBD__DERIV_PRE(n, ns, Pw, Pws);
+            gv += MBD__DERIV_PRE(Pw, Pws, beta2, beta2s);
+            Hw += MBD__DERIV_JX(fw);
+            hw += MBD__DERIV_PRE(h, hs, Phv, MBD__YZX(Phv));
+            Hv = mass * Phv;
+            hv -= MBD__DERIV_PRE(h, hs, Phw, MBD__YZX(Phw));
         }
-        {   /* G = S x* F + Bc psi + Ic chi */
-            const mbd__v4 Fw = mbd__load4(F), Fv = mbd__load4(F + 3);
-            const mbd__v4 cw = mbd__load4(mo), cv = mbd__load4(mo + 4);
-            mbd__v4 Gw = MBD__CROSS4(Sw, Fw) + MBD__CROSS4(Sv, Fv) + MBD__DERIV_IX_W(cw, cv);
-            mbd__v4 Gv = MBD__CROSS4(Sw, Fv) + MBD__DERIV_IX_V(cw, cv);
-            if (!still) {
-                const mbd__v4 pw = mbd__load4(mo + 8);
-                Gw += MBD__DERIV_MS_X(pw) - MBD__CROSS4(MBD__DERIV_N, pw);
-                Gv += MBD__CROSS4(pw, MBD__DERIV_BETA2);
-            }
-            mbd__store4(G, Gw);
-            mbd__store4(G + 3, Gv);
-        }
-        if (!still) {   /* H = Bc S + Ic phi */
-            const mbd__v4 fw = mbd__load4(mo + 12), fv = mbd__load4(mo + 16);
-            Hw += MBD__DERIV_IX_W(fw, fv);
-            Hv += MBD__DERIV_IX_V(fw, fv);
-        }
-        mbd__store4(G + 6, Hw);
-        mbd__store3(G + 9, Hv);
+        mbd__store4(G, Gw + MBD__YZX(gw));
+        mbd__store4(G + 3, mass * Cv + MBD__YZX(gv));
+        mbd__store4(G + 6, Hw + MBD__YZX(hw));
+        mbd__store3(G + 9, Hv + MBD__YZX(hv));
     }
-#undef MBD__DERIV_H
-#undef MBD__DERIV_IX_W
-#undef MBD__DERIV_IX_V
-#undef MBD__DERIV_MS_X
-#undef MBD__DERIV_N
-#undef MBD__DERIV_BETA2
+#undef MBD__DERIV_JX
+#undef MBD__DERIV_MSX
 }
 
 /* derivatives.c: add_to_parent_of, four wide: B's 16 (its spare too), f's first four and the
