@@ -654,6 +654,10 @@ MBD__INLINE int backward_impl(const int ks, const int far, const mbd_model *m,
     for (int i = m->nbody - 1; i >= 0; i--) {
         const mbd_body *b = &m->body[i];
         const double *L = w->L[i];
+        /* the sums first: the rows' loads of them then come a body after the children's
+           stores into them, not right after (the four-wide loads span two stores each) */
+        if (b->parent >= 0)
+            add_to_parent_of(ks, w, i, b->parent, use_L);
         body_rows_of(ks, w, b, w->f[i], w->B[i], &w->Ic[i]);
         if (use_L)
             for (int k = 0; k < b->nv; k++) {
@@ -674,9 +678,6 @@ MBD__INLINE int backward_impl(const int ks, const int far, const mbd_model *m,
                 for (int r = 0; r < 12; r++)
                     cg[4 * r] = w->GH[12 * j + r];
             }
-        const int p = b->parent;
-        if (p >= 0)
-            add_to_parent_of(ks, w, i, p, use_L);
     }
     group_columns_of(ks, w, m->nv, 0);
     return 0;

@@ -166,28 +166,33 @@ MBD__INLINE void mbd__deriv_body_terms4(struct mbd__deriv_ws *w, int i, const mb
     const double *Jb = Ib->I, *hb = Ib->h, m = Ib->m;
     const mbd__v4 mass = mbd__bcast(m);
     /* J0 = R0 J R0^T: row k of J R0^T is V_k = sum_l J_kl c_l, row r of J0 sum_k R0_rk V_k */
-    mbd__v4 V[3], J[3];
+    mbd__v4 V[3], J[3], Cb[3][3], hb3[3], Pb[3], h0b[3];
     MBD__UNROLL
-    for (int k = 0; k < 3; k++)
+    for (int k = 0; k < 3; k++) {
         V[k] = c0 * mbd__bcast(Jb[3 * k]) + c1 * mbd__bcast(Jb[3 * k + 1])
              + c2 * mbd__bcast(Jb[3 * k + 2]);
-    const mbd__v4 h = c0 * mbd__bcast(hb[0]) + c1 * mbd__bcast(hb[1]) + c2 * mbd__bcast(hb[2]);
+        hb3[k] = mbd__bcast(hb[k]);
+    }
+    const mbd__v4 h = c0 * hb3[0] + c1 * hb3[1] + c2 * hb3[2];
     const mbd__v4 h0 = mass * p + h, h0s = MBD__YZX(h0);   /* h0 = R0 h + m p */
-    /* the shift to the origin: - (m p + h) p^T - p h^T + (m |p|^2 + 2 p.h) 1, with h0's
-       entries from scalars */
-    double h0r[3], diag = 0.0;
+    /* the shift to the origin: - (m p + h) p^T - p h^T + (m |p|^2 + 2 p.h) 1, h's and
+       h0's entries broadcast as sums of broadcasts */
+    mbd__v4 diag = mbd__bcast(0.0), hr[3];
     MBD__UNROLL
     for (int r = 0; r < 3; r++) {
-        const double hr = C[r * cr] * hb[0] + C[r * cr + ck] * hb[1] + C[r * cr + 2 * ck] * hb[2];
-        h0r[r] = m * P[r] + hr;
-        diag += P[r] * (h0r[r] + hr);
+        MBD__UNROLL
+        for (int k = 0; k < 3; k++)
+            Cb[r][k] = mbd__bcast(C[r * cr + k * ck]);
+        Pb[r] = mbd__bcast(P[r]);
+        hr[r] = Cb[r][0] * hb3[0] + Cb[r][1] * hb3[1] + Cb[r][2] * hb3[2];
+        h0b[r] = mass * Pb[r] + hr[r];
+        diag += Pb[r] * (h0b[r] + hr[r]);
     }
     MBD__UNROLL
     for (int r = 0; r < 3; r++) {
         const mbd__v4 er = { r == 0, r == 1, r == 2, 0.0 };
-        J[r] = V[0] * mbd__bcast(C[r * cr]) + V[1] * mbd__bcast(C[r * cr + ck])
-             + V[2] * mbd__bcast(C[r * cr + 2 * ck]);
-        J[r] += er * mbd__bcast(diag) - mbd__bcast(h0r[r]) * p - mbd__bcast(P[r]) * h;
+        J[r] = V[0] * Cb[r][0] + V[1] * Cb[r][1] + V[2] * Cb[r][2];
+        J[r] += er * diag - h0b[r] * p - Pb[r] * h;
     }
     mbd_inertia *Ic = &w->Ic[i];
     double *Icw = (double *)Ic;   /* four-wide stores, each lane 3 overwritten by the next */
@@ -216,7 +221,8 @@ MBD__INLINE void mbd__deriv_body_terms4(struct mbd__deriv_ws *w, int i, const mb
     /* body_B: Ms row r = K_r + (K^T)_r - u_r h - h_r u + 2 (u.h) e_r with K = [w] J: its
        rows from J's rows, its columns w x J_c (J symmetric) */
     double *B = w->B[i];
-    const double uh = 2.0 * (v[3] * h0r[0] + v[4] * h0r[1] + v[5] * h0r[2]);
+    const mbd__v4 u0 = mbd__bcast(v[3]), u1 = mbd__bcast(v[4]), u2 = mbd__bcast(v[5]);
+    const mbd__v4 ub[3] = { u0, u1, u2 }, uh = 2.0 * (u0 * h0b[0] + u1 * h0b[1] + u2 * h0b[2]);
     const mbd__v4 K0 = J[2] * w1 - J[1] * w2;
     const mbd__v4 K1 = J[0] * w2 - J[2] * w0;
     const mbd__v4 K2 = J[1] * w0 - J[0] * w1;
@@ -225,8 +231,7 @@ MBD__INLINE void mbd__deriv_body_terms4(struct mbd__deriv_ws *w, int i, const mb
     for (int r = 0; r < 3; r++) {
         const mbd__v4 er = { r == 0, r == 1, r == 2, 0.0 };
         const mbd__v4 Ms = Kr[r] + MBD__YZX(MBD__DERIV_PRE(vw, vws, J[r], MBD__YZX(J[r])))
-                         - mbd__bcast(v[3 + r]) * h0 - mbd__bcast(h0r[r]) * vu
-                         + er * mbd__bcast(uh);
+                         - ub[r] * h0 - h0b[r] * vu + er * uh;
         mbd__store4(B + 3 * r, Ms);   /* lane 3 overwritten by the next store */
     }
     mbd__store4(B + 9, n);
