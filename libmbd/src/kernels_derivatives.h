@@ -159,9 +159,6 @@ MBD__INLINE void mbd__deriv_body_terms4(struct mbd__deriv_ws *w, int i, const mb
                                         const mbd_inertia *Ib, const mbd__v4 motion[8],
                                         const double *v, const double *a)
 {
-    /* the values just stored (pose, v, a) are read back from memory, not taken out of
-       registers lane by lane */
-    __asm__ volatile("" ::: "memory");
     const mbd__v4 c0 = pose[0], c1 = pose[1], c2 = pose[2], p = pose[3];
     const double *Jb = Ib->I, *hb = Ib->h, m = Ib->m;
     const mbd__v4 mass = mbd__bcast(m);
