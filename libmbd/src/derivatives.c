@@ -545,8 +545,9 @@ static void apply_loads(const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w
 
 /* ---- the derivative algorithm ---- */
 
-static int check_inputs(const mbd_model *m, mbd_data *d, const double *q, const double *qd,
-                        const double *qdd, const mbd_load *loads, int nloads, const char *fn)
+MBD__INLINE int check_inputs(const mbd_model *m, mbd_data *d, const double *q,
+                             const double *qd, const double *qdd, const mbd_load *loads,
+                             int nloads, const char *fn)
 {
     if (m && m->mimic)   /* the recursions here run on the full coordinates only */
         return mbd__mimic_unsupported(fn);
@@ -554,7 +555,7 @@ static int check_inputs(const mbd_model *m, mbd_data *d, const double *q, const 
     int rc = mbd__check_call(m, d, fn);
     if (!rc)
         rc = mbd__check_state(m, q, qd, qdd, fn);
-    if (!rc)
+    if (!rc && nloads != 0)   /* no loads (nloads 0) pass */
         rc = mbd__check_loads(m, loads, nloads, &need_poses, fn);
     return rc;
 }
@@ -879,23 +880,34 @@ MBD__INLINE int fill_impl(const int ks, const int far, const mbd_model *m,
 #define FILL_ARGS m, w, dq, dqd
 MBD__KERNEL_COPIES(int, fill_dispatch, fill_impl, FILL_PARAMS, FILL_ARGS)
 
-/* mbd_inverse_dynamics_derivatives' passes and entries in one kernel copy: one call and
- * one prologue instead of three */
+/* mbd_inverse_dynamics_derivatives whole in one kernel copy, its checks too: one call and
+ * one prologue instead of several */
 MBD__INLINE int id_derivatives_impl(const int ks, const int far, const mbd_model *m,
-                                    mbd_data *d, struct mbd__deriv_ws *w, const double *q,
-                                    const double *qd, const double *qdd,
-                                    const mbd_load *loads, int nloads, double *dq, double *dqd)
+                                    mbd_data *d, const double *q, const double *qd,
+                                    const double *qdd, const mbd_load *loads, int nloads,
+                                    double *dq, double *dqd)
 {
+    static const char *fn = "mbd_inverse_dynamics_derivatives";
+    const int rc = check_inputs(m, d, q, qd, qdd, loads, nloads, fn);
+    if (rc)
+        return rc;
+    struct mbd__deriv_ws *w = d->deriv ? d->deriv : mbd__deriv_workspace(m, d);
+    if (!w)
+        return MBD_ERR_NOMEM;
     (void)forward_impl(ks, far, m, d, w, q, qd, qdd, 1, nloads > 0);
     apply_loads(m, d, w, loads, nloads);
     (void)backward_impl(ks, far, m, w);
-    return fill_impl(ks, far, m, w, dq, dqd);
+    const int finite = fill_impl(ks, far, m, w, dq, dqd);
+    d->wrench_valid = 0;
+    if (!finite)
+        return mbd__fail(MBD_ERR_NONFINITE, "%s: a derivative overflowed", fn);
+    return MBD_OK;
 }
 
-#define ID_DERIVATIVES_PARAMS const mbd_model *m, mbd_data *d, struct mbd__deriv_ws *w, \
-    const double *q, const double *qd, const double *qdd, const mbd_load *loads, int nloads, \
-    double *dq, double *dqd
-#define ID_DERIVATIVES_ARGS m, d, w, q, qd, qdd, loads, nloads, dq, dqd
+#define ID_DERIVATIVES_PARAMS const mbd_model *m, mbd_data *d, const double *q, \
+    const double *qd, const double *qdd, const mbd_load *loads, int nloads, double *dq, \
+    double *dqd
+#define ID_DERIVATIVES_ARGS m, d, q, qd, qdd, loads, nloads, dq, dqd
 MBD__KERNEL_COPIES(int, id_derivatives_dispatch, id_derivatives_impl, ID_DERIVATIVES_PARAMS,
                    ID_DERIVATIVES_ARGS)
 
@@ -935,19 +947,7 @@ int mbd_inverse_dynamics_derivatives(const mbd_model *m, mbd_data *d, const doub
                                      const mbd_load *loads, int nloads, double *dtau_dq,
                                      double *dtau_dqd)
 {
-    static const char *fn = "mbd_inverse_dynamics_derivatives";
-    int rc = check_inputs(m, d, q, qd, qdd, loads, nloads, fn);
-    if (rc)
-        return rc;
-    struct mbd__deriv_ws *w = mbd__deriv_workspace(m, d);
-    if (!w)
-        return MBD_ERR_NOMEM;
-    const int finite = id_derivatives_dispatch(m, d, w, q, qd, qdd, loads, nloads, dtau_dq,
-                                               dtau_dqd);
-    d->wrench_valid = 0;
-    if (!finite)
-        return mbd__fail(MBD_ERR_NONFINITE, "%s: a derivative overflowed", fn);
-    return MBD_OK;
+    return id_derivatives_dispatch(m, d, q, qd, qdd, loads, nloads, dtau_dq, dtau_dqd);
 }
 
 int mbd_base_wrench_derivatives(const mbd_model *m, mbd_data *d, const double *q,
