@@ -522,6 +522,35 @@ static void test_rest_and_errors(void **state)
     mbd_model_free(m);
 }
 
+/* the argument checks run inside the kernel copy: every bad argument still gives its
+ * error, before the workspace or the model is touched */
+static void test_entry_errors(void **state)
+{
+    (void)state;
+    mbd_model *m = NULL;
+    TU_OK(models_arm7(&m));
+    mbd_data *d = mbd_data_create(m);
+    double q[7] = { 0.1, -0.2, 0.3, -1.2, 0.2, 1.0, -0.4 }, B[49], A[49];
+    mbd_load load = { 0 };
+    load.body = 1;
+    assert_int_equal(mbd_inverse_dynamics_derivatives(NULL, d, q, NULL, NULL, NULL, 0, A, B),
+                     MBD_ERR_NULL);
+    assert_int_equal(mbd_inverse_dynamics_derivatives(m, NULL, q, NULL, NULL, NULL, 0, A, B),
+                     MBD_ERR_NULL);
+    assert_int_equal(mbd_inverse_dynamics_derivatives(m, d, q, NULL, NULL, NULL, -1, A, B),
+                     MBD_ERR_ARGUMENT);
+    assert_int_equal(mbd_inverse_dynamics_derivatives(m, d, q, NULL, NULL, NULL, 1, A, B),
+                     MBD_ERR_NULL);
+    load.body = 99;
+    assert_int_equal(mbd_inverse_dynamics_derivatives(m, d, q, NULL, NULL, &load, 1, A, B),
+                     MBD_ERR_ARGUMENT);
+    load.body = 1;   /* a valid load: the call goes through */
+    TU_OK(mbd_inverse_dynamics_derivatives(m, d, q, NULL, NULL, &load, 1, A, B));
+    assert_true(tu_max_abs(B, 49) == 0.0);
+    mbd_data_free(d);
+    mbd_model_free(m);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -532,6 +561,7 @@ int main(void)
         cmocka_unit_test(test_kernel_sets_agree),
         cmocka_unit_test(test_path_and_tree),
         cmocka_unit_test(test_overflow_is_reported),
+        cmocka_unit_test(test_entry_errors),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     tu_print_margins();
