@@ -307,18 +307,17 @@ MBD__INLINE int aba_passes(const int ks, const int far, const mbd_model *m, mbd_
 
     /* pass 1, root to leaves: velocities, velocity-product accelerations c_i (kept in a),
        rigid-body inertias and bias forces pA_i (kept in f) */
-    static const double still[6] = { 0 };
     mbd__joint_angles(m, d, q);
     for (int i = 0; i < n; i++) {
         const mbd_body *b = &m->body[i];
-        /* the forward step with qdd = 0 and the parent at rest leaves c_i in a_i */
+        /* the forward step with qdd = 0 and the parent at rest (ap NULL) leaves c_i in a_i
+           and v x* I v in f_i */
         int p = b->parent;
         if (far)
             MBD__PREFETCH_PARENT_ROW(m, i + MBD__PREFETCH_AHEAD, d->v, 0);
-        mbd__body_step(ks, m, d, i, q, qd, d->zero_rates, p < 0 ? NULL : d->v[p], still, d->v[i],
-                       d->a[i], NULL, NULL);
+        mbd__body_step(ks, m, d, i, q, qd, d->zero_rates, p < 0 ? NULL : d->v[p], NULL, d->v[i],
+                       d->a[i], d->f[i], NULL);
         mbd__abi_from_inertia_of(ks, &d->IA[i], m, i);
-        mbd__body_wrench_of(ks, m, i, d->v[i], still, d->f[i]);   /* v x* I v */
     }
     d->q_valid = 1;
     d->poses_valid = 0;

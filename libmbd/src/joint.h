@@ -418,19 +418,23 @@ MBD__INLINE void mbd__joint_angles(const mbd_model *m, mbd_data *d, const double
     }
 }
 
-/* f = I a + v x* I v for body i (ks: the kernel set) */
+/* f = I a + v x* I v for body i (ks: the kernel set); a NULL: v x* I v alone */
 MBD__INLINE void mbd__body_wrench_of(const int ks, const mbd_model *m, int i, const double v[6],
-                                     const double a[6], double f[6])
+                                     const double *a, double f[6])
 {
+    static const double rest[6] = { 0 };
 #if defined(MBD__HAVE_AVX2_SET)
     if (ks == MBD__KERNELS_AVX2) {
-        mbd__body_wrench4(f, &m->inertia4[i], mbd__load3(v), mbd__load3(v + 3),
-                          mbd__load3(a), mbd__load3(a + 3));
+        if (!a)
+            mbd__velocity_wrench4(f, &m->inertia4[i], mbd__load3(v), mbd__load3(v + 3));
+        else
+            mbd__body_wrench4(f, &m->inertia4[i], mbd__load3(v), mbd__load3(v + 3),
+                              mbd__load3(a), mbd__load3(a + 3));
         return;
     }
 #endif
     (void)ks;
-    mbd__body_wrench(f, &m->inertia[i], v, a);
+    mbd__body_wrench(f, &m->inertia[i], v, a ? a : rest);
 }
 
 #if defined(MBD__HAVE_AVX2_SET)
@@ -470,7 +474,7 @@ MBD__INLINE int mbd__body_step4(const mbd_model *m, mbd_data *d, int i, const do
         mbd__tait_bryan(sc, qdi + 3, qddi + 3, X->E, Sw, w, dw);   /* E = EJ: no turn */
         for (int k = 0; k < 3; k++)
             X->r[k] = b->tree_r[k] + qi[k];
-        mbd__floating_root4(X->E, w, dw, qdi, qddi, ap + 3, S, mo);
+        mbd__floating_root4(X->E, w, dw, qdi, qddi, ap ? ap + 3 : rest, S, mo);
         S[18] = Sw[0]; S[19] = Sw[1]; S[20] = Sw[2]; S[24] = Sw[3]; S[25] = Sw[4];
     } else {
         return 0;
@@ -488,7 +492,9 @@ MBD__INLINE int mbd__body_step4(const mbd_model *m, mbd_data *d, int i, const do
         mbd__store3(a, mo[2]);
         mbd__store3(a + 3, mo[3]);
     }
-    if (f)
+    if (f && !ap)
+        mbd__velocity_wrench4(f, &m->inertia4[i], mo[0], mo[1]);
+    else if (f)
         mbd__body_wrench4(f, &m->inertia4[i], mo[0], mo[1], mo[2], mo[3]);
     return 1;
 }
@@ -499,7 +505,8 @@ MBD__INLINE int mbd__body_step4(const mbd_model *m, mbd_data *d, int i, const do
  * [0; the world's acceleration]); with f non-NULL also the body wrench
  * f_i = I_i a_i + v_i x* I_i v_i. qd and qdd are never NULL (d->zero_rates stands for
  * rates not given); d->trig holds q's angles (mbd__joint_angles). ks is the kernel set;
- * slot as for mbd__body_step4. */
+ * slot as for mbd__body_step4. ap NULL: the parent at rest and qdd zero (ABA's first pass),
+ * so that a gets the velocity product c = v x vJ and f, if asked, v x* I v alone. */
 MBD__INLINE void mbd__body_step(const int ks, const mbd_model *m, mbd_data *d, int i,
                                 const double *q, const double *qd, const double *qdd,
                                 const double *vp, const double ap[6], double v[6],
@@ -514,6 +521,8 @@ MBD__INLINE void mbd__body_step(const int ks, const mbd_model *m, mbd_data *d, i
         return;
 #endif
     (void)slot;
+    const int still = ap == NULL;
+    ap = still ? rest : ap;
     if (b->axis_k >= 0) {
         mbd__aligned_motion(b, q[b->qadr], sc, qd[b->vadr], qdd[b->vadr], vp ? vp : rest, ap,
                             X, v, a);
@@ -544,7 +553,7 @@ MBD__INLINE void mbd__body_step(const int ks, const mbd_model *m, mbd_data *d, i
         }
     }
     if (f)
-        mbd__body_wrench_of(ks, m, i, v, a, f);
+        mbd__body_wrench_of(ks, m, i, v, still ? NULL : a, f);
 }
 
 /* X_i of every body for q, and S where it depends on q (mbd__update_transforms) */

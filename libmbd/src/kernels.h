@@ -190,10 +190,27 @@ MBD__INLINE void mbd__body_wrench4(double f[6], const mbd__inertia4 *I, mbd__v4 
     memcpy(f + 2, &hi, sizeof hi);
 }
 
+/* f = v x* I v alone (a body at rest but for its velocity, ABA's first pass): with
+ * I v = [n; g] as above, f = [w x n + u x g; w x g] */
+MBD__INLINE void mbd__velocity_wrench4(double f[6], const mbd__inertia4 *I, mbd__v4 w, mbd__v4 u)
+{
+    mbd__v4 j0 = mbd__load4(I->J[0]), j1 = mbd__load4(I->J[1]), j2 = mbd__load4(I->J[2]);
+    mbd__v4 h = mbd__load4(I->h), m = mbd__bcast(I->m);
+    mbd__v4 n = j0 * MBD__LANE(w, 0) + j1 * MBD__LANE(w, 1) + j2 * MBD__LANE(w, 2)
+              + MBD__CROSS4(h, u);
+    mbd__v4 g = m * u - MBD__CROSS4(h, w);
+    mbd__v4 fa = MBD__CROSS4(w, n) + MBD__CROSS4(u, g);
+    mbd__v4 fl = MBD__CROSS4(w, g);
+    mbd__v4 hi = __builtin_shufflevector(fa, fl, 2, 4, 5, 6);   /* f[2..5] */
+    memcpy(f, &fa, 2 * sizeof(double));
+    memcpy(f + 2, &hi, sizeof hi);
+}
+
 /* The forward step of a revolute (revolute != 0) or prismatic joint along +e_k whose
  * placement is (T, r), turned as for mbd__rot4_apply (turn -1: not at all): from the parent's motion vp, ap to the
  * body's v = [w; u], a = [al; li] in out[0..3]. x is the coordinate along +e_k, (c, s) its
- * cosine and sine (1, 0 when prismatic), xd and xdd its rate and acceleration. The scalar
+ * cosine and sine (1, 0 when prismatic), xd and xdd its rate and acceleration; ap NULL
+ * stands for a parent at rest and xdd = 0, which leaves the velocity product in a. The scalar
  * form, with the derivation, is mbd__aligned_motion_k (joint.h); this one differs from it
  * only in the order of its operations. */
 MBD__INLINE void mbd__aligned_motion4_k(const int k, int revolute, double x, double c,
@@ -206,16 +223,23 @@ MBD__INLINE void mbd__aligned_motion4_k(const int k, int revolute, double x, dou
     const mbd__v4 pm = { i1 == 0 ? 1.0 : i2 == 0 ? -1.0 : 0.0, i1 == 1 ? 1.0 : i2 == 1 ? -1.0 : 0.0,
                          i1 == 2 ? 1.0 : i2 == 2 ? -1.0 : 0.0, 0.0 };   /* +1 at i1, -1 at i2 */
 #define MBD__SWAP_K(v) MBD__SWAP4(k, v)
+    /* ap NULL: the parent at rest and xdd = 0 (ABA's first pass), so only the velocity
+       product enters a */
+    const int rest = ap == NULL;
+    const mbd__v4 zero = { 0.0, 0.0, 0.0, 0.0 };
     /* the placement: u - r x w = u + w x r, then its turn */
-    mbd__v4 w = mbd__load3(vp), u = mbd__load3(vp + 3), al = mbd__load3(ap), li = mbd__load3(ap + 3);
+    mbd__v4 w = mbd__load3(vp), u = mbd__load3(vp + 3);
+    mbd__v4 al = rest ? zero : mbd__load3(ap), li = rest ? zero : mbd__load3(ap + 3);
     mbd__v4 rv = mbd__load4(r);
     u += MBD__CROSS4(w, rv);
-    li += MBD__CROSS4(al, rv);
+    if (!rest)
+        li += MBD__CROSS4(al, rv);
     if (turn >= 0) {
         /* E x = d0 x + q swap(x) for a turn about one axis, d0 x + d1 yzx(x) + d2 zxy(x) else */
         const mbd__v4 d0 = mbd__load4(T->d[0]), q = mbd__load4(T->q);
 #define MBD__PLANE(j) do { w = d0 * w + q * MBD__SWAP4(j, w); u = d0 * u + q * MBD__SWAP4(j, u); \
-        al = d0 * al + q * MBD__SWAP4(j, al); li = d0 * li + q * MBD__SWAP4(j, li); } while (0)
+        if (!rest) { al = d0 * al + q * MBD__SWAP4(j, al); li = d0 * li + q * MBD__SWAP4(j, li); } \
+    } while (0)
         if (turn == 0) {
             MBD__PLANE(0);
         } else if (turn == 1) {
@@ -226,8 +250,10 @@ MBD__INLINE void mbd__aligned_motion4_k(const int k, int revolute, double x, dou
             const mbd__v4 d1 = mbd__load4(T->d[1]), d2 = mbd__load4(T->d[2]);
             w = d0 * w + d1 * MBD__YZX(w) + d2 * MBD__ZXY(w);
             u = d0 * u + d1 * MBD__YZX(u) + d2 * MBD__ZXY(u);
-            al = d0 * al + d1 * MBD__YZX(al) + d2 * MBD__ZXY(al);
-            li = d0 * li + d1 * MBD__YZX(li) + d2 * MBD__ZXY(li);
+            if (!rest) {
+                al = d0 * al + d1 * MBD__YZX(al) + d2 * MBD__ZXY(al);
+                li = d0 * li + d1 * MBD__YZX(li) + d2 * MBD__ZXY(li);
+            }
         }
 #undef MBD__PLANE
     }
@@ -237,19 +263,28 @@ MBD__INLINE void mbd__aligned_motion4_k(const int k, int revolute, double x, dou
         mbd__v4 P = mbd__bcast(c) * (1.0 - ek) + ek, Q = mbd__bcast(s) * pm;
         w = P * w + Q * MBD__SWAP_K(w);
         u = P * u + Q * MBD__SWAP_K(u);
-        al = P * al + Q * MBD__SWAP_K(al);
-        li = P * li + Q * MBD__SWAP_K(li);
         w += mbd__bcast(xd) * ek;
-        al += mbd__bcast(xdd) * ek + xdpm * MBD__SWAP_K(w);
-        li += xdpm * MBD__SWAP_K(u);
+        if (rest) {
+            al = xdpm * MBD__SWAP_K(w);
+            li = xdpm * MBD__SWAP_K(u);
+        } else {
+            al = P * al + Q * MBD__SWAP_K(al);
+            li = P * li + Q * MBD__SWAP_K(li);
+            al += mbd__bcast(xdd) * ek + xdpm * MBD__SWAP_K(w);
+            li += xdpm * MBD__SWAP_K(u);
+        }
     } else {
         /* X_J shifts the origin by x e_k: u -= x e_k x w; v += [0; xd e_k];
            a += [0; xdd e_k] + v x [0; xd e_k] */
         mbd__v4 xpm = mbd__bcast(x) * pm;
         u += xpm * MBD__SWAP_K(w);
-        li += xpm * MBD__SWAP_K(al);
         u += mbd__bcast(xd) * ek;
-        li += mbd__bcast(xdd) * ek + xdpm * MBD__SWAP_K(w);
+        if (rest) {
+            li = xdpm * MBD__SWAP_K(w);
+        } else {
+            li += xpm * MBD__SWAP_K(al);
+            li += mbd__bcast(xdd) * ek + xdpm * MBD__SWAP_K(w);
+        }
     }
 #undef MBD__SWAP_K
     out[0] = w; out[1] = u; out[2] = al; out[3] = li;
