@@ -502,6 +502,110 @@ static void test_parse_shapes_in_lines(void **state)
 }
 
 /* csv_nth_comma against a scan one byte at a time, on lines of short and long fields */
+/* One random number of num_parse_list's common shape, [-]d.d and 0 to 16 more digits (the
+ * first digit often 0, as in the tool's output for values under 1), or of another shape
+ * at times (more digits, an exponent, an integer) that takes num_parse_prefix. */
+static void random_list_number(char *num)
+{
+    uint64_t r = next_u64();
+    char *p = num;
+    if (r & 1)
+        *p++ = '-';
+    int form = (int)((r >> 1) % 16);
+    if (form == 0) {
+        sprintf(p, "%d.%de%d", (int)((r >> 8) % 100), (int)((r >> 20) % 1000),
+                (int)((r >> 32) % 40) - 20);
+        return;
+    }
+    if (form == 1) {
+        sprintf(p, "%d", (int)((r >> 8) % 100000));
+        return;
+    }
+    *p++ = (char)('0' + ((r >> 5) & 1 ? (r >> 8) % 10 : 0));
+    *p++ = '.';
+    int more = form == 2 ? 17 + (int)((r >> 12) % 4) : (int)((r >> 12) % 18);
+    for (int d = 0; d <= more; d++)
+        *p++ = (char)('0' + next_u64() % 10);
+    *p = '\0';
+}
+
+/* The numbers of a line, read at once, against strtod on each: random texts of the common
+ * shape and of others mixed, the tool's own texts of doubles up to 10 in magnitude, and
+ * decimals of 17 digits next to the midpoints between doubles (where the one product the
+ * common shape uses may not decide: those must come back exact too). */
+static void test_parse_list(void **state)
+{
+    (void)state;
+    enum { MAXN = 12 };
+    char line[MAXN * 40], num[MAXN][48];
+    for (long k = 0; k < sweep(100000); k++) {
+        int n = 1 + (int)(next_u64() % MAXN), kind = (int)(k % 3);
+        char *p = line;
+        for (int i = 0; i < n; i++) {
+            if (kind == 0) {
+                random_list_number(num[i]);
+            } else {
+                /* a random double below 10 in magnitude: its own text, or a 17-digit
+                 * decimal a hair from the midpoint above it */
+                double x = from_bits((next_u64() & 0x801FFFFFFFFFFFFFull) | 0x3E00000000000000ull);
+                while (fabs(x) >= 10)
+                    x /= 16;
+                if (kind == 1) {
+                    num_format(x, num[i]);
+                } else {
+                    long double mid = ((long double)x + (long double)nextafter(x, 2 * x)) / 2;
+                    snprintf(num[i], sizeof num[i], "%.16Lf", mid);
+                }
+            }
+            p += sprintf(p, "%s%s", i ? "," : "", num[i]);
+        }
+        /* sometimes more fields after the n to read */
+        int extra = (int)(next_u64() % 3) == 0;
+        if (extra)
+            p += sprintf(p, ",0.5");
+        const char *end = line + strlen(line), *stop = NULL;
+        double got[MAXN + 1];
+        size_t m = num_parse_list(line, end, got, (size_t)n, &stop);
+        assert_true(m <= (size_t)n);
+        /* every one parsed is strtod's; the count stops only before a text it leaves */
+        const char *at = line;
+        for (size_t i = 0; i < m; i++) {
+            double ref = strtod(num[i], NULL);
+            if (bits_of(got[i]) != bits_of(ref))
+                fprintf(stderr, "'%s': %a, strtod %a\n", num[i], got[i], ref);
+            assert_true(bits_of(got[i]) == bits_of(ref));
+            at += strlen(num[i]) + (i + 1 < m);
+        }
+        if (m > 0)
+            assert_ptr_equal(stop, at);
+        else
+            assert_ptr_equal(stop, line);
+        if (m < (size_t)n) {
+            /* a text num_parse_prefix leaves to num_parse (more than 19 digits) */
+            const char *f = m ? stop + 1 : line, *q;
+            double v;
+            int rc = num_parse_prefix(f, end, &v, &q);
+            assert_true(rc == 0 || (q != end && *q != ','));
+        }
+    }
+    /* the line's end, empty fields, fewer fields than asked for */
+    const char *stop;
+    double x[4];
+    const char *l1 = "0.25,-1.5";
+    assert_int_equal(num_parse_list(l1, l1 + 9, x, 4, &stop), 2);
+    assert_ptr_equal(stop, l1 + 9);
+    assert_true(x[0] == 0.25 && x[1] == -1.5);
+    const char *l2 = "0.12345678901234567,,3";
+    assert_int_equal(num_parse_list(l2, l2 + strlen(l2), x, 3, &stop), 1);
+    assert_ptr_equal(stop, l2 + 19);
+    assert_true(bits_of(x[0]) == bits_of(strtod(l2, NULL)));
+    const char *l3 = "-0.00000000000000000,0.1x,7";
+    assert_int_equal(num_parse_list(l3, l3 + strlen(l3), x, 3, &stop), 1);
+    assert_true(bits_of(x[0]) == bits_of(-0.0));
+    assert_int_equal(num_parse_list(l3, l3, x, 3, &stop), 0);
+    assert_ptr_equal(stop, l3);
+}
+
 static void test_csv_nth_comma(void **state)
 {
     (void)state;
@@ -538,6 +642,7 @@ int main(void)
         cmocka_unit_test(test_parse_ties_and_edges),
         cmocka_unit_test(test_parse_prefix_in_lines),
         cmocka_unit_test(test_parse_shapes_in_lines),
+        cmocka_unit_test(test_parse_list),
         cmocka_unit_test(test_csv_nth_comma),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -407,6 +407,98 @@ int num_parse_prefix(const char *s, const char *end, double *x, const char **sto
 #endif
 }
 
+#if HAVE_DIGITS16
+/* w 10^-17 (0 < w < 10^18), its sign bit `sign`, rounded to the nearest double with one
+ * 64 x 64 bit product: 1 with *x, or 0 when the product's error may straddle the rounding
+ * decision. 10^-17 = (Th 2^64 + Tl) 2^e rounded down and a = w << lz (top bit set): the
+ * true a 10^-17 2^-e lies in [a Th 2^64, a Th 2^64 + 2^129), so in units of the top word
+ * H1 of a Th it is H1 plus [0, 2). No value w 10^-17 is a tie (a midpoint between two
+ * doubles has 54 significant bits, w / 5^17 fewer than 21), so the rounding bit alone
+ * decides, unless it is 0 with all ones below (the error may carry into it). The value's
+ * range (1e-17 to 10) keeps the result normal. */
+static NUMFMT_INLINE int scaled_by_1e_minus_17(uint64_t w, uint64_t sign, double *x)
+{
+    const struct pow10_entry *t = &pow10_table[-17 - POW10_QMIN];
+    int lz = clz64(w);
+    uint64_t H1;
+    (void)mul64(w << lz, t->hi, &H1);
+    int top = (int)(H1 >> 63);
+    /* the 53-bit significand, the rounding bit and 9 bits under it (with top set, H1's
+     * lowest bit is dropped: the check then also sends a few sure cases back) */
+    uint64_t h = H1 >> top;
+    if ((h & 0x3FF) == 0x1FF)
+        return 0;
+    uint64_t mant = ((h >> 9) + 1) >> 1;   /* 2^52 <= mant <= 2^53 */
+    /* the exponent field less one: adding mant (its bit 52 included) puts it right, also
+     * when the rounding reached 2^53 */
+    uint64_t field = (uint64_t)(138 + top + t->e - lz + 52 + 1023 - 1);
+    uint64_t bits = ((field << 52) + mant) | sign;
+    memcpy(x, &bits, sizeof bits);
+    return 1;
+}
+
+/* num_parse_list's loop over the common shape [-]d.d and up to 16 more digits, with 20
+ * bytes to read: the first two digits at once, the next 16 (zeros after a shorter run)
+ * in one vector, so that the value is w 10^-17 whatever the digit count; the sign without
+ * a branch (it varies from number to number). Parses x[k..n) while the numbers have that
+ * shape and end at a comma or at end, and returns the new k; *pp is then the next
+ * field's start and *last the end of the last number parsed. Without a call inside, the
+ * loop keeps its constants in registers. */
+static NUMFMT_INLINE size_t list_common_shape(const char **pp, const char *end, double *x,
+                                              size_t k, size_t n, const char **last)
+{
+    const char *p = *pp;
+    while (k < n && end - p >= 20) {
+        int neg = *p == '-';
+        const char *d = p + neg;
+        if (!is_digit(d[0]) || d[1] != '.' || !is_digit(d[2]))
+            break;
+        uint64_t f;
+        int nd = digits16(d + 3, &f);
+        const char *q = d + 3 + nd;
+        uint64_t lead = (uint64_t)(d[0] - '0') * 10 + (uint64_t)(d[2] - '0');
+        uint64_t w = lead * 10000000000000000u + f;
+        if ((q != end && *q != ',') || w == 0 ||
+            !scaled_by_1e_minus_17(w, (uint64_t)neg << 63, &x[k]))
+            break;
+        k++;
+        *last = q;
+        if (q == end) {
+            p = q;
+            break;
+        }
+        p = q + 1;
+    }
+    *pp = p;
+    return k;
+}
+#endif
+
+size_t num_parse_list(const char *s, const char *end, double *x, size_t n, const char **stop)
+{
+    const char *p = s, *last = s;
+    size_t k = 0;
+    while (k < n) {
+#if HAVE_DIGITS16
+        k = list_common_shape(&p, end, x, k, n, &last);
+        if (k == n || (k > 0 && last == end))
+            break;
+#endif
+        /* any other number: num_parse_prefix decides it or leaves it to num_parse */
+        const char *q;
+        double v;
+        if (num_parse_prefix(p, end, &v, &q) != 1 || (q != end && *q != ','))
+            break;
+        x[k++] = v;
+        last = q;
+        if (q == end)
+            break;
+        p = q + 1;
+    }
+    *stop = last;
+    return k;
+}
+
 /* num_parse_prefix for every other text, out of line (the fast path above then needs few
  * registers) */
 NUMFMT_NOINLINE static int parse_general(const char *s, const char *end, double *x,

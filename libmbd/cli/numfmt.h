@@ -21,6 +21,12 @@ int num_parse(const char *s, size_t len, double *x);
  * exact slow path. On 0 call num_parse on the whole field, which decides every case. */
 int num_parse_prefix(const char *s, const char *end, double *x, const char **stop);
 
+/* Parses up to n comma-separated numbers at s (reading no further than end) into x, each
+ * as num_parse_prefix reads it and each ending at a comma or at end; stops at the first
+ * that does not (num_parse then decides that field). Returns the count parsed; *stop is
+ * the end of the last one parsed (a comma or end), or s when none. */
+size_t num_parse_list(const char *s, const char *end, double *x, size_t n, const char **stop);
+
 /* Writes x in the fewest significant digits that parse back to exactly x (the one nearest
  * x among those), in plain notation for decimal exponents -5..15 and as d.ddde+XX
  * otherwise; "-0" for negative zero, "inf", "-inf" and "nan" for the non-finite. Returns
