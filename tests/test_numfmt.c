@@ -503,8 +503,9 @@ static void test_parse_shapes_in_lines(void **state)
 
 /* csv_nth_comma against a scan one byte at a time, on lines of short and long fields */
 /* One random number of num_parse_list's common shape, [-]d.d and 0 to 16 more digits (the
- * first digit often 0, as in the tool's output for values under 1), or of another shape
- * at times (more digits, an exponent, an integer) that takes num_parse_prefix. */
+ * first digit often 0, as in the tool's output for values under 1), of [-]0.000ddd, or
+ * of another shape at times (more digits, an exponent, an integer) that takes
+ * num_parse_prefix. */
 static void random_list_number(char *num)
 {
     uint64_t r = next_u64();
@@ -519,6 +520,15 @@ static void random_list_number(char *num)
     }
     if (form == 1) {
         sprintf(p, "%d", (int)((r >> 8) % 100000));
+        return;
+    }
+    if (form == 3) {
+        /* 0.000ddd: 1 to 16 zeros, then 1 to 19 digits from a nonzero one */
+        p += sprintf(p, "0.%.*s%d", 1 + (int)((r >> 8) % 16), "0000000000000000",
+                     1 + (int)((r >> 16) % 9));
+        for (int d = (int)((r >> 24) % 19); d > 0; d--)
+            *p++ = (char)('0' + next_u64() % 10);
+        *p = '\0';
         return;
     }
     *p++ = (char)('0' + ((r >> 5) & 1 ? (r >> 8) % 10 : 0));

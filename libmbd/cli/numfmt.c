@@ -408,17 +408,17 @@ int num_parse_prefix(const char *s, const char *end, double *x, const char **sto
 }
 
 #if HAVE_DIGITS16
-/* w 10^-17 (0 < w < 10^18), its sign bit `sign`, rounded to the nearest double with one
- * 64 x 64 bit product: 1 with *x, or 0 when the product's error may straddle the rounding
- * decision. 10^-17 = (Th 2^64 + Tl) 2^e rounded down and a = w << lz (top bit set): the
- * true a 10^-17 2^-e lies in [a Th 2^64, a Th 2^64 + 2^129), so in units of the top word
- * H1 of a Th it is H1 plus [0, 2). No value w 10^-17 is a tie (a midpoint between two
- * doubles has 54 significant bits, w / 5^17 fewer than 21), so the rounding bit alone
- * decides, unless it is 0 with all ones below (the error may carry into it). The value's
- * range (1e-17 to 10) keeps the result normal. */
-static NUMFMT_INLINE int scaled_by_1e_minus_17(uint64_t w, uint64_t sign, double *x)
+/* w 10^-k (0 < w < 10^18, 17 <= k <= 34), its sign bit `sign`, rounded to the nearest
+ * double with one 64 x 64 bit product: 1 with *x, or 0 when the product's error may
+ * straddle the rounding decision. 10^-k = (Th 2^64 + Tl) 2^e rounded down and a = w << lz
+ * (top bit set): the true a 10^-k 2^-e lies in [a Th 2^64, a Th 2^64 + 2^129), so in units
+ * of the top word H1 of a Th it is H1 plus [0, 2). No value w 10^-k is a tie (a midpoint
+ * between two doubles has 54 significant bits, w / 5^k fewer than 21), so the rounding bit
+ * alone decides, unless it is 0 with all ones below (the error may carry into it). The
+ * value's range (1e-34 to 10) keeps the result normal. */
+static NUMFMT_INLINE int scaled_down(uint64_t w, int k, uint64_t sign, double *x)
 {
-    const struct pow10_entry *t = &pow10_table[-17 - POW10_QMIN];
+    const struct pow10_entry *t = &pow10_table[-k - POW10_QMIN];
     int lz = clz64(w);
     uint64_t H1;
     (void)mul64(w << lz, t->hi, &H1);
@@ -459,7 +459,7 @@ static NUMFMT_INLINE size_t list_common_shape(const char **pp, const char *end, 
         uint64_t lead = (uint64_t)(d[0] - '0') * 10 + (uint64_t)(d[2] - '0');
         uint64_t w = lead * 10000000000000000u + f;
         if ((q != end && *q != ',') || w == 0 ||
-            !scaled_by_1e_minus_17(w, (uint64_t)neg << 63, &x[k]))
+            !scaled_down(w, 17, (uint64_t)neg << 63, &x[k]))
             break;
         k++;
         *last = q;
@@ -471,6 +471,33 @@ static NUMFMT_INLINE size_t list_common_shape(const char **pp, const char *end, 
     }
     *pp = p;
     return k;
+}
+
+/* The shape [-]0.000ddd (1 to 15 zeros after the point, then 2 to 18 digits) the same way:
+ * the digits from the first nonzero one are w 10^-(18 + zeros). 1 with *x and *stop, or 0
+ * for any other text. */
+NUMFMT_NOINLINE static int parse_small_fraction(const char *p, const char *end, double *x,
+                                                const char **stop)
+{
+    if (end - p < 40)
+        return 0;
+    int neg = *p == '-';
+    const char *d = p + neg;
+    if (d[0] != '0' || d[1] != '.')
+        return 0;
+    __m128i v = _mm_loadu_si128((const __m128i *)(const void *)(d + 2));
+    unsigned zeros = (unsigned)_mm_movemask_epi8(_mm_cmpeq_epi8(v, _mm_set1_epi8('0')));
+    int z = ctz64(~(uint64_t)zeros);
+    const char *c = d + 2 + z;
+    if (z == 0 || z == 16 || !is_digit(c[0]) || !is_digit(c[1]))
+        return 0;
+    uint64_t f;
+    const char *q = c + 2 + digits16(c + 2, &f);
+    uint64_t w = ((uint64_t)(c[0] - '0') * 10 + (uint64_t)(c[1] - '0')) * 10000000000000000u + f;
+    if ((q != end && *q != ',') || !scaled_down(w, 18 + z, (uint64_t)neg << 63, x))
+        return 0;
+    *stop = q;
+    return 1;
 }
 #endif
 
@@ -487,8 +514,11 @@ size_t num_parse_list(const char *s, const char *end, double *x, size_t n, const
         /* any other number: num_parse_prefix decides it or leaves it to num_parse */
         const char *q;
         double v;
-        if (num_parse_prefix(p, end, &v, &q) != 1 || (q != end && *q != ','))
-            break;
+#if HAVE_DIGITS16
+        if (!parse_small_fraction(p, end, &v, &q))
+#endif
+            if (num_parse_prefix(p, end, &v, &q) != 1 || (q != end && *q != ','))
+                break;
         x[k++] = v;
         last = q;
         if (q == end)
