@@ -640,6 +640,18 @@ static void test_csv_nth_comma(void **state)
         if (!ref)
             assert_int_equal(found, want - left);
     }
+    /* the comma count, also over more than 255 vector steps (a byte counter's limit) */
+    static char big[9000];
+    for (long k = 0; k < sweep(2000); k++) {
+        size_t len = (size_t)(next_u64() % sizeof big), from = (size_t)(next_u64() % 40), n = 0;
+        int dense = (int)(next_u64() % 3);
+        for (size_t i = 0; i < len; i++)
+            big[i] = dense == 2 || next_u64() % (dense ? 2 : 17) == 0 ? ',' : '7';
+        from = from < len ? from : len;
+        for (size_t i = from; i < len; i++)
+            n += big[i] == ',';
+        assert_int_equal(csv_count_commas(big + from, big + len), n);
+    }
 }
 
 int main(void)

@@ -230,6 +230,26 @@ const char *csv_nth_comma(const char *p, const char *end, size_t k, size_t *foun
     return NULL;
 }
 
+size_t csv_count_commas(const char *p, const char *end)
+{
+    size_t n = 0;
+#if defined(__SSE2__)
+    /* each comma lane subtracts -1 from a byte counter, summed before 255 steps fill it */
+    const __m128i comma = _mm_set1_epi8(','), zero = _mm_setzero_si128();
+    while (end - p >= 16) {
+        __m128i acc = zero;
+        for (int i = 0; i < 255 && end - p >= 16; i++, p += 16)
+            acc = _mm_sub_epi8(acc, _mm_cmpeq_epi8(
+                                        _mm_loadu_si128((const __m128i *)(const void *)p), comma));
+        __m128i s = _mm_sad_epu8(acc, zero);
+        n += (size_t)_mm_cvtsi128_si32(s) + (size_t)_mm_cvtsi128_si32(_mm_unpackhi_epi64(s, s));
+    }
+#endif
+    for (; p < end; p++)
+        n += *p == ',';
+    return n;
+}
+
 int csv_parse_double(const char *s, double *x)
 {
     return num_parse(s, strlen(s), x);

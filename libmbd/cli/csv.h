@@ -46,6 +46,9 @@ size_t csv_split(char *line, char **field, size_t *length, size_t cap, size_t *c
  * k fields from p, for a line known to have no quotes. */
 const char *csv_nth_comma(const char *p, const char *end, size_t k, size_t *found);
 
+/* The commas in [p, end). */
+size_t csv_count_commas(const char *p, const char *end);
+
 /* Parses a whole field as a finite number: 0, or -1 if it is empty, has trailing text,
  * overflows or is NaN/Inf. */
 int csv_parse_double(const char *s, double *x);

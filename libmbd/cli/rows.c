@@ -154,6 +154,8 @@ static int parse_line_fast(worker *W, const char *line, size_t len, int k)
         if (g == COL_SKIP) {
             /* the columns skipped in a row, at once */
             size_t run = (size_t)J->col_at[j], found = 0;
+            if (j + run == J->ncol)   /* the line's last fields: only their count matters */
+                return csv_count_commas(p, end) + 1 == run;
             const char *comma = csv_nth_comma(p, end, run, &found);
             if (!comma)
                 return j + found + 1 == J->ncol;
