@@ -80,7 +80,6 @@ typedef struct worker {
     const char **t;            /* the t field of each row, as written */
     size_t *tlen;
     char **field;              /* ncol field pointers */
-    double *values;            /* ncol numbers of a line, in column order */
     size_t *flen;              /* and their lengths */
     size_t *mark, *mark_len;   /* mass: where each entry of the row's text is */
 } worker;
@@ -95,7 +94,8 @@ typedef struct rows_job {
     signed char *col_group;    /* per header column: its input group, COL_T or COL_SKIP */
     int *col_at;               /* and where its value goes in the group's row (for a
                                 * skipped one: the skipped columns from it on in a row) */
-    int *col_run;              /* for an input column: the input columns from it on in a row */
+    int *col_run;              /* for an input column: the columns from it on in a row
+                                * whose values go to its group's next places in turn */
     size_t ncol;               /* header fields */
     int tcol;
     mbd_wrench_frame frame;
@@ -162,12 +162,10 @@ static int parse_line_fast(worker *W, const char *line, size_t len, int k)
             p = comma;
             j += run - 1;
         } else if (g >= 0) {
-            /* the input columns in a row, at once, then each to its place */
+            /* the columns whose values follow on in the group's row, at once, in place */
             size_t run = (size_t)J->col_run[j];
-            if (num_parse_list(p, end, W->values, run, &p) != run)
+            if (num_parse_list(p, end, row[g] + J->col_at[j], run, &p) != run)
                 return 0;
-            for (size_t i = 0; i < run; i++)
-                row[J->col_group[j + i]][J->col_at[j + i]] = W->values[i];
             j += run - 1;
         } else {
             /* the number's own end must be the field's */
@@ -652,7 +650,6 @@ static void job_free(rows_job *J)
         free(W->t);
         free(W->tlen);
         free(W->field);
-        free(W->values);
         free(W->flen);
         free(W->c.text);
         free(W->mark);
@@ -813,12 +810,14 @@ static int read_header(rows_job *J, const csv_reader *r)
             J->col_group[col] = (signed char)g;
             J->col_at[col] = g == 0 ? J->qidx[i] : i;
         }
-    for (size_t j = r->nfield, run = 0, inputs = 0; j-- > 0;) {
-        run = J->col_group[j] == COL_SKIP ? run + 1 : 0;
+    for (size_t j = r->nfield, run = 0; j-- > 0;) {
+        int g = J->col_group[j];
+        int follows = j + 1 < r->nfield && g >= 0 && J->col_group[j + 1] == g &&
+                      J->col_at[j + 1] == J->col_at[j] + 1;
+        J->col_run[j] = g < 0 ? 0 : follows ? J->col_run[j + 1] + 1 : 1;
+        run = g == COL_SKIP ? run + 1 : 0;
         if (run)
             J->col_at[j] = (int)run;
-        inputs = J->col_group[j] >= 0 ? inputs + 1 : 0;
-        J->col_run[j] = (int)inputs;
     }
     rc = missing ? -1 : 0;
 done:
@@ -909,7 +908,6 @@ static int workers_init(rows_job *J)
         W->tlen = calloc(rows, sizeof *W->tlen);
         W->field = calloc(ncol + 1, sizeof *W->field);
         W->flen = calloc(ncol + 1, sizeof *W->flen);
-        W->values = calloc(ncol + 1, sizeof *W->values);
         if (J->opt->cmd == CMD_MASS) {
             W->mark = calloc(nout + 1, sizeof *W->mark);
             W->mark_len = calloc(nout + 1, sizeof *W->mark_len);
@@ -918,7 +916,7 @@ static int workers_init(rows_job *J)
         }
         if (!W->data || !W->in[0] || (J->ngroups == 3 && (!W->in[1] || !W->in[2])) ||
             !W->out || !W->wrench || !W->row_line || !W->t || !W->tlen || !W->field ||
-            !W->flen || !W->values)
+            !W->flen)
             return -1;
     }
     return 0;
