@@ -4,7 +4,8 @@
  * on a floating base, 18 DOF), the tool with 1 and 2 threads writing to /dev/null, medians
  * of RUNS runs; then a 100,000-link chain through info, id and fd, and the number
  * conversions against printf and strtod (the fastest of RUNS passes over a million
- * numbers). Writes BUILD/bench/cli.csv.
+ * numbers; num_parse_list reads them as one comma-separated line). Writes
+ * BUILD/bench/cli.csv.
  */
 #include <math.h>
 #include <stdio.h>
@@ -252,6 +253,24 @@ static void run_numbers(FILE *csv)
         dt = bench_now_ns() - t0;
         t[1] = dt < t[1] ? dt : t[1];
     }
+    /* the same texts as one comma-separated line, read at once as the tool reads a row */
+    char *line = malloc((size_t)N * NUM_FORMAT_MAX), *lp = line;
+    double *back = malloc(N * sizeof *back), t_list = 1e300;
+    for (int k = 0; k < N; k++) {
+        memcpy(lp, txt[k], len[k]);
+        lp += len[k];
+        *lp++ = ',';
+    }
+    for (int r = 0; r < RUNS; r++) {
+        const char *stop;
+        double t0 = bench_now_ns();
+        size_t got = num_parse_list(line, lp - 1, back, N, &stop);
+        double dt = bench_now_ns() - t0;
+        t_list = dt < t_list ? dt : t_list;
+        sum += got == N ? back[N - 1] : 1.0;
+    }
+    free(line);
+    free(back);
     for (int r = 0; r < RUNS; r++) {
         double t0 = bench_now_ns();
         for (int k = 0; k < N; k++)
@@ -265,10 +284,11 @@ static void run_numbers(FILE *csv)
         t[3] = dt < t[3] ? dt : t[3];
     }
     printf("  numbers: num_format %.1f ns (snprintf %%.17g %.1f), num_parse %.1f ns (strtod "
-           "%.1f)   [%g]\n", t[0] / N, t[2] / N, t[1] / N, t[3] / N, sum * 0);
+           "%.1f), num_parse_list %.1f ns   [%g]\n", t[0] / N, t[2] / N, t[1] / N, t[3] / N,
+           t_list / N, sum * 0);
     if (csv)
-        fprintf(csv, "numbers,format_parse_ns,%d,%.1f,%.1f,%.1f,%.1f,\n", N, t[0] / N, t[1] / N,
-                t[2] / N, t[3] / N);
+        fprintf(csv, "numbers,format_parse_ns,%d,%.1f,%.1f,%.1f,%.1f,%.1f\n", N, t[0] / N,
+                t[1] / N, t[2] / N, t[3] / N, t_list / N);
     free(x);
     free(txt);
     free(len);
