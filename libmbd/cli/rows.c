@@ -94,6 +94,8 @@ typedef struct rows_job {
     signed char *col_group;    /* per header column: its input group, COL_T or COL_SKIP */
     int *col_at;               /* and where its value goes in the group's row (for a
                                 * skipped one: the skipped columns from it on in a row) */
+    int *col_run;              /* for an input column: the columns from it on in a row
+                                * whose values go to its group's next places in turn */
     size_t ncol;               /* header fields */
     int tcol;
     mbd_wrench_frame frame;
@@ -152,10 +154,18 @@ static int parse_line_fast(worker *W, const char *line, size_t len, int k)
         if (g == COL_SKIP) {
             /* the columns skipped in a row, at once */
             size_t run = (size_t)J->col_at[j], found = 0;
+            if (j + run == J->ncol)   /* the line's last fields: only their count matters */
+                return csv_count_commas(p, end) + 1 == run;
             const char *comma = csv_nth_comma(p, end, run, &found);
             if (!comma)
                 return j + found + 1 == J->ncol;
             p = comma;
+            j += run - 1;
+        } else if (g >= 0) {
+            /* the columns whose values follow on in the group's row, at once, in place */
+            size_t run = (size_t)J->col_run[j];
+            if (num_parse_list(p, end, row[g] + J->col_at[j], run, &p) != run)
+                return 0;
             j += run - 1;
         } else {
             /* the number's own end must be the field's */
@@ -163,12 +173,8 @@ static int parse_line_fast(worker *W, const char *line, size_t len, int k)
             double v;
             if (num_parse_prefix(f, end, &v, &p) != 1 || (p != end && *p != ','))
                 return 0;
-            if (g >= 0) {
-                row[g][J->col_at[j]] = v;
-            } else {
-                W->t[k] = f;
-                W->tlen[k] = (size_t)(p - f);
-            }
+            W->t[k] = f;
+            W->tlen[k] = (size_t)(p - f);
         }
         if (p == end)
             return j + 1 == J->ncol;
@@ -662,6 +668,7 @@ static void job_free(rows_job *J)
     free(J->carry);
     free(J->col_group);
     free(J->col_at);
+    free(J->col_run);
     mbd_model_free(J->model);
     memset(J, 0, sizeof *J);
 }
@@ -790,7 +797,8 @@ static int read_header(rows_job *J, const csv_reader *r)
     J->ncol = r->nfield;
     J->col_group = malloc(r->nfield + 1);
     J->col_at = malloc((r->nfield + 1) * sizeof *J->col_at);
-    if (!J->col_group || !J->col_at) {
+    J->col_run = malloc((r->nfield + 1) * sizeof *J->col_run);
+    if (!J->col_group || !J->col_at || !J->col_run) {
         fprintf(stderr, "mbd %s: out of memory\n", cli_command_name(J->opt->cmd));
         goto done;
     }
@@ -803,7 +811,11 @@ static int read_header(rows_job *J, const csv_reader *r)
             J->col_at[col] = g == 0 ? J->qidx[i] : i;
         }
     for (size_t j = r->nfield, run = 0; j-- > 0;) {
-        run = J->col_group[j] == COL_SKIP ? run + 1 : 0;
+        int g = J->col_group[j];
+        int follows = j + 1 < r->nfield && g >= 0 && J->col_group[j + 1] == g &&
+                      J->col_at[j + 1] == J->col_at[j] + 1;
+        J->col_run[j] = g < 0 ? 0 : follows ? J->col_run[j + 1] + 1 : 1;
+        run = g == COL_SKIP ? run + 1 : 0;
         if (run)
             J->col_at[j] = (int)run;
     }
