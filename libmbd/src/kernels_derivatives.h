@@ -172,18 +172,20 @@ MBD__INLINE void mbd__deriv_body_terms4(struct mbd__deriv_ws *w, int i, const mb
     }
     const mbd__v4 h = c0 * hb3[0] + c1 * hb3[1] + c2 * hb3[2];
     const mbd__v4 h0 = mass * p + h, h0s = MBD__YZX(h0);   /* h0 = R0 h + m p */
-    /* the shift to the origin: - (m p + h) p^T - p h^T + (m |p|^2 + 2 p.h) 1, h's and
-       h0's entries broadcast as sums of broadcasts */
-    mbd__v4 diag = mbd__bcast(0.0), hr[3];
+    mbd_inertia *Ic = &w->Ic[i];
+    double *Icw = (double *)Ic;   /* four-wide stores, each lane 3 overwritten by the next */
+    mbd__store4(Icw + 9, h0);   /* read back as broadcasts; stored again after J */
+    /* the shift to the origin: - (m p + h) p^T - p h^T + (m |p|^2 + 2 p.h) 1, with
+       m |p|^2 + 2 p.h = p.(2 h0 - m p); h0's entries broadcast from memory */
+    mbd__v4 diag = mbd__bcast(0.0);
     MBD__UNROLL
     for (int r = 0; r < 3; r++) {
         MBD__UNROLL
         for (int k = 0; k < 3; k++)
             Cb[r][k] = mbd__bcast(C[r * cr + k * ck]);
         Pb[r] = mbd__bcast(P[r]);
-        hr[r] = Cb[r][0] * hb3[0] + Cb[r][1] * hb3[1] + Cb[r][2] * hb3[2];
-        h0b[r] = mass * Pb[r] + hr[r];
-        diag += Pb[r] * (h0b[r] + hr[r]);
+        h0b[r] = mbd__bcast(Icw[9 + r]);
+        diag += Pb[r] * (2.0 * h0b[r] - mass * Pb[r]);
     }
     MBD__UNROLL
     for (int r = 0; r < 3; r++) {
@@ -191,8 +193,6 @@ MBD__INLINE void mbd__deriv_body_terms4(struct mbd__deriv_ws *w, int i, const mb
         J[r] = V[0] * Cb[r][0] + V[1] * Cb[r][1] + V[2] * Cb[r][2];
         J[r] += er * diag - h0b[r] * p - Pb[r] * h;
     }
-    mbd_inertia *Ic = &w->Ic[i];
-    double *Icw = (double *)Ic;   /* four-wide stores, each lane 3 overwritten by the next */
     mbd__store4(Icw, J[0]);
     mbd__store4(Icw + 3, J[1]);
     mbd__store4(Icw + 6, J[2]);
