@@ -3,6 +3,9 @@
  */
 #include "internal_access.h"
 
+#include <math.h>
+#include <string.h>
+
 #include "../../libmbd/src/internal.h"
 #include "../../libmbd/src/kernels_trig.h"
 #include "../../libmbd/src/constraints_internal.h"
@@ -69,4 +72,25 @@ long tu_internal_spqr_min_entries(void)
 void tu_internal_set_spqr_min_entries(long entries)
 {
     mbd__spqr_min_entries = entries;
+}
+
+int tu_internal_mass_rows(const mbd_model *m, mbd_data *d, const double *q, double *M, int book)
+{
+    if (!m || !d || !q || !M || !d->Mrow)
+        return MBD_ERR_NULL;
+    const int nv = m->nv;
+    for (size_t t = 0; t < m->dof_row[nv]; t++)
+        d->Mrow[t] = NAN;   /* entries the pass misses show */
+    mbd__update_transforms(m, d, q);
+    mbd__crba(m, d, NULL, NULL, book);
+    memset(M, 0, (size_t)nv * (size_t)nv * sizeof *M);
+    for (int k = 0; k < nv; k++) {
+        M[(size_t)k * nv + k] = d->Mdiag[k];
+        int i = m->dof_parent[k];
+        for (size_t t = m->dof_row[k]; t < m->dof_row[k + 1]; t++, i = m->dof_parent[i]) {
+            M[(size_t)k * nv + i] = d->Mrow[t];
+            M[(size_t)i * nv + k] = d->Mrow[t];
+        }
+    }
+    return MBD_OK;
 }

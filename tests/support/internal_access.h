@@ -35,6 +35,8 @@ void tu_internal_set_kernels(mbd_model *m, int avx2);
 
 /* M for q by CRBA's scalar book form (book nonzero) or the four-wide one the library runs */
 int tu_internal_crba(const mbd_model *m, mbd_data *d, const double *q, double *M, int book);
+/* M for q rebuilt from the tree-sparse rows and diagonal CRBA writes for the factor */
+int tu_internal_mass_rows(const mbd_model *m, mbd_data *d, const double *q, double *M, int book);
 
 /* ---- identification (identify_internal.h) --------------------------------------------- */
 
