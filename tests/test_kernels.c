@@ -6,8 +6,9 @@
  * finalised once and run with either set on the same states. RNEA, the bias forces and ABA
  * take the vector forms of the forward step and the body wrench in the AVX2 set, which do
  * the same arithmetic in another order: they agree to rounding, and so does the CRBA path of
- * forward dynamics, whose bias forces are RNEA's. The rest (the mass matrix, kinematics,
- * energy) runs the same scalar code in both sets and agrees to the bit.
+ * forward dynamics, whose bias forces are RNEA's. Kinematics and energy run the same scalar
+ * code in both sets, the mass matrix the same four-wide code (crba.c): these agree to the
+ * bit in the default build, which does not fuse multiply-adds there.
  */
 #include <stdarg.h>
 #include <stddef.h>

@@ -7,19 +7,20 @@
  * transform, and each block is a dot product with the ancestor's S in world axes.
  *
  * The passes run four wide (kernels.h: mbd__inertia4_apply, mbd__inertia4_add_to_parent)
- * in both kernel sets, so the mass matrix does not depend on the set; book_crba is the same
- * algorithm in scalars, for compilers without vector extensions and as the tests' check. */
+ * in both kernel sets, so that the mass matrix does not depend on the set (crba.o does not
+ * fuse multiply-adds in the default build). book_crba is RBDA's form in scalars, with F
+ * carried by X^T in body axes: what compilers without vector extensions run, and the
+ * tests' check. */
 #include <string.h>
 
 #include "mimic.h"
 #include "internal.h"
 
-/* where the entries go: a dense M (both triangles), or the tree-sparse rows of
- * mass_factor.c, whose row of DOF vi+k holds first the k DOFs of its own joint below it
- * (vi+k-1 .. vi), then each ancestor joint's DOFs from the last to the first, and whose
- * diagonal is apart (Mdiag, armature included) */
-/* M[a][b] = M[b][a] = x for DOF b of the body whose column is built and a = b or a DOF of
- * its own joint before b or of an ancestor; pos is the entry's place in b's sparse row */
+/* M[a][b] = M[b][a] = x, for DOF b of the body whose column is built and a = b, a DOF of its
+ * own joint before b, or one of an ancestor's. Dense (both triangles), or the tree-sparse rows
+ * of mass_factor.c: DOF vi+k's row holds first the k DOFs of its own joint below it
+ * (vi+k-1 .. vi), then each ancestor joint's DOFs from the last to the first, pos being the
+ * entry's place there (unused for a = b); the diagonal is apart, armature included. */
 MBD__INLINE void put_entry(const int dense, const mbd_model *m, mbd_data *d, double *M, int a,
                            int b, size_t pos, double x)
 {
@@ -111,7 +112,7 @@ MBD__INLINE void crba_passes(const int dense, const mbd_model *m, mbd_data *d, d
             mbd__store4(d->Fw[k], fn);
             mbd__store4(d->Fw[k] + 4, ff);
             for (int r = k; r >= 0; r--)   /* one value for both triangles: exactly symmetric */
-                put_entry(dense, m, d, M, vi + r, vi + k, (size_t)(k - 1 - r),
+                put_entry(dense, m, d, M, vi + r, vi + k, r < k ? (size_t)(k - 1 - r) : 0,
                           dot8(d->Sw[vi + r], fn, ff));
         }
         size_t pos = 0;   /* entries of ancestor joints written so far, per row */
@@ -134,7 +135,8 @@ MBD__INLINE void crba_passes(const int dense, const mbd_model *m, mbd_data *d, d
                     mbd__store4(d->Fw[k], nk);
                     for (int r = nj - 1; r >= 0; r--)
                         put_entry(dense, m, d, M, vj + r, vi + k,
-                                  (size_t)k + pos + (size_t)(nj - 1 - r), dot8(d->Sw[vj + r], nk, fk));
+                                  (size_t)k + pos + (size_t)(nj - 1 - r),
+                                  dot8(d->Sw[vj + r], nk, fk));
                 }
             }
             pos += (size_t)nj;
@@ -156,7 +158,7 @@ MBD__INLINE void book_crba(const int dense, const mbd_model *m, mbd_data *d, dou
         for (int k = 0; k < ni; k++) {
             mbd__inertia_apply(F + 6 * k, &d->Ic[i], Si + 6 * k);
             for (int r = k; r >= 0; r--)
-                put_entry(dense, m, d, M, vi + r, vi + k, (size_t)(k - 1 - r),
+                put_entry(dense, m, d, M, vi + r, vi + k, r < k ? (size_t)(k - 1 - r) : 0,
                           dot6(Si + 6 * r, F + 6 * k));
         }
         size_t pos = 0;
@@ -168,7 +170,8 @@ MBD__INLINE void book_crba(const int dense, const mbd_model *m, mbd_data *d, dou
             const double *Sj = d->S + 6 * vj;
             for (int k = 0; k < ni; k++)
                 for (int r = nj - 1; r >= 0; r--)
-                    put_entry(dense, m, d, M, vj + r, vi + k, (size_t)k + pos + (size_t)(nj - 1 - r),
+                    put_entry(dense, m, d, M, vj + r, vi + k,
+                              (size_t)k + pos + (size_t)(nj - 1 - r),
                               dot6(Sj + 6 * r, F + 6 * k));
             pos += (size_t)nj;
         }
@@ -186,35 +189,36 @@ void mbd__composite_inertias(const mbd_model *m, mbd_data *d)
     }
 }
 
-/* one copy per kernel set (kernels.h) and destination: the same vector code, compiled for
-   each set */
-#if defined(MBD__HAVE_VECTORS)
-#define CRBA_BODY(dense) crba_passes(dense, m, d, M)
-#else
-#define CRBA_BODY(dense) book_crba(dense, m, d, M)
-#endif
-static void crba_portable(const mbd_model *m, mbd_data *d, const double *q, double *M)
+/* the transforms for q (NULL: already in d) and the passes into M (NULL: the rows), the
+ * same code for each kernel set; a copy that computes the transforms runs their inline body,
+ * so that they too run in its set (performance-notes.md) */
+MBD__INLINE void crba_copy(const mbd_model *m, mbd_data *d, const double *q, double *M)
 {
     if (q)
         mbd__joint_transforms(m, d, q);
+#if defined(MBD__HAVE_VECTORS)
     if (M)
-        CRBA_BODY(1);
+        crba_passes(1, m, d, M);
     else
-        CRBA_BODY(0);
+        crba_passes(0, m, d, M);
+#else
+    if (M)
+        book_crba(1, m, d, M);
+    else
+        book_crba(0, m, d, M);
+#endif
+}
+static void crba_portable(const mbd_model *m, mbd_data *d, const double *q, double *M)
+{
+    crba_copy(m, d, q, M);
 }
 #if defined(MBD__HAVE_AVX2_SET)
 MBD__TARGET_AVX2 static void crba_avx2(const mbd_model *m, mbd_data *d, const double *q,
                                        double *M)
 {
-    if (q)   /* the inline body, so that it runs in this set (performance-notes.md) */
-        mbd__joint_transforms(m, d, q);
-    if (M)
-        CRBA_BODY(1);
-    else
-        CRBA_BODY(0);
+    crba_copy(m, d, q, M);
 }
 #endif
-#undef CRBA_BODY
 
 /* M's entries (M non-NULL: all nv^2 of it; NULL: the tree-sparse rows and the diagonal)
  * for q (NULL: for the transforms and subspaces already in d); book: the scalar form */

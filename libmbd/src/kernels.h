@@ -210,7 +210,8 @@ MBD__INLINE void mbd__velocity_wrench4(double f[6], const mbd__inertia4 *I, mbd_
  * placement is (T, r), turned as for mbd__rot4_apply (turn -1: not at all): from the parent's motion vp, ap to the
  * body's v = [w; u], a = [al; li] in out[0..3]. x is the coordinate along +e_k, (c, s) its
  * cosine and sine (1, 0 when prismatic), xd and xdd its rate and acceleration; ap NULL
- * stands for a parent at rest and xdd = 0, which leaves the velocity product in a. The scalar
+ * is a parent at rest, with xdd ignored (it must be 0), which leaves the velocity product in
+ * a. The scalar
  * form, with the derivation, is mbd__aligned_motion_k (joint.h); this one differs from it
  * only in the order of its operations. */
 MBD__INLINE void mbd__aligned_motion4_k(const int k, int revolute, double x, double c,
@@ -522,7 +523,8 @@ MBD__INLINE double mbd__aba_aligned_accel4(const mbd_xform *X, const double ap[6
 }
 
 /* ---- rigid-body inertias four wide, for CRBA (crba.c), which runs them in both kernel sets:
- * the same vector arithmetic whatever the set, so the mass matrix agrees to the bit ---- */
+ * the same vector arithmetic whatever the set, so that without fused multiply-adds (the
+ * default build) the mass matrix agrees to the bit ---- */
 
 /* [n; f] = I [w; v] = [J w + h x v; m v - h x w] (J symmetric: its rows are its columns) */
 MBD__INLINE void mbd__inertia4_apply(const mbd__inertia4 *I, mbd__v4 w, mbd__v4 v, mbd__v4 *n,

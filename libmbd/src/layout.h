@@ -95,7 +95,7 @@ struct mbd_data {
     double *trig;            /* the last q's joint angles: angle j's sine at 2 j, its cosine
                                 at 2 j + 1 (mbd__joint_angles), where the joint steps read
                                 them from 2 mbd_body.angle */
-    mbd_inertia *Ic;         /* composite inertias (the sparse constraint solver) */
+    mbd_inertia *Ic;         /* composite inertias (the sparse constraint solver, book_crba) */
     double *F;               /* its scratch: 6 x max_joint_nv */
     mbd__crba_body *crba;    /* CRBA's per-body records (crba.c) */
     double (*Sw)[8];         /* CRBA: motion subspaces in world axes, per DOF [w, 0, v, 0] */

@@ -6,7 +6,10 @@
  * csv_parse_double. Contract checked (abort = finding): csv_next returns 1, 0, -1 or -2;
  * a record has at least one field; fields lie inside the line buffer and, unless the input
  * has a quote, have no surrounding blanks and no comma; the record's line number grows; a
- * parsed number is finite; the reader ends (no more records than input lines).
+ * parsed number is finite; the reader ends (no more records than input lines). The fields
+ * of a record without quotes, joined again by commas, also go through num_parse_list (the
+ * tool's fast path for a run of columns): each number it takes must be num_parse's, to the
+ * bit, and it must stop at a comma or at the end.
  */
 #include <math.h>
 #include <stddef.h>
@@ -16,6 +19,7 @@
 #include <string.h>
 
 #include "../../libmbd/cli/csv.h"
+#include "../../libmbd/cli/numfmt.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
@@ -51,6 +55,15 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     long last_line = 0;
     size_t records = 0;
     int rc;
+    char *line = malloc(size + 1);   /* a record's fields joined by commas */
+    double *list = malloc((size + 1) * sizeof *list);
+    if (!line || !list) {
+        free(line);
+        free(list);
+        csv_close(&r);
+        free(copy);
+        return 0;
+    }
     while ((rc = csv_next(&r)) == 1) {
         records++;
         csv_check(records <= lines);
@@ -72,8 +85,31 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             else
                 csv_check(x == 12345.0);   /* untouched on failure */
         }
+        size_t len = 0;
+        for (size_t k = 0; k < r.nfield && !quoted; k++) {
+            size_t n = strlen(r.field[k]);
+            if (len + n + (k > 0) > size)
+                break;
+            if (k > 0)
+                line[len++] = ',';
+            memcpy(line + len, r.field[k], n);
+            len += n;
+        }
+        if (!quoted && len <= size) {
+            const char *stop = NULL;
+            size_t got = num_parse_list(line, line + len, list, r.nfield, &stop);
+            csv_check(got <= r.nfield);
+            csv_check(got == 0 ? stop == line : (stop == line + len || *stop == ','));
+            for (size_t k = 0; k < got; k++) {
+                double y = 0.0;
+                csv_check(num_parse(r.field[k], strlen(r.field[k]), &y) == 0);
+                csv_check(memcmp(&y, &list[k], sizeof y) == 0);
+            }
+        }
     }
+    free(list);
     csv_check(rc == 0 || rc == -1 || rc == -2);
+    free(line);
     csv_close(&r);   /* closes the memory stream */
     free(copy);
     return 0;
