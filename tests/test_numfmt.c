@@ -238,6 +238,94 @@ static void test_format_nearest_and_layouts(void **state)
     }
 }
 
+/* The text num_format must write for x, byte for byte, built from printf's shortest
+ * digits: plain for decimal exponents -5..15 (0.000ddd, ddd000, ddd.ddd), else d.ddde+XX
+ * with at least two exponent digits. */
+static void expected_text(double x, char *out)
+{
+    char ref[64], d[40];
+    int nd, e;
+    snprintf(ref, sizeof ref, "%.*e", shortest_printf(x) - 1, x);
+    decimal_of(ref, d, &nd, &e);
+    char *p = out;
+    if (x < 0)
+        *p++ = '-';
+    if (e >= -5 && e <= 15) {
+        if (e < 0) {
+            p += sprintf(p, "0.");
+            for (int i = 0; i < -e - 1; i++)
+                *p++ = '0';
+            memcpy(p, d, (size_t)nd);
+            p += nd;
+        } else if (nd <= e + 1) {
+            memcpy(p, d, (size_t)nd);
+            p += nd;
+            for (int i = nd; i < e + 1; i++)
+                *p++ = '0';
+        } else {
+            memcpy(p, d, (size_t)e + 1);
+            p += e + 1;
+            *p++ = '.';
+            memcpy(p, d + e + 1, (size_t)(nd - e - 1));
+            p += nd - e - 1;
+        }
+    } else {
+        *p++ = d[0];
+        if (nd > 1) {
+            *p++ = '.';
+            memcpy(p, d + 1, (size_t)nd - 1);
+            p += nd - 1;
+        }
+        p += sprintf(p, "e%c%02d", e < 0 ? '-' : '+', e < 0 ? -e : e);
+    }
+    *p = '\0';
+}
+
+static void check_exact_text(double x)
+{
+    char want[64], out[NUM_FORMAT_MAX + 8];
+    memset(out, 'X', sizeof out);
+    expected_text(x, want);
+    size_t n = num_format(x, out);
+    if (strcmp(out, want) != 0 || n != strlen(want))
+        fprintf(stderr, "%a: '%s', expected '%s'\n", x, out, want);
+    assert_string_equal(out, want);
+    assert_int_equal(n, strlen(want));
+}
+
+/* Every layout byte for byte: each count of digits before the point (1..16, the point
+ * falling in the first or the second 8 digits) with each count after it, the 0.000ddd and
+ * exponent forms, subnormals (the digit count taken from the digits themselves) and
+ * multiples of ten (the shorter candidate of the rounding interval). */
+static void test_format_exact_layouts(void **state)
+{
+    (void)state;
+    for (int nd = 1; nd <= 17; nd++) {
+        for (int e = -8; e <= 18; e++) {
+            for (int r = 0; r < 40; r++) {
+                char buf[64];
+                uint64_t lo = 1;
+                for (int i = 1; i < nd; i++)
+                    lo *= 10;
+                uint64_t digits = lo + next_u64() % (9 * lo);
+                snprintf(buf, sizeof buf, "%llue%d", (unsigned long long)digits, e - nd + 1);
+                double x = strtod(buf, NULL);
+                check_exact_text(x);
+                check_exact_text(-x);
+                check_exact_text(nextafter(x, 0));
+            }
+        }
+    }
+    for (long k = 0; k < sweep(100000); k++) {
+        double x = from_bits(next_u64());
+        if (isfinite(x) && x != 0)
+            check_exact_text(x);
+        check_exact_text(from_bits(1 + next_u64() % ((1ull << 52) - 1)));   /* subnormal */
+        double m = (double)(next_u64() >> 11) / 9007199254740992.0 + 0.1;
+        check_exact_text(m * pow(10.0, (double)((int)(next_u64() % 26) - 8)));
+    }
+}
+
 static void test_format_cases(void **state)
 {
     (void)state;
@@ -660,6 +748,7 @@ int main(void)
         cmocka_unit_test(test_format_cases),
         cmocka_unit_test(test_format_random_bits),
         cmocka_unit_test(test_format_nearest_and_layouts),
+        cmocka_unit_test(test_format_exact_layouts),
         cmocka_unit_test(test_parse_random_texts),
         cmocka_unit_test(test_parse_ties_and_edges),
         cmocka_unit_test(test_parse_prefix_in_lines),

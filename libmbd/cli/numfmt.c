@@ -832,14 +832,20 @@ static size_t write_decimal_17(char *out, int neg, uint64_t N, int nd, int x)
             p += n;
         } else {
             int k = x + 1;   /* digits before the point, 1..16 */
-            memcpy(p, &L, 16);
             if (n > k) {
-                /* ddd.ddd: the digits from k on, moved up by one for the point */
-                u128 F = ((L >> (8 * k - 8)) >> 8) | ((u128)c << (128 - 8 * k));
+                /* ddd.ddd: all digits moved up by one, then the 8-byte word holding the
+                 * point rewritten with the digits before it moved back down */
+                int base = k > 8 ? 8 : 0, kk = k - base;   /* kk: 1..8 */
+                uint64_t w = k > 8 ? wb : wa, below = ~0ull >> (64 - 8 * kk);
+                memcpy(p + 1, &L, 16);
+                p[17] = (char)c;
+                memcpy(p, &wa, 8);
+                w = (w & below) | ((w << 8) & ~below);
+                memcpy(p + base, &w, 8);
                 p[k] = '.';
-                memcpy(p + k + 1, &F, 16);
                 p += n + 1;
             } else {
+                memcpy(p, &L, 16);
                 p += k;   /* an integer: the padding zeros end it */
             }
         }
@@ -980,7 +986,8 @@ size_t num_format(double v, char *out)
         N = N > hi ? hi : N < lo ? lo : N;
         j = 0;
     }
-    int nd = digit_count(N);
+    /* a normal v has 2^52 <= S(v) < 10 2^53: N 10^j has 16 or 17 digits */
+    int nd = bexp ? 16 - j + (N >= pow10_u64[16 - j]) : digit_count(N);
     return write_decimal_17(out, neg, N, nd, k + j + nd - 1);
 }
 
