@@ -13,6 +13,7 @@
 #include <string.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
+#include <unistd.h>
 #include <time.h>
 
 #include "../libmbd/cli/numfmt.h"
@@ -297,6 +298,11 @@ static void run_numbers(FILE *csv)
 int main(void)
 {
     char dir[512];
+    snprintf(dir, sizeof dir, "%s/mbd", build_dir());
+    if (access(dir, X_OK) != 0) {   /* every rate would read 0 */
+        fprintf(stderr, "bench_cli: %s is not built (set MBD_BUILD to the build folder)\n", dir);
+        return 1;
+    }
     snprintf(dir, sizeof dir, "%s/bench", build_dir());
     mkdir(dir, 0777);
     FILE *csv = bench_csv_open("cli.csv");

@@ -171,39 +171,47 @@ MBD__INLINE mbd__v4 mbd__lanes3(double x, double y, double z)
                         : (j) == 1 ? __builtin_shufflevector(v, v, 2, 1, 0, 3) \
                                    : __builtin_shufflevector(v, v, 1, 0, 2, 3))
 
-/* f = I a + v x* I v from v = [w; u] and a = [b; c] in registers (spatial.h has the scalar
- * form and the derivation): I v = [n; g] = [J w + h x u; m u - h x w], then
- * f = [J b + h x c + w x n + u x g; m c - h x b + w x g] */
-MBD__INLINE void mbd__body_wrench4(double f[6], const mbd__inertia4 *I, mbd__v4 w, mbd__v4 u,
-                                   mbd__v4 b, mbd__v4 c)
+/* [n; g] = I [w; u] = [J w + h x u; m u - h x w] (J symmetric: its rows are its columns;
+ * spatial.h has the scalar form); CRBA runs it in both kernel sets */
+MBD__INLINE void mbd__inertia4_apply(const mbd__inertia4 *I, mbd__v4 w, mbd__v4 u, mbd__v4 *n,
+                                     mbd__v4 *g)
 {
     mbd__v4 j0 = mbd__load4(I->J[0]), j1 = mbd__load4(I->J[1]), j2 = mbd__load4(I->J[2]);
-    mbd__v4 h = mbd__load4(I->h), m = mbd__bcast(I->m);
-    mbd__v4 n = j0 * MBD__LANE(w, 0) + j1 * MBD__LANE(w, 1) + j2 * MBD__LANE(w, 2)
-              + MBD__CROSS4(h, u);
-    mbd__v4 g = m * u - MBD__CROSS4(h, w);
-    mbd__v4 fa = j0 * MBD__LANE(b, 0) + j1 * MBD__LANE(b, 1) + j2 * MBD__LANE(b, 2)
-               + MBD__CROSS4(h, c) + MBD__CROSS4(w, n) + MBD__CROSS4(u, g);
-    mbd__v4 fl = m * c - MBD__CROSS4(h, b) + MBD__CROSS4(w, g);
+    mbd__v4 h = mbd__load4(I->h);
+    *n = j0 * MBD__LANE(w, 0) + j1 * MBD__LANE(w, 1) + j2 * MBD__LANE(w, 2) + MBD__CROSS4(h, u);
+    *g = mbd__bcast(I->m) * u - MBD__CROSS4(h, w);
+}
+
+/* f[0..5] from its two halves in registers */
+MBD__INLINE void mbd__store_force4(double f[6], mbd__v4 fa, mbd__v4 fl)
+{
     mbd__v4 hi = __builtin_shufflevector(fa, fl, 2, 4, 5, 6);   /* f[2..5] */
     memcpy(f, &fa, 2 * sizeof(double));
     memcpy(f + 2, &hi, sizeof hi);
 }
 
-/* f = v x* I v alone (a body at rest but for its velocity, ABA's first pass): with
- * I v = [n; g] as above, f = [w x n + u x g; w x g] */
-MBD__INLINE void mbd__velocity_wrench4(double f[6], const mbd__inertia4 *I, mbd__v4 w, mbd__v4 u)
+/* f = I a + v x* I v from v = [w; u] and a = [b; c] in registers (spatial.h has the scalar
+ * form and the derivation): with I v = [n; g],
+ * f = [J b + h x c + w x n + u x g; m c - h x b + w x g] */
+MBD__INLINE void mbd__body_wrench4(double f[6], const mbd__inertia4 *I, mbd__v4 w, mbd__v4 u,
+                                   mbd__v4 b, mbd__v4 c)
 {
     mbd__v4 j0 = mbd__load4(I->J[0]), j1 = mbd__load4(I->J[1]), j2 = mbd__load4(I->J[2]);
-    mbd__v4 h = mbd__load4(I->h), m = mbd__bcast(I->m);
-    mbd__v4 n = j0 * MBD__LANE(w, 0) + j1 * MBD__LANE(w, 1) + j2 * MBD__LANE(w, 2)
-              + MBD__CROSS4(h, u);
-    mbd__v4 g = m * u - MBD__CROSS4(h, w);
-    mbd__v4 fa = MBD__CROSS4(w, n) + MBD__CROSS4(u, g);
-    mbd__v4 fl = MBD__CROSS4(w, g);
-    mbd__v4 hi = __builtin_shufflevector(fa, fl, 2, 4, 5, 6);   /* f[2..5] */
-    memcpy(f, &fa, 2 * sizeof(double));
-    memcpy(f + 2, &hi, sizeof hi);
+    mbd__v4 h = mbd__load4(I->h), m = mbd__bcast(I->m), n, g;
+    mbd__inertia4_apply(I, w, u, &n, &g);
+    mbd__v4 fa = j0 * MBD__LANE(b, 0) + j1 * MBD__LANE(b, 1) + j2 * MBD__LANE(b, 2)
+               + MBD__CROSS4(h, c) + MBD__CROSS4(w, n) + MBD__CROSS4(u, g);
+    mbd__v4 fl = m * c - MBD__CROSS4(h, b) + MBD__CROSS4(w, g);
+    mbd__store_force4(f, fa, fl);
+}
+
+/* f = v x* I v alone (a body at rest but for its velocity, ABA's first pass):
+ * f = [w x n + u x g; w x g] */
+MBD__INLINE void mbd__velocity_wrench4(double f[6], const mbd__inertia4 *I, mbd__v4 w, mbd__v4 u)
+{
+    mbd__v4 n, g;
+    mbd__inertia4_apply(I, w, u, &n, &g);
+    mbd__store_force4(f, MBD__CROSS4(w, n) + MBD__CROSS4(u, g), MBD__CROSS4(w, g));
 }
 
 /* The forward step of a revolute (revolute != 0) or prismatic joint along +e_k whose
@@ -525,15 +533,6 @@ MBD__INLINE double mbd__aba_aligned_accel4(const mbd_xform *X, const double ap[6
 /* ---- rigid-body inertias four wide, for CRBA (crba.c), which runs them in both kernel sets:
  * the same vector arithmetic whatever the set, so that without fused multiply-adds (the
  * default build) the mass matrix agrees to the bit ---- */
-
-/* [n; f] = I [w; v] = [J w + h x v; m v - h x w] (J symmetric: its rows are its columns) */
-MBD__INLINE void mbd__inertia4_apply(const mbd__inertia4 *I, mbd__v4 w, mbd__v4 v, mbd__v4 *n,
-                                     mbd__v4 *f)
-{
-    const mbd__v4 h = mbd__load4(I->h);
-    *n = mbd__m3_cols_apply(mbd__m3_load(I->J), w) + MBD__CROSS4(h, v);
-    *f = mbd__bcast(I->m) * v - MBD__CROSS4(h, w);
-}
 
 /* acc += X^T I X (spatial.h: mbd__inertia_add_to_parent): J and h rotated into the parent's
  * axes, then moved to its origin by r: J'' = J' - r (m r + h')^T - h' r^T + (m r.r + 2 r.h') 1,

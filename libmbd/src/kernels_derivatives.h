@@ -741,32 +741,30 @@ MBD__INLINE mbd__v4 mbd__deriv_path_row4_k(const int use_L, const int still2,
     return acc;
 }
 
+/* mbd__deriv_path_rows4's loop for a known use_L: on one path the translations before any
+ * turn (still 2) are the first DOFs */
+MBD__INLINE mbd__v4 mbd__deriv_path_rows4_L(const int use_L, const mbd__deriv_row_ops *ops,
+                                            const unsigned char *still, int nv, double *dq,
+                                            double *dqd, mbd__v4 acc)
+{
+    int k = 0;
+    for (; k < nv && still[k] == 2; k++)
+        acc = mbd__deriv_path_row4_k(use_L, 1, ops, k, nv, dq + (size_t)k * nv,
+                                     dqd + (size_t)k * nv, acc);
+    for (; k < nv; k++)
+        acc = mbd__deriv_path_row4_k(use_L, 0, ops, k, nv, dq + (size_t)k * nv,
+                                     dqd + (size_t)k * nv, acc);
+    return acc;
+}
+
 /* Every row of both matrices when the DOFs form one path (AVX2 set), the finiteness sum in
  * a register throughout */
 MBD__INLINE void mbd__deriv_path_rows4(const struct mbd__deriv_ws *w, int nv, double *dq,
                                        double *dqd, mbd__deriv_finite *fin, int use_L)
 {
-    mbd__v4 acc = fin->v;
     const mbd__deriv_row_ops ops = { w->rowR, w->S, w->colq, w->cold, w->colg, w->lower_last };
-    const unsigned char *still = w->still;
-    /* on one path the translations before any turn (still 2) are the first DOFs */
-    int k = 0;
-    if (use_L) {
-        for (; k < nv && still[k] == 2; k++)
-            acc = mbd__deriv_path_row4_k(1, 1, &ops, k, nv, dq + (size_t)k * nv,
-                                         dqd + (size_t)k * nv, acc);
-        for (; k < nv; k++)
-            acc = mbd__deriv_path_row4_k(1, 0, &ops, k, nv, dq + (size_t)k * nv,
-                                         dqd + (size_t)k * nv, acc);
-    } else {
-        for (; k < nv && still[k] == 2; k++)
-            acc = mbd__deriv_path_row4_k(0, 1, &ops, k, nv, dq + (size_t)k * nv,
-                                         dqd + (size_t)k * nv, acc);
-        for (; k < nv; k++)
-            acc = mbd__deriv_path_row4_k(0, 0, &ops, k, nv, dq + (size_t)k * nv,
-                                         dqd + (size_t)k * nv, acc);
-    }
-    fin->v = acc;
+    fin->v = use_L ? mbd__deriv_path_rows4_L(1, &ops, w->still, nv, dq, dqd, fin->v)
+                   : mbd__deriv_path_rows4_L(0, &ops, w->still, nv, dq, dqd, fin->v);
 }
 
 #if defined(__GNUC__) && !defined(__clang__)
